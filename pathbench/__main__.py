@@ -1,0 +1,5 @@
+"""``python -m pathbench``."""
+
+from pathbench.cli import app
+
+app()

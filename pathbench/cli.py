@@ -1,0 +1,301 @@
+"""Command-line interface (thin: parse, call the library, render).
+
+Bad input prints one line ``pathbench: error: <file:line: key: message (hint)>``
+and exits with code 2; ``--debug`` shows the traceback instead.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import traceback
+from pathlib import Path as FsPath
+from typing import Any
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from pathbench import __version__
+from pathbench.errors import ConfigError, PathbenchError
+
+console = Console()
+err_console = Console(stderr=True)
+
+_STATE = {"debug": False}
+
+
+class _App(typer.Typer):
+    """Typer app that renders pathbench errors as one line with exit code 2."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        debug = "--debug" in sys.argv[1:]
+        try:
+            return super().__call__(*args, **kwargs)
+        except PathbenchError as exc:
+            if debug or _STATE["debug"]:
+                traceback.print_exc()
+            err_console.print(f"pathbench: error: {exc}", markup=False, highlight=False)
+            sys.exit(exc.exit_code)
+
+
+app = _App(
+    name="pathbench",
+    help="Benchmark path-tracking controllers for Ackermann-steered vehicles.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+vehicle_app = typer.Typer(help="Inspect and exercise vehicle models.", no_args_is_help=True)
+app.add_typer(vehicle_app, name="vehicle")
+
+
+def _version(value: bool) -> None:
+    if value:
+        console.print(f"pathbench {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    debug: bool = typer.Option(False, "--debug", help="Show tracebacks for errors."),
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version."
+    ),
+) -> None:
+    _STATE["debug"] = debug
+
+
+# ------------------------------------------------------------------ helpers
+def parse_assignments(items: list[str] | None, option: str) -> dict[str, Any]:
+    """``["k=3", "d=2.0"]`` → ``{"k": 3, "d": 2.0}`` (values parsed as YAML scalars)."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ConfigError(f"expected KEY=VALUE, got {item!r}", key=option)
+        key, _, raw = item.partition("=")
+        key = key.strip()
+        if not key:
+            raise ConfigError(f"missing key in {item!r}", key=option)
+        try:
+            out[key] = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            out[key] = raw
+    return out
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "-"
+        if value != 0 and (abs(value) >= 1e5 or abs(value) < 1e-3):
+            return f"{value:.4g}"
+        return f"{value:.4f}".rstrip("0").rstrip(".") if abs(value) < 1e4 else f"{value:.1f}"
+    return str(value)
+
+
+def _build_controllers(vehicle: Any, tracker: str, tracker_set: dict[str, Any], speed: str,
+                       speed_set: dict[str, Any], dt_ctrl: float) -> tuple[Any, Any]:  # fmt: skip
+    from pathbench.speed import SPEED_CONTROLLERS
+    from pathbench.trackers import TRACKERS
+
+    tcls = TRACKERS.get(tracker)
+    scls = SPEED_CONTROLLERS.get(speed)
+    return tcls(tracker_set, vehicle, dt_ctrl), scls(speed_set, vehicle)
+
+
+# ------------------------------------------------------------------ simulate
+@app.command()
+def simulate(
+    course: str = typer.Option(..., "--course", "-c", help="Course name or file."),
+    speed_kmh: float = typer.Option(..., "--speed-kmh", "-v", help="Reference speed [km/h]."),
+    tracker: str = typer.Option(..., "--tracker", "-t", help="Lateral tracker name."),
+    set_: list[str] = typer.Option(None, "--set", help="Tracker parameter KEY=VALUE."),
+    vehicle: str = typer.Option("e2o", "--vehicle", help="Vehicle preset or YAML file."),
+    vset: list[str] = typer.Option(None, "--vset", help="Vehicle field KEY=VALUE (SI)."),
+    speed_controller: str = typer.Option("pid", "--speed-controller", help="Speed controller."),
+    speed_set: list[str] = typer.Option(None, "--speed-set", help="Speed-controller KEY=VALUE."),
+    sim_set: list[str] = typer.Option(
+        None, "--sim", help="Simulation setting KEY=VALUE (dt, control_hz, model, start, …)."
+    ),
+    plot: FsPath | None = typer.Option(None, "--plot", help="Write a PNG of the run."),
+    out: FsPath | None = typer.Option(None, "--out", help="Write the trace as Parquet."),
+) -> None:
+    """Run one closed-loop job and print its metrics."""
+    from pathbench.config import build
+    from pathbench.courses import load_course
+    from pathbench.metrics import METRICS
+    from pathbench.sim import SimSettings
+    from pathbench.sim import simulate as run
+    from pathbench.vehicle.params import VehicleParams, load_vehicle
+
+    if not speed_kmh > 0:
+        raise ConfigError(f"must be > 0, got {speed_kmh:g}", key="--speed-kmh")
+    crs = load_course(course)
+    veh = load_vehicle(vehicle)
+    if vset:
+        veh = build(VehicleParams, parse_assignments(vset, "--vset"), prefix="--vset", base=veh)
+    settings = build(SimSettings, parse_assignments(sim_set, "--sim"), prefix="--sim")
+    dt_ctrl = settings.steps_per_control * settings.dt
+    trk, spd = _build_controllers(
+        veh, tracker, parse_assignments(set_, "--set"), speed_controller,
+        parse_assignments(speed_set, "--speed-set"), dt_ctrl,
+    )  # fmt: skip
+    res = run(crs, veh, trk, spd, speed_kmh / 3.6, settings)
+    title = f"{tracker} on {crs.name} at {speed_kmh:g} km/h ({veh.name})"
+    tbl = Table(title=f"{title}: {res.status} — {res.reason}")
+    tbl.add_column("metric")
+    tbl.add_column("value", justify="right")
+    tbl.add_column("unit")
+    for name, value in res.metrics.items():
+        unit = METRICS.get(name).unit if name in METRICS else ""
+        tbl.add_row(name, _fmt(value), unit)
+    console.print(tbl)
+    rate = res.steps / max(res.wall_s, 1e-9)
+    console.print(f"{res.steps} steps in {res.wall_s * 1e3:.1f} ms ({rate:,.0f} steps/s)")
+    if out is not None:
+        from pathbench.store import write_trace
+
+        write_trace(out, res.trace, {"course": crs.name, "tracker": tracker,
+                                     "speed_kmh": speed_kmh, "vehicle": veh.name})  # fmt: skip
+        console.print(f"trace written to {out}")
+    if plot is not None:
+        from pathbench.report.plots import job_figure, save
+
+        save(job_figure(res.trace, crs.path, title), plot)
+        console.print(f"plot written to {plot}")
+
+
+# ------------------------------------------------------------------ vehicle
+@vehicle_app.command("show")
+def vehicle_show(spec: str = typer.Argument(..., help="Preset name or vehicle YAML file.")) -> None:
+    """Print a vehicle's parameters and derived figures."""
+    import dataclasses
+
+    from pathbench.vehicle.params import VehicleParams, load_vehicle
+
+    veh = load_vehicle(spec)
+    tbl = Table(title=f"vehicle {veh.name}")
+    tbl.add_column("parameter")
+    tbl.add_column("value", justify="right")
+    tbl.add_column("unit")
+    tbl.add_column("meaning")
+    for f in dataclasses.fields(VehicleParams):
+        tbl.add_row(f.name, _fmt(getattr(veh, f.name)), f.metadata.get("unit", ""),
+                    f.metadata.get("doc", ""))  # fmt: skip
+    tbl.add_section()
+    for name, (value, unit) in veh.derived().items():
+        tbl.add_row(name, "-" if value is None else _fmt(value), unit, "derived")
+    tbl.add_row("max_steer", _fmt(math.degrees(veh.max_steer)), "deg", "derived (display)")
+    console.print(tbl)
+
+
+@vehicle_app.command("step-steer")
+def vehicle_step_steer(
+    spec: str = typer.Argument(..., help="Preset name or vehicle YAML file."),
+    speed_kmh: float = typer.Option(..., "--speed-kmh", help="Forward speed [km/h]."),
+    steer_deg: float = typer.Option(..., "--steer-deg", help="Road-wheel steer step [deg]."),
+    duration: float = typer.Option(5.0, "--duration", help="Duration [s]."),
+    out: FsPath = typer.Option(..., "--out", help="Trace Parquet file to write."),
+    ideal_steer: bool = typer.Option(False, "--ideal-steer", help="Bypass the steering actuator."),
+    tire: str | None = typer.Option(None, "--tire", help="Override the tyre model."),
+    model: str = typer.Option("dynamic", "--model", help="dynamic or kinematic."),
+    dt: float = typer.Option(0.01, "--dt", help="Integration step [s]."),
+) -> None:
+    """Open-loop step-steer at constant speed; writes the trace in SI units."""
+    from pathbench.config import build
+    from pathbench.store import table, write_parquet
+    from pathbench.vehicle.maneuvers import STEP_STEER_UNITS, step_steer
+    from pathbench.vehicle.params import VehicleParams, load_vehicle
+
+    veh = load_vehicle(spec)
+    if tire is not None:
+        veh = build(VehicleParams, {"tire": tire}, prefix="--tire", base=veh)
+    if model not in ("dynamic", "kinematic"):
+        raise ConfigError(f"unknown model '{model}'", key="--model", hint="dynamic or kinematic")
+    if speed_kmh < 0 or duration <= 0 or dt <= 0:
+        raise ConfigError("need --speed-kmh >= 0, --duration > 0 and --dt > 0")
+    res = step_steer(veh, speed_kmh / 3.6, math.radians(steer_deg), duration, dt=dt,
+                     ideal_steer=ideal_steer, model=model)  # type: ignore[arg-type]  # fmt: skip
+    write_parquet(out, table(res, STEP_STEER_UNITS, metadata={"vehicle": veh.name}))
+    v = speed_kmh / 3.6
+    r_end = res["yaw_rate"][-1]
+    console.print(
+        f"final yaw rate {r_end:.5f} rad/s, lateral acceleration {res['lat_accel'][-1]:.3f} m/s^2; "
+        f"linear steady-state theory r/δ = v/(L + K_us v²) = "
+        f"{veh.yaw_rate_gain(v) * math.radians(steer_deg):.5f} rad/s"
+    )
+    console.print(f"trace written to {out}")
+
+
+# ------------------------------------------------------------------ list
+@app.command("list")
+def list_(
+    what: str = typer.Argument(
+        ..., help="trackers, speed-controllers, courses, vehicles or metrics."
+    ),
+) -> None:
+    """List registered components with their parameters and defaults."""
+    from pathbench.config import describe
+    from pathbench.courses import COURSES, course_names, load_course
+    from pathbench.metrics import METRICS
+    from pathbench.registry import suggest
+    from pathbench.speed import SPEED_CONTROLLERS
+    from pathbench.trackers import TRACKERS
+    from pathbench.vehicle.params import VEHICLES
+
+    kinds = ["trackers", "speed-controllers", "courses", "vehicles", "metrics"]
+    if what not in kinds:
+        raise ConfigError(f"cannot list '{what}'", hint=suggest(what, kinds))
+    tbl = Table(title=what)
+    if what in ("trackers", "speed-controllers"):
+        reg = TRACKERS if what == "trackers" else SPEED_CONTROLLERS
+        for col in ("name", "parameters (default)", "description"):
+            tbl.add_column(col)
+        for name, cls in reg.items():
+            params = ", ".join(f"{n}={_fmt(d)}" for n, _, d, _ in describe(cls.Params))
+            doc = (cls.__doc__ or "").strip().splitlines()[0]
+            tbl.add_row(name, params, doc)
+    elif what == "courses":
+        for col in ("name", "kind", "length [m]", "description"):
+            tbl.add_column(col)
+        for name in course_names():
+            c = load_course(name)
+            tbl.add_row(name, c.kind, f"{c.length:.1f}", c.description)
+        tbl.caption = "kinds: " + ", ".join(COURSES.names())
+    elif what == "vehicles":
+        for col in ("name", "mass [kg]", "wheelbase [m]", "K_us [rad/(m/s^2)]", "tire"):
+            tbl.add_column(col)
+        for name, v in VEHICLES.items():
+            tbl.add_row(name, _fmt(v.mass), _fmt(v.wheelbase), f"{v.understeer_gradient:.3g}",
+                        v.tire)  # fmt: skip
+    else:
+        for col in ("name", "unit", "description"):
+            tbl.add_column(col)
+        for name, m in METRICS.items():
+            tbl.add_row(name, m.unit, m.description)
+    console.print(tbl)
+
+
+# ------------------------------------------------------------------ demo
+@app.command()
+def demo(
+    out: FsPath = typer.Option(FsPath("results/demo"), "--out", help="Output folder."),
+    vehicle: str = typer.Option("e2o", "--vehicle", help="Vehicle preset or YAML file."),
+    speeds: str = typer.Option("10,20,35", "--speeds-kmh", help="Comma-separated speeds."),
+) -> None:
+    """Every tracker on every course at each speed: a cte figure and a metrics table."""
+    from pathbench.demo import run_demo
+
+    try:
+        kmh = [float(s) for s in speeds.split(",") if s.strip()]
+    except ValueError:
+        raise ConfigError(f"expected numbers, got {speeds!r}", key="--speeds-kmh") from None
+    summary = run_demo(out, vehicle, kmh)
+    console.print(summary)
+
+
+def main() -> None:  # pragma: no cover - console entry point alias
+    app()

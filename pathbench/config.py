@@ -1,0 +1,190 @@
+"""Typed construction of frozen parameter dataclasses from user mappings.
+
+Every component with parameters (a tracker, a speed controller, a course builder,
+:class:`~pathbench.vehicle.params.VehicleParams`) declares them as a frozen
+dataclass with type hints. :func:`build` turns a mapping from YAML or the CLI into
+such a dataclass: unknown keys are refused with a did-you-mean, values are checked
+against the field's type (``bool`` is not a number, ``"fast"`` is not a float),
+and ``ValueError`` raised by the dataclass's own ``__post_init__`` validation is
+turned into a :class:`ConfigError` naming the key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any, TypeVar
+
+from pathbench.errors import ConfigError
+from pathbench.registry import suggest
+from pathbench.yamlio import where
+
+P = TypeVar("P")
+
+
+class ParamError(ValueError):
+    """Raised by a ``__post_init__`` to reject one field: ``ParamError("k", "must be > 0")``."""
+
+    def __init__(self, field: str, message: str) -> None:
+        self.field = field
+        self.message = message
+        super().__init__(f"{field}: {message}")
+
+
+def _type_name(tp: Any) -> str:
+    return {float: "a number", int: "an integer", bool: "true or false", str: "a string"}.get(
+        tp, str(tp)
+    )
+
+
+def coerce(value: Any, tp: Any, key: str) -> Any:
+    """Check ``value`` against the annotation ``tp`` and convert it (int → float).
+
+    Raises
+    ------
+    ConfigError
+        With ``key`` set, if the value has the wrong type.
+    """
+    origin = typing.get_origin(tp)
+    if origin is typing.Union or origin is types.UnionType:
+        args = typing.get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return coerce(value, arg, key)
+            except ConfigError as exc:
+                errors.append(exc)
+        raise errors[0]
+    if origin is typing.Literal:
+        allowed = typing.get_args(tp)
+        if value in allowed:
+            return value
+        raise ConfigError(
+            f"expected one of {', '.join(map(str, allowed))}, got {value!r}",
+            key=key,
+            hint=suggest(str(value), [str(a) for a in allowed]),
+        )
+    if origin in (tuple, list):
+        args = typing.get_args(tp)
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"expected a list, got {value!r}", key=key)
+        inner = args[0] if args else Any
+        return tuple(coerce(v, inner, f"{key}[{i}]") for i, v in enumerate(value))
+    if tp is Any:
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"expected a number, got {value!r}", key=key)
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(f"expected a finite number, got {value!r}", key=key)
+        return value
+    if tp is int:
+        if isinstance(value, bool):
+            raise ConfigError(f"expected an integer, got {value!r}", key=key)
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        if not isinstance(value, int):
+            raise ConfigError(f"expected an integer, got {value!r}", key=key)
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"expected true or false, got {value!r}", key=key)
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"expected a string, got {value!r}", key=key)
+        return value
+    if isinstance(tp, type) and not isinstance(value, tp):
+        raise ConfigError(f"expected {_type_name(tp)}, got {value!r}", key=key)
+    return value
+
+
+def field_names(cls: type) -> list[str]:
+    """Names of the init fields of dataclass ``cls``."""
+    return [f.name for f in dataclasses.fields(cls) if f.init]
+
+
+def build(
+    cls: type[P],
+    values: Mapping[str, Any] | None,
+    *,
+    prefix: str = "",
+    base: P | None = None,
+) -> P:
+    """Construct dataclass ``cls`` from ``values``, checking every key and type.
+
+    Parameters
+    ----------
+    cls
+        A (frozen) dataclass type with type-hinted fields.
+    values
+        User mapping (a :class:`~pathbench.yamlio.LocatedDict` keeps file and line).
+    prefix
+        Dotted key path of the mapping, used in error messages.
+    base
+        An instance whose values serve as defaults (e.g. a vehicle preset).
+
+    Raises
+    ------
+    ConfigError
+        Unknown key (with did-you-mean), wrong type or a value the dataclass refuses.
+    """
+    values = {} if values is None else values
+    if not isinstance(values, Mapping):
+        file, line = where(values)
+        raise ConfigError(f"expected a mapping, got {values!r}", file=file, line=line, key=prefix)
+    hints = typing.get_type_hints(cls)
+    names = field_names(cls)
+    kwargs: dict[str, Any] = {}
+    for key, value in values.items():
+        dotted = f"{prefix}.{key}" if prefix else str(key)
+        file, line = where(values, key)
+        if key not in names:
+            raise ConfigError(
+                "unknown parameter", file=file, line=line, key=dotted, hint=suggest(str(key), names)
+            )
+        try:
+            kwargs[key] = coerce(value, hints[key], dotted)
+        except ConfigError as exc:
+            raise exc.located(file=file, line=line) from None
+    try:
+        if base is not None:
+            return dataclasses.replace(base, **kwargs)  # type: ignore[type-var]
+        return cls(**kwargs)
+    except ParamError as exc:
+        file, line = where(values, exc.field)
+        dotted = f"{prefix}.{exc.field}" if prefix else exc.field
+        raise ConfigError(exc.message, file=file, line=line, key=dotted) from None
+    except TypeError as exc:  # a missing required field
+        file, line = where(values)
+        raise ConfigError(str(exc), file=file, line=line, key=prefix or None) from None
+
+
+def describe(cls: type) -> list[tuple[str, str, Any, str]]:
+    """(name, type, default, doc) of each field, for ``pathbench list``.
+
+    The doc is read from ``metadata={"doc": ...}`` on the field if present.
+    """
+    hints = typing.get_type_hints(cls)
+    out = []
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        if f.default is not dataclasses.MISSING:
+            default = f.default
+        elif f.default_factory is not dataclasses.MISSING:
+            default = f.default_factory()
+        else:
+            default = "(required)"
+        tp = hints[f.name]
+        tname = tp.__name__ if isinstance(tp, type) else str(tp).replace("typing.", "")
+        out.append((f.name, tname, default, f.metadata.get("doc", "")))
+    return out

@@ -1,0 +1,204 @@
+"""Metrics of one run: every metric declared once, with unit and description.
+
+Add a metric by writing one function::
+
+    @metric("rms_cte", unit="m", description="RMS cross-track error of the CG")
+    def _rms_cte(tr: Trace, ctx: MetricContext) -> float: ...
+
+It then appears in every metrics table and ``pathbench list metrics``. A metric
+that does not apply to a run (e.g. steady-state error on a sinusoid) is NaN.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pathbench.path import Path
+from pathbench.registry import Registry
+from pathbench.trace import Trace
+
+
+@dataclass(frozen=True)
+class MetricContext:
+    """What metrics may need besides the trace.
+
+    Attributes
+    ----------
+    path : Path
+        The course geometry.
+    settle_band : float
+        Band [m] within which |cte| must stay for ``settle_distance``.
+    ss_fraction : float
+        Final fraction of the path used for the steady-state window.
+    """
+
+    path: Path
+    settle_band: float = 0.1
+    ss_fraction: float = 0.25
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A declared metric."""
+
+    name: str
+    unit: str
+    description: str
+    fn: Callable[[Trace, MetricContext], float]
+
+
+METRICS: Registry[Metric] = Registry("metric")
+
+
+def metric(name: str, unit: str, description: str) -> Callable[[Callable], Callable]:
+    """Declare a metric computed by the decorated ``fn(trace, ctx) -> float``."""
+
+    def deco(fn: Callable[[Trace, MetricContext], float]) -> Callable:
+        METRICS.register(name)(Metric(name, unit, description, fn))
+        return fn
+
+    return deco
+
+
+def _rms(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(a)))) if len(a) else math.nan
+
+
+def _rate(tr: Trace, col: str) -> np.ndarray:
+    t = tr["t"]
+    if len(t) < 2:
+        return np.zeros(0)
+    return np.diff(tr[col]) / np.diff(t)
+
+
+@metric("rms_cte", "m", "RMS cross-track error of the CG over the run")
+def _rms_cte(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(tr["cte"])
+
+
+@metric("max_abs_cte", "m", "largest absolute cross-track error of the CG")
+def _max_abs_cte(tr: Trace, ctx: MetricContext) -> float:
+    return float(np.max(np.abs(tr["cte"]))) if len(tr) else math.nan
+
+
+@metric("mean_abs_cte", "m", "mean absolute cross-track error of the CG")
+def _mean_abs_cte(tr: Trace, ctx: MetricContext) -> float:
+    return float(np.mean(np.abs(tr["cte"]))) if len(tr) else math.nan
+
+
+def steady_state_mask(tr: Trace, ctx: MetricContext) -> np.ndarray | None:
+    """Samples in the final ``ss_fraction`` of the path, if its curvature is constant there.
+
+    Returns ``None`` when the final stretch has varying curvature (no steady state)
+    or the run did not reach it.
+    """
+    length = ctx.path.length
+    s0 = length * (1.0 - ctx.ss_fraction)
+    ks = [ctx.path.curvature(s) for s in np.linspace(s0, length, 41)]
+    if max(ks) - min(ks) > 1e-6 * (1.0 + abs(ks[0])):
+        return None
+    mask = tr["s"] >= s0
+    return mask if mask.sum() >= 5 else None
+
+
+@metric(
+    "ss_cte",
+    "m",
+    "mean signed cte over the last 25 % of the path when its curvature is constant "
+    "(NaN otherwise); positive = left of the path",
+)
+def _ss_cte(tr: Trace, ctx: MetricContext) -> float:
+    mask = steady_state_mask(tr, ctx)
+    return math.nan if mask is None else float(np.mean(tr["cte"][mask]))
+
+
+@metric("rms_heading_err", "rad", "RMS heading error (yaw minus path heading)")
+def _rms_heading(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(tr["heading_err"])
+
+
+@metric(
+    "settle_distance",
+    "m",
+    "distance travelled until |cte| enters the settle band (0.1 m) and stays in it; "
+    "NaN if it never does",
+)
+def _settle_distance(tr: Trace, ctx: MetricContext) -> float:
+    out = np.abs(tr["cte"]) > ctx.settle_band
+    if not len(out) or out[-1]:
+        return math.nan
+    idx = np.flatnonzero(out)
+    if not len(idx):
+        return 0.0
+    dist = tr["dist"]
+    return float(dist[idx[-1] + 1] - dist[0])
+
+
+@metric("rms_steer_rate", "rad/s", "RMS rate of the actual road-wheel angle")
+def _rms_steer_rate(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(_rate(tr, "steer"))
+
+
+@metric("max_lat_accel", "m/s^2", "largest absolute lateral acceleration")
+def _max_lat_accel(tr: Trace, ctx: MetricContext) -> float:
+    return float(np.max(np.abs(tr["lat_accel"]))) if len(tr) else math.nan
+
+
+@metric("rms_lat_jerk", "m/s^3", "RMS lateral jerk (finite difference at the control rate)")
+def _rms_lat_jerk(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(_rate(tr, "lat_accel"))
+
+
+@metric("rms_speed_error", "m/s", "RMS of speed minus reference speed")
+def _rms_speed_error(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(tr["v"] - tr["v_ref"])
+
+
+@metric("completion", "-", "fraction of the course length reached (0..1)")
+def _completion(tr: Trace, ctx: MetricContext) -> float:
+    if not len(tr):
+        return 0.0
+    if tr.meta.get("status") == "ok":
+        return 1.0
+    return float(min(max(np.max(tr["s"]) / ctx.path.length, 0.0), 1.0))
+
+
+@metric("ctrl_ms_mean", "ms", "mean wall time of one tracker call")
+def _ctrl_mean(tr: Trace, ctx: MetricContext) -> float:
+    return float(np.mean(tr["ctrl_ms"])) if len(tr) else math.nan
+
+
+@metric("ctrl_ms_p99", "ms", "99th percentile wall time of one tracker call")
+def _ctrl_p99(tr: Trace, ctx: MetricContext) -> float:
+    return float(np.percentile(tr["ctrl_ms"], 99)) if len(tr) else math.nan
+
+
+@metric("sim_time", "s", "simulated time until the run ended")
+def _sim_time(tr: Trace, ctx: MetricContext) -> float:
+    return float(tr["t"][-1]) if len(tr) else 0.0
+
+
+def compute(trace: Trace, path: Path, **context: Any) -> dict[str, float]:
+    """Every declared metric of ``trace`` on ``path``.
+
+    Parameters
+    ----------
+    trace
+        The run.
+    path
+        The course geometry.
+    **context
+        Overrides of :class:`MetricContext` fields (``settle_band``, ``ss_fraction``).
+
+    Returns
+    -------
+    dict
+        ``metric name -> value`` in declaration order.
+    """
+    ctx = MetricContext(path, **context)
+    return {name: m.fn(trace, ctx) for name, m in METRICS.items()}

@@ -1,0 +1,421 @@
+"""Reference paths parameterised by arc length.
+
+A :class:`Path` is a chain of segments joined with continuous heading:
+
+* ``line`` — a straight segment (exact),
+* ``arc`` — a circular arc of constant curvature (exact),
+* ``cubic`` — one piece of a cubic spline through waypoints, re-parameterised so
+  that its parameter is arc length to within ~1e-9 relative.
+
+Analytic courses (straight, circle, U-turn, figure-eight) are built from lines and
+arcs, so their cross-track error, heading and curvature are exact to rounding;
+waypoint courses use the spline.
+
+Conventions (used everywhere in pathbench):
+
+* ``s`` — arc length along the path [m]; before the start and after the end the
+  path continues along its end tangents, so ``s < 0`` and ``s > length`` are valid.
+* ``lateral`` / cross-track error — signed distance [m], **positive to the left**
+  of the direction of travel.
+* heading — direction of the tangent [rad], counter-clockwise from +x.
+* curvature — ``dθ/ds`` [1/m], positive for left turns.
+
+The API follows HighwayEnv's lane abstraction: :meth:`Path.position` maps
+``(s, lateral)`` to ``(x, y)`` and :meth:`Path.local_coordinates` maps back.
+:meth:`Path.project` is the hot-loop variant: it starts from a hint and walks only
+the segments near it (O(1) per call), falling back to a global search when the hint
+is missing or lost.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+_LINE, _ARC, _CUBIC = 0, 1, 2
+_TWO_PI = 2.0 * math.pi
+# Gauss–Legendre nodes/weights on [0, 1] (5 points: exact for degree-9 polynomials)
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(5)
+_GL_X = 0.5 * (_GL_X + 1.0)
+_GL_W = 0.5 * _GL_W
+
+
+def wrap_angle(a: float) -> float:
+    """Wrap an angle to [−π, π) [rad]."""
+    return (a + math.pi) % _TWO_PI - math.pi
+
+
+class Projection(NamedTuple):
+    """Result of projecting a point on a :class:`Path`.
+
+    Attributes
+    ----------
+    s : float
+        Arc length of the closest point [m].
+    cte : float
+        Signed cross-track error, positive left of the path [m].
+    heading : float
+        Path heading at ``s`` [rad].
+    curvature : float
+        Path curvature at ``s`` [1/m].
+    x, y : float
+        The closest point on the path [m].
+    """
+
+    s: float
+    cte: float
+    heading: float
+    curvature: float
+    x: float
+    y: float
+
+
+class Path:
+    """A planar reference path parameterised by arc length.
+
+    Build one with :meth:`from_segments` (lines and arcs) or
+    :meth:`from_waypoints` (cubic spline); the constructor is internal.
+
+    Parameters
+    ----------
+    segments
+        Internal segment records (see the ``from_*`` builders).
+    window
+        How far [m] :meth:`project` may move from its hint before it declares the
+        hint lost and searches the whole path.
+    """
+
+    def __init__(self, segments: list[tuple], *, window: float = 25.0) -> None:
+        if not segments:
+            raise ValueError("a path needs at least one segment")
+        self._seg = segments
+        self._s0 = [seg[1] for seg in segments]
+        last = segments[-1]
+        self.length: float = last[1] + last[2]
+        self.window = float(window)
+        ex, ey, eth, _ = self._eval_seg(len(segments) - 1, last[2])
+        sx, sy, sth, _ = self._eval_seg(0, 0.0)
+        self._start = (sx, sy, sth)
+        self._end = (ex, ey, eth)
+        self.closed = math.hypot(ex - sx, ey - sy) < 1e-6
+        # dense samples for the global search
+        n = max(2, int(math.ceil(self.length / 0.25)) + 1)
+        ss = np.linspace(0.0, self.length, n)
+        pts = np.array([self.evaluate(float(s))[:2] for s in ss])
+        self._gs = ss
+        self._gx = pts[:, 0].copy()
+        self._gy = pts[:, 1].copy()
+
+    # ------------------------------------------------------------------ builders
+    @classmethod
+    def from_segments(
+        cls,
+        pieces: Sequence[tuple],
+        start: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        **kwargs: float,
+    ) -> Path:
+        """A path of tangent-continuous lines and arcs.
+
+        Parameters
+        ----------
+        pieces
+            ``("line", length)`` or ``("arc", length, curvature)`` tuples; lengths
+            in m (> 0), curvature in 1/m (non-zero; positive turns left).
+        start
+            Start pose ``(x [m], y [m], heading [rad])``.
+        """
+        x, y, th = (float(v) for v in start)
+        s = 0.0
+        segs: list[tuple] = []
+        for piece in pieces:
+            kind = piece[0]
+            length = float(piece[1])
+            if not length > 0:
+                raise ValueError(f"segment length must be > 0, got {length}")
+            if kind == "line":
+                segs.append((_LINE, s, length, x, y, th))
+                x += length * math.cos(th)
+                y += length * math.sin(th)
+            elif kind == "arc":
+                k = float(piece[2])
+                if k == 0.0:
+                    raise ValueError("arc curvature must be non-zero (use a line)")
+                segs.append((_ARC, s, length, x, y, th, k))
+                th1 = th + k * length
+                x += (math.sin(th1) - math.sin(th)) / k
+                y -= (math.cos(th1) - math.cos(th)) / k
+                th = th1
+            else:
+                raise ValueError(f"unknown segment kind {kind!r} (line, arc)")
+            s += length
+        return cls(segs, **kwargs)
+
+    @classmethod
+    def from_waypoints(
+        cls, x: Sequence[float], y: Sequence[float], *, closed: bool | None = None, **kwargs: float
+    ) -> Path:
+        """A C² cubic spline through waypoints, parameterised by arc length.
+
+        Parameters
+        ----------
+        x, y
+            Waypoint coordinates [m], in driving order, at least 3 distinct points.
+        closed
+            Join the last point to the first with a periodic spline. ``None`` (the
+            default) closes the path if the first and last waypoints coincide.
+
+        Notes
+        -----
+        The spline is first fitted on chord length, then re-fitted three times on
+        the arc length of its own pieces (5-point Gauss–Legendre quadrature), so
+        the parameter equals arc length to ~1e-9 relative for smooth inputs.
+        """
+        xs = np.asarray(x, dtype=float)
+        ys = np.asarray(y, dtype=float)
+        if xs.ndim != 1 or xs.shape != ys.shape:
+            raise ValueError("x and y must be 1-D arrays of the same length")
+        if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(ys))):
+            raise ValueError("waypoints must be finite")
+        # drop repeated consecutive points
+        keep = np.ones(len(xs), dtype=bool)
+        keep[1:] = np.hypot(np.diff(xs), np.diff(ys)) > 1e-9
+        xs, ys = xs[keep], ys[keep]
+        if closed is None:
+            closed = len(xs) > 3 and math.hypot(xs[-1] - xs[0], ys[-1] - ys[0]) < 1e-6
+        if closed and math.hypot(xs[-1] - xs[0], ys[-1] - ys[0]) > 1e-6:
+            xs = np.append(xs, xs[0])
+            ys = np.append(ys, ys[0])
+        if closed:
+            xs[-1], ys[-1] = xs[0], ys[0]
+        if len(xs) < 3:
+            raise ValueError("need at least 3 distinct waypoints")
+        pts = np.column_stack([xs, ys])
+        knots = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(xs), np.diff(ys)))])
+        bc = "periodic" if closed else "not-a-knot"
+        for _ in range(4):
+            spl = CubicSpline(knots, pts, bc_type=bc)
+            h = np.diff(knots)
+            # arc length of each piece by Gauss–Legendre quadrature on |r'(u)|
+            u = knots[:-1, None] + h[:, None] * _GL_X[None, :]
+            d = spl(u, 1)
+            speed = np.hypot(d[..., 0], d[..., 1])
+            lengths = h * (speed @ _GL_W)
+            knots = np.concatenate([[0.0], np.cumsum(lengths)])
+        spl = CubicSpline(knots, pts, bc_type=bc)
+        c = spl.c  # shape (4, n-1, 2), highest power first
+        segs: list[tuple] = []
+        for i in range(len(knots) - 1):
+            segs.append(
+                (
+                    _CUBIC,
+                    float(knots[i]),
+                    float(knots[i + 1] - knots[i]),
+                    float(c[3, i, 0]),
+                    float(c[2, i, 0]),
+                    float(c[1, i, 0]),
+                    float(c[0, i, 0]),
+                    float(c[3, i, 1]),
+                    float(c[2, i, 1]),
+                    float(c[1, i, 1]),
+                    float(c[0, i, 1]),
+                )
+            )
+        return cls(segs, **kwargs)
+
+    # ------------------------------------------------------------- evaluation
+    def _eval_seg(self, i: int, u: float) -> tuple[float, float, float, float]:
+        seg = self._seg[i]
+        kind = seg[0]
+        if kind == _LINE:
+            th = seg[5]
+            return seg[3] + u * math.cos(th), seg[4] + u * math.sin(th), th, 0.0
+        if kind == _ARC:
+            th0, k = seg[5], seg[6]
+            th = th0 + k * u
+            return (
+                seg[3] + (math.sin(th) - math.sin(th0)) / k,
+                seg[4] - (math.cos(th) - math.cos(th0)) / k,
+                wrap_angle(th),
+                k,
+            )
+        _, _, _, ax, bx, cx, dx, ay, by, cy, dy = seg
+        x = ((dx * u + cx) * u + bx) * u + ax
+        y = ((dy * u + cy) * u + by) * u + ay
+        x1 = (3.0 * dx * u + 2.0 * cx) * u + bx
+        y1 = (3.0 * dy * u + 2.0 * cy) * u + by
+        x2 = 6.0 * dx * u + 2.0 * cx
+        y2 = 6.0 * dy * u + 2.0 * cy
+        v2 = x1 * x1 + y1 * y1
+        return x, y, math.atan2(y1, x1), (x1 * y2 - y1 * x2) / (v2 * math.sqrt(v2))
+
+    def _index(self, s: float) -> int:
+        i = bisect.bisect_right(self._s0, s) - 1
+        return 0 if i < 0 else i
+
+    def evaluate(self, s: float) -> tuple[float, float, float, float]:
+        """``(x [m], y [m], heading [rad], curvature [1/m])`` at arc length ``s``.
+
+        Outside ``[0, length]`` the path continues straight along its end tangent.
+        """
+        if s < 0.0:
+            x, y, th = self._start
+            return x + s * math.cos(th), y + s * math.sin(th), th, 0.0
+        if s > self.length:
+            x, y, th = self._end
+            d = s - self.length
+            return x + d * math.cos(th), y + d * math.sin(th), th, 0.0
+        i = self._index(s)
+        return self._eval_seg(i, s - self._s0[i])
+
+    def position(self, s: float, lateral: float = 0.0) -> tuple[float, float]:
+        """World position [m] of the point at arc length ``s`` and ``lateral`` offset (left +)."""
+        x, y, th, _ = self.evaluate(s)
+        return x - lateral * math.sin(th), y + lateral * math.cos(th)
+
+    def heading(self, s: float) -> float:
+        """Tangent heading at ``s`` [rad]."""
+        return self.evaluate(s)[2]
+
+    def curvature(self, s: float) -> float:
+        """Curvature at ``s`` [1/m] (positive turning left)."""
+        return self.evaluate(s)[3]
+
+    # ------------------------------------------------------------- projection
+    def _project_seg(self, i: int, px: float, py: float, u: float) -> float:
+        """Local parameter of the closest point of segment ``i`` (unclamped)."""
+        seg = self._seg[i]
+        kind = seg[0]
+        if kind == _LINE:
+            th = seg[5]
+            return (px - seg[3]) * math.cos(th) + (py - seg[4]) * math.sin(th)
+        if kind == _ARC:
+            x0, y0, th0, k = seg[3], seg[4], seg[5], seg[6]
+            cx = x0 - math.sin(th0) / k
+            cy = y0 + math.cos(th0) / k
+            # polar angle of p about the centre, relative to the angle at the guess
+            th_g = th0 + k * u
+            # the radius vector at parameter u points at th_g - pi/2 (k > 0) or th_g + pi/2
+            phi_g = th_g - math.copysign(0.5 * math.pi, k)
+            phi_p = math.atan2(py - cy, px - cx)
+            return u + wrap_angle(phi_p - phi_g) / k
+        _, _, _, ax, bx, cx, dx, ay, by, cy, dy = seg
+        for _ in range(8):
+            x = ((dx * u + cx) * u + bx) * u + ax - px
+            y = ((dy * u + cy) * u + by) * u + ay - py
+            x1 = (3.0 * dx * u + 2.0 * cx) * u + bx
+            y1 = (3.0 * dy * u + 2.0 * cy) * u + by
+            x2 = 6.0 * dx * u + 2.0 * cx
+            y2 = 6.0 * dy * u + 2.0 * cy
+            f = x * x1 + y * y1
+            fp = x1 * x1 + y1 * y1 + x * x2 + y * y2
+            if fp <= 1e-12:
+                fp = x1 * x1 + y1 * y1
+            du = f / fp
+            u -= du
+            if abs(du) < 1e-10:
+                break
+        return u
+
+    def _walk(self, px: float, py: float, s_guess: float) -> float | None:
+        """Local search from ``s_guess``; ``None`` if it leaves the window."""
+        n = len(self._seg)
+        i = self._index(min(max(s_guess, 0.0), self.length))
+        u = min(max(s_guess - self._s0[i], 0.0), self._seg[i][2])
+        lo_s = s_guess - self.window
+        hi_s = s_guess + self.window
+        came_from = 0
+        while True:
+            seg_len = self._seg[i][2]
+            u = self._project_seg(i, px, py, u)
+            if u < 0.0 and i > 0:
+                if came_from == -1:  # bounced between two segments: the join is closest
+                    return self._s0[i]
+                i -= 1
+                u = self._seg[i][2]
+                came_from = 1
+            elif u > seg_len and i < n - 1:
+                if came_from == 1:
+                    return self._s0[i] + seg_len
+                i += 1
+                u = 0.0
+                came_from = -1
+            else:
+                break
+            if self._s0[i] > hi_s or self._s0[i] + self._seg[i][2] < lo_s:
+                return None
+        if i == 0 and u < 0.0:
+            return self._project_tangent(px, py, self._start, 0.0)
+        if i == n - 1 and u > seg_len:
+            return self._project_tangent(px, py, self._end, self.length)
+        s = self._s0[i] + u
+        return s if lo_s <= s <= hi_s else None
+
+    @staticmethod
+    def _project_tangent(
+        px: float, py: float, pose: tuple[float, float, float], s0: float
+    ) -> float:
+        x, y, th = pose
+        return s0 + (px - x) * math.cos(th) + (py - y) * math.sin(th)
+
+    def _global(self, px: float, py: float) -> float:
+        d2 = (self._gx - px) ** 2 + (self._gy - py) ** 2
+        j = int(np.argmin(d2))
+        s = self._walk(px, py, float(self._gs[j]))
+        return float(self._gs[j]) if s is None else s
+
+    def project(self, x: float, y: float, s_hint: float | None = None) -> Projection:
+        """Closest point of the path to ``(x, y)``, searched near ``s_hint``.
+
+        Parameters
+        ----------
+        x, y
+            Point to project [m].
+        s_hint
+            Arc length [m] near which to search (the last projection). ``None``
+            searches the whole path. If the local search leaves the window of
+            ``self.window`` metres around the hint, the whole path is searched.
+
+        Returns
+        -------
+        Projection
+            ``s``, signed cross-track error (left +), heading, curvature, and the
+            closest point.
+        """
+        s = None if s_hint is None else self._walk(x, y, s_hint)
+        if s is None:
+            s = self._global(x, y)
+        px, py, th, k = self.evaluate(s)
+        cte = (y - py) * math.cos(th) - (x - px) * math.sin(th)
+        return Projection(s, cte, th, k, px, py)
+
+    def local_coordinates(self, x: float, y: float) -> tuple[float, float]:
+        """``(s, lateral)`` of a world point [m], by a global search."""
+        p = self.project(x, y, None)
+        return p.s, p.cte
+
+    # ------------------------------------------------------------------ misc
+    def sample(self, ds: float = 0.5) -> dict[str, np.ndarray]:
+        """Arrays ``s, x, y, heading, curvature`` every ``ds`` metres (for plots)."""
+        n = max(2, int(math.ceil(self.length / ds)) + 1)
+        ss = np.linspace(0.0, self.length, n)
+        vals = np.array([self.evaluate(float(s)) for s in ss])
+        return {
+            "s": ss,
+            "x": vals[:, 0],
+            "y": vals[:, 1],
+            "heading": vals[:, 2],
+            "curvature": vals[:, 3],
+        }
+
+    @property
+    def start_pose(self) -> tuple[float, float, float]:
+        """``(x [m], y [m], heading [rad])`` at ``s = 0``."""
+        return self._start
+
+    def __repr__(self) -> str:
+        return f"Path(length={self.length:.2f} m, segments={len(self._seg)})"

@@ -1,0 +1,290 @@
+"""Closed-loop simulation of one run.
+
+The loop, per simulation step ``dt`` (default 0.01 s)::
+
+    every control period (default 1/50 s):
+        sense   — the true state becomes the Observation
+        project — the CG on the path (for the record and for termination)
+        control — tracker.steer(obs, path) → δ_cmd (saturated at ±max_steer),
+                  speed.command(v_ref, obs) → throttle
+        record  — one trace sample
+    actuate   — steering actuator and powertrain advance one step
+    integrate — one RK4 step of the vehicle model
+
+A run ends with status
+
+* ``ok`` — the CG's projection reached the end of the course;
+* ``diverged`` — |cte| exceeded ``divergence_cte`` or the state became non-finite;
+* ``timeout`` — simulated time reached ``max_time_s``.
+
+The hot loop uses scalar ``math`` on Python floats and appends to lists; the
+trace arrays are built once at the end.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from pathbench import metrics as _metrics
+from pathbench.config import ParamError
+from pathbench.courses import Course
+from pathbench.path import Path, wrap_angle
+from pathbench.speed.base import SpeedController
+from pathbench.trace import Trace
+from pathbench.trackers.base import Observation, Tracker
+from pathbench.vehicle.actuators import Powertrain, SteeringActuator, resistance_force
+from pathbench.vehicle.models import BicycleModel
+from pathbench.vehicle.params import VehicleParams
+
+Status = Literal["ok", "diverged", "timeout"]
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Settings of one closed-loop run (SI units)."""
+
+    dt: float = field(default=0.01, metadata={"doc": "integration step [s]"})
+    control_hz: float = field(default=50.0, metadata={"doc": "control (and record) rate [Hz]"})
+    max_time_s: float | None = field(
+        default=None,
+        metadata={"doc": "simulated time limit [s]; default 2x the nominal time + 20 s"},
+    )
+    divergence_cte: float = field(default=5.0, metadata={"doc": "|cte| that ends a run [m]"})
+    start: Literal["rolling", "standing"] = field(
+        default="rolling", metadata={"doc": "rolling: start at the reference speed"}
+    )
+    initial_offset: float = field(default=0.0, metadata={"doc": "initial lateral offset [m]"})
+    initial_heading: float = field(
+        default=0.0, metadata={"doc": "initial heading relative to the path [rad]"}
+    )
+    model: Literal["dynamic", "kinematic"] = field(
+        default="dynamic", metadata={"doc": "vehicle model"}
+    )
+    ideal_steer: bool = field(
+        default=False, metadata={"doc": "steering follows the command at once"}
+    )
+
+    def __post_init__(self) -> None:
+        if not self.dt > 0:
+            raise ParamError("dt", f"must be > 0, got {self.dt}")
+        if not self.control_hz > 0:
+            raise ParamError("control_hz", f"must be > 0, got {self.control_hz}")
+        ratio = 1.0 / (self.control_hz * self.dt)
+        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+            raise ParamError(
+                "control_hz",
+                f"the control period 1/{self.control_hz:g} s must be a whole multiple of "
+                f"dt = {self.dt:g} s",
+            )
+        if self.max_time_s is not None and not self.max_time_s > 0:
+            raise ParamError("max_time_s", f"must be > 0, got {self.max_time_s}")
+        if not self.divergence_cte > 0:
+            raise ParamError("divergence_cte", f"must be > 0, got {self.divergence_cte}")
+
+    @property
+    def steps_per_control(self) -> int:
+        """Simulation steps per control period."""
+        return int(round(1.0 / (self.control_hz * self.dt)))
+
+
+@dataclass
+class SimResult:
+    """Outcome of one run.
+
+    Attributes
+    ----------
+    trace : Trace
+        Samples at the control rate.
+    status : str
+        ``ok``, ``diverged`` or ``timeout``.
+    reason : str
+        Why the run ended, in words.
+    metrics : dict
+        Every declared metric (see :mod:`pathbench.metrics`) plus tracker stats.
+    steps : int
+        Simulation steps integrated.
+    wall_s : float
+        Wall time of the loop [s].
+    """
+
+    trace: Trace
+    status: Status
+    reason: str
+    metrics: dict[str, float]
+    steps: int
+    wall_s: float
+
+    def to_pandas(self) -> Any:
+        """The trace as a DataFrame."""
+        return self.trace.to_pandas()
+
+
+def simulate(
+    path: Path | Course,
+    vehicle: VehicleParams,
+    tracker: Tracker,
+    speed: SpeedController,
+    v_ref: float | Callable[[float], float],
+    settings: SimSettings | None = None,
+    *,
+    plant: VehicleParams | None = None,
+) -> SimResult:
+    """Run one closed loop.
+
+    Parameters
+    ----------
+    path
+        The course (or its path).
+    vehicle
+        Nominal vehicle (trackers were designed on it).
+    tracker, speed
+        Lateral and longitudinal controllers (already constructed).
+    v_ref
+        Reference speed [m/s], constant or a function of time [s].
+    settings
+        :class:`SimSettings`; defaults if ``None``.
+    plant
+        Parameters the simulated car actually has (default: ``vehicle``).
+
+    Returns
+    -------
+    SimResult
+    """
+    if isinstance(path, Course):
+        path = path.path
+    cfg = settings or SimSettings()
+    car = plant or vehicle
+    vref_fn: Callable[[float], float] = (
+        v_ref if callable(v_ref) else (lambda _t, _v=float(v_ref): _v)
+    )
+    dt = cfg.dt
+    n_ctrl = cfg.steps_per_control
+    dt_ctrl = n_ctrl * dt
+    model = BicycleModel(car, cfg.model)
+    step = model.step
+    deriv = model.deriv
+    steer_act = SteeringActuator(car, dt, ideal=cfg.ideal_steer)
+    pt = Powertrain(car, dt)
+    max_steer = vehicle.max_steer
+
+    # initial state
+    x0, y0 = path.position(0.0, cfg.initial_offset)
+    yaw = path.heading(0.0) + cfg.initial_heading
+    x, y = x0, y0
+    v0 = vref_fn(0.0) if cfg.start == "rolling" else 0.0
+    vx, vy, r = float(v0), 0.0, 0.0
+    f0 = resistance_force(car, vx) if vx > 0 else 0.0
+    pt.reset(f0)
+    steer_act.reset(0.0)
+    tracker.reset()
+    speed.reset(pt.throttle_for(f0, vx) if vx > 0 else 0.0)
+    if cfg.max_time_s is not None:
+        t_max = cfg.max_time_s
+    else:
+        v_nom = max(vref_fn(0.0), 1.0)
+        t_max = 2.0 * path.length / v_nom + 20.0
+    max_steps = int(math.ceil(t_max / dt))
+    length = path.length
+    div = cfg.divergence_cte
+    project = path.project
+    perf = time.perf_counter
+    isfinite = math.isfinite
+    obs = Observation()
+    tracker_steer = tracker.steer
+    speed_cmd = speed.command
+    steer_cmd_fn = steer_act.command
+    steer_adv = steer_act.advance
+    pt_adv = pt.advance
+
+    cols: dict[str, list[float]] = {k: [] for k in (
+        "t", "s", "dist", "x", "y", "yaw", "v", "vx", "vy", "yaw_rate", "v_ref", "cte",
+        "heading_err", "kappa", "steer_cmd", "steer", "throttle", "lat_accel", "ctrl_ms",
+    )}  # fmt: skip
+    (a_t, a_s, a_dist, a_x, a_y, a_yaw, a_v, a_vx, a_vy, a_r, a_vref, a_cte, a_he, a_k,
+     a_dc, a_d, a_u, a_ay, a_ms) = (cols[k].append for k in cols)  # fmt: skip
+
+    status: Status = "timeout"
+    reason = f"simulated time limit {t_max:.1f} s reached"
+    s_hint = 0.0
+    dist = 0.0
+    u = 0.0
+    fx = pt.force
+    wall0 = perf()
+    k = 0
+    while k <= max_steps:
+        if k % n_ctrl == 0:
+            t = k * dt
+            if not (isfinite(x) and isfinite(y) and isfinite(yaw) and isfinite(vy)):
+                status, reason = "diverged", f"non-finite state at t = {t:.2f} s"
+                break
+            ref = project(x, y, s_hint)
+            s_hint = ref.s
+            cte = ref.cte
+            if abs(cte) > div:
+                status = "diverged"
+                reason = f"|cte| = {abs(cte):.2f} m > {div:g} m at s = {ref.s:.1f} m"
+                break
+            if ref.s >= length:
+                status, reason = "ok", "end of course reached"
+                break
+            vr = vref_fn(t)
+            delta = steer_act.delta
+            obs.t = t
+            obs.x = x
+            obs.y = y
+            obs.yaw = yaw
+            obs.vx = vx
+            obs.vy = vy
+            obs.yaw_rate = r
+            obs.steer = delta
+            obs.v_ref = vr
+            c0 = perf()
+            d_cmd = tracker_steer(obs, path)
+            c1 = perf()
+            if d_cmd > max_steer:
+                d_cmd = max_steer
+            elif d_cmd < -max_steer:
+                d_cmd = -max_steer
+            elif d_cmd != d_cmd:  # NaN from a tracker: hold straight, the run will show it
+                d_cmd = 0.0
+            u = speed_cmd(vr, obs, dt_ctrl)
+            steer_cmd_fn(d_cmd)
+            dv = deriv(x, y, yaw, vx, vy, r, delta, 0.0, fx)
+            a_t(t)
+            a_s(ref.s)
+            a_dist(dist)
+            a_x(x)
+            a_y(y)
+            a_yaw(yaw)
+            a_v(math.hypot(vx, vy))
+            a_vx(vx)
+            a_vy(vy)
+            a_r(r)
+            a_vref(vr)
+            a_cte(cte)
+            a_he(wrap_angle(yaw - ref.heading))
+            a_k(ref.curvature)
+            a_dc(d_cmd)
+            a_d(delta)
+            a_u(u)
+            a_ay(dv[4] + vx * r)
+            a_ms((c1 - c0) * 1e3)
+        delta, ddelta = steer_adv()
+        fx = pt_adv(u, vx)
+        xn, yn, yaw, vx, vy, r = step(x, y, yaw, vx, vy, r, delta, ddelta, fx, dt)
+        dist += math.hypot(xn - x, yn - y)
+        x, y = xn, yn
+        k += 1
+    wall = perf() - wall0
+    trace = Trace(cols, meta={"status": status, "reason": reason})
+    if len(trace):
+        m = _metrics.compute(trace, path)
+    else:
+        m = {name: math.nan for name in _metrics.METRICS.names()}
+    m.update(tracker.stats())
+    m.update(speed.stats())
+    return SimResult(trace, status, reason, m, k, wall)

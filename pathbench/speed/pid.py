@@ -1,0 +1,53 @@
+"""PID speed controller (paper eqs. 1–2).
+
+::
+
+    u = u0 + Kp e + Ki Σ e Δt − Kd Δv/Δt,   e = v_ref − v,   u ∈ [−1, 1]
+
+Derivative on the measurement (no kick on reference steps). Anti-windup by
+conditional integration: the integral does not grow while the output is
+saturated in the direction of the error. ``u0`` is set by :meth:`reset` for a
+bumpless rolling start (the throttle that holds the initial speed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from pathbench.config import ParamError
+from pathbench.speed.base import SPEED_CONTROLLERS, SpeedController
+from pathbench.trackers.base import Observation
+
+
+@SPEED_CONTROLLERS.register("pid")
+class PIDSpeed(SpeedController):
+    """Fixed-gain PID on speed error."""
+
+    @dataclass(frozen=True)
+    class Params:
+        kp: float = field(default=0.5, metadata={"doc": "proportional gain [1/(m/s)]"})
+        ki: float = field(default=0.1, metadata={"doc": "integral gain [1/m]"})
+        kd: float = field(default=0.0, metadata={"doc": "derivative gain [s/(m/s)]"})
+
+        def __post_init__(self) -> None:
+            for n in ("kp", "ki", "kd"):
+                if getattr(self, n) < 0:
+                    raise ParamError(n, f"must be >= 0, got {getattr(self, n)}")
+
+    def reset(self, u0: float = 0.0) -> None:
+        self._u0 = u0
+        self._integral = 0.0
+        self._v_prev: float | None = None
+
+    def command(self, v_ref: float, obs: Observation, dt: float) -> float:
+        p = self.params
+        v = obs.vx
+        e = v_ref - v
+        dv = 0.0 if self._v_prev is None else (v - self._v_prev) / dt
+        self._v_prev = v
+        u = self._u0 + p.kp * e + p.ki * (self._integral + e * dt) - p.kd * dv
+        if (u < 1.0 or e < 0.0) and (u > -1.0 or e > 0.0):
+            self._integral += e * dt
+        else:
+            u = self._u0 + p.kp * e + p.ki * self._integral - p.kd * dv
+        return 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)

@@ -1,0 +1,88 @@
+"""The time series of one simulated (or recorded) run.
+
+A :class:`Trace` holds one NumPy array per column, sampled at the control rate.
+Its columns are those of every trace Parquet file; :data:`COLUMNS` gives each
+one's unit and meaning (stored in the Parquet field metadata). Columns are
+added, never renamed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+#: name -> (unit, description) of every trace column, in file order.
+COLUMNS: dict[str, tuple[str, str]] = {
+    "t": ("s", "simulation time"),
+    "s": ("m", "arc length of the CG's projection on the path"),
+    "dist": ("m", "distance travelled by the CG (odometer)"),
+    "x": ("m", "CG position x"),
+    "y": ("m", "CG position y"),
+    "yaw": ("rad", "heading (continuous, not wrapped)"),
+    "v": ("m/s", "speed over ground"),
+    "vx": ("m/s", "body-frame longitudinal velocity"),
+    "vy": ("m/s", "body-frame lateral velocity"),
+    "yaw_rate": ("rad/s", "yaw rate"),
+    "v_ref": ("m/s", "reference speed"),
+    "cte": ("m", "cross-track error of the CG, positive left of the path"),
+    "heading_err": ("rad", "yaw minus path heading, wrapped to [-pi, pi)"),
+    "kappa": ("1/m", "path curvature at s"),
+    "steer_cmd": ("rad", "road-wheel angle commanded by the tracker (saturated)"),
+    "steer": ("rad", "actual road-wheel angle"),
+    "throttle": ("-", "throttle/brake command in [-1, 1]"),
+    "lat_accel": ("m/s^2", "lateral acceleration at the CG (body frame)"),
+    "ctrl_ms": ("ms", "wall time of the tracker call"),
+}
+
+
+class Trace:
+    """Columns of one run, as NumPy arrays of equal length.
+
+    Parameters
+    ----------
+    columns
+        ``name -> array``; every name in :data:`COLUMNS` that is given must have
+        the same length. Extra columns are kept.
+    meta
+        Free-form run information (status, reason, course, tracker, …).
+    """
+
+    def __init__(self, columns: Mapping[str, Any], meta: Mapping[str, Any] | None = None) -> None:
+        self.columns: dict[str, np.ndarray] = {
+            k: np.asarray(v, dtype=float) for k, v in columns.items()
+        }
+        lengths = {len(v) for v in self.columns.values()}
+        if len(lengths) > 1:
+            raise ValueError(f"trace columns differ in length: {sorted(lengths)}")
+        self.meta: dict[str, Any] = dict(meta or {})
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.columns
+
+    def __len__(self) -> int:
+        return len(next(iter(self.columns.values()))) if self.columns else 0
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of every column (empty for unknown extra columns)."""
+        return {k: COLUMNS.get(k, ("", ""))[0] for k in self.columns}
+
+    def to_pandas(self) -> Any:
+        """A :class:`pandas.DataFrame` with one column per trace column."""
+        import pandas as pd
+
+        return pd.DataFrame(self.columns)
+
+    def plot(self, path: Any = None, ax: Any = None) -> Any:
+        """Driven line over the path and cte vs distance (see :mod:`pathbench.report.plots`)."""
+        from pathbench.report.plots import job_figure
+
+        return job_figure(self, path)
+
+    def __repr__(self) -> str:
+        return f"Trace({len(self)} samples, columns={list(self.columns)})"

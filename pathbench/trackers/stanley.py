@@ -1,0 +1,54 @@
+"""Stanley (Hoffmann et al. 2007), reference point: front-axle centre.
+
+::
+
+    δ = θ_e + atan(k e_f / (k_soft + v)) + k_yaw (r_ref − r)
+
+with ``θ_e = θ_path − ψ`` the heading error and ``e_f`` the cross-track error of
+the front axle, positive to the **right** of the path in Hoffmann's convention;
+pathbench's cross-track error is positive left, so ``e_f = −cte``. ``k_soft``
+keeps the gain finite at low speed. The optional yaw-rate damping term
+(Hoffmann et al., ACC 2007, eq. 6) uses ``r_ref = v κ``; ``k_yaw = 0`` gives the
+classic law the paper uses.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from pathbench.config import ParamError
+from pathbench.path import Path, wrap_angle
+from pathbench.trackers.base import TRACKERS, Observation, Tracker
+
+
+@TRACKERS.register("stanley")
+class Stanley(Tracker):
+    """Stanley front-axle tracker."""
+
+    @dataclass(frozen=True)
+    class Params:
+        k: float = field(default=2.5, metadata={"doc": "cross-track gain [1/s]"})
+        k_soft: float = field(default=1.0, metadata={"doc": "softening speed [m/s]"})
+        k_yaw: float = field(default=0.0, metadata={"doc": "yaw-rate damping gain [s]"})
+
+        def __post_init__(self) -> None:
+            if self.k < 0:
+                raise ParamError("k", f"must be >= 0, got {self.k}")
+            if not self.k_soft > 0:
+                raise ParamError("k_soft", f"must be > 0, got {self.k_soft}")
+            if self.k_yaw < 0:
+                raise ParamError("k_yaw", f"must be >= 0, got {self.k_yaw}")
+
+    def steer(self, obs: Observation, path: Path) -> float:
+        p = self.params
+        lf = self.vehicle.lf
+        xf = obs.x + lf * math.cos(obs.yaw)
+        yf = obs.y + lf * math.sin(obs.yaw)
+        ref = self.project(xf, yf, path)
+        v = max(obs.vx, 0.0)
+        theta_e = wrap_angle(ref.heading - obs.yaw)
+        delta = theta_e + math.atan2(-p.k * ref.cte, p.k_soft + v)
+        if p.k_yaw:
+            delta += p.k_yaw * (v * ref.curvature - obs.yaw_rate)
+        return delta
