@@ -20,7 +20,6 @@ from pathbench import __version__
 from pathbench.errors import ConfigError, PathbenchError
 
 console = Console()
-err_console = Console(stderr=True)
 
 _STATE = {"debug": False}
 
@@ -35,7 +34,7 @@ class _App(typer.Typer):
         except PathbenchError as exc:
             if debug or _STATE["debug"]:
                 traceback.print_exc()
-            err_console.print(f"pathbench: error: {exc}", markup=False, highlight=False)
+            sys.stderr.write(f"pathbench: error: {exc}\n")
             sys.exit(exc.exit_code)
 
 

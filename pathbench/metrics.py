@@ -35,11 +35,15 @@ class MetricContext:
         Band [m] within which |cte| must stay for ``settle_distance``.
     ss_fraction : float
         Final fraction of the path used for the steady-state window.
+    ss_end_margin : float
+        Metres before the end excluded from that window (trackers looking ahead
+        see the path end and the straight extension beyond it).
     """
 
     path: Path
     settle_band: float = 0.1
     ss_fraction: float = 0.25
+    ss_end_margin: float = 10.0
 
 
 @dataclass(frozen=True)
@@ -92,25 +96,28 @@ def _mean_abs_cte(tr: Trace, ctx: MetricContext) -> float:
 
 
 def steady_state_mask(tr: Trace, ctx: MetricContext) -> np.ndarray | None:
-    """Samples in the final ``ss_fraction`` of the path, if its curvature is constant there.
+    """Samples in the final ``ss_fraction`` of the path (less ``ss_end_margin``), if its
+    curvature is constant there.
 
     Returns ``None`` when the final stretch has varying curvature (no steady state)
     or the run did not reach it.
     """
     length = ctx.path.length
     s0 = length * (1.0 - ctx.ss_fraction)
+    s1 = max(length - ctx.ss_end_margin, 0.5 * (s0 + length))
     ks = [ctx.path.curvature(s) for s in np.linspace(s0, length, 41)]
     if max(ks) - min(ks) > 1e-6 * (1.0 + abs(ks[0])):
         return None
-    mask = tr["s"] >= s0
+    s = tr["s"]
+    mask = (s >= s0) & (s <= s1)
     return mask if mask.sum() >= 5 else None
 
 
 @metric(
     "ss_cte",
     "m",
-    "mean signed cte over the last 25 % of the path when its curvature is constant "
-    "(NaN otherwise); positive = left of the path",
+    "mean signed cte over the last 25 % of the path (less its final 10 m) when the "
+    "curvature is constant there (NaN otherwise); positive = left of the path",
 )
 def _ss_cte(tr: Trace, ctx: MetricContext) -> float:
     mask = steady_state_mask(tr, ctx)

@@ -35,7 +35,6 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 _LINE, _ARC, _CUBIC = 0, 1, 2
 _TWO_PI = 2.0 * math.pi
@@ -175,6 +174,8 @@ class Path:
         the arc length of its own pieces (5-point Gauss–Legendre quadrature), so
         the parameter equals arc length to ~1e-9 relative for smooth inputs.
         """
+        from scipy.interpolate import CubicSpline  # deferred: a slow import
+
         xs = np.asarray(x, dtype=float)
         ys = np.asarray(y, dtype=float)
         if xs.ndim != 1 or xs.shape != ys.shape:
@@ -366,7 +367,14 @@ class Path:
         d2 = (self._gx - px) ** 2 + (self._gy - py) ** 2
         j = int(np.argmin(d2))
         s = self._walk(px, py, float(self._gs[j]))
-        return float(self._gs[j]) if s is None else s
+        if s is None:
+            s = float(self._gs[j])
+        if self.closed and not 0.0 <= s <= self.length:
+            # a closed curve has no ends to extend: take the point across the seam
+            alt = self._walk(px, py, self.length if s < 0.0 else 0.0)
+            if alt is not None and 0.0 <= alt <= self.length:
+                s = alt
+        return s
 
     def project(self, x: float, y: float, s_hint: float | None = None) -> Projection:
         """Closest point of the path to ``(x, y)``, searched near ``s_hint``.
@@ -384,7 +392,9 @@ class Path:
         -------
         Projection
             ``s``, signed cross-track error (left +), heading, curvature, and the
-            closest point.
+            closest point. Near the ends the closest point may lie on the end
+            tangents (``s < 0`` or ``s > length``); a global search on a closed
+            path stays on the curve.
         """
         s = None if s_hint is None else self._walk(x, y, s_hint)
         if s is None:

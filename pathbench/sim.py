@@ -249,8 +249,10 @@ def simulate(
                 d_cmd = max_steer
             elif d_cmd < -max_steer:
                 d_cmd = -max_steer
-            elif d_cmd != d_cmd:  # NaN from a tracker: hold straight, the run will show it
-                d_cmd = 0.0
+            elif d_cmd != d_cmd:
+                status = "diverged"
+                reason = f"tracker returned a non-finite steering command at t = {t:.2f} s"
+                break
             u = speed_cmd(vr, obs, dt_ctrl)
             steer_cmd_fn(d_cmd)
             dv = deriv(x, y, yaw, vx, vy, r, delta, 0.0, fx)

@@ -57,7 +57,7 @@ class PurePursuit(Tracker):
             return path.position(s0)
         s = s0 + math.sqrt(ld * ld - cte * cte)
         ld2 = ld * ld
-        for _ in range(6):
+        for _ in range(5):
             x, y, th, _ = path.evaluate(s)
             dx, dy = x - px, y - py
             g = dx * dx + dy * dy - ld2
@@ -66,7 +66,7 @@ class PurePursuit(Tracker):
                 break
             step = g / gp
             s -= step
-            if abs(step) < 1e-6:
+            if -1e-5 < step < 1e-5:  # 0.01 mm
                 break
         if s < s0:
             s = s0

@@ -36,10 +36,9 @@ def step_steer(
 ) -> dict[str, np.ndarray]:
     """Step-steer at constant forward speed.
 
-    The forward speed is held by an ideal longitudinal loop (``vx`` is reset to
-    ``speed`` after every step), the steering command steps from 0 to ``steer``
-    at ``t_step`` and reaches the wheels through the actuator model (or at once
-    with ``ideal_steer``).
+    The forward speed is held by an ideal longitudinal loop (``v̇x = 0``), the
+    steering command steps from 0 to ``steer`` at ``t_step`` and reaches the
+    wheels through the actuator model (or at once with ``ideal_steer``).
 
     Parameters
     ----------
@@ -68,7 +67,7 @@ def step_steer(
     """
     if speed < 0 or duration <= 0 or dt <= 0:
         raise ValueError("speed must be >= 0 and duration, dt > 0")
-    m = BicycleModel(vehicle, model)
+    m = BicycleModel(vehicle, model, hold_speed=True)
     act = SteeringActuator(vehicle, dt, ideal=ideal_steer)
     act.reset(0.0)
     n = int(math.ceil(duration / dt)) + 1
@@ -89,5 +88,5 @@ def step_steer(
         ):  # fmt: skip
             out[name][k] = val
         d0, rate = act.advance()
-        x, y, yaw, _, vy, r = m.step(x, y, yaw, vx, vy, r, d0, rate, 0.0, dt)
+        x, y, yaw, vx, vy, r = m.step(x, y, yaw, vx, vy, r, d0, rate, 0.0, dt)
     return out

@@ -68,6 +68,9 @@ class BicycleModel:
     kind
         ``"dynamic"`` (tyre forces, blended to kinematic at low speed) or
         ``"kinematic"`` (no tyre slip at any speed).
+    hold_speed
+        An ideal longitudinal loop: ``v̇x = 0`` whatever the forces (for open-loop
+        manoeuvres at constant speed, e.g. a step steer).
 
     Attributes
     ----------
@@ -79,12 +82,22 @@ class BicycleModel:
         step of ``dt`` seconds with ``δ(t) = delta + ddelta t``.
     """
 
-    def __init__(self, params: VehicleParams, kind: ModelName = "dynamic") -> None:
+    def __init__(
+        self, params: VehicleParams, kind: ModelName = "dynamic", *, hold_speed: bool = False
+    ) -> None:
         if kind not in ("dynamic", "kinematic"):
             raise ValueError(f"unknown model {kind!r} (dynamic, kinematic)")
         self.params = params
         self.kind = kind
         self.deriv = _make_deriv(params, kind)
+        if hold_speed:
+            free = self.deriv
+
+            def held(*args: float) -> tuple[float, float, float, float, float, float]:
+                d = free(*args)
+                return d[0], d[1], d[2], 0.0, d[4], d[5]
+
+            self.deriv = held
         self.step = _make_step(self.deriv)
 
     def lateral_accel(
