@@ -34,6 +34,18 @@ class ParamError(ValueError):
         super().__init__(f"{field}: {message}")
 
 
+def require(
+    obj: Any, *, positive: tuple[str, ...] = (), non_negative: tuple[str, ...] = ()
+) -> None:
+    """Range checks for a ``__post_init__``: raise :class:`ParamError` on the first failure."""
+    for name in positive:
+        if not getattr(obj, name) > 0:
+            raise ParamError(name, f"must be > 0, got {getattr(obj, name)}")
+    for name in non_negative:
+        if not getattr(obj, name) >= 0:
+            raise ParamError(name, f"must be >= 0, got {getattr(obj, name)}")
+
+
 def _type_name(tp: Any) -> str:
     return {float: "a number", int: "an integer", bool: "true or false", str: "a string"}.get(
         tp, str(tp)

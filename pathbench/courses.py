@@ -30,7 +30,7 @@ from typing import Any, Literal
 import numpy as np
 
 from pathbench import yamlio
-from pathbench.config import ParamError, build
+from pathbench.config import ParamError, build, require
 from pathbench.errors import ConfigError, UnknownNameError
 from pathbench.path import Path
 from pathbench.registry import Registry, suggest
@@ -74,9 +74,7 @@ class Course:
 
 
 def _positive(p: Any, *names: str) -> None:
-    for n in names:
-        if not getattr(p, n) > 0:
-            raise ParamError(n, f"must be > 0, got {getattr(p, n)}")
+    require(p, positive=names)
 
 
 def _dense(fx: Any, x_end: float, ds: float = 0.25) -> Path:

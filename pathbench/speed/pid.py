@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from pathbench.config import ParamError
+from pathbench.config import require
 from pathbench.speed.base import SPEED_CONTROLLERS, SpeedController
 from pathbench.trackers.base import Observation
 
@@ -30,9 +30,7 @@ class PIDSpeed(SpeedController):
         kd: float = field(default=0.0, metadata={"doc": "derivative gain [s/(m/s)]"})
 
         def __post_init__(self) -> None:
-            for n in ("kp", "ki", "kd"):
-                if getattr(self, n) < 0:
-                    raise ParamError(n, f"must be >= 0, got {getattr(self, n)}")
+            require(self, non_negative=("kp", "ki", "kd"))
 
     def reset(self, u0: float = 0.0) -> None:
         self._u0 = u0

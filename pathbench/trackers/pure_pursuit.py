@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from pathbench.config import ParamError
+from pathbench.config import require
 from pathbench.path import Path
 from pathbench.trackers.base import TRACKERS, Observation, Tracker
 
@@ -32,10 +32,7 @@ class PurePursuit(Tracker):
         d: float = field(default=2.0, metadata={"doc": "minimum look-ahead distance [m]"})
 
         def __post_init__(self) -> None:
-            if self.k < 0:
-                raise ParamError("k", f"must be >= 0, got {self.k}")
-            if not self.d > 0:
-                raise ParamError("d", f"must be > 0, got {self.d}")
+            require(self, positive=("d",), non_negative=("k",))
 
     def steer(self, obs: Observation, path: Path) -> float:
         p = self.params

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from pathbench.config import ParamError
+from pathbench.config import require
 from pathbench.path import Path, wrap_angle
 from pathbench.trackers.base import TRACKERS, Observation, Tracker
 
@@ -33,12 +33,7 @@ class Stanley(Tracker):
         k_yaw: float = field(default=0.0, metadata={"doc": "yaw-rate damping gain [s]"})
 
         def __post_init__(self) -> None:
-            if self.k < 0:
-                raise ParamError("k", f"must be >= 0, got {self.k}")
-            if not self.k_soft > 0:
-                raise ParamError("k_soft", f"must be > 0, got {self.k_soft}")
-            if self.k_yaw < 0:
-                raise ParamError("k_yaw", f"must be >= 0, got {self.k_yaw}")
+            require(self, positive=("k_soft",), non_negative=("k", "k_yaw"))
 
     def steer(self, obs: Observation, path: Path) -> float:
         p = self.params

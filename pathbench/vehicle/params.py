@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from pathbench import yamlio
-from pathbench.config import ParamError, build
+from pathbench.config import ParamError, build, require
 from pathbench.errors import ConfigError
 from pathbench.registry import Registry
 
@@ -71,30 +71,16 @@ class VehicleParams:
     track_width: float = _f(1.5, "m", "track width (for plots and turning radius)")
 
     def __post_init__(self) -> None:
-        positive = ("mass", "iz", "cf", "cr", "mu", "max_steer", "max_steer_rate")
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ParamError(name, f"must be > 0, got {getattr(self, name)}")
-        non_negative = (
-            "lf",
-            "lr",
-            "steer_tau",
-            "steer_delay",
-            "steer_deadband",
-            "drag_coeff",
-            "c_rr",
-            "max_drive_force",
-            "max_brake_force",
-            "powertrain_tau",
-            "track_width",
-        )
-        for name in non_negative:
-            if not getattr(self, name) >= 0:
-                raise ParamError(name, f"must be >= 0, got {getattr(self, name)}")
+        require(
+            self,
+            positive=("mass", "iz", "cf", "cr", "mu", "max_steer", "max_steer_rate",
+                      "max_drive_power"),
+            non_negative=("lf", "lr", "steer_tau", "steer_delay", "steer_deadband",
+                          "drag_coeff", "c_rr", "max_drive_force", "max_brake_force",
+                          "powertrain_tau", "track_width"),
+        )  # fmt: skip
         if not self.lf + self.lr > 0:
             raise ParamError("lr", "lf + lr (the wheelbase) must be > 0")
-        if not self.max_drive_power > 0:
-            raise ParamError("max_drive_power", "must be > 0")
         if self.max_steer >= 0.5 * math.pi:
             raise ParamError("max_steer", f"must be below pi/2 rad, got {self.max_steer}")
         if self.tire not in ("linear", "fiala"):
