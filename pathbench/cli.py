@@ -95,8 +95,14 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
-def _build_controllers(vehicle: Any, tracker: str, tracker_set: dict[str, Any], speed: str,
-                       speed_set: dict[str, Any], dt_ctrl: float) -> tuple[Any, Any]:  # fmt: skip
+def _build_controllers(
+    vehicle: Any,
+    tracker: str,
+    tracker_set: dict[str, Any],
+    speed: str,
+    speed_set: dict[str, Any],
+    dt_ctrl: float,
+) -> tuple[Any, Any]:
     from pathbench.speed import SPEED_CONTROLLERS
     from pathbench.trackers import TRACKERS
 
@@ -139,9 +145,13 @@ def simulate(
     settings = build(SimSettings, parse_assignments(sim_set, "--sim"), prefix="--sim")
     dt_ctrl = settings.steps_per_control * settings.dt
     trk, spd = _build_controllers(
-        veh, tracker, parse_assignments(set_, "--set"), speed_controller,
-        parse_assignments(speed_set, "--speed-set"), dt_ctrl,
-    )  # fmt: skip
+        veh,
+        tracker,
+        parse_assignments(set_, "--set"),
+        speed_controller,
+        parse_assignments(speed_set, "--speed-set"),
+        dt_ctrl,
+    )
     res = run(crs, veh, trk, spd, speed_kmh / 3.6, settings)
     title = f"{tracker} on {crs.name} at {speed_kmh:g} km/h ({veh.name})"
     tbl = Table(title=f"{title}: {res.status} — {res.reason}")
@@ -157,14 +167,163 @@ def simulate(
     if out is not None:
         from pathbench.store import write_trace
 
-        write_trace(out, res.trace, {"course": crs.name, "tracker": tracker,
-                                     "speed_kmh": speed_kmh, "vehicle": veh.name})  # fmt: skip
+        write_trace(
+            out,
+            res.trace,
+            {"course": crs.name, "tracker": tracker, "speed_kmh": speed_kmh, "vehicle": veh.name},
+        )
         console.print(f"trace written to {out}")
     if plot is not None:
         from pathbench.report.plots import job_figure, save
 
         save(job_figure(res.trace, crs.path, title), plot)
         console.print(f"plot written to {plot}")
+
+
+# ------------------------------------------------------------------ campaigns
+class _RichProgress:
+    """Progress bar with done / failed / diverged counts, rate and ETA."""
+
+    def __init__(self, quiet: bool) -> None:
+        self.quiet = quiet
+        self._bar: Any = None
+        self._task: Any = None
+        self._n = 0
+        self._t0 = 0.0
+
+    def start(self, total: int, skipped: int) -> None:
+        import time
+
+        self._t0 = time.perf_counter()
+        self.total = total
+        if skipped:
+            console.print(f"{skipped} of {total} jobs already done: resuming")
+        if self.quiet:
+            return
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
+        self._bar = Progress(
+            TextColumn("[bold]running"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[counts]}"),
+            TextColumn("{task.fields[rate]}"),
+            TimeElapsedColumn(),
+            TextColumn("eta"),
+            TimeRemainingColumn(),
+            console=console,
+            transient=False,
+        )
+        self._bar.start()
+        self._task = self._bar.add_task("jobs", total=total, completed=skipped, counts="", rate="")
+
+    def update(self, record: dict[str, Any], counts: Any) -> None:
+        import time
+
+        self._n += 1
+        if self._bar is None:
+            return
+        el = max(time.perf_counter() - self._t0, 1e-9)
+        text = (
+            f"ok {counts.get('ok', 0)} · diverged {counts.get('diverged', 0)} · "
+            f"timeout {counts.get('timeout', 0)} · failed {counts.get('failed', 0)}"
+        )
+        self._bar.update(self._task, advance=1, counts=text, rate=f"{self._n / el:.1f} jobs/s")
+
+    def finish(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+
+
+def _print_summary(summary: Any, quiet: bool) -> None:
+    tbl = Table(title=f"{summary.out}: {summary.ran} run, {summary.skipped} already done")
+    for col in ("status", "jobs (this run)"):
+        tbl.add_column(col)
+    for status in ("ok", "diverged", "timeout", "failed"):
+        tbl.add_row(status, str(summary.counts.get(status, 0)))
+    rate = summary.ran / summary.wall_s if summary.wall_s > 0 else 0.0
+    tbl.caption = f"wall time {summary.wall_s:.2f} s ({rate:.1f} jobs/s)"
+    console.print(tbl)
+    for jid, reason in summary.failures[:10]:
+        console.print(f"  {jid}: {reason}", markup=False, highlight=False)
+    if len(summary.failures) > 10:
+        console.print(f"  … and {len(summary.failures) - 10} more (see jobs/*.json)")
+    if summary.stale:
+        console.print(f"{summary.stale} records of jobs not in this campaign were left out")
+
+
+@app.command()
+def run(
+    campaign: FsPath = typer.Argument(..., help="Campaign YAML file."),
+    out: FsPath | None = typer.Option(None, "--out", "-o", help="Results folder."),
+    jobs: int | None = typer.Option(None, "-j", "--jobs", help="Workers (default: all cores)."),
+    executor: str = typer.Option("process", "--executor", help="serial, process or dask."),
+    address: str | None = typer.Option(None, "--address", help="Dask scheduler address."),
+    only: list[str] = typer.Option(None, "--only", help="Run only AXIS=VALUE (repeatable)."),
+    rerun_failed: bool = typer.Option(False, "--rerun-failed", help="Run failed jobs again."),
+    force: bool = typer.Option(False, "--force", help="Run into a folder of another campaign."),
+    job_timeout: float | None = typer.Option(None, "--job-timeout", help="Wall limit per job [s]."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Run a campaign: expand, run in parallel, write Parquet results (resumable)."""
+    from pathbench.campaign import load_campaign
+    from pathbench.runner import parse_only, run_campaign
+
+    camp = load_campaign(campaign)
+    if jobs is not None and jobs < 1:
+        raise ConfigError(f"must be >= 1, got {jobs}", key="-j")
+    if job_timeout is not None and not job_timeout > 0:
+        raise ConfigError(f"must be > 0, got {job_timeout:g}", key="--job-timeout")
+    target = out or FsPath("results") / camp.name
+    if not quiet:
+        console.print(f"campaign {camp.name}: {len(camp)} jobs → {target}")
+    try:
+        summary = run_campaign(
+            camp,
+            target,
+            executor=executor,
+            workers=jobs,
+            address=address,
+            only=parse_only(only),
+            rerun_failed=rerun_failed,
+            force=force,
+            job_timeout_s=job_timeout,
+            progress=_RichProgress(quiet),
+        )
+    except KeyboardInterrupt:
+        sys.stderr.write("pathbench: interrupted; finished jobs are saved, rerun to resume\n")
+        raise typer.Exit(130) from None
+    _print_summary(summary, quiet)
+    raise typer.Exit(summary.exit_code)
+
+
+@app.command()
+def validate(campaign: FsPath = typer.Argument(..., help="Campaign YAML file.")) -> None:
+    """Check a campaign and show its job count and axes, without running anything."""
+    from pathbench.campaign import load_campaign
+
+    camp = load_campaign(campaign)
+    tbl = Table(title=f"campaign {camp.name}: {len(camp)} jobs")
+    tbl.add_column("axis")
+    tbl.add_column("n", justify="right")
+    tbl.add_column("values")
+    tbl.add_column("unit")
+    for axis, values in camp.axes.items():
+        shown = ", ".join(_fmt(v) for v in values[:12]) + (" …" if len(values) > 12 else "")
+        tbl.add_row(axis, str(len(values)), shown, camp.units.get(axis, ""))
+    if camp.description:
+        tbl.caption = camp.description
+    console.print(tbl)
+    if camp.duplicates:
+        console.print(f"{camp.duplicates} duplicate jobs collapsed")
+    console.print(f"{len(camp)} jobs")
 
 
 # ------------------------------------------------------------------ vehicle
@@ -182,8 +341,12 @@ def vehicle_show(spec: str = typer.Argument(..., help="Preset name or vehicle YA
     tbl.add_column("unit")
     tbl.add_column("meaning")
     for f in dataclasses.fields(VehicleParams):
-        tbl.add_row(f.name, _fmt(getattr(veh, f.name)), f.metadata.get("unit", ""),
-                    f.metadata.get("doc", ""))  # fmt: skip
+        tbl.add_row(
+            f.name,
+            _fmt(getattr(veh, f.name)),
+            f.metadata.get("unit", ""),
+            f.metadata.get("doc", ""),
+        )
     tbl.add_section()
     for name, (value, unit) in veh.derived().items():
         tbl.add_row(name, "-" if value is None else _fmt(value), unit, "derived")
@@ -216,8 +379,15 @@ def vehicle_step_steer(
         raise ConfigError(f"unknown model '{model}'", key="--model", hint="dynamic or kinematic")
     if speed_kmh < 0 or duration <= 0 or dt <= 0:
         raise ConfigError("need --speed-kmh >= 0, --duration > 0 and --dt > 0")
-    res = step_steer(veh, speed_kmh / 3.6, math.radians(steer_deg), duration, dt=dt,
-                     ideal_steer=ideal_steer, model=model)  # type: ignore[arg-type]  # fmt: skip
+    res = step_steer(
+        veh,
+        speed_kmh / 3.6,
+        math.radians(steer_deg),
+        duration,
+        dt=dt,
+        ideal_steer=ideal_steer,
+        model=model,
+    )  # type: ignore[arg-type]
     write_parquet(out, table(res, STEP_STEER_UNITS, metadata={"vehicle": veh.name}))
     v = speed_kmh / 3.6
     r_end = res["yaw_rate"][-1]
@@ -268,8 +438,9 @@ def list_(
         for col in ("name", "mass [kg]", "wheelbase [m]", "K_us [rad/(m/s^2)]", "tire"):
             tbl.add_column(col)
         for name, v in VEHICLES.items():
-            tbl.add_row(name, _fmt(v.mass), _fmt(v.wheelbase), f"{v.understeer_gradient:.3g}",
-                        v.tire)  # fmt: skip
+            tbl.add_row(
+                name, _fmt(v.mass), _fmt(v.wheelbase), f"{v.understeer_gradient:.3g}", v.tire
+            )
     else:
         for col in ("name", "unit", "description"):
             tbl.add_column(col)

@@ -210,24 +210,33 @@ class UTurn:
 
 @COURSES.register("waypoints")
 class Waypoints:
-    """Cubic spline through waypoints from a CSV file with ``x,y`` columns [m]."""
+    """Cubic spline through waypoints: a CSV file with ``x,y`` columns [m], or the points."""
 
     @dataclass(frozen=True)
     class Params:
         file: str = field(default="", metadata={"doc": "CSV file with x,y columns"})
+        points: tuple[tuple[float, ...], ...] = field(
+            default=(), metadata={"doc": "waypoints [[x, y], ...] instead of a file"}
+        )
         closed: bool = field(default=False, metadata={"doc": "join the end to the start"})
 
         def __post_init__(self) -> None:
-            if not self.file:
-                raise ParamError("file", "a waypoint course needs a CSV file")
+            if not self.file and not self.points:
+                raise ParamError("file", "a waypoint course needs a CSV file or points")
+            if any(len(p) != 2 for p in self.points):
+                raise ParamError("points", "each point must be [x, y]")
 
     @staticmethod
     def build(p: Params) -> Path:
-        xs, ys = read_waypoints_csv(p.file)
+        if p.points:
+            pts = np.asarray(p.points, dtype=float)
+            xs, ys = pts[:, 0], pts[:, 1]
+        else:
+            xs, ys = read_waypoints_csv(p.file)
         try:
             return Path.from_waypoints(xs, ys, closed=p.closed or None)
         except ValueError as exc:
-            raise ConfigError(str(exc), file=p.file) from None
+            raise ConfigError(str(exc), file=p.file or None) from None
 
 
 def read_waypoints_csv(file: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:

@@ -45,11 +45,24 @@ def run_demo(
         course = load_course(cname)
         for kmh in speeds:
             for tname, tcls in TRACKERS.items():
-                res = simulate(course, veh, tcls({}, veh), SPEED_CONTROLLERS.get("pid")({}, veh),
-                               kmh / 3.6, settings)  # fmt: skip
+                res = simulate(
+                    course,
+                    veh,
+                    tcls({}, veh),
+                    SPEED_CONTROLLERS.get("pid")({}, veh),
+                    kmh / 3.6,
+                    settings,
+                )
                 runs.setdefault((cname, kmh), {})[tname] = res.trace
-                rows.append({"course": cname, "speed_kmh": kmh, "tracker": tname,
-                             "status": res.status, **res.metrics})  # fmt: skip
+                rows.append(
+                    {
+                        "course": cname,
+                        "speed_kmh": kmh,
+                        "tracker": tname,
+                        "status": res.status,
+                        **res.metrics,
+                    }
+                )
                 steps += res.steps
                 wall += res.wall_s
     fig = cte_grid(

@@ -24,6 +24,7 @@ trace arrays are built once at the end.
 from __future__ import annotations
 
 import math
+import random
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -32,6 +33,7 @@ from typing import Any, Literal
 from pathbench import metrics as _metrics
 from pathbench.config import ParamError
 from pathbench.courses import Course
+from pathbench.noise import NoiseSpec
 from pathbench.path import Path, wrap_angle
 from pathbench.speed.base import SpeedController
 from pathbench.trace import Trace
@@ -132,6 +134,8 @@ def simulate(
     settings: SimSettings | None = None,
     *,
     plant: VehicleParams | None = None,
+    noise: NoiseSpec | None = None,
+    seed: int = 0,
 ) -> SimResult:
     """Run one closed loop.
 
@@ -149,6 +153,10 @@ def simulate(
         :class:`SimSettings`; defaults if ``None``.
     plant
         Parameters the simulated car actually has (default: ``vehicle``).
+    noise
+        Observation noise (default: none).
+    seed
+        Seed of the noise generator.
 
     Returns
     -------
@@ -194,18 +202,67 @@ def simulate(
     perf = time.perf_counter
     isfinite = math.isfinite
     obs = Observation()
+    noisy = noise is not None and noise.active
+    if noisy:
+        assert noise is not None
+        gauss = random.Random(seed).gauss
+        n_pos, n_yaw, n_v, n_r = (
+            noise.position_std,
+            noise.heading_std,
+            noise.speed_std,
+            noise.yaw_rate_std,
+        )
     tracker_steer = tracker.steer
     speed_cmd = speed.command
     steer_cmd_fn = steer_act.command
     steer_adv = steer_act.advance
     pt_adv = pt.advance
 
-    cols: dict[str, list[float]] = {k: [] for k in (
-        "t", "s", "dist", "x", "y", "yaw", "v", "vx", "vy", "yaw_rate", "v_ref", "cte",
-        "heading_err", "kappa", "steer_cmd", "steer", "throttle", "lat_accel", "ctrl_ms",
-    )}  # fmt: skip
-    (a_t, a_s, a_dist, a_x, a_y, a_yaw, a_v, a_vx, a_vy, a_r, a_vref, a_cte, a_he, a_k,
-     a_dc, a_d, a_u, a_ay, a_ms) = (cols[k].append for k in cols)  # fmt: skip
+    cols: dict[str, list[float]] = {
+        k: []
+        for k in (
+            "t",
+            "s",
+            "dist",
+            "x",
+            "y",
+            "yaw",
+            "v",
+            "vx",
+            "vy",
+            "yaw_rate",
+            "v_ref",
+            "cte",
+            "heading_err",
+            "kappa",
+            "steer_cmd",
+            "steer",
+            "throttle",
+            "lat_accel",
+            "ctrl_ms",
+        )
+    }
+    (
+        a_t,
+        a_s,
+        a_dist,
+        a_x,
+        a_y,
+        a_yaw,
+        a_v,
+        a_vx,
+        a_vy,
+        a_r,
+        a_vref,
+        a_cte,
+        a_he,
+        a_k,
+        a_dc,
+        a_d,
+        a_u,
+        a_ay,
+        a_ms,
+    ) = (cols[k].append for k in cols)
 
     status: Status = "timeout"
     reason = f"simulated time limit {t_max:.1f} s reached"
@@ -242,6 +299,12 @@ def simulate(
             obs.yaw_rate = r
             obs.steer = delta
             obs.v_ref = vr
+            if noisy:
+                obs.x += gauss(0.0, n_pos)
+                obs.y += gauss(0.0, n_pos)
+                obs.yaw += gauss(0.0, n_yaw)
+                obs.vx += gauss(0.0, n_v)
+                obs.yaw_rate += gauss(0.0, n_r)
             c0 = perf()
             d_cmd = tracker_steer(obs, path)
             c1 = perf()

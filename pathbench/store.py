@@ -127,3 +127,227 @@ def field_units(path: str | os.PathLike[str]) -> dict[str, str]:
         md = f.metadata or {}
         out[f.name] = md.get(b"unit", b"").decode()
     return out
+
+
+# --------------------------------------------------------------------------- results folder
+def _package_versions() -> dict[str, str]:
+    from importlib import metadata
+
+    out = {}
+    for name in (
+        "numpy",
+        "scipy",
+        "casadi",
+        "pandas",
+        "pyarrow",
+        "matplotlib",
+        "pyyaml",
+        "typer",
+        "distributed",
+    ):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    return out
+
+
+def _git_commit() -> str | None:
+    import subprocess
+
+    try:
+        here = Path(__file__).resolve().parent
+        res = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return res.stdout.strip() or None if res.returncode == 0 else None
+
+
+class ResultsDir:
+    """The results layout of one campaign::
+
+        <root>/campaign.yaml        the resolved campaign as run
+        <root>/manifest.json        versions, campaign hash, counts, times
+        <root>/jobs/<id>.json       one finished job (spec, axes, status, error, metrics)
+        <root>/traces/<id>.parquet  its trace at the control rate
+        <root>/metrics.parquet      one row per job, rebuilt from jobs/
+
+    Every file is written atomically; a job's record is written after its trace,
+    so a record on disk means the job is complete.
+    """
+
+    def __init__(self, root: str | os.PathLike[str]) -> None:
+        self.root = Path(root)
+        self.jobs_dir = self.root / "jobs"
+        self.traces_dir = self.root / "traces"
+
+    # -- paths
+    def job_path(self, job_id: str) -> Path:
+        return self.jobs_dir / f"{job_id}.json"
+
+    def trace_path(self, job_id: str) -> Path:
+        return self.traces_dir / f"{job_id}.parquet"
+
+    @property
+    def manifest_path(self) -> Path:
+        return self.root / "manifest.json"
+
+    @property
+    def metrics_path(self) -> Path:
+        return self.root / "metrics.parquet"
+
+    # -- state
+    def manifest(self) -> dict[str, Any] | None:
+        """The manifest, or None if there is none yet."""
+        try:
+            return json.loads(self.manifest_path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None
+
+    def record(self, job_id: str) -> dict[str, Any] | None:
+        """A finished job's record, or None (missing or unreadable)."""
+        try:
+            return json.loads(self.job_path(job_id).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None
+
+    def finished_ids(self) -> set[str]:
+        """Ids of every job with a record."""
+        if not self.jobs_dir.is_dir():
+            return set()
+        return {p.stem for p in self.jobs_dir.glob("*.json")}
+
+    def clean_temporaries(self) -> int:
+        """Remove half-written temporary files left by a killed run."""
+        n = 0
+        for d in (self.root, self.jobs_dir, self.traces_dir):
+            if d.is_dir():
+                for p in d.glob(".*.tmp"):
+                    p.unlink(missing_ok=True)
+                    n += 1
+        return n
+
+    # -- writing
+    def prepare(self) -> None:
+        self.jobs_dir.mkdir(parents=True, exist_ok=True)
+        self.traces_dir.mkdir(parents=True, exist_ok=True)
+
+    def write_outcome(self, job: Any, outcome: Mapping[str, Any]) -> dict[str, Any]:
+        """Write a job's trace (if any) then its record; returns the record."""
+        from pathbench import __version__
+        from pathbench.trace import COLUMNS
+
+        jid = job.job_id
+        trace = outcome.get("trace")
+        if trace is not None:
+            tbl = table(
+                trace,
+                {k: COLUMNS.get(k, ("", ""))[0] for k in trace},
+                {k: COLUMNS.get(k, ("", ""))[1] for k in trace},
+                metadata={"job_id": jid},
+            )
+            write_parquet(self.trace_path(jid), tbl)
+        rec = {
+            "id": jid,
+            "pathbench": __version__,
+            "axes": job.axes,
+            "spec": job.spec,
+            "status": outcome["status"],
+            "reason": outcome.get("reason", ""),
+            "error": outcome.get("error"),
+            "metrics": outcome.get("metrics", {}),
+            "steps": outcome.get("steps", 0),
+            "wall_s": outcome.get("wall_s"),
+            "has_trace": trace is not None,
+            "finished": _now(),
+        }
+        write_json(self.job_path(jid), rec)
+        return rec
+
+    def write_metrics(self, jobs: list[Any], units: Mapping[str, str]) -> int:
+        """Rebuild ``metrics.parquet`` from the records of ``jobs`` (in their order).
+
+        Returns the number of rows (jobs with a record).
+        """
+        from pathbench.metrics import METRICS
+
+        rows = []
+        for job in jobs:
+            rec = self.record(job.job_id)
+            if rec is not None:
+                rows.append(rec)
+        axis_cols: list[str] = []
+        for job in jobs:
+            for k in job.axes:
+                if k not in axis_cols:
+                    axis_cols.append(k)
+        metric_cols: list[str] = list(METRICS.names())
+        for rec in rows:
+            for k in rec["metrics"]:
+                if k not in metric_cols:
+                    metric_cols.append(k)
+        cols: dict[str, list[Any]] = {"id": [r["id"] for r in rows]}
+        for k in axis_cols:
+            vals = [r["axes"].get(k) for r in rows]
+            cols[k] = _column(vals)
+        cols["status"] = [r["status"] for r in rows]
+        cols["reason"] = [r.get("reason") or "" for r in rows]
+        cols["error"] = [r.get("error") for r in rows]
+        for k in metric_cols:
+            cols[k] = [_num(r["metrics"].get(k)) for r in rows]
+        cols["steps"] = [int(r.get("steps") or 0) for r in rows]
+        cols["wall_s"] = [_num(r.get("wall_s")) for r in rows]
+        unit_map = dict(units)
+        desc = {}
+        for name, m in METRICS.items():
+            unit_map[name] = m.unit
+            desc[name] = m.description
+        unit_map["wall_s"] = "s"
+        desc.update(
+            id="job id (hash of the job spec)",
+            status="ok | diverged | timeout | failed",
+            reason="why the run ended",
+            error="error text of a failed job",
+            steps="simulation steps integrated",
+            wall_s="wall time of the job in its worker",
+        )
+        arrays = {k: pa.array(v) for k, v in cols.items()}
+        write_parquet(self.metrics_path, table(arrays, unit_map, desc))
+        return len(rows)
+
+    def write_manifest(self, info: Mapping[str, Any]) -> None:
+        import platform
+
+        from pathbench import __version__
+
+        data = {
+            "pathbench": __version__,
+            "git_commit": _git_commit(),
+            "python": platform.python_version(),
+            "platform": platform.platform(),
+            "packages": _package_versions(),
+            **info,
+        }
+        write_json(self.manifest_path, data)
+
+
+def _now() -> str:
+    import datetime
+
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+
+
+def _num(v: Any) -> float:
+    return float("nan") if v is None else float(v)
+
+
+def _column(vals: list[Any]) -> list[Any]:
+    """Make a column pyarrow can type: numbers stay numbers (None → NaN), else strings."""
+    present = [v for v in vals if v is not None]
+    if present and all(isinstance(v, bool) for v in present):
+        return vals
+    if present and all(isinstance(v, int | float) and not isinstance(v, bool) for v in present):
+        return [float("nan") if v is None else float(v) for v in vals]
+    return [None if v is None else str(v) for v in vals]

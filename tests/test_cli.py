@@ -24,24 +24,38 @@ def pb(*args, check=None):
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
-        (["simulate", "-c", "circle", "-v", "20", "-t", "stanly"],
-         "unknown tracker 'stanly' (did you mean 'stanley'?)"),
-        (["simulate", "-c", "circel", "-v", "20", "-t", "stanley"],
-         "unknown course 'circel' (did you mean 'circle'?)"),
-        (["simulate", "-c", "circle", "-v", "20", "-t", "stanley", "--set", "kk=2"],
-         "trackers.stanley.kk: unknown parameter (did you mean 'k'?)"),
-        (["simulate", "-c", "circle", "-v", "20", "-t", "stanley", "--vset", "mas=900"],
-         "--vset.mas: unknown parameter (did you mean 'mass'?)"),
-        (["simulate", "-c", "circle", "-v", "20", "-t", "stanley", "--vehicle", "e20"],
-         "unknown vehicle 'e20' (did you mean 'e2o'?)"),
-        (["simulate", "-c", "circle", "-v", "20", "-t", "stanley", "--set", "k=fast"],
-         "trackers.stanley.k: expected a number, got 'fast'"),
-        (["simulate", "-c", "circle", "-v", "20", "-t", "stanley", "--sim", "control_hz=33"],
-         "--sim.control_hz: the control period"),
+        (
+            ["simulate", "-c", "circle", "-v", "20", "-t", "stanly"],
+            "unknown tracker 'stanly' (did you mean 'stanley'?)",
+        ),
+        (
+            ["simulate", "-c", "circel", "-v", "20", "-t", "stanley"],
+            "unknown course 'circel' (did you mean 'circle'?)",
+        ),
+        (
+            ["simulate", "-c", "circle", "-v", "20", "-t", "stanley", "--set", "kk=2"],
+            "trackers.stanley.kk: unknown parameter (did you mean 'k'?)",
+        ),
+        (
+            ["simulate", "-c", "circle", "-v", "20", "-t", "stanley", "--vset", "mas=900"],
+            "--vset.mas: unknown parameter (did you mean 'mass'?)",
+        ),
+        (
+            ["simulate", "-c", "circle", "-v", "20", "-t", "stanley", "--vehicle", "e20"],
+            "unknown vehicle 'e20' (did you mean 'e2o'?)",
+        ),
+        (
+            ["simulate", "-c", "circle", "-v", "20", "-t", "stanley", "--set", "k=fast"],
+            "trackers.stanley.k: expected a number, got 'fast'",
+        ),
+        (
+            ["simulate", "-c", "circle", "-v", "20", "-t", "stanley", "--sim", "control_hz=33"],
+            "--sim.control_hz: the control period",
+        ),
         (["vehicle", "show", "bmw"], "unknown vehicle 'bmw'"),
         (["list", "trackerz"], "cannot list 'trackerz' (did you mean 'trackers'?)"),
     ],
-)  # fmt: skip
+)
 def test_bad_input_is_one_line_exit_2(args, needle):
     proc = pb(*args, check=2)
     err = proc.stderr.strip()
@@ -64,8 +78,22 @@ def test_debug_shows_traceback():
 
 def test_simulate_writes_trace_and_plot(tmp_path):
     out, png = tmp_path / "t.parquet", tmp_path / "t.png"
-    proc = pb("simulate", "-c", "lane_change", "-v", "35", "-t", "pure_pursuit", "--set", "k=0.5",
-              "--out", str(out), "--plot", str(png), check=0)  # fmt: skip
+    proc = pb(
+        "simulate",
+        "-c",
+        "lane_change",
+        "-v",
+        "35",
+        "-t",
+        "pure_pursuit",
+        "--set",
+        "k=0.5",
+        "--out",
+        str(out),
+        "--plot",
+        str(png),
+        check=0,
+    )
     assert "rms_cte" in proc.stdout and "ok" in proc.stdout
     tbl = pq.read_table(out)
     assert tbl.num_rows > 100
@@ -76,11 +104,35 @@ def test_simulate_writes_trace_and_plot(tmp_path):
 
 def test_step_steer_cli_matches_textbook_gain(tmp_path):
     out = tmp_path / "ss.parquet"
-    pb("vehicle", "step-steer", "e2o", "--speed-kmh", "50", "--steer-deg", "1", "--duration",
-       "10", "--tire", "linear", "--ideal-steer", "--out", str(out), check=0)  # fmt: skip
+    pb(
+        "vehicle",
+        "step-steer",
+        "e2o",
+        "--speed-kmh",
+        "50",
+        "--steer-deg",
+        "1",
+        "--duration",
+        "10",
+        "--tire",
+        "linear",
+        "--ideal-steer",
+        "--out",
+        str(out),
+        check=0,
+    )
     tbl = pq.read_table(out)
-    assert set(tbl.column_names) >= {"t", "x", "y", "yaw", "vx", "vy", "yaw_rate", "steer",
-                                     "lat_accel"}  # fmt: skip
+    assert set(tbl.column_names) >= {
+        "t",
+        "x",
+        "y",
+        "yaw",
+        "vx",
+        "vy",
+        "yaw_rate",
+        "steer",
+        "lat_accel",
+    }
     assert tbl.schema.field("yaw_rate").metadata[b"unit"] == b"rad/s"
     r = tbl.column("yaw_rate").to_pylist()[-1]
     veh = VEHICLES.get("e2o")

@@ -24,6 +24,7 @@ def test_every_tracker_every_course(vehicle, tracker):
             assert res.status == "ok", (course, speed, res.reason)
             assert res.metrics["max_abs_cte"] < 0.5, course
             assert all(
-                math.isfinite(v) for k, v in res.metrics.items() if k not in ("ss_cte",
-                                                                              "settle_distance")
-            )  # fmt: skip
+                math.isfinite(v)
+                for k, v in res.metrics.items()
+                if k not in ("ss_cte", "settle_distance")
+            )

@@ -85,7 +85,7 @@ def test_named_lookup_in_course_dir(tmp_path, monkeypatch):
         ("i.csv", "x,y\n0,0\n1,1\n", "need at least 3 waypoints"),
         ("j.yaml", "kind: circle\n  radius: 3\n", "invalid YAML"),
     ],
-)  # fmt: skip
+)
 def test_bad_course_files(tmp_path, name, text, needle):
     f = tmp_path / name
     f.write_text(text)

@@ -75,9 +75,21 @@ def test_rates_and_speed_error():
 
 
 def test_every_metric_declared_with_unit_and_description():
-    required = {"rms_cte", "max_abs_cte", "mean_abs_cte", "ss_cte", "rms_heading_err",
-                "settle_distance", "rms_steer_rate", "max_lat_accel", "rms_lat_jerk",
-                "rms_speed_error", "completion", "ctrl_ms_mean", "ctrl_ms_p99"}  # fmt: skip
+    required = {
+        "rms_cte",
+        "max_abs_cte",
+        "mean_abs_cte",
+        "ss_cte",
+        "rms_heading_err",
+        "settle_distance",
+        "rms_steer_rate",
+        "max_lat_accel",
+        "rms_lat_jerk",
+        "rms_speed_error",
+        "completion",
+        "ctrl_ms_mean",
+        "ctrl_ms_p99",
+    }
     assert required <= set(metrics.METRICS.names())
     for _, m in metrics.METRICS.items():
         assert m.unit and len(m.description) > 10

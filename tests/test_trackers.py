@@ -62,8 +62,11 @@ def test_dynamic_steady_state_error_follows_understeer(e2o, tracker):
     more = lin.replace(cf=0.7 * lin.cf)
     assert more.understeer_gradient > lin.understeer_gradient > 0
     errors = {}
-    for name, veh, model in (("kin", lin, "kinematic"), ("lin", lin, "dynamic"),
-                             ("more", more, "dynamic")):  # fmt: skip
+    for name, veh, model in (
+        ("kin", lin, "kinematic"),
+        ("lin", lin, "dynamic"),
+        ("more", more, "dynamic"),
+    ):
         res = run("circle", veh, tracker, 35.0, model=model)
         assert res.status == "ok"
         s = res.trace["s"]
@@ -102,6 +105,7 @@ def test_stanley_law_by_hand(e2o):
     path = build_course("straight").path
     trk = TRACKERS.get("stanley")({"k": 2.0, "k_soft": 1.0}, e2o)
     trk.reset()
-    obs = Observation(x=10.0 - e2o.lf * math.cos(0.1), y=0.5 - e2o.lf * math.sin(0.1),
-                      yaw=0.1, vx=5.0)  # fmt: skip
+    obs = Observation(
+        x=10.0 - e2o.lf * math.cos(0.1), y=0.5 - e2o.lf * math.sin(0.1), yaw=0.1, vx=5.0
+    )
     assert trk.steer(obs, path) == pytest.approx(-0.1 + math.atan(2.0 * -0.5 / 6.0), abs=1e-12)

@@ -34,8 +34,9 @@ STYLE: dict[str, Any] = {
 PATH_STYLE = {"color": "0.55", "lw": 3.0, "alpha": 0.45, "label": "reference path"}
 
 
-def new_figure(nrows: int = 1, ncols: int = 1, *, size: tuple[float, float] | None = None,
-               **kwargs: Any) -> tuple[Figure, Any]:  # fmt: skip
+def new_figure(
+    nrows: int = 1, ncols: int = 1, *, size: tuple[float, float] | None = None, **kwargs: Any
+) -> tuple[Figure, Any]:
     """A figure with pathbench's style (does not touch global pyplot state)."""
     with plt.rc_context(STYLE):
         fig = Figure(figsize=size or (3.4 * ncols, 2.6 * nrows), layout="constrained")
@@ -70,8 +71,9 @@ def job_figure(trace: Trace, path: Path | None = None, title: str = "") -> Figur
         ax_e.plot(trace["dist"], trace["cte"] * 100.0, color="C0")
         ax_e.axhline(0.0, color="0.3", lw=0.8)
         ax_e.set_ylabel("cross-track error [cm]")
-        ax_d.plot(trace["dist"], np.degrees(trace["steer_cmd"]), color="C1", lw=1.0,
-                  label="command")  # fmt: skip
+        ax_d.plot(
+            trace["dist"], np.degrees(trace["steer_cmd"]), color="C1", lw=1.0, label="command"
+        )
         ax_d.plot(trace["dist"], np.degrees(trace["steer"]), color="C0", label="actual")
         ax_d.set_ylabel("road-wheel angle [deg]")
         ax_d.set_xlabel("distance travelled [m]")
@@ -98,8 +100,9 @@ def cte_grid(
     courses, speeds_kmh
         Row and column order.
     """
-    fig, axes = new_figure(len(courses), len(speeds_kmh), size=(3.3 * len(speeds_kmh),
-                                                                 2.1 * len(courses)))  # fmt: skip
+    fig, axes = new_figure(
+        len(courses), len(speeds_kmh), size=(3.3 * len(speeds_kmh), 2.1 * len(courses))
+    )
     labels: list[str] = []
     for i, course in enumerate(courses):
         for j, kmh in enumerate(speeds_kmh):
@@ -109,8 +112,9 @@ def cte_grid(
                     labels.append(label)
                 c = f"C{labels.index(label) % 10}"
                 ls = "-" if tr.meta.get("status") == "ok" else ":"
-                ax.plot(tr["dist"], tr["cte"] * 100.0, color=c, ls=ls, label=label,
-                        zorder=3 - 0.01 * n)  # fmt: skip
+                ax.plot(
+                    tr["dist"], tr["cte"] * 100.0, color=c, ls=ls, label=label, zorder=3 - 0.01 * n
+                )
             ax.axhline(0.0, color="0.3", lw=0.6)
             if i == 0:
                 ax.set_title(f"{kmh:g} km/h")

@@ -55,7 +55,7 @@ class SteeringActuator:
         "_step",
         "_target",
         "delta",
-    )  # fmt: skip
+    )
 
     def __init__(self, params: VehicleParams, dt: float, *, ideal: bool = False) -> None:
         self._dt = dt

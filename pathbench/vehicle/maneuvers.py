@@ -83,9 +83,16 @@ def step_steer(
         d = act.delta
         dv = m.deriv(x, y, yaw, vx, vy, r, d, 0.0, 0.0)
         for name, val in (
-            ("t", t), ("x", x), ("y", y), ("yaw", yaw), ("vx", vx), ("vy", vy),
-            ("yaw_rate", r), ("steer", d), ("lat_accel", dv[4] + vx * r),
-        ):  # fmt: skip
+            ("t", t),
+            ("x", x),
+            ("y", y),
+            ("yaw", yaw),
+            ("vx", vx),
+            ("vy", vy),
+            ("yaw_rate", r),
+            ("steer", d),
+            ("lat_accel", dv[4] + vx * r),
+        ):
             out[name][k] = val
         d0, rate = act.advance()
         x, y, yaw, vx, vy, r = m.step(x, y, yaw, vx, vy, r, d0, rate, 0.0, dt)

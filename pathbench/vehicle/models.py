@@ -239,17 +239,38 @@ def _make_step(f: Deriv) -> Stepper:
         dm = delta + ddelta * h
         k1 = f(x, y, yaw, vx, vy, r, delta, ddelta, fx)
         k2 = f(
-            x + h * k1[0], y + h * k1[1], yaw + h * k1[2],
-            vx + h * k1[3], vy + h * k1[4], r + h * k1[5], dm, ddelta, fx,
-        )  # fmt: skip
+            x + h * k1[0],
+            y + h * k1[1],
+            yaw + h * k1[2],
+            vx + h * k1[3],
+            vy + h * k1[4],
+            r + h * k1[5],
+            dm,
+            ddelta,
+            fx,
+        )
         k3 = f(
-            x + h * k2[0], y + h * k2[1], yaw + h * k2[2],
-            vx + h * k2[3], vy + h * k2[4], r + h * k2[5], dm, ddelta, fx,
-        )  # fmt: skip
+            x + h * k2[0],
+            y + h * k2[1],
+            yaw + h * k2[2],
+            vx + h * k2[3],
+            vy + h * k2[4],
+            r + h * k2[5],
+            dm,
+            ddelta,
+            fx,
+        )
         k4 = f(
-            x + dt * k3[0], y + dt * k3[1], yaw + dt * k3[2],
-            vx + dt * k3[3], vy + dt * k3[4], r + dt * k3[5], delta + ddelta * dt, ddelta, fx,
-        )  # fmt: skip
+            x + dt * k3[0],
+            y + dt * k3[1],
+            yaw + dt * k3[2],
+            vx + dt * k3[3],
+            vy + dt * k3[4],
+            r + dt * k3[5],
+            delta + ddelta * dt,
+            ddelta,
+            fx,
+        )
         d6 = dt / 6.0
         vx_n = vx + d6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
         return (

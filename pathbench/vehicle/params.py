@@ -73,12 +73,30 @@ class VehicleParams:
     def __post_init__(self) -> None:
         require(
             self,
-            positive=("mass", "iz", "cf", "cr", "mu", "max_steer", "max_steer_rate",
-                      "max_drive_power"),
-            non_negative=("lf", "lr", "steer_tau", "steer_delay", "steer_deadband",
-                          "drag_coeff", "c_rr", "max_drive_force", "max_brake_force",
-                          "powertrain_tau", "track_width"),
-        )  # fmt: skip
+            positive=(
+                "mass",
+                "iz",
+                "cf",
+                "cr",
+                "mu",
+                "max_steer",
+                "max_steer_rate",
+                "max_drive_power",
+            ),
+            non_negative=(
+                "lf",
+                "lr",
+                "steer_tau",
+                "steer_delay",
+                "steer_deadband",
+                "drag_coeff",
+                "c_rr",
+                "max_drive_force",
+                "max_brake_force",
+                "powertrain_tau",
+                "track_width",
+            ),
+        )
         if not self.lf + self.lr > 0:
             raise ParamError("lr", "lf + lr (the wheelbase) must be > 0")
         if self.max_steer >= 0.5 * math.pi:

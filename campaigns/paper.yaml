@@ -1,0 +1,19 @@
+# The paper's simulation study: four courses at 10, 20 and 35 km/h, each tracker at
+# three values of its main gain. Trackers not yet in pathbench join as they land.
+name: paper
+description: >-
+  Simulation study of "Design and Implementation of Path Trackers for Ackermann Drive
+  based Vehicles": pure pursuit and Stanley (PID, LQR, MPC to follow) on the straight,
+  lane-change, circle and sinusoid courses at 10, 20 and 35 km/h, three gains each.
+vehicle: e2o
+sim:
+  dt: 0.01
+  control_hz: 50
+  initial_offset: 0.5        # m, start left of the path so every course shows convergence
+courses: [straight, lane_change, circle, sinusoid]
+speeds_kmh: [10, 20, 35]
+trackers:
+  pure_pursuit: {k: [0.2, 0.5, 1.0], d: 2.0}
+  stanley: {k: [0.5, 1.5, 3.0]}
+speed_controller: {pid: {kp: 0.5, ki: 0.1}}
+job_timeout_s: 120

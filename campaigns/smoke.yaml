@@ -1,0 +1,14 @@
+# CI smoke campaign: every registered tracker on two short courses, well under 20 s.
+name: smoke
+description: every tracker on a lane change and a short circle at 20 km/h, two gains each
+vehicle: e2o
+sim: {initial_offset: 0.3}
+courses:
+  - lane_change
+  - {kind: circle, name: circle_short, radius: 20, laps: 0.5}
+speeds_kmh: [20]
+trackers:
+  pure_pursuit: {k: [0.2, 0.5]}
+  stanley: {k: [1.5, 3.0]}
+speed_controller: pid
+job_timeout_s: 60

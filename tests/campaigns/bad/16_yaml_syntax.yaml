@@ -1,0 +1,4 @@
+# expect: :4: invalid YAML
+courses: [straight]
+speeds_kmh: [10
+trackers: {stanley: {}}

@@ -1,0 +1,5 @@
+# expect: :4: duplicate key 'speeds_kmh'
+courses: [straight]
+speeds_kmh: [10]
+speeds_kmh: [20]
+trackers: {stanley: {}}

@@ -1,0 +1,5 @@
+# expect: :2: name: expected a plain name (no '/')
+name: a/b
+courses: [straight]
+speeds_kmh: [10]
+trackers: {stanley: {}}

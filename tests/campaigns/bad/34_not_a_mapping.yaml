@@ -1,0 +1,3 @@
+# expect: :1: a campaign must be a mapping
+- straight
+- circle

@@ -1,0 +1,195 @@
+"""Running campaigns: isolation, resume after SIGKILL, executors agree, results layout."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from pathbench.campaign import load_campaign
+from pathbench.errors import ConfigError
+from pathbench.runner import run_campaign
+
+HERE = Path(__file__).parent
+TIMING = ["wall_s", "ctrl_ms_mean", "ctrl_ms_p99"]
+
+GOOD = """
+name: {name}
+courses:
+  - lane_change
+  - {{kind: circle, name: arc, radius: 20, laps: 0.3}}
+speeds_kmh: [15, 30]
+trackers:
+  pure_pursuit: {{k: [0.3, 0.6]}}
+  stanley: {{k: [1.0, 2.0]}}
+sim: {{initial_offset: 0.3}}
+job_timeout_s: 60
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def comparable(path: Path) -> pd.DataFrame:
+    df = pd.read_parquet(path)
+    return df.drop(columns=TIMING).sort_values("id").reset_index(drop=True)
+
+
+def test_faulty_jobs_are_isolated(tmp_path):
+    plugin = HERE / "plugins" / "faulty.py"
+    camp = write(
+        tmp_path,
+        f"""
+name: faulty
+plugins: [{plugin}]
+courses: [lane_change]
+speeds_kmh: [20]
+trackers:
+  stanley: {{k: [1.0, 2.0]}}
+  raises: {{}}
+  exits: {{}}
+  hangs: {{}}
+  pure_pursuit: {{k: [0.3, 0.5]}}
+job_timeout_s: 2
+""",
+    )
+    c = load_campaign(camp)
+    summary = run_campaign(c, tmp_path / "out", workers=2)
+    df = pd.read_parquet(tmp_path / "out" / "metrics.parquet").set_index("tracker")
+    assert (df.loc[["stanley", "pure_pursuit"], "status"] == "ok").all()
+    assert df.loc["raises", "status"] == "failed"
+    assert "RuntimeError: this tracker always fails" in df.loc["raises", "error"]
+    assert df.loc["exits", "status"] == "failed"
+    assert "exit code 13" in df.loc["exits", "reason"]
+    assert df.loc["hangs", "status"] == "timeout"
+    assert "wall-clock limit of 2 s" in df.loc["hangs", "reason"]
+    assert summary.exit_code == 3 and len(summary.failures) == 3
+    # nothing is lost: every good job has its trace
+    for jid in df[df.status == "ok"]["id"]:
+        assert (tmp_path / "out" / "traces" / f"{jid}.parquet").is_file()
+    # a rerun has nothing to do; --rerun-failed retries only the three
+    again = run_campaign(c, tmp_path / "out", workers=2)
+    assert again.ran == 0
+    retry = run_campaign(c, tmp_path / "out", workers=2, rerun_failed=True)
+    assert retry.ran == 3
+
+
+def test_serial_executor_timeout_and_failure(tmp_path):
+    plugin = HERE / "plugins" / "faulty.py"
+    camp = write(
+        tmp_path,
+        f"""
+plugins: [{plugin}]
+courses: [straight]
+speeds_kmh: [20]
+trackers: {{stanley: {{}}, raises: {{}}, hangs: {{}}}}
+job_timeout_s: 2
+""",
+    )
+    run_campaign(load_campaign(camp), tmp_path / "s", executor="serial")
+    df = pd.read_parquet(tmp_path / "s" / "metrics.parquet").set_index("tracker")
+    assert list(df["status"]) == ["ok", "failed", "timeout"]
+
+
+def test_results_layout(tmp_path):
+    camp = load_campaign(write(tmp_path, GOOD.format(name="layout")))
+    out = tmp_path / "r"
+    summary = run_campaign(camp, out, workers=2)
+    assert summary.exit_code == 0 and summary.ran == len(camp) == 16
+    assert (out / "campaign.yaml").is_file()
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["campaign_hash"] == camp.campaign_hash and man["jobs"] == 16
+    assert man["counts"]["ok"] == 16 and man["state"] == "finished"
+    assert "numpy" in man["packages"] and man["python"]
+    rec = json.loads((out / "jobs" / f"{camp.jobs[0].job_id}.json").read_text())
+    assert rec["status"] == "ok" and rec["axes"]["course"] == "lane_change"
+    assert rec["spec"] == camp.jobs[0].spec
+    schema = pq.read_schema(out / "metrics.parquet")
+    assert schema.field("rms_cte").metadata[b"unit"] == b"m"
+    assert schema.field("speed_kmh").metadata[b"unit"] == b"km/h"
+    assert schema.field("tracker.k").type == "double"
+    tr = pq.read_table(out / "traces" / f"{camp.jobs[0].job_id}.parquet")
+    assert tr.schema.field("cte").type == "float" and tr.schema.field("x").type == "double"
+    assert tr.schema.field("cte").metadata[b"unit"] == b"m"
+    df = pd.read_parquet(out / "metrics.parquet")
+    assert list(df["id"]) == [j.job_id for j in camp.jobs]  # campaign order
+    assert df["id"].is_unique
+
+
+def test_only_and_changed_campaign(tmp_path):
+    camp = load_campaign(write(tmp_path, GOOD.format(name="only")))
+    out = tmp_path / "o"
+    s = run_campaign(camp, out, workers=1, only={"tracker": ["stanley"], "course": ["arc"]})
+    assert s.ran == 4
+    assert len(pd.read_parquet(out / "metrics.parquet")) == 4
+    changed = load_campaign(write(tmp_path, GOOD.format(name="only").replace("[15, 30]", "[15]")))
+    with pytest.raises(ConfigError, match="different campaign"):
+        run_campaign(changed, out, workers=1)
+    s = run_campaign(changed, out, workers=2, force=True)
+    assert s.skipped == 2 and s.ran == 6  # the two 15 km/h jobs already there are kept
+    with pytest.raises(ConfigError, match="no axis 'trackr'"):
+        run_campaign(camp, tmp_path / "x", only={"trackr": ["stanley"]})
+
+
+def test_sigkill_then_resume_equals_uninterrupted(tmp_path):
+    text = GOOD.format(name="kill").replace("[15, 30]", "[10, 15, 20, 30]")
+    camp_file = write(tmp_path, text)
+    ref = tmp_path / "ref"
+    run_campaign(load_campaign(camp_file), ref, workers=2)
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "pathbench",
+            "run",
+            str(camp_file),
+            "--out",
+            str(out),
+            "-j",
+            "2",
+            "--quiet",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if (out / "jobs").is_dir() and len(list((out / "jobs").glob("*.json"))) >= 5:
+            break
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
+    done = len(list((out / "jobs").glob("*.json")))
+    assert 5 <= done < 32, done  # really interrupted in the middle
+    resumed = run_campaign(load_campaign(camp_file), out, workers=2)
+    assert resumed.skipped == done and resumed.ran == 32 - done
+    pd.testing.assert_frame_equal(
+        comparable(out / "metrics.parquet"), comparable(ref / "metrics.parquet")
+    )
+    assert not list(out.rglob(".*.tmp"))
+
+
+def test_executors_agree(tmp_path):
+    camp = load_campaign(write(tmp_path, GOOD.format(name="agree")))
+    run_campaign(camp, tmp_path / "j1", workers=1)
+    run_campaign(camp, tmp_path / "j2", workers=2)
+    run_campaign(camp, tmp_path / "dask", executor="dask", workers=2)
+    a = comparable(tmp_path / "j1" / "metrics.parquet")
+    pd.testing.assert_frame_equal(a, comparable(tmp_path / "j2" / "metrics.parquet"))
+    pd.testing.assert_frame_equal(a, comparable(tmp_path / "dask" / "metrics.parquet"))
+    assert (a["status"] == "ok").all() and np.isfinite(a["rms_cte"]).all()
+    man = json.loads((tmp_path / "dask" / "manifest.json").read_text())
+    assert man["executor"] == "dask"
