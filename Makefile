@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 PB     := $(VENV)/bin/pathbench
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run demo test lint bench clean
+.PHONY: install run demo smoke test lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,9 +15,19 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-## the main job (until the campaign engine lands: every tracker on every course, with a figure)
+## the main job: the paper's simulation campaign (resumes if interrupted)
 run: install
+	$(PB) run campaigns/paper.yaml --out results/paper
+
+## every tracker on every course with default gains, one figure
+demo: install
 	$(PB) demo --out results/demo
+
+## the CI smoke campaign, from scratch, and a check of its result files
+smoke: install
+	rm -rf results/smoke
+	$(PB) run campaigns/smoke.yaml --out results/smoke --quiet
+	$(PY) benchmarks/check_results.py results/smoke
 
 ## the test suite (what CI runs)
 test: install

@@ -6,7 +6,11 @@ Reports, on one core:
 * closed-loop simulation steps per second of one job — dynamic bicycle +
   steering/powertrain actuators + path projection + tracker + PID speed control,
   recording the trace — for each tracker, on a 1 km sinusoid at 35 km/h;
-* peak resident memory of the process.
+* the paper campaign (``campaigns/paper.yaml``) end to end — load, expand, run,
+  write every trace and record, rebuild metrics.parquet — with the process pool
+  at ``-j 1`` and ``-j 2`` and with the Dask executor on a local cluster of 2
+  workers (cluster start-up reported separately);
+* peak resident memory of this (parent) process.
 
 A "step" is one integration step (dt = 0.01 s); control and recording run at
 50 Hz, i.e. every second step. Figures are medians of several repeats.
@@ -16,9 +20,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import resource
 import statistics
 import sys
+import tempfile
 import time
 
 import pathbench as pb
@@ -52,10 +58,61 @@ def closed_loop(veh: pb.VehicleParams, tracker: str, repeats: int) -> tuple[floa
     return statistics.median(rates), res.steps, res.status
 
 
+def campaign_runs(repeats: int) -> dict[str, float]:
+    """Wall times [s] of the paper campaign per executor (best of ``repeats``)."""
+    from pathlib import Path
+
+    from pathbench.campaign import load_campaign
+    from pathbench.runner import dask_client, run_campaign, run_dask
+
+    root = Path(__file__).resolve().parent.parent
+    path = root / "campaigns" / "paper.yaml"
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, kwargs in (("process -j 1", {"workers": 1}), ("process -j 2", {"workers": 2})):
+            best = math.inf
+            for r in range(repeats):
+                t0 = time.perf_counter()
+                camp = load_campaign(path)
+                run_campaign(camp, Path(tmp) / f"{label}-{r}".replace(" ", ""), **kwargs)
+                best = min(best, time.perf_counter() - t0)
+            out[label] = best
+        out["jobs"] = float(len(load_campaign(path)))
+        # dask: one local cluster, started once (reported apart), reused per repeat
+        t0 = time.perf_counter()
+        with dask_client(None, 2) as client:
+            out["dask cluster start"] = time.perf_counter() - t0
+            best = math.inf
+            for r in range(repeats):
+                t0 = time.perf_counter()
+                camp = load_campaign(path)
+                dest = Path(tmp) / f"dask-{r}"
+                _run_on_client(camp, dest, client, run_dask)
+                best = min(best, time.perf_counter() - t0)
+            out["dask -j 2"] = best
+    return out
+
+
+def _run_on_client(camp, dest, client, run_dask) -> None:
+    """The run_campaign loop on an existing Dask client (so start-up is not counted)."""
+    from pathbench.store import ResultsDir
+
+    res = ResultsDir(dest)
+    res.prepare()
+    run_dask(
+        camp.expand(),
+        lambda job, outcome: res.write_outcome(job, outcome),
+        timeout=camp.job_timeout_s,
+        client=client,
+    )
+    res.write_metrics(camp.expand(), camp.units)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--json", help="also write the figures to this JSON file")
+    ap.add_argument("--no-campaign", action="store_true", help="skip the campaign timing")
     args = ap.parse_args(argv)
     veh = pb.load_vehicle("e2o")
     out: dict[str, float] = {}
@@ -67,6 +124,17 @@ def main(argv: list[str] | None = None) -> int:
         rate, steps, status = closed_loop(veh, name, args.repeats)
         out[f"closed_loop_steps_per_s.{name}"] = rate
         print(f"  {name:14s} {rate:10,.0f} steps/s   ({steps} steps per job, status {status})")
+    if not args.no_campaign:
+        c = campaign_runs(max(1, args.repeats // 2))
+        j1, j2, dk = c["process -j 1"], c["process -j 2"], c["dask -j 2"]
+        print(f"paper campaign ({c['jobs']:.0f} jobs), end to end, best of repeats:")
+        print(f"  process pool -j 1   {j1:6.2f} s")
+        print(f"  process pool -j 2   {j2:6.2f} s   speedup {j1 / j2:.2f}")
+        print(
+            f"  dask local -j 2     {dk:6.2f} s   ({100 * (dk / j2 - 1):+.0f} % vs process -j 2;"
+            f" cluster start-up {c['dask cluster start']:.2f} s not included)"
+        )
+        out.update({f"campaign.{k}": v for k, v in c.items()})
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     out["peak_rss_mb"] = rss
     print(f"peak resident memory: {rss:.0f} MB")

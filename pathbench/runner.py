@@ -7,7 +7,8 @@ Three executors run the same job function (:func:`pathbench.job.execute`):
     limit is enforced with ``SIGALRM`` where available; a job that kills the
     process kills the run.
 ``process`` (default)
-    A pool of worker processes, created once and reused. Each worker runs one
+    A pool of worker processes, created once and reused (forked on Linux, so
+    they start at once; spawned elsewhere). Each worker runs one
     job at a time, so the parent always knows which job a worker holds: a job
     that raises becomes ``failed`` (inside the worker); a worker that dies
     (segfault, ``os._exit``, OOM kill) fails its job and is replaced; a job
@@ -41,7 +42,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from pathbench.campaign import Campaign
-from pathbench.errors import ConfigError
+from pathbench.errors import ConfigError, PathbenchError
 from pathbench.job import Job, execute, failed
 from pathbench.plugins import PluginSource, load_plugin
 from pathbench.store import ResultsDir, write_text
@@ -106,11 +107,20 @@ def _main_thread() -> bool:
 
 
 # --------------------------------------------------------------------------- process pool
+READY = "ready"
+
+
 def _worker_main(conn: Connection, plugins: Sequence[PluginSource]) -> None:
-    """A pool worker: receive job specs, send outcomes, until told to stop."""
+    """A pool worker: say ready, then receive job specs and send outcomes until told to stop."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
     for p in plugins:
         load_plugin(p)
+    import pathbench.sim  # noqa: F401  (import before the first job, not during it)
+
+    try:
+        conn.send(READY)
+    except (BrokenPipeError, OSError):
+        return
     while True:
         try:
             msg = conn.recv()
@@ -129,8 +139,19 @@ def _worker_main(conn: Connection, plugins: Sequence[PluginSource]) -> None:
 class _Worker:
     proc: Any
     conn: Connection
+    ready: bool = False
     job: Job | None = None
     started: float = 0.0
+
+
+def default_start_method() -> str:
+    """``fork`` on Linux from a single-threaded parent (no start-up cost), else ``spawn``."""
+    import sys
+    import threading
+
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
 
 
 class ProcessPool:
@@ -143,17 +164,22 @@ class ProcessPool:
     plugins
         Plugins every worker loads.
     start_method
-        ``spawn`` (default: a clean interpreter per worker) or ``fork``/``forkserver``.
+        ``fork``, ``spawn`` or ``forkserver``; default :func:`default_start_method`.
+
+    Raises
+    ------
+    PathbenchError
+        From :meth:`run`, if workers die before they are ready (they cannot start).
     """
 
-    def __init__(
-        self, n: int, plugins: Sequence[PluginSource] = (), start_method: str = "spawn"
-    ) -> None:
+    def __init__(self, n: int, plugins: Sequence[PluginSource] = (),
+                 start_method: str | None = None) -> None:  # fmt: skip
         self.n = max(1, int(n))
         self.plugins = list(plugins)
-        self.ctx = mp.get_context(start_method)
+        self.ctx = mp.get_context(start_method or default_start_method())
         self.workers: list[_Worker] = [self._spawn() for _ in range(self.n)]
         self.replaced = 0
+        self.start_failures = 0
 
     def _spawn(self) -> _Worker:
         parent, child = self.ctx.Pipe(duplex=True)
@@ -173,12 +199,33 @@ class ProcessPool:
         self.workers[self.workers.index(w)] = nw
         return nw
 
+    def _starting(self, w: _Worker, ready: set[Any]) -> None:
+        """Handle a worker that has not said it is ready yet."""
+        if w.conn in ready:
+            try:
+                msg = w.conn.recv()
+            except (EOFError, OSError):
+                msg = None
+            if msg == READY:
+                w.ready = True
+                return
+        if w.conn in ready or w.proc.sentinel in ready:
+            w.proc.join(timeout=5)
+            code = w.proc.exitcode
+            self.start_failures += 1
+            if self.start_failures >= 3:
+                raise PathbenchError(
+                    f"worker processes cannot start ({_exit_text(code)}); run with "
+                    "--executor serial to see the error"
+                )
+            self._replace(w)
+
     def run(self, jobs: Sequence[Job], on_result: OnResult, *, timeout: float) -> None:
         """Run ``jobs``; ``on_result`` is called in this process as each finishes."""
         pending = deque(jobs)
         while pending or any(w.job is not None for w in self.workers):
             for w in self.workers:
-                if w.job is None and pending:
+                if w.ready and w.job is None and pending:
                     job = pending.popleft()
                     try:
                         w.conn.send(job.spec)
@@ -189,16 +236,17 @@ class ProcessPool:
                     w.job = job
                     w.started = time.monotonic()
             busy = [w for w in self.workers if w.job is not None]
-            if not busy:
+            starting = [w for w in self.workers if not w.ready]
+            watched = busy + starting
+            if not watched:
                 continue
             now = time.monotonic()
-            wait_s = max(0.0, min(w.started + timeout - now for w in busy))
-            ready = set(
-                wait(
-                    [w.conn for w in busy] + [w.proc.sentinel for w in busy], timeout=wait_s + 0.01
-                )
-            )
+            wait_s = min((w.started + timeout - now for w in busy), default=1.0)
+            handles = [h for w in watched for h in (w.conn, w.proc.sentinel)]
+            ready = set(wait(handles, timeout=max(0.0, wait_s) + 0.01))
             now = time.monotonic()
+            for w in starting:
+                self._starting(w, ready)
             for w in busy:
                 job = w.job
                 assert job is not None
@@ -214,18 +262,11 @@ class ProcessPool:
                         on_result(job, out)
                         continue
                     w.proc.join(timeout=5)
-                    code = w.proc.exitcode
-                    why = _exit_text(code)
+                    why = _exit_text(w.proc.exitcode)
                     self._replace(w)
-                    on_result(
-                        job,
-                        failed(
-                            job,
-                            f"worker process died ({why})",
-                            f"the worker running this job died: {why}",
-                            now - w.started,
-                        ),
-                    )
+                    on_result(job, failed(job, f"worker process died ({why})",
+                                          f"the worker running this job died: {why}",
+                                          now - w.started))  # fmt: skip
                 elif now - w.started > timeout:
                     self._replace(w)
                     on_result(job, timeout_outcome(job, timeout))
@@ -325,7 +366,10 @@ def run_dask(
         futures[fut] = (job, math.nan)
     running_since: dict[Any, float] = {}
     while futures:
-        done, _ = dwait(list(futures), timeout=0.5, return_when="FIRST_COMPLETED")
+        try:
+            done, _ = dwait(list(futures), timeout=0.5, return_when="FIRST_COMPLETED")
+        except TimeoutError:  # nothing finished within the poll interval
+            done = set()
         now = time.monotonic()
         for fut in done:
             job, _ = futures.pop(fut)

@@ -30,13 +30,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+import numpy as np
+
 from pathbench import metrics as _metrics
 from pathbench.config import ParamError
 from pathbench.courses import Course
 from pathbench.noise import NoiseSpec
 from pathbench.path import Path, wrap_angle
 from pathbench.speed.base import SpeedController
-from pathbench.trace import Trace
+from pathbench.trace import COLUMNS, Trace
 from pathbench.trackers.base import Observation, Tracker
 from pathbench.vehicle.actuators import Powertrain, SteeringActuator, resistance_force
 from pathbench.vehicle.models import BicycleModel
@@ -218,51 +220,8 @@ def simulate(
     steer_adv = steer_act.advance
     pt_adv = pt.advance
 
-    cols: dict[str, list[float]] = {
-        k: []
-        for k in (
-            "t",
-            "s",
-            "dist",
-            "x",
-            "y",
-            "yaw",
-            "v",
-            "vx",
-            "vy",
-            "yaw_rate",
-            "v_ref",
-            "cte",
-            "heading_err",
-            "kappa",
-            "steer_cmd",
-            "steer",
-            "throttle",
-            "lat_accel",
-            "ctrl_ms",
-        )
-    }
-    (
-        a_t,
-        a_s,
-        a_dist,
-        a_x,
-        a_y,
-        a_yaw,
-        a_v,
-        a_vx,
-        a_vy,
-        a_r,
-        a_vref,
-        a_cte,
-        a_he,
-        a_k,
-        a_dc,
-        a_d,
-        a_u,
-        a_ay,
-        a_ms,
-    ) = (cols[k].append for k in cols)
+    rows: list[tuple[float, ...]] = []  # one tuple per sample, in COLUMNS order
+    record = rows.append
 
     status: Status = "timeout"
     reason = f"simulated time limit {t_max:.1f} s reached"
@@ -319,25 +278,13 @@ def simulate(
             u = speed_cmd(vr, obs, dt_ctrl)
             steer_cmd_fn(d_cmd)
             dv = deriv(x, y, yaw, vx, vy, r, delta, 0.0, fx)
-            a_t(t)
-            a_s(ref.s)
-            a_dist(dist)
-            a_x(x)
-            a_y(y)
-            a_yaw(yaw)
-            a_v(math.hypot(vx, vy))
-            a_vx(vx)
-            a_vy(vy)
-            a_r(r)
-            a_vref(vr)
-            a_cte(cte)
-            a_he(wrap_angle(yaw - ref.heading))
-            a_k(ref.curvature)
-            a_dc(d_cmd)
-            a_d(delta)
-            a_u(u)
-            a_ay(dv[4] + vx * r)
-            a_ms((c1 - c0) * 1e3)
+            record(
+                (
+                    t, ref.s, dist, x, y, yaw, math.hypot(vx, vy), vx, vy, r, vr, cte,
+                    wrap_angle(yaw - ref.heading), ref.curvature, d_cmd, delta, u,
+                    dv[4] + vx * r, (c1 - c0) * 1e3,
+                )
+            )  # fmt: skip
         delta, ddelta = steer_adv()
         fx = pt_adv(u, vx)
         xn, yn, yaw, vx, vy, r = step(x, y, yaw, vx, vy, r, delta, ddelta, fx, dt)
@@ -345,7 +292,10 @@ def simulate(
         x, y = xn, yn
         k += 1
     wall = perf() - wall0
-    trace = Trace(cols, meta={"status": status, "reason": reason})
+    data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
+    trace = Trace(
+        dict(zip(COLUMNS, data.T, strict=True)), meta={"status": status, "reason": reason}
+    )
     if len(trace):
         m = _metrics.compute(trace, path)
     else:

@@ -176,3 +176,12 @@ def test_validate_prints_count_and_axes(capsys):
     code, out, _ = cli(capsys, "validate", str(ROOT / "campaigns" / "paper.yaml"))
     assert code in (0, None)
     assert "speed_kmh" in out and "jobs" in out
+
+
+def test_smoke_campaign_covers_every_registered_tracker():
+    from pathbench.trackers import TRACKERS
+
+    camp = load_campaign(ROOT / "campaigns" / "smoke.yaml")
+    assert set(camp.axes["tracker"]) == set(TRACKERS.names())
+    paper = load_campaign(ROOT / "campaigns" / "paper.yaml")
+    assert set(paper.axes["tracker"]) == set(TRACKERS.names())

@@ -193,3 +193,33 @@ def test_executors_agree(tmp_path):
     assert (a["status"] == "ok").all() and np.isfinite(a["rms_cte"]).all()
     man = json.loads((tmp_path / "dask" / "manifest.json").read_text())
     assert man["executor"] == "dask"
+
+
+def test_workers_that_cannot_start_abort_the_run(tmp_path):
+    from pathbench.errors import PathbenchError
+    from pathbench.runner import ProcessPool
+
+    plugin = tmp_path / "dies_in_workers.py"
+    plugin.write_text(
+        "import multiprocessing, os\n"
+        "if multiprocessing.current_process().name != 'MainProcess':\n"
+        "    os._exit(3)\n"
+    )
+    camp = load_campaign(
+        write(
+            tmp_path,
+            f"""
+plugins: [{plugin}]
+courses: [straight]
+speeds_kmh: [10, 20]
+trackers: {{stanley: {{}}}}
+""",
+        )
+    )
+    got = []
+    with (
+        ProcessPool(2, camp.plugins, start_method="spawn") as pool,
+        pytest.raises(PathbenchError, match=r"cannot start \(exit code 3\)"),
+    ):
+        pool.run(camp.expand(), lambda job, out: got.append(out), timeout=30)
+    assert got == []  # no job was blamed for it
