@@ -1,6 +1,6 @@
 # CI smoke campaign: every registered tracker on two short courses, well under 20 s.
 name: smoke
-description: every tracker on a lane change and a short circle at 20 km/h, two gains each
+description: every tracker on a lane change and a short circle at 20 km/h
 vehicle: e2o
 sim: {initial_offset: 0.3}
 courses:
@@ -10,5 +10,8 @@ speeds_kmh: [20]
 trackers:
   pure_pursuit: {k: [0.2, 0.5]}
   stanley: {k: [1.5, 3.0]}
+  pid: {kp: [0.1]}
+  lqr: {q1: [1.0]}
+  mpc: {w_cte: [10.0]}
 speed_controller: pid
 job_timeout_s: 60

@@ -55,14 +55,13 @@ def test_malformed_campaign_exit_code_in_a_real_process():
 
 def test_paper_expansion_count_and_order():
     camp = load_campaign(ROOT / "campaigns" / "paper.yaml")
-    n_trk = len(camp.axes["tracker"])
-    assert len(camp) == 4 * 3 * n_trk * 3
-    first = [
-        (j.axes["course"], j.axes["speed_kmh"], j.axes["tracker"], j.axes["tracker.k"])
-        for j in camp.jobs[:7]
-    ]
-    assert first[:3] == [("straight", 10.0, "pure_pursuit", k) for k in (0.2, 0.5, 1.0)]
-    assert first[3][2] == "stanley"
+    assert len(camp) == 4 * 3 * 5 * 3 == 180
+    head = [(j.axes["course"], j.axes["speed_kmh"], j.axes["tracker"]) for j in camp.jobs[:15]]
+    trackers = ["pure_pursuit", "stanley", "pid", "lqr", "mpc"]
+    assert head == [("straight", 10.0, t) for t in trackers for _ in range(3)]
+    assert [j.axes["tracker.k"] for j in camp.jobs[:3]] == [0.2, 0.5, 1.0]
+    assert [j.axes["tracker.q1"] for j in camp.jobs[9:12]] == [0.3, 1.0, 3.0]
+    assert camp.jobs[15].axes["speed_kmh"] == 20.0
     assert camp.jobs[-1].axes["course"] == "sinusoid" and camp.jobs[-1].axes["speed_kmh"] == 35.0
     assert len({j.job_id for j in camp.jobs}) == len(camp)
 
