@@ -10,6 +10,7 @@ Reports, on one core:
   write every trace and record, rebuild metrics.parquet — with the process pool
   at ``-j 1`` and ``-j 2`` and with the Dask executor on a local cluster of 2
   workers (cluster start-up reported separately);
+* the MPC's solve time in closed loop (sinusoid, 35 km/h, N = 20), fast and IPOPT;
 * peak resident memory of this (parent) process.
 
 A "step" is one integration step (dt = 0.01 s); control and recording run at
@@ -56,6 +57,25 @@ def closed_loop(veh: pb.VehicleParams, tracker: str, repeats: int) -> tuple[floa
         rates.append(res.steps / res.wall_s)
     assert res is not None
     return statistics.median(rates), res.steps, res.status
+
+
+def mpc_solve_times() -> dict[str, float]:
+    """Median and p99 MPC solve time [ms] in closed loop, sinusoid at 35 km/h, N = 20."""
+    import numpy as np
+
+    veh = pb.load_vehicle("e2o")
+    course = build_course("sinusoid")
+    out: dict[str, float] = {}
+    for solver in ("sqp", "ipopt"):
+        trk = TRACKERS.get("mpc")({"solver": solver, "horizon": 20}, veh)
+        spd = SPEED_CONTROLLERS.get("pid")({}, veh)
+        res = pb.simulate(course, veh, trk, spd, 35 / 3.6)
+        ms = res.trace["ctrl_ms"]
+        out[f"{solver}.median_ms"] = float(np.median(ms))
+        out[f"{solver}.p99_ms"] = float(np.percentile(ms, 99))
+        out[f"{solver}.rms_cte"] = res.metrics["rms_cte"]
+        out[f"{solver}.fallbacks"] = res.metrics["solver_fallbacks"]
+    return out
 
 
 def campaign_runs(repeats: int) -> dict[str, float]:
@@ -124,6 +144,14 @@ def main(argv: list[str] | None = None) -> int:
         rate, steps, status = closed_loop(veh, name, args.repeats)
         out[f"closed_loop_steps_per_s.{name}"] = rate
         print(f"  {name:14s} {rate:10,.0f} steps/s   ({steps} steps per job, status {status})")
+    m = mpc_solve_times()
+    print("MPC in closed loop (sinusoid, 35 km/h, N = 20; tracker call incl. Python work):")
+    for s, label in (("sqp", "fast (Gauss-Newton SQP, qrqp)"), ("ipopt", "IPOPT")):
+        print(
+            f"  {label:31s} median {m[s + '.median_ms']:.3f} ms   p99 {m[s + '.p99_ms']:.3f} ms"
+            f"   RMS cte {m[s + '.rms_cte']:.5f} m   fall-backs {m[s + '.fallbacks']:.0f}"
+        )
+    out.update({f"mpc.{k}": v for k, v in m.items()})
     if not args.no_campaign:
         c = campaign_runs(max(1, args.repeats // 2))
         j1, j2, dk = c["process -j 1"], c["process -j 2"], c["dask -j 2"]
