@@ -15,9 +15,10 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-## the main job: the paper's simulation campaign (resumes if interrupted)
+## the main job: the paper's simulation campaign (resumes if interrupted) and its report
 run: install
 	$(PB) run campaigns/paper.yaml --out results/paper
+	$(PB) report results/paper
 
 ## every tracker on every course with default gains, one figure
 demo: install
@@ -29,8 +30,11 @@ smoke: install
 	$(PB) run campaigns/smoke.yaml --out results/smoke --quiet
 	$(PY) benchmarks/check_results.py results/smoke
 
-## the test suite (what CI runs)
+## the test suite (what CI runs); installs Debian's chromium for the report test when root
 test: install
+	-@command -v chromium >/dev/null 2>&1 || [ "$$(id -u)" != 0 ] || \
+	  (apt-get update -qq && apt-get install -y -qq chromium) >/dev/null 2>&1 || \
+	  echo "chromium could not be installed: the browser test will be skipped"
 	$(PY) -m pytest -q
 
 lint: install

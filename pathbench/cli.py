@@ -326,6 +326,25 @@ def validate(campaign: FsPath = typer.Argument(..., help="Campaign YAML file."))
     console.print(f"{len(camp)} jobs")
 
 
+@app.command()
+def report(
+    results: FsPath = typer.Argument(..., help="Results folder (with metrics.parquet)."),
+    fmt: str = typer.Option("both", "--format", help="html, md or both."),
+    out: FsPath | None = typer.Option(
+        None, "--out", help="Output folder (default RESULTS/report)."
+    ),
+) -> None:
+    """Build the report (figures, tables, findings) of a results folder."""
+    from pathbench.report.build import build_report
+
+    rep = build_report(results, out, fmt)
+    for f in rep.files:
+        console.print(f"wrote {f}")
+    console.print(f"{len(rep.figures)} figures in {rep.out}")
+    if rep.missing:
+        console.print(f"{rep.missing} jobs of the campaign have no results yet")
+
+
 # ------------------------------------------------------------------ vehicle
 @vehicle_app.command("show")
 def vehicle_show(spec: str = typer.Argument(..., help="Preset name or vehicle YAML file.")) -> None:

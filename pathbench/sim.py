@@ -242,7 +242,7 @@ def simulate(
             cte = ref.cte
             if abs(cte) > div:
                 status = "diverged"
-                reason = f"|cte| = {abs(cte):.2f} m > {div:g} m at s = {ref.s:.1f} m"
+                reason = f"cross-track error {abs(cte):.2f} m > {div:g} m at s = {ref.s:.1f} m"
                 break
             if ref.s >= length:
                 status, reason = "ok", "end of course reached"

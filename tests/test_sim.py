@@ -57,7 +57,7 @@ def load_len(name):
 
 def test_diverged_and_saturated(e2o):
     res = _sim(e2o, Constant(5.0, e2o))
-    assert res.status == "diverged" and "|cte|" in res.reason
+    assert res.status == "diverged" and "cross-track error" in res.reason
     assert np.max(res.trace["steer_cmd"]) == pytest.approx(e2o.max_steer)
     assert np.max(res.trace["steer"]) <= e2o.max_steer + 1e-12
     assert res.metrics["completion"] < 0.5

@@ -116,6 +116,16 @@ def cte_grid(
                     tr["dist"], tr["cte"] * 100.0, color=c, ls=ls, label=label, zorder=3 - 0.01 * n
                 )
             ax.axhline(0.0, color="0.3", lw=0.6)
+            # scale to the runs that finished; a diverged run runs off the panel, marked
+            done = [tr for tr in runs.get((course, kmh), {}).values()
+                    if tr.meta.get("status") == "ok" and len(tr)]  # fmt: skip
+            if done and len(done) < len(runs.get((course, kmh), {})):
+                lo = min(float(np.min(tr["cte"])) for tr in done) * 100.0
+                hi = max(float(np.max(tr["cte"])) for tr in done) * 100.0
+                pad = 0.15 * max(hi - lo, 1.0)
+                ax.set_ylim(lo - pad, hi + pad)
+                ax.text(0.98, 0.04, "dotted: diverged (off scale)", transform=ax.transAxes,
+                        ha="right", va="bottom", fontsize=6, color="0.35")  # fmt: skip
             if i == 0:
                 ax.set_title(f"{kmh:g} km/h")
             if j == 0:
@@ -127,4 +137,102 @@ def cte_grid(
         fig.legend(handles, names, loc="outside lower center", ncols=min(len(names), 6))
     if title:
         fig.suptitle(title)
+    return fig
+
+
+def gain_label(row: Mapping[str, Any], gains: Sequence[str]) -> str:
+    """``"k=0.5"`` or ``"kp=0.1, ki=0.03"`` from a metrics row and the swept gain columns."""
+    parts = []
+    for g in gains:
+        v = row.get(f"tracker.{g}")
+        parts.append(f"{g}={v:g}" if isinstance(v, float) else f"{g}={v}")
+    return ", ".join(parts) if parts else "default"
+
+
+def summary_heatmap(table: Any, *, title: str = "") -> Figure:
+    """RMS cross-track error [cm], trackers (rows) × (course, speed) (columns).
+
+    ``table`` is a DataFrame indexed by tracker with a (course, speed) column
+    MultiIndex (each tracker at its best gain); NaN cells (no finished run) are grey.
+    """
+    data = np.asarray(table.to_numpy(dtype=float)) * 100.0
+    fig, axes = new_figure(
+        1, 1, size=(max(6.0, 0.55 * data.shape[1] + 2.5), 0.55 * data.shape[0] + 1.6)
+    )
+    ax = axes[0][0]
+    with plt.rc_context(STYLE):
+        masked = np.ma.masked_invalid(data)
+        cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.85")
+        im = ax.imshow(masked, aspect="auto", cmap=cmap)
+        ax.set_yticks(range(len(table.index)), [str(i) for i in table.index])
+        ax.set_xticks(
+            range(len(table.columns)),
+            [f"{c} {s:g} km/h" for c, s in table.columns],
+            rotation=40,
+            ha="right",
+            fontsize=7,
+        )
+        ax.grid(False)
+        for i in range(data.shape[0]):
+            for j in range(data.shape[1]):
+                if np.isfinite(data[i, j]):
+                    ax.text(
+                        j,
+                        i,
+                        f"{data[i, j]:.1f}",
+                        ha="center",
+                        va="center",
+                        fontsize=7,
+                        color="white" if data[i, j] < np.nanmean(data) else "black",
+                    )
+        fig.colorbar(im, ax=ax, label="RMS cross-track error [cm]")
+        if title:
+            ax.set_title(title)
+    return fig
+
+
+def driven_paths(path: Path, traces: Mapping[str, Trace], *, title: str = "") -> Figure:
+    """Driven CG paths over a course, one per label, with a zoom where the error is largest."""
+    fig, axes = new_figure(1, 2, size=(9.5, 4.0))
+    ax, zoom = axes[0][0], axes[0][1]
+    smp = path.sample(0.25)
+    worst = (0.0, 0.0, 0.0)
+    for a in (ax, zoom):
+        a.plot(smp["x"], smp["y"], **PATH_STYLE)
+    for n, (label, tr) in enumerate(traces.items()):
+        for a in (ax, zoom):
+            a.plot(tr["x"], tr["y"], color=f"C{n % 10}", lw=1.1, label=label)
+        if len(tr):
+            i = int(np.argmax(np.abs(tr["cte"])))
+            if abs(tr["cte"][i]) > worst[0]:
+                worst = (abs(tr["cte"][i]), tr["x"][i], tr["y"][i])
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(loc="best")
+    half = max(3.0 * worst[0], 1.0)
+    zoom.set_xlim(worst[1] - half, worst[1] + half)
+    zoom.set_ylim(worst[2] - half, worst[2] + half)
+    zoom.set_aspect("equal", adjustable="box")
+    zoom.set_xlabel("x [m]")
+    zoom.set_title(f"zoom where |cte| is largest ({worst[0] * 100:.1f} cm)")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def compute_time(stats: Any, *, title: str = "") -> Figure:
+    """Controller compute time per step [ms] per tracker: ``mean`` and ``p99`` columns (log)."""
+    fig, axes = new_figure(1, 1, size=(5.5, 3.0))
+    ax = axes[0][0]
+    names = list(stats.index)
+    x = np.arange(len(names))
+    ax.bar(x - 0.2, stats["mean"], 0.4, label="mean")
+    ax.bar(x + 0.2, stats["p99"], 0.4, label="p99")
+    ax.set_xticks(x, names)
+    ax.set_yscale("log")
+    ax.set_ylabel("tracker call [ms]")
+    ax.legend()
+    if title:
+        ax.set_title(title)
     return fig

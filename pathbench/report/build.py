@@ -1,0 +1,374 @@
+"""Assemble a report (report.md with PNGs beside it, and a self-contained report.html)
+from a results folder: the paper's figures and tables, and findings computed from the
+numbers. Works on partial folders and says what is missing."""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+
+from pathbench.errors import ConfigError
+from pathbench.report import plots
+from pathbench.store import ResultsDir, write_text
+from pathbench.trace import Trace
+
+FORMATS = ("html", "md", "both")
+
+
+@dataclass
+class Report:
+    """What :func:`build_report` wrote."""
+
+    out: FsPath
+    figures: list[FsPath] = field(default_factory=list)
+    files: list[FsPath] = field(default_factory=list)
+    missing: int = 0
+    failed: int = 0
+
+
+def _load_trace(res: ResultsDir, job_id: str) -> Trace | None:
+    p = res.trace_path(job_id)
+    if not p.is_file():
+        return None
+    tbl = pq.read_table(p)
+    return Trace({c: tbl.column(c).to_numpy().astype(float) for c in tbl.column_names})
+
+
+def swept_gains(df: pd.DataFrame) -> list[str]:
+    """Tracker parameters that take more than one value among ``df``'s rows."""
+    out = []
+    for col in df.columns:
+        if col.startswith("tracker.") and df[col].dropna().nunique() > 1:
+            out.append(col.removeprefix("tracker."))
+    return out
+
+
+def _md_table(df: pd.DataFrame, fmt: str = "{:.3f}") -> str:
+    """A markdown table; floats with ``fmt``, integers and text as they are."""
+    cols = [str(c) for c in df.columns]
+    lines = ["| " + " | ".join([df.index.name or "", *cols]) + " |", "|" + "---|" * (len(cols) + 1)]
+    for idx in df.index:
+        cells = []
+        for c in df.columns:
+            v = df.at[idx, c]
+            if isinstance(v, float | np.floating):
+                cells.append("–" if math.isnan(v) else fmt.format(v))
+            else:
+                cells.append(str(v).replace("|", "/"))
+        lines.append("| " + " | ".join([str(idx), *cells]) + " |")
+    return "\n".join(lines)
+
+
+def build_report(
+    results: str | FsPath, out: str | FsPath | None = None, fmt: str = "both"
+) -> Report:
+    """Build the report of a results folder.
+
+    Parameters
+    ----------
+    results
+        A results folder (with ``metrics.parquet``).
+    out
+        Output folder (default ``<results>/report``).
+    fmt
+        ``html``, ``md`` or ``both``.
+    """
+    if fmt not in FORMATS:
+        from pathbench.registry import suggest
+
+        raise ConfigError(
+            f"unknown format '{fmt}'", key="--format", hint=suggest(fmt, list(FORMATS))
+        )
+    res = ResultsDir(results)
+    if not res.metrics_path.is_file():
+        raise ConfigError(
+            "no metrics.parquet: not a results folder (run a campaign first)", file=str(results)
+        )
+    dest = FsPath(out) if out else res.root / "report"
+    dest.mkdir(parents=True, exist_ok=True)
+    df = pd.read_parquet(res.metrics_path)
+    man = res.manifest() or {}
+    rep = Report(dest)
+    rep.missing = int(man.get("jobs", len(df)) - len(df))
+    rep.failed = int((df["status"] == "failed").sum()) + int(
+        ((df["status"] == "timeout") & df["error"].notna()).sum()
+    )
+    sections: list[tuple[str, str]] = []  # (markdown, html) chunks
+    figures: list[tuple[str, FsPath]] = []
+
+    def fig(name: str, figure: Any, caption: str) -> None:
+        path = dest / f"{name}.png"
+        plots.save(figure, path)
+        figures.append((caption, path))
+        rep.figures.append(path)
+        sections.append(("fig", f"{caption}|{path.name}"))
+
+    def text(md: str) -> None:
+        sections.append(("md", md))
+
+    title = man.get("campaign", res.root.name)
+    text(f"# pathbench report: {title}\n")
+    counts = df["status"].value_counts().to_dict()
+    text(
+        f"{len(df)} jobs with results ({', '.join(f'{v} {k}' for k, v in counts.items())})"
+        + (
+            f"; **{rep.missing} jobs missing** (campaign unfinished or interrupted)"
+            if rep.missing > 0
+            else ""
+        )
+        + (f"; **{rep.failed} failed** (see the table at the end)" if rep.failed else "")
+        + ".\n"
+    )
+
+    lateral = df[df["course"].notna()] if "course" in df else df.iloc[0:0]
+    courses = list(dict.fromkeys(lateral["course"])) if len(lateral) else []
+    speeds = sorted(lateral["speed_kmh"].dropna().unique()) if len(lateral) else []
+    trackers = list(dict.fromkeys(lateral["tracker"])) if len(lateral) else []
+
+    # ---- the paper's figure, per tracker
+    for trk in trackers:
+        sub = lateral[lateral["tracker"] == trk]
+        gains = swept_gains(sub)
+        runs: dict = {}
+        for _, row in sub.iterrows():
+            tr = _load_trace(res, row["id"])
+            if tr is None:
+                continue
+            tr.meta["status"] = row["status"]
+            runs.setdefault((row["course"], row["speed_kmh"]), {})[plots.gain_label(row, gains)] = (
+                tr
+            )
+        if runs:
+            fig(
+                f"cte_{trk}",
+                plots.cte_grid(
+                    runs,
+                    courses,
+                    speeds,
+                    title=f"{trk}: cross-track "
+                    f"error vs distance, one line per gain (dotted: did not finish)",
+                ),
+                f"{trk}: cross-track error against distance travelled",
+            )
+
+    # ---- best gain per tracker, summary, ranking
+    ok = lateral[lateral["status"] == "ok"]
+    best = pd.DataFrame()
+    if len(ok):
+        best = ok.loc[ok.groupby(["tracker", "course", "speed_kmh"])["rms_cte"].idxmin()]
+        heat = best.pivot_table(index="tracker", columns=["course", "speed_kmh"], values="rms_cte")
+        heat = heat.reindex(
+            index=[t for t in trackers if t in heat.index],
+            columns=[(c, s) for c in courses for s in speeds if (c, s) in heat],
+        )
+        fig(
+            "summary_heatmap",
+            plots.summary_heatmap(
+                heat, title="RMS cross-track error, each tracker at its best gain"
+            ),
+            "RMS cross-track error per tracker, course and speed (best gain of each)",
+        )
+        rank = best.groupby("tracker")["rms_cte"].mean().sort_values().to_frame("mean RMS cte [m]")
+        rank["wins"] = (
+            best.loc[best.groupby(["course", "speed_kmh"])["rms_cte"].idxmin(), "tracker"]
+            .value_counts()
+            .reindex(rank.index)
+            .fillna(0)
+            .astype(int)
+        )
+        rank.index.name = "tracker"
+        text(
+            "## Ranking (each tracker at its best gain per course and speed)\n\n"
+            + _md_table(rank)
+            + "\n"
+        )
+        comfort = best.groupby("tracker")[
+            ["max_abs_cte", "rms_steer_rate", "rms_lat_jerk", "max_lat_accel"]
+        ].mean()
+        comfort.columns = [
+            "max abs cte [m]",
+            "RMS steer rate [rad/s]",
+            "RMS lateral jerk [m/s³]",
+            "max lateral accel [m/s²]",
+        ]
+        comfort.index.name = "tracker"
+        text(
+            "## Accuracy and comfort (means over courses and speeds, best gains)\n\n"
+            + _md_table(comfort)
+            + "\n"
+        )
+        # ---- driven paths at the fastest speed, best gains
+        vmax = max(speeds)
+        for course in courses:
+            sel = best[(best["course"] == course) & (best["speed_kmh"] == vmax)]
+            traces = {}
+            for _, row in sel.iterrows():
+                tr = _load_trace(res, row["id"])
+                if tr is not None:
+                    traces[row["tracker"]] = tr
+            if traces:
+                from pathbench.courses import build_course
+
+                spec = (res.record(sel.iloc[0]["id"]) or {}).get("spec", {}).get("course")
+                if spec:
+                    path = build_course(spec["kind"], spec["params"]).path
+                    fig(
+                        f"path_{course}",
+                        plots.driven_paths(
+                            path, traces, title=f"{course} at {vmax:g} km/h, best gains"
+                        ),
+                        f"driven path on {course} at {vmax:g} km/h",
+                    )
+
+    # ---- compute time
+    if len(ok) and "ctrl_ms_mean" in ok:
+        ct = ok.groupby("tracker").agg(
+            mean=("ctrl_ms_mean", "median"), p99=("ctrl_ms_p99", "median")
+        )
+        ct.index.name = "tracker"
+        fig(
+            "compute_time",
+            plots.compute_time(ct, title="controller compute time per step"),
+            "controller compute time per step",
+        )
+        text(
+            "## Compute time per control step [ms] (each job's mean and p99, median over jobs)\n\n"
+            + _md_table(ct)
+            + "\n"
+        )
+
+    # ---- findings, from the numbers
+    findings = []
+    if len(best):
+        for course in courses:
+            for lo, hi, band in (
+                (0, 15, "low speed (≤ 15 km/h)"),
+                (15, 25, "mid speed"),
+                (25, 1e9, "high speed (> 25 km/h)"),
+            ):
+                sel = best[
+                    (best["course"] == course)
+                    & (best["speed_kmh"] > lo)
+                    & (best["speed_kmh"] <= hi)
+                ]
+                if len(sel):
+                    m = sel.groupby("tracker")["rms_cte"].mean().sort_values()
+                    findings.append(
+                        f"- {course}, {band}: best **{m.index[0]}** "
+                        f"(RMS cte {m.iloc[0] * 100:.1f} cm)"
+                        + (f", then {m.index[1]} ({m.iloc[1] * 100:.1f} cm)" if len(m) > 1 else "")
+                    )
+        spread = []
+        for trk in trackers:
+            sub = lateral[lateral["tracker"] == trk]
+            if swept_gains(sub):
+                g = sub.groupby(["course", "speed_kmh"])
+                ratio = (g["rms_cte"].max() / g["rms_cte"].min()).replace([np.inf], np.nan)
+                div = int((sub["status"] == "diverged").sum())
+                spread.append((trk, float(np.nanmedian(ratio)), div, len(sub)))
+        for trk, r, div, n in sorted(spread, key=lambda x: x[1]):
+            findings.append(
+                f"- gain sensitivity of **{trk}**: worst/best RMS cte over its gain sweep "
+                f"is ×{r:.1f} (median over courses and speeds); {div} of {n} runs "
+                f"diverged"
+            )
+    if findings:
+        text("## Findings (computed from the numbers)\n\n" + "\n".join(findings) + "\n")
+
+    bad = df[df["status"].isin(["failed", "timeout", "diverged"])]
+    if len(bad):
+        cols = [c for c in ("course", "speed_kmh", "tracker", "status", "reason") if c in bad]
+        tbl = bad.set_index("id")[cols]
+        text(f"## Runs that did not finish ({len(bad)})\n\n" + _md_table(tbl) + "\n")
+    if rep.missing > 0:
+        text(
+            f"*{rep.missing} of {man.get('jobs')} jobs have no results yet: rerun "
+            f"`pathbench run` to complete the folder.*\n"
+        )
+
+    if fmt in ("md", "both"):
+        md = []
+        for kind, body in sections:
+            if kind == "fig":
+                cap, name = body.split("|", 1)
+                md.append(f"![{cap}]({name})\n\n*{cap}*\n")
+            else:
+                md.append(body)
+        write_text(dest / "report.md", "\n".join(md))
+        rep.files.append(dest / "report.md")
+    if fmt in ("html", "both"):
+        write_text(dest / "report.html", _html(sections, dest, title))
+        rep.files.append(dest / "report.html")
+    return rep
+
+
+def _md_to_html(md: str) -> str:
+    out = []
+    rows: list[str] = []
+
+    def flush() -> None:
+        if rows:
+            cells = [r.strip("|").split("|") for r in rows if not r.startswith("|---")]
+            head, *body = cells
+            out.append(
+                "<table><tr>"
+                + "".join(f"<th>{html.escape(c.strip())}</th>" for c in head)
+                + "</tr>"
+                + "".join(
+                    "<tr>" + "".join(f"<td>{html.escape(c.strip())}</td>" for c in r) + "</tr>"
+                    for r in body
+                )
+                + "</table>"
+            )
+            rows.clear()
+
+    for line in md.splitlines():
+        if line.startswith("|"):
+            rows.append(line)
+            continue
+        flush()
+        esc = html.escape(line).replace("**", "")
+        if line.startswith("# "):
+            out.append(f"<h1>{esc[2:]}</h1>")
+        elif line.startswith("## "):
+            out.append(f"<h2>{esc[3:]}</h2>")
+        elif line.startswith("- "):
+            out.append(f"<li>{esc[2:]}</li>")
+        elif line.strip():
+            out.append(f"<p>{esc.strip('*')}</p>")
+    flush()
+    return "\n".join(out)
+
+
+def _html(sections: list[tuple[str, str]], dest: FsPath, title: str) -> str:
+    body = []
+    for kind, content in sections:
+        if kind == "fig":
+            cap, name = content.split("|", 1)
+            data = base64.b64encode((dest / name).read_bytes()).decode()
+            body.append(
+                f'<figure><img alt="{html.escape(cap)}" src="data:image/png;base64,{data}">'
+                f"<figcaption>{html.escape(cap)}</figcaption></figure>"
+            )
+        else:
+            body.append(_md_to_html(content))
+    css = (
+        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
+        "img{max-width:100%}table{border-collapse:collapse;margin:1em 0}"
+        "td,th{border:1px solid #ccc;padding:3px 8px;font-size:90%}th{background:#eee}"
+        "figcaption{font-style:italic;color:#555}"
+    )
+    return (
+        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>pathbench: "
+        f"{html.escape(title)}</title><style>{css}</style></head><body>\n"
+        + "\n".join(body)
+        + "\n</body></html>\n"
+    )

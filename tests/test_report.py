@@ -1,0 +1,127 @@
+"""The report: figures that are real pictures, a self-contained HTML, partial folders."""
+
+from __future__ import annotations
+
+import base64
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib import image as mpimg
+
+from pathbench.campaign import load_campaign
+from pathbench.errors import ConfigError
+from pathbench.report.build import build_report
+from pathbench.runner import run_campaign
+
+HERE = Path(__file__).parent
+ROOT = HERE.parent
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    out = tmp_path_factory.mktemp("smoke")
+    run_campaign(load_campaign(ROOT / "campaigns" / "smoke.yaml"), out, workers=2)
+    return out
+
+
+def _is_real_png(path: Path) -> None:
+    raw = path.read_bytes()
+    assert raw[:8] == b"\x89PNG\r\n\x1a\n", path
+    img = mpimg.imread(path)
+    assert img.shape[0] > 200 and img.shape[1] > 300
+    assert float(np.var(img[..., :3])) > 1e-3, f"{path} looks blank"
+
+
+def test_report_on_smoke_results(smoke):
+    rep = build_report(smoke)
+    names = {p.stem for p in rep.figures}
+    for trk in ("pure_pursuit", "stanley", "pid", "lqr", "mpc"):
+        assert f"cte_{trk}" in names
+    assert {"summary_heatmap", "compute_time"} <= names
+    for p in rep.figures:
+        _is_real_png(p)
+    html = (smoke / "report" / "report.html").read_text()
+    imgs = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', html)
+    assert len(imgs) == len(rep.figures)  # every figure embedded: one self-contained file
+    assert all(base64.b64decode(i)[:4] == b"\x89PNG" for i in imgs)
+    assert "<table>" in html and "Findings" in html
+    md = (smoke / "report" / "report.md").read_text()
+    for p in rep.figures:
+        assert f"]({p.name})" in md and (smoke / "report" / p.name).is_file()
+    assert "best **" in md  # findings name a best tracker, computed
+
+
+def test_report_with_failed_and_missing_jobs(tmp_path):
+    plugin = HERE / "plugins" / "faulty.py"
+    camp = tmp_path / "c.yaml"
+    camp.write_text(f"""
+plugins: [{plugin}]
+courses: [lane_change]
+speeds_kmh: [20, 30]
+trackers: {{stanley: {{k: [1.0, 2.0]}}, raises: {{}}}}
+""")
+    c = load_campaign(camp)
+    run_campaign(c, tmp_path / "r", workers=2, only={"speed_kmh": ["20"]})
+    rep = build_report(tmp_path / "r", fmt="md")
+    assert rep.failed == 1 and rep.missing == 3
+    md = (tmp_path / "r" / "report" / "report.md").read_text()
+    assert "3 jobs missing" in md and "1 failed" in md
+    assert "RuntimeError" in md or "failed" in md
+    assert not (tmp_path / "r" / "report" / "report.html").exists()
+
+
+def test_report_errors(tmp_path):
+    with pytest.raises(ConfigError, match=r"no metrics\.parquet"):
+        build_report(tmp_path)
+
+
+def _chromium() -> str | None:
+    import shutil
+
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def test_report_html_renders_in_headless_chromium(smoke, tmp_path):
+    """The self-contained report opens offline in a real browser, with every figure."""
+    import subprocess
+
+    browser = _chromium()
+    if browser is None:
+        pytest.skip(
+            "chromium is not installed (make test installs Debian's chromium when run "
+            "as root; install it with: apt-get install chromium)"
+        )
+    build_report(smoke, fmt="html")
+    page = (smoke / "report" / "report.html").resolve()
+    flags = [
+        browser,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={tmp_path / 'profile'}",
+    ]
+    dom = subprocess.run(
+        [*flags, "--enable-logging=stderr", "--dump-dom", page.as_uri()],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    assert dom.stdout.count("<img") == len(list((smoke / "report").glob("*.png")))
+    assert "Uncaught" not in dom.stderr and "ERROR:CONSOLE" not in dom.stderr
+    shot = tmp_path / "shot.png"
+    subprocess.run(
+        [*flags, "--window-size=1200,1600", f"--screenshot={shot}", page.as_uri()],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
+    _is_real_png(shot)
