@@ -345,6 +345,59 @@ def report(
         console.print(f"{rep.missing} jobs of the campaign have no results yet")
 
 
+@app.command()
+def tune(
+    campaign: FsPath = typer.Argument(..., help="Base campaign (courses, speeds, settings)."),
+    tracker: str = typer.Option(..., "--tracker", "-t", help="Tracker to tune."),
+    sweep: list[str] = typer.Option(..., "--sweep", help="GAIN=lo:hi:n | a,b,c | lo:hi:n:log."),
+    objective: str = typer.Option("rms_cte", "--objective", help="Metric to minimise."),
+    by: str = typer.Option("course,speed_kmh", "--by", help="Group best gains by these axes."),
+    out: FsPath | None = typer.Option(None, "--out", "-o", help="Results folder."),
+    jobs: int | None = typer.Option(None, "-j", "--jobs", help="Workers (default: all cores)."),
+    executor: str = typer.Option("process", "--executor", help="serial, process or dask."),
+    address: str | None = typer.Option(None, "--address", help="Dask scheduler address."),
+    refine: bool = typer.Option(False, "--refine", help="Bounded optimisation after the grid."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Sweep a tracker's gains over a campaign's courses and speeds and pick the best."""
+    from pathbench.campaign import load_campaign
+    from pathbench.tune import parse_sweep
+    from pathbench.tune import tune as run_tune
+
+    base = load_campaign(campaign)
+    sweeps = dict(parse_sweep(s) for s in sweep)
+    groups = [b.strip() for b in by.split(",") if b.strip()]
+    sel, dest = run_tune(base, tracker, sweeps, objective=objective, by=groups, out=out,
+                         refine=refine, executor=executor, workers=jobs, address=address,
+                         progress=_RichProgress(quiet))  # fmt: skip
+    tbl = Table(title=f"best {', '.join(sel.gains)} of {tracker} per {' × '.join(groups)} "
+                      f"(objective {objective})")  # fmt: skip
+    for col in [*groups, *sel.gains, objective]:
+        tbl.add_column(col)
+    for _, row in sel.best.iterrows():
+        cells = [_fmt(row[c]) for c in groups] + [_fmt(row[f"tracker.{g}"]) for g in sel.gains]
+        tbl.add_row(*cells, _fmt(row["objective"]))
+    console.print(tbl)
+    if sel.robust is None:
+        console.print(f"[bold red]No robust choice:[/] {sel.message}")
+    else:
+        chosen = ", ".join(f"{k}={v:g}" for k, v in sel.robust.items())
+        console.print(f"robust choice (smallest worst objective / group best = "
+                      f"{sel.robust_worst:.3f}): {chosen}")  # fmt: skip
+    if sel.refined:
+        r = sel.refined
+        if "gains" in r:
+            console.print(
+                f"refined: {r['gains'] or 'no better point'}; worst normalised "
+                f"{r['worst_normalised']:.4f} vs grid {r['grid_worst_normalised']:.4f} "
+                f"({r['gain_pct']:.2f} % better, {r['evaluations']} evaluations)"
+            )
+        else:
+            console.print(f"refine: {r.get('note')}")
+    console.print(sel.snippet(tracker), markup=False, highlight=False)
+    console.print(f"wrote {dest / 'tune.parquet'} and {dest / 'sensitivity.png'}")
+
+
 # ------------------------------------------------------------------ vehicle
 @vehicle_app.command("show")
 def vehicle_show(spec: str = typer.Argument(..., help="Preset name or vehicle YAML file.")) -> None:

@@ -236,3 +236,71 @@ def compute_time(stats: Any, *, title: str = "") -> Figure:
     if title:
         ax.set_title(title)
     return fig
+
+
+def _unit(metric: str) -> str:
+    from pathbench.metrics import METRICS
+
+    return METRICS.get(metric).unit if metric in METRICS else "-"
+
+
+def sensitivity(table: Any, gains: Sequence[str], by: Sequence[str], objective: str) -> Figure:
+    """Objective vs the first swept gain, one panel per group, ✕ where a run did not finish.
+
+    Other swept gains give one line per value combination.
+    """
+    groups = list(table.groupby(list(by)).groups)
+    n = len(groups)
+    ncols = min(n, 3)
+    nrows = int(np.ceil(n / ncols))
+    fig, axes = new_figure(nrows, ncols, size=(3.4 * ncols, 2.5 * nrows))
+    g0 = f"tracker.{gains[0]}"
+    others = [f"tracker.{g}" for g in gains[1:]]
+    for idx, key in enumerate(groups):
+        ax = axes[idx // ncols][idx % ncols]
+        key = key if isinstance(key, tuple) else (key,)
+        sub = table
+        for b, v in zip(by, key, strict=True):
+            sub = sub[sub[b] == v]
+        lines = sub.groupby(others) if others else [((), sub)]
+        finite = sub["objective"][np.isfinite(sub["objective"])]
+        top = float(finite.max()) * 1.15 if len(finite) else 1.0
+        for n_line, (okey, part) in enumerate(lines):
+            part = part.sort_values(g0)
+            good = part[np.isfinite(part["objective"])]
+            label = ", ".join(f"{g}={v:g}" for g, v in zip(gains[1:], okey if isinstance(
+                okey, tuple) else (okey,), strict=False)) or None  # fmt: skip
+            ax.plot(good[g0], good["objective"], "o-", ms=3, color=f"C{n_line % 10}", label=label)
+            bad = part[~np.isfinite(part["objective"])]
+            ax.plot(bad[g0], np.full(len(bad), top), "x", color="C3", ms=6,
+                    label="did not finish" if n_line == 0 and len(bad) else None)  # fmt: skip
+        ax.set_title(", ".join(
+            f"{v:g} km/h" if b == "speed_kmh" else (f"{v:g}" if isinstance(v, float) else str(v))
+            for b, v in zip(by, key, strict=True)))  # fmt: skip
+        ax.set_xlabel(gains[0])
+        ax.set_ylabel(f"{objective} [{_unit(objective)}]")
+        if idx == 0 and (others or (~np.isfinite(sub["objective"])).any()):
+            ax.legend(fontsize=6)
+    for idx in range(n, nrows * ncols):
+        axes[idx // ncols][idx % ncols].set_visible(False)
+    return fig
+
+
+def tune_heatmap(table: Any, gains: Sequence[str]) -> Figure:
+    """Worst normalised objective over all groups, for two swept gains (∞ shown grey)."""
+    ga, gb = (f"tracker.{g}" for g in gains[:2])
+    worst = table.groupby([ga, gb])["normalised"].max().unstack(gb)
+    data = np.array(worst.to_numpy(dtype=float))
+    data[~np.isfinite(data)] = np.nan
+    fig, axes = new_figure(1, 1, size=(5.5, 4.0))
+    ax = axes[0][0]
+    with plt.rc_context(STYLE):
+        cmap = matplotlib.colormaps["viridis_r"].with_extremes(bad="0.85")
+        im = ax.imshow(np.ma.masked_invalid(data), aspect="auto", origin="lower", cmap=cmap)
+        ax.set_yticks(range(len(worst.index)), [f"{v:g}" for v in worst.index])
+        ax.set_xticks(range(len(worst.columns)), [f"{v:g}" for v in worst.columns])
+        ax.set_ylabel(gains[0])
+        ax.set_xlabel(gains[1])
+        ax.grid(False)
+        fig.colorbar(im, ax=ax, label="worst objective / group best (grey: did not finish)")
+    return fig

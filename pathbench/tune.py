@@ -1,0 +1,287 @@
+"""Gain tuning: sweep a tracker's gains over a campaign's courses and speeds, pick the best.
+
+``tune`` builds a grid campaign from a base campaign (its courses, speeds, vehicle,
+simulation and noise settings; the tracker's other parameters as the campaign sets
+them), runs it through the same engine as ``pathbench run`` (same job ids, so
+finished jobs are reused, resumable, parallel, Dask-capable), and selects:
+
+* the best grid point per group (by default per course and speed): the lowest
+  objective among runs that finished (``ok``); diverged, failed and timed-out runs
+  count as infinitely bad but stay in the table;
+* one **robust** choice over all groups: each run's objective is normalised by the
+  best objective of its group (``J / J_best ≥ 1``, so every group weighs the same
+  whatever its scale), and the grid point with the smallest *worst* normalised
+  objective wins (a point that fails to finish in any group has worst = ∞). If
+  every point fails somewhere, there is no robust choice and the result says so.
+
+``refine`` then runs a bounded scalar optimisation (``scipy.optimize.minimize_scalar``,
+method ``bounded``) of the worst normalised objective over one gain, between the
+grid neighbours of the robust choice.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from pathbench.campaign import Campaign, loads_campaign
+from pathbench.errors import ConfigError
+from pathbench.registry import suggest
+
+
+def parse_sweep(text: str) -> tuple[str, list[float]]:
+    """``"k=0.5:8:16"`` (linspace), ``"k=0.1,1,5"`` (list), ``"k=0.1:10:5:log"`` (log-spaced).
+
+    Raises
+    ------
+    ConfigError
+        Malformed text (naming the ``--sweep`` option).
+    """
+    name, sep, spec = text.partition("=")
+    name = name.strip()
+    if not sep or not name or not spec.strip():
+        raise ConfigError(f"expected GAIN=SPEC, got {text!r}", key="--sweep",
+                          hint="e.g. k=0.5:8:16, k=0.1,1,5 or k=0.1:10:5:log")  # fmt: skip
+    try:
+        if ":" in spec:
+            parts = spec.split(":")
+            log = parts[-1] == "log"
+            if log:
+                parts = parts[:-1]
+            if len(parts) != 3:
+                raise ValueError
+            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+            if n < 1:
+                raise ValueError
+            if log:
+                if lo <= 0 or hi <= 0:
+                    raise ConfigError(f"log sweep bounds must be > 0, got {spec!r}",
+                                      key=f"--sweep {name}")  # fmt: skip
+                vals = np.geomspace(lo, hi, n)
+            else:
+                vals = np.linspace(lo, hi, n)
+            return name, [float(f"{v:.12g}") for v in vals]
+        return name, [float(v) for v in spec.split(",") if v.strip()]
+    except ValueError:
+        raise ConfigError(f"cannot read sweep {spec!r}", key=f"--sweep {name}",
+                          hint="lo:hi:n, lo:hi:n:log or a,b,c") from None  # fmt: skip
+
+
+def tune_campaign(base: Campaign, tracker: str, sweeps: dict[str, list[float]]) -> Campaign:
+    """The grid campaign: ``base`` with only ``tracker``, its ``sweeps`` applied."""
+    from pathbench.trackers import TRACKERS
+
+    cls = TRACKERS.get(tracker)
+    raw = dict(base.resolved)
+    params: dict[str, Any] = {}
+    base_trk = (raw.get("trackers") or {}).get(tracker) or {}
+    for k, v in base_trk.items():
+        if not isinstance(v, list | dict):  # keep the campaign's fixed values
+            params[k] = v
+    names = [f for f in cls.Params.__dataclass_fields__]
+    for gain, values in sweeps.items():
+        if gain not in names:
+            raise ConfigError(f"{tracker} has no gain '{gain}'", key="--sweep",
+                              hint=suggest(gain, names))  # fmt: skip
+        params[gain] = list(values)
+    raw["trackers"] = {tracker: params}
+    raw["name"] = f"{base.name}-tune-{tracker}"
+    raw["plugins"] = [p[0] for p in base.plugins]
+    raw.pop("include", None)
+    return loads_campaign(yaml.safe_dump(raw, sort_keys=False),
+                          file=base.source or "<tune>")  # fmt: skip
+
+
+@dataclass
+class Selection:
+    """Best gains, per group and robust."""
+
+    table: pd.DataFrame
+    best: pd.DataFrame
+    robust: dict[str, float] | None
+    robust_worst: float
+    gains: list[str]
+    message: str = ""
+    refined: dict[str, Any] = field(default_factory=dict)
+
+    def snippet(self, tracker: str) -> str:
+        """YAML to paste into a campaign (the robust choice)."""
+        if self.robust is None:
+            return f"# no robust choice for {tracker}: {self.message}"
+        vals = {**self.robust, **self.refined.get("gains", {})}
+        inner = ", ".join(f"{k}: {v:.6g}" for k, v in vals.items())
+        return f"trackers:\n  {tracker}: {{{inner}}}"
+
+
+def select(df: pd.DataFrame, gains: list[str], objective: str, by: list[str]) -> Selection:
+    """Best per group and the robust minimax choice (see the module docstring).
+
+    Parameters
+    ----------
+    df
+        One row per run with ``status``, the ``objective`` column, the ``by`` columns
+        and one column ``tracker.<gain>`` per gain.
+    """
+    gcols = [f"tracker.{g}" for g in gains]
+    t = df.copy()
+    t["objective"] = np.where(t["status"] == "ok", t[objective].astype(float), np.inf)
+    t.loc[~np.isfinite(t["objective"]), "objective"] = np.inf
+    group_best = t.groupby(by)["objective"].transform("min")
+    t["normalised"] = np.where(np.isfinite(group_best) & (group_best > 0),
+                               t["objective"] / group_best, np.inf)  # fmt: skip
+    t.loc[(t["objective"] == group_best) & np.isfinite(group_best), "normalised"] = 1.0
+    ok = t[np.isfinite(t["objective"])]
+    best = ok.loc[ok.groupby(by)["objective"].idxmin()] if len(ok) else ok
+    worst = t.groupby(gcols)["normalised"].max()
+    if len(worst) and np.isfinite(worst.min()):
+        key = worst.idxmin()
+        key = key if isinstance(key, tuple) else (key,)
+        robust = {g: float(v) for g, v in zip(gains, key, strict=True)}
+        msg = ""
+        rw = float(worst.min())
+    else:
+        robust, rw = None, math.inf
+        msg = ("every grid point diverged or failed in at least one "
+               f"{'/'.join(by)} group, so no gain works everywhere")  # fmt: skip
+    if not len(ok):
+        msg = "every run diverged or failed: no gain finishes any course"
+    return Selection(t, best, robust, rw, gains, msg)
+
+
+def tune(
+    base: Campaign,
+    tracker: str,
+    sweeps: dict[str, list[float]],
+    *,
+    objective: str = "rms_cte",
+    by: list[str] | None = None,
+    out: str | FsPath | None = None,
+    refine: bool = False,
+    reuse_from: str | FsPath | None = None,
+    **run_kwargs: Any,
+) -> tuple[Selection, FsPath]:
+    """Run the grid and select (see the module docstring); writes ``tune.parquet``
+    and the sensitivity figures into ``out`` (default ``results/<name>-tune-<tracker>``).
+
+    Finished jobs of the grid found in ``reuse_from`` (default: the base campaign's
+    folder ``results/<name>``) are copied in first and not run again (same job ids).
+    """
+    from pathbench.metrics import METRICS
+    from pathbench.report import plots
+    from pathbench.runner import run_campaign
+    from pathbench.store import table, write_parquet
+
+    if objective not in METRICS:
+        raise ConfigError(f"unknown objective '{objective}'", key="--objective",
+                          hint=suggest(objective, METRICS.names()))  # fmt: skip
+    if not sweeps:
+        raise ConfigError("give at least one --sweep GAIN=SPEC", key="--sweep")
+    by = by or ["course", "speed_kmh"]
+    camp = tune_campaign(base, tracker, sweeps)
+    for b in by:
+        if b not in camp.axes:
+            raise ConfigError(f"no axis '{b}' to group by", key="--by",
+                              hint=suggest(b, list(camp.axes)))  # fmt: skip
+    dest = FsPath(out) if out else FsPath("results") / camp.name
+    _reuse(camp, FsPath(reuse_from) if reuse_from else FsPath("results") / base.name, dest)
+    run_campaign(camp, dest, **run_kwargs)
+    df = pd.read_parquet(dest / "metrics.parquet")
+    gains = list(sweeps)
+    sel = select(df, gains, objective, by)
+    cols = ["id", *by, *[f"tracker.{g}" for g in gains], "status", objective, "objective",
+            "normalised"]  # fmt: skip
+    out_tbl = sel.table[[c for c in dict.fromkeys(cols) if c in sel.table]].copy()
+    arrays = {c: out_tbl[c].to_numpy() for c in out_tbl.columns}
+    unit = METRICS.get(objective).unit
+    write_parquet(dest / "tune.parquet", table(
+        arrays, {objective: unit, "objective": unit, "normalised": "-", "speed_kmh": "km/h"},
+        {"objective": f"{objective}, infinite if the run did not finish",
+         "normalised": "objective / best objective of its group"}))  # fmt: skip
+    plots.save(plots.sensitivity(sel.table, gains, by, objective),
+               dest / "sensitivity.png")  # fmt: skip
+    if len(gains) == 2:
+        plots.save(plots.tune_heatmap(sel.table, gains), dest / "heatmap.png")
+    if refine and sel.robust is not None:
+        sel.refined = _refine(base, tracker, sweeps, sel, objective, by, dest, run_kwargs)
+    return sel, dest
+
+
+def _reuse(camp: Campaign, source: FsPath, dest: FsPath) -> int:
+    """Copy finished records (and traces) of ``camp``'s jobs from ``source`` to ``dest``."""
+    import shutil
+
+    from pathbench.store import ResultsDir
+
+    src, dst = ResultsDir(source), ResultsDir(dest)
+    if not src.jobs_dir.is_dir() or src.root.resolve() == dst.root.resolve():
+        return 0
+    have = src.finished_ids()
+    n = 0
+    for job in camp.jobs:
+        jid = job.job_id
+        if jid in have and not dst.job_path(jid).exists():
+            dst.prepare()
+            if src.trace_path(jid).exists():
+                shutil.copyfile(src.trace_path(jid), dst.trace_path(jid))
+            shutil.copyfile(src.job_path(jid), dst.job_path(jid))
+            n += 1
+    return n
+
+
+def _refine(
+    base: Campaign,
+    tracker: str,
+    sweeps: dict[str, list[float]],
+    sel: Selection,
+    objective: str,
+    by: list[str],
+    dest: FsPath,
+    run_kwargs: dict[str, Any],
+) -> dict[str, Any]:
+    """Bounded scalar optimisation of the worst normalised objective over the first gain."""
+    from scipy.optimize import minimize_scalar
+
+    from pathbench.runner import run_campaign
+
+    assert sel.robust is not None
+    gain = sel.gains[0]
+    grid = sorted(sweeps[gain])
+    x0 = sel.robust[gain]
+    i = grid.index(x0)
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+    if lo == hi:
+        return {"note": "a single grid value: nothing to refine"}
+    fixed = {g: [v] for g, v in sel.robust.items() if g != gain}
+    group_best = sel.table[np.isfinite(sel.table["objective"])].groupby(by)["objective"].min()
+    evals: list[tuple[float, float]] = []
+
+    def worst(x: float) -> float:
+        camp = tune_campaign(base, tracker, {**fixed, gain: [float(x)]})
+        run_campaign(camp, dest / "refine", force=True, **run_kwargs)
+        df = pd.read_parquet(dest / "refine" / "metrics.parquet")
+        df = df[np.isclose(df[f"tracker.{gain}"], x)]
+        if (df["status"] != "ok").any():
+            val = math.inf
+        else:
+            j = df.set_index(by)[objective]
+            val = float((j / group_best.reindex(j.index)).max())
+        evals.append((float(x), val))
+        return val if math.isfinite(val) else 1e9
+
+    r = minimize_scalar(worst, bounds=(lo, hi), method="bounded",
+                        options={"maxiter": 8, "xatol": 1e-3 * (hi - lo)})  # fmt: skip
+    best_x, best_v = min(evals, key=lambda e: e[1])
+    return {
+        "gains": {gain: best_x} if best_v < sel.robust_worst else {},
+        "worst_normalised": best_v,
+        "grid_worst_normalised": sel.robust_worst,
+        "gain_pct": 100.0 * (sel.robust_worst - best_v) / sel.robust_worst,
+        "evaluations": len(evals),
+        "converged": bool(r.success),
+    }
