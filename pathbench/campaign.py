@@ -24,6 +24,8 @@ Schema (``pathbench validate FILE`` shows the result)::
       pure_pursuit: {k: [0.1, 0.3, 0.5], d: 2.0}
       stanley: {k: {linspace: [1, 5, 3]}}
     speed_controller: pid           # or {pid: {kp: 0.5}, adaptive_pid: {...}}
+    speed_profile: {step: {v0_kmh: 0, t_step: 1}}   # constant (default), step, trapezium,
+                                    # square, sine; around each of speeds_kmh
     noise: {position_std: 0.0}
     seeds: 1                        # a count (0..n-1) or a list of integers
     job_timeout_s: 120              # wall-clock limit of one job
@@ -387,6 +389,8 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
         _trackers(raw, file, units),
     ]
     groups.append(_speed_controllers(raw, file, units))
+    if "speed_profile" in raw:
+        groups.append(_profiles(raw, file, units))
     vehicles = _vehicles(raw, file, src_dir, units)
     groups.append(vehicles)
     groups.append(_sims(raw, file, units))
@@ -586,6 +590,13 @@ def _speed_controllers(raw: LocatedDict, file: str, units: dict[str, str]) -> Gr
     return _component_group(
         node, raw, "speed_controller", SPEED_CONTROLLERS, file, "speed_controller", "speed", units
     )
+
+
+def _profiles(raw: LocatedDict, file: str, units: dict[str, str]) -> Group:
+    from pathbench.speed.profiles import PROFILES
+
+    return _component_group(raw["speed_profile"], raw, "speed_profile", PROFILES, file,
+                            "speed_profile", "profile", units)  # fmt: skip
 
 
 def apply_overrides(base: Any, overrides: dict[str, Any], node: Any, prefix: str) -> Any:

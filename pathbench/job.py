@@ -103,6 +103,17 @@ def build_components(job: Job) -> tuple[Any, ...]:
     return course, vehicle, plant, tracker, speed, settings, noise
 
 
+def reference(job: Job) -> Any:
+    """The job's reference speed: a float [m/s] or a profile ``v_ref(t)``."""
+    v = float(job.spec["speed_kmh"]) / 3.6
+    prof = job.spec.get("speed_profile")
+    if not prof or prof["name"] == "constant":
+        return v
+    from pathbench.speed.profiles import make_profile
+
+    return make_profile(prof["name"], prof["params"], v)
+
+
 def execute(job: Job) -> dict[str, Any]:
     """Run one job; never raises.
 
@@ -123,7 +134,7 @@ def execute(job: Job) -> dict[str, Any]:
             vehicle,
             tracker,
             speed,
-            float(job.spec["speed_kmh"]) / 3.6,
+            reference(job),
             settings,
             plant=plant,
             noise=noise,

@@ -170,9 +170,79 @@ def _rms_speed_error(tr: Trace, ctx: MetricContext) -> float:
 def _completion(tr: Trace, ctx: MetricContext) -> float:
     if not len(tr):
         return 0.0
-    if tr.meta.get("status") == "ok":
+    if tr.meta.get("reason") == "end of course reached":
         return 1.0
     return float(min(max(np.max(tr["s"]) / ctx.path.length, 0.0), 1.0))
+
+
+def _step(tr: Trace) -> tuple[int, float, float] | None:
+    """(index of the step, initial, final reference) if v_ref ends in a held step."""
+    vr = tr["v_ref"]
+    if len(vr) < 10:
+        return None
+    v0, v1 = float(vr[0]), float(vr[-1])
+    if abs(v1 - v0) < 0.5:
+        return None
+    held = np.flatnonzero(np.abs(vr - v1) > 1e-9)
+    i0 = int(held[-1]) + 1 if len(held) else 0
+    if i0 >= len(vr) - 5:
+        return None
+    return i0, v0, v1
+
+
+@metric("rise_time", "s", "speed step response: 10 % to 90 % rise time (NaN without a step)")
+def _rise_time(tr: Trace, ctx: MetricContext) -> float:
+    st = _step(tr)
+    if st is None:
+        return math.nan
+    i0, v0, v1 = st
+    frac = (tr["v"][i0:] - v0) / (v1 - v0)
+    t = tr["t"][i0:]
+    a, b = np.flatnonzero(frac >= 0.1), np.flatnonzero(frac >= 0.9)
+    return float(t[b[0]] - t[a[0]]) if len(a) and len(b) else math.nan
+
+
+@metric("overshoot", "%", "speed step response: peak overshoot beyond the final reference")
+def _overshoot(tr: Trace, ctx: MetricContext) -> float:
+    st = _step(tr)
+    if st is None:
+        return math.nan
+    i0, v0, v1 = st
+    frac = (tr["v"][i0:] - v0) / (v1 - v0)
+    return float(max(0.0, (np.max(frac) - 1.0) * 100.0))
+
+
+@metric("settling_time", "s", "speed step response: time from the step until |v − v_ref| stays "
+        "within 2 % of the step (NaN if it never does)")  # fmt: skip
+def _settling_time(tr: Trace, ctx: MetricContext) -> float:
+    st = _step(tr)
+    if st is None:
+        return math.nan
+    i0, v0, v1 = st
+    err = np.abs(tr["v"][i0:] - v1) > 0.02 * abs(v1 - v0)
+    t = tr["t"][i0:]
+    if err[-1]:
+        return math.nan
+    idx = np.flatnonzero(err)
+    return float(t[idx[-1] + 1] - t[0]) if len(idx) else 0.0
+
+
+@metric("ss_speed_error", "m/s", "speed step response: mean v − v_ref over the last 10 % "
+        "(at least 1 s) after the step")  # fmt: skip
+def _ss_speed_error(tr: Trace, ctx: MetricContext) -> float:
+    st = _step(tr)
+    if st is None:
+        return math.nan
+    i0, _, v1 = st
+    t = tr["t"]
+    span = max(0.1 * (t[-1] - t[i0]), 1.0)
+    mask = t >= t[-1] - span
+    return float(np.mean(tr["v"][mask] - v1))
+
+
+@metric("throttle_activity", "-", "RMS change of the throttle command per control step")
+def _throttle_activity(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(np.diff(tr["throttle"])) if len(tr) > 1 else math.nan
 
 
 @metric("ctrl_ms_mean", "ms", "mean wall time of one tracker call")

@@ -13,7 +13,7 @@ The loop, per simulation step ``dt`` (default 0.01 s)::
 
 A run ends with status
 
-* ``ok`` — the CG's projection reached the end of the course;
+* ``ok`` — the CG's projection reached the end of the course (or ``duration_s`` passed);
 * ``diverged`` — |cte| exceeded ``divergence_cte`` or the state became non-finite;
 * ``timeout`` — simulated time reached ``max_time_s``.
 
@@ -71,6 +71,10 @@ class SimSettings:
     ideal_steer: bool = field(
         default=False, metadata={"doc": "steering follows the command at once"}
     )
+    duration_s: float | None = field(
+        default=None,
+        metadata={"doc": "end the run (ok) at this time [s]; None = at the course end"},
+    )
 
     def __post_init__(self) -> None:
         if not self.dt > 0:
@@ -84,6 +88,8 @@ class SimSettings:
                 f"the control period 1/{self.control_hz:g} s must be a whole multiple of "
                 f"dt = {self.dt:g} s",
             )
+        if self.duration_s is not None and not self.duration_s > 0:
+            raise ParamError("duration_s", f"must be > 0, got {self.duration_s}")
         if self.max_time_s is not None and not self.max_time_s > 0:
             raise ParamError("max_time_s", f"must be > 0, got {self.max_time_s}")
         if not self.divergence_cte > 0:
@@ -192,8 +198,11 @@ def simulate(
     steer_act.reset(0.0)
     tracker.reset()
     speed.reset(pt.throttle_for(f0, vx) if vx > 0 else 0.0)
+    duration = cfg.duration_s if cfg.duration_s is not None else math.inf
     if cfg.max_time_s is not None:
         t_max = cfg.max_time_s
+    elif cfg.duration_s is not None:
+        t_max = cfg.duration_s + 1.0
     else:
         v_nom = max(vref_fn(0.0), 1.0)
         t_max = 2.0 * path.length / v_nom + 20.0
@@ -246,6 +255,9 @@ def simulate(
                 break
             if ref.s >= length:
                 status, reason = "ok", "end of course reached"
+                break
+            if t >= duration:
+                status, reason = "ok", f"duration {duration:g} s reached"
                 break
             vr = vref_fn(t)
             delta = steer_act.delta

@@ -22,11 +22,9 @@ def test_every_tracker_every_course(vehicle, tracker):
             spd = SPEED_CONTROLLERS.get(speed)({}, veh)
             res = pb.simulate(pb.load_course(course), veh, trk, spd, 10 / 3.6)
             assert res.status == "ok", (course, speed, res.reason)
-            assert all(
-                math.isfinite(v)
-                for k, v in res.metrics.items()
-                if k not in ("ss_cte", "settle_distance")
-            )
+            core = ("rms_cte", "max_abs_cte", "rms_heading_err", "rms_steer_rate",
+                    "max_lat_accel", "rms_speed_error", "completion", "ctrl_ms_mean")  # fmt: skip
+            assert all(math.isfinite(res.metrics[k]) for k in core), res.metrics
 
 
 PAPER_COURSES = ["straight", "lane_change", "circle", "sinusoid"]

@@ -18,7 +18,7 @@ def synthetic(n=2001, length=100.0, **cols):
     base = {k: np.zeros(n) for k in COLUMNS}
     base.update(t=t, s=s, dist=s, v=np.full(n, 2.5), v_ref=np.full(n, 2.5))
     base.update(cols)
-    return Trace(base, meta={"status": "ok"})
+    return Trace(base, meta={"status": "ok", "reason": "end of course reached"})
 
 
 def test_cte_statistics():
