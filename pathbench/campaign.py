@@ -74,6 +74,7 @@ TOP_KEYS = (
     "speeds_kmh",
     "trackers",
     "speed_controller",
+    "speed_profile",
     "noise",
     "seeds",
     "job_timeout_s",

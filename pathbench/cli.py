@@ -398,6 +398,96 @@ def tune(
     console.print(f"wrote {dest / 'tune.parquet'} and {dest / 'sensitivity.png'}")
 
 
+@app.command()
+def identify(
+    vehicle: str = typer.Option("e2o", "--vehicle", help="Vehicle preset or file (simulated)."),
+    input_: str = typer.Option("square", "--input", help="square or sine throttle."),
+    amplitude: float = typer.Option(0.05, "--amplitude", help="Throttle amplitude [-]."),
+    period: float = typer.Option(10.0, "--period", help="Input period [s]."),
+    duration: float = typer.Option(60.0, "--duration", help="Experiment length [s]."),
+    v0_kmh: float = typer.Option(20.0, "--v0-kmh", help="Start speed [km/h]."),
+    csv: FsPath | None = typer.Option(None, "--csv", help="Measured log (t,throttle,speed)."),
+    target_kmh: float = typer.Option(20.0, "--target-kmh", help="Design step 0 → target."),
+    rise_time: float = typer.Option(4.0, "--rise-time", help="Wanted 10–90 % rise time [s]."),
+    out: FsPath = typer.Option(FsPath("results/identify"), "--out", help="Output folder."),
+) -> None:
+    """Identify the throttle → speed plant and design PID gains that meet the specs."""
+    from pathbench import identify as ident
+    from pathbench.report.plots import identification_fit, save
+    from pathbench.store import write_json
+    from pathbench.vehicle.params import load_vehicle
+
+    veh = load_vehicle(vehicle)
+    for name, val in (
+        ("--period", period),
+        ("--duration", duration),
+        ("--rise-time", rise_time),
+        ("--target-kmh", target_kmh),
+    ):
+        if not val > 0:
+            raise ConfigError(f"must be > 0, got {val:g}", key=name)
+    if csv is not None:
+        t, u, v = ident.read_log(csv)
+        source = str(csv)
+    else:
+        t, u, v = ident.excite(
+            veh, input_, amplitude=amplitude, period=period, duration=duration, v0_kmh=v0_kmh
+        )
+        source = f"simulated {veh.name}, {input_} input"
+    fo, r2_fo = ident.fit_fopdt(t, u, v)
+    so, r2_so = ident.fit_sopdt(t, u, v, fo)
+    out.mkdir(parents=True, exist_ok=True)
+    save(
+        identification_fit(
+            t,
+            u,
+            v,
+            {
+                f"FOPDT (R² {r2_fo:.4f})": fo.simulate(t, u, v[0]),
+                f"second order (R² {r2_so:.4f})": so.simulate(t, u, v[0]),
+            },
+        ),
+        out / "fit.png",
+    )
+    design = ident.design_pid(fo, target_kmh / 3.6, rise_time=rise_time)
+    check = ident.check_on_simulator(veh, design, target_kmh)
+    tbl = Table(title=f"identified throttle → speed ({source})")
+    for col in ("model", "parameters", "R²"):
+        tbl.add_column(col)
+    tbl.add_row(
+        "FOPDT",
+        f"K={fo.K:.4g} m/s, τ={fo.tau:.4g} s, θ={fo.theta:.3g} s, b={fo.b:.4g}",
+        f"{r2_fo:.5f}",
+    )
+    tbl.add_row(
+        "2nd order",
+        f"K={so.K:.4g}, τ1={so.tau1:.4g} s, τ2={so.tau2:.3g} s, θ={so.theta:.3g} s",
+        f"{r2_so:.5f}",
+    )
+    console.print(tbl)
+    ms, cs = design["model_step"], check
+    console.print(
+        f"designed on the FOPDT model: rise {ms['rise_time']:.2f} s, overshoot "
+        f"{ms['overshoot']:.1f} %, steady-state error {ms['ss_error_pct']:.2f} %"
+    )
+    console.print(
+        f"checked on the full simulator ({veh.name}, 0 → {target_kmh:g} km/h): rise "
+        f"{cs['rise_time']:.2f} s, overshoot {cs['overshoot']:.1f} %, settling "
+        f"{cs['settling_time']:.2f} s, steady-state error {cs['ss_error_pct']:.2f} %"
+    )
+    snippet = (
+        f"speed_controller:\n  pid: {{kp: {design['kp']:.4g}, ki: {design['ki']:.4g}, "
+        f"kd: {design['kd']:.4g}}}"
+    )
+    console.print(snippet, markup=False, highlight=False)
+    write_json(
+        out / "ident.json",
+        {"source": source, **ident.summary(fo, r2_fo, so, r2_so), "design": design, "check": check},
+    )
+    (out / "pid.yaml").write_text(snippet + "\n", encoding="utf-8")
+    console.print(f"wrote {out / 'fit.png'}, {out / 'ident.json'}, {out / 'pid.yaml'}")
+
+
 # ------------------------------------------------------------------ vehicle
 @vehicle_app.command("show")
 def vehicle_show(spec: str = typer.Argument(..., help="Preset name or vehicle YAML file.")) -> None:

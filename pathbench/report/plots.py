@@ -304,3 +304,38 @@ def tune_heatmap(table: Any, gains: Sequence[str]) -> Figure:
         ax.grid(False)
         fig.colorbar(im, ax=ax, label="worst objective / group best (grey: did not finish)")
     return fig
+
+
+def identification_fit(t: np.ndarray, u: np.ndarray, v: np.ndarray,
+                       fits: Mapping[str, np.ndarray]) -> Figure:  # fmt: skip
+    """Measured speed vs identified models (top) and the throttle input (bottom)."""
+    with plt.rc_context(STYLE):
+        fig = Figure(figsize=(8.0, 4.6), layout="constrained")
+        ax, ax_u = fig.subplots(2, 1, sharex=True, height_ratios=(2.2, 1))
+        ax.plot(t, v * 3.6, color="0.2", lw=2.2, alpha=0.5, label="measured")
+        for n, (label, vh) in enumerate(fits.items()):
+            ax.plot(t, vh * 3.6, color=f"C{n}", lw=1.0, ls="--" if n else "-", label=label)
+        ax.set_ylabel("speed [km/h]")
+        ax.legend()
+        ax_u.plot(t, u, color="C2", lw=1.0)
+        ax_u.set_ylabel("throttle [-]")
+        ax_u.set_xlabel("time [s]")
+    return fig
+
+
+def speed_response(traces: Mapping[str, Trace], *, title: str = "") -> Figure:
+    """Speed against time with the reference, one line per label."""
+    fig, axes = new_figure(1, 1, size=(7.0, 3.4))
+    ax = axes[0][0]
+    first = True
+    for n, (label, tr) in enumerate(traces.items()):
+        if first:
+            ax.plot(tr["t"], tr["v_ref"] * 3.6, color="0.3", lw=1.0, ls=":", label="reference")
+            first = False
+        ax.plot(tr["t"], tr["v"] * 3.6, color=f"C{n % 10}", label=label)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("speed [km/h]")
+    ax.legend(fontsize=7)
+    if title:
+        ax.set_title(title)
+    return fig

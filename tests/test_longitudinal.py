@@ -1,0 +1,105 @@
+"""Speed control: the adaptive rule by hand, profiles, step metrics, the 180 kg experiment."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import pathbench as pb
+from pathbench import metrics
+from pathbench.courses import build_course
+from pathbench.job import execute
+from pathbench.speed import SPEED_CONTROLLERS
+from pathbench.speed.profiles import make_profile
+from pathbench.trace import COLUMNS, Trace
+from pathbench.trackers.base import Observation
+
+
+def test_adaptive_rule_matches_the_papers_equations_step_by_step():
+    veh = pb.load_vehicle("e2o")
+    p = {"kp": 0.5, "ki": 0.1, "kd": 0.05, "gamma_p": 0.1, "gamma_i": 0.1, "gamma_d": 0.1,
+         "tau_m": 0.5, "gain_max": 1e9, "leak": 0.0}  # fmt: skip
+    ctl = SPEED_CONTROLLERS.get("adaptive_pid")(p, veh)
+    ctl.reset()
+    dt = 0.1
+    speeds = [0.0, 0.4, 1.1, 1.9, 2.5, 2.8, 3.05, 3.0, 2.95, 3.0]
+    v_ref = 3.0
+    # the paper's equations, written out independently
+    kp, ki, kd = 0.5, 0.1, 0.05
+    e_prev = em = em_prev = None
+    for v in speeds:
+        e = v_ref - v
+        if e_prev is None:
+            e_prev, em, em_prev = e, e, e
+        em_new = em + dt / (0.5 + dt) * (e - em)
+        d, dm = (e - e_prev) / dt, (em_new - em_prev) / dt
+        kp += 0.1 * abs(e - em_new)
+        ki += 0.1 * em_new
+        kd += 0.1 * abs(d - dm)
+        e_prev, em_prev, em = e, em_new, em_new
+        ctl.command(v_ref, Observation(vx=v), dt)
+        assert (ctl.kp, ctl.ki, ctl.kd) == pytest.approx((kp, ki, kd), rel=1e-12)
+    assert kp > 0.5 and ki > 0.1  # it did adapt
+
+
+def test_gain_bounds_and_leak():
+    veh = pb.load_vehicle("e2o")
+    ctl = SPEED_CONTROLLERS.get("adaptive_pid")({"gain_max": 2.0, "leak": 0.5}, veh)
+    ctl.reset()
+    for k in range(2000):  # a large, changing error for 40 s
+        ctl.command(5.0, Observation(vx=2.0 * math.sin(0.5 * k * 0.02)), 0.02)
+    assert ctl.kp <= 2.0 * 0.5 + 1e-12 and ctl.ki <= 2.0 * 0.1 + 1e-12
+    for _ in range(3000):  # no error: the leak pulls the gains back to their initial values
+        ctl.command(5.0, Observation(vx=5.0), 0.02)
+    assert ctl.kp == pytest.approx(0.5, rel=0.01) and ctl.ki == pytest.approx(0.1, rel=0.01)
+
+
+def test_profiles():
+    v = 20 / 3.6
+    step = make_profile("step", {"v0_kmh": 5.0, "t_step": 2.0}, v)
+    assert step(1.99) == pytest.approx(5 / 3.6) and step(2.0) == v
+    trap = make_profile("trapezium", {"ramp_s": 10.0, "hold_s": 5.0}, v)
+    assert [trap(t) for t in (0, 5, 12, 20, 30)] == pytest.approx([0, v / 2, v, v / 2, 0])
+    sq = make_profile("square", {"amplitude_kmh": 3.6, "period_s": 4.0}, v)
+    assert sq(0.5) == pytest.approx(v + 1) and sq(2.5) == pytest.approx(v - 1)
+    sine = make_profile("sine", {"amplitude_kmh": 3.6, "period_s": 4.0}, v)
+    assert sine(1.0) == pytest.approx(v + 1)
+
+
+def test_step_metrics_of_a_first_order_response():
+    tau, v1 = 2.0, 5.0
+    t = np.arange(0, 30, 0.01)
+    t_step = 1.0
+    v = np.where(t < t_step, 0.0, v1 * (1 - np.exp(-(t - t_step) / tau)))
+    cols = {k: np.zeros_like(t) for k in COLUMNS}
+    cols.update(t=t, v=v, v_ref=np.where(t < t_step, 0.0, v1), s=t, dist=t)
+    m = metrics.compute(Trace(cols, {"status": "ok"}), build_course("straight").path)
+    assert m["rise_time"] == pytest.approx(tau * math.log(9), abs=0.02)
+    assert m["settling_time"] == pytest.approx(tau * math.log(50), abs=0.02)
+    assert m["overshoot"] == 0.0
+    assert abs(m["ss_speed_error"]) < 1e-3
+
+
+def _longitudinal_jobs():
+    from pathbench.campaign import load_campaign
+
+    camp = load_campaign("campaigns/longitudinal.yaml")
+    return {(j.axes["speed_controller"], j.axes["plant.mass_delta_kg"]): j for j in camp.jobs}
+
+
+def test_mass_change_hurts_adaptive_pid_less():
+    """The paper's finding: adding 180 kg changes the settling time of the adaptive PID less
+    than that of a fixed PID with the same initial gains. Measured here: PID 7.24 → 9.42 s,
+    adaptive PID 3.24 → 3.88 s."""
+    jobs = _longitudinal_jobs()
+    st = {k: execute(j)["metrics"]["settling_time"] for k, j in jobs.items()}
+    for k, j in jobs.items():
+        assert j.spec["vehicle"]["mass"] == pytest.approx(905.0)  # controllers: nominal
+        assert j.spec["plant"]["mass"] == pytest.approx(905.0 + k[1])
+    d_pid = st[("pid", 180)] - st[("pid", 0)]
+    d_ada = st[("adaptive_pid", 180)] - st[("adaptive_pid", 0)]
+    assert d_pid > 0 and d_ada > 0
+    assert d_ada < d_pid
+    assert st[("adaptive_pid", 0)] < st[("pid", 0)]
