@@ -15,10 +15,12 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-## the main job: the paper's simulation campaign (resumes if interrupted) and its report
+## the main job: the paper's campaigns (lateral, then longitudinal; resumable) and their reports
 run: install
 	$(PB) run campaigns/paper.yaml --out results/paper
 	$(PB) report results/paper
+	$(PB) run campaigns/longitudinal.yaml --out results/longitudinal
+	$(PB) report results/longitudinal
 
 ## every tracker on every course with default gains, one figure
 demo: install

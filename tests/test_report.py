@@ -125,3 +125,15 @@ def test_report_html_renders_in_headless_chromium(smoke, tmp_path):
         check=True,
     )
     _is_real_png(shot)
+
+
+def test_report_longitudinal_section(tmp_path):
+    run_campaign(load_campaign(ROOT / "campaigns" / "longitudinal.yaml"), tmp_path, workers=2)
+    rep = build_report(tmp_path, fmt="md")
+    png = tmp_path / "report" / "speed_response.png"
+    assert png in rep.figures
+    _is_real_png(png)
+    md = (tmp_path / "report" / "report.md").read_text()
+    assert "## Speed control: step response" in md and "effect of +180 kg" in md
+    assert "changes the settling time least with **adaptive_pid**" in md
+    assert "## Ranking" not in md  # one tracker: no tracker ranking

@@ -185,11 +185,12 @@ def build_report(
             .astype(int)
         )
         rank.index.name = "tracker"
-        text(
-            "## Ranking (each tracker at its best gain per course and speed)\n\n"
-            + _md_table(rank)
-            + "\n"
-        )
+        if len(trackers) > 1:
+            text(
+                "## Ranking (each tracker at its best gain per course and speed)\n\n"
+                + _md_table(rank)
+                + "\n"
+            )
         comfort = best.groupby("tracker")[
             ["max_abs_cte", "rms_steer_rate", "rms_lat_jerk", "max_lat_accel"]
         ].mean()
@@ -245,9 +246,13 @@ def build_report(
             + "\n"
         )
 
-    # ---- findings, from the numbers
+    # ---- longitudinal: speed responses, step metrics, before/after the mass change
     findings = []
-    if len(best):
+    if "rise_time" in df and df["rise_time"].notna().any():
+        findings += _longitudinal(df, res, fig, text)
+
+    # ---- findings, from the numbers
+    if len(best) and len(trackers) > 1:
         for course in courses:
             for lo, hi, band in (
                 (0, 15, "low speed (≤ 15 km/h)"),
@@ -308,6 +313,70 @@ def build_report(
         write_text(dest / "report.html", _html(sections, dest, title))
         rep.files.append(dest / "report.html")
     return rep
+
+
+STEP_COLS = [
+    "rise_time",
+    "overshoot",
+    "settling_time",
+    "ss_speed_error",
+    "rms_speed_error",
+    "throttle_activity",
+]
+
+
+def _longitudinal(df: pd.DataFrame, res: ResultsDir, fig: Any, text: Any) -> list[str]:
+    """Speed vs time per speed controller and plant variant, step metrics, mass change."""
+    steps = df[df["rise_time"].notna()].copy()
+    mass = "plant.mass_delta_kg" if "plant.mass_delta_kg" in steps else None
+    steps["variant"] = steps["speed_controller"].astype(str)
+    if mass:
+        steps["variant"] += steps[mass].map(lambda m: f", +{m:g} kg")
+    traces = {}
+    for _, row in steps.iterrows():
+        tr = _load_trace(res, row["id"])
+        if tr is not None:
+            traces[row["variant"]] = tr
+    if traces:
+        fig(
+            "speed_response",
+            plots.speed_response(traces, title="speed step response"),
+            "speed against time with the reference, per speed controller and plant",
+        )
+    tbl = steps.groupby("variant")[STEP_COLS].mean()
+    tbl.columns = [
+        "rise time [s]",
+        "overshoot [%]",
+        "settling time [s]",
+        "steady-state error [m/s]",
+        "RMS speed error [m/s]",
+        "throttle activity [-]",
+    ]
+    tbl.index.name = "speed controller"
+    text("## Speed control: step response\n\n" + _md_table(tbl) + "\n")
+    notes = []
+    if mass and steps[mass].nunique() > 1:
+        lo, hi = steps[mass].min(), steps[mass].max()
+        rows = []
+        for ctl, part in steps.groupby("speed_controller"):
+            a = part[part[mass] == lo][["rise_time", "settling_time"]].mean()
+            b = part[part[mass] == hi][["rise_time", "settling_time"]].mean()
+            rows.append(
+                {
+                    "speed controller": ctl,
+                    "rise time change [s]": b["rise_time"] - a["rise_time"],
+                    "settling time change [s]": b["settling_time"] - a["settling_time"],
+                }
+            )
+        ch = pd.DataFrame(rows).set_index("speed controller")
+        text(f"## Speed control: effect of +{hi - lo:g} kg\n\n" + _md_table(ch) + "\n")
+        best = ch["settling time change [s]"].abs().idxmin()
+        notes.append(
+            f"- adding {hi - lo:g} kg changes the settling time least with **{best}** ("
+            + ", ".join(f"{c}: {v:+.2f} s" for c, v in ch["settling time change [s]"].items())
+            + ")"
+        )
+    return notes
 
 
 def _md_to_html(md: str) -> str:
