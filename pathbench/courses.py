@@ -20,7 +20,6 @@ Example ``courses/circle.yaml``::
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 from dataclasses import dataclass, field
@@ -240,7 +239,7 @@ class Waypoints:
 
 
 def read_waypoints_csv(file: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
-    """Read ``x,y`` columns [m] from a CSV file (header row required).
+    """Read ``x,y`` columns [m] from a CSV file (header row required, at least 3 points).
 
     Raises
     ------
@@ -248,46 +247,10 @@ def read_waypoints_csv(file: str | os.PathLike[str]) -> tuple[np.ndarray, np.nda
         Missing file or columns, a non-numeric or non-finite value (naming the
         row), or fewer than 3 points.
     """
-    name = str(file)
-    try:
-        fh = open(file, newline="", encoding="utf-8")  # noqa: SIM115
-    except OSError as exc:
-        raise ConfigError(f"cannot read waypoints: {exc.strerror}", file=name) from None
-    with fh:
-        reader = csv.reader(fh)
-        header = next(reader, None)
-        if header is None:
-            raise ConfigError("empty file, expected a header with x,y columns", file=name)
-        cols = [h.strip().lower() for h in header]
-        for need in ("x", "y"):
-            if need not in cols:
-                raise ConfigError(
-                    f"missing column '{need}' (columns: {', '.join(cols) or 'none'})",
-                    file=name,
-                    line=1,
-                )
-        ix, iy = cols.index("x"), cols.index("y")
-        xs: list[float] = []
-        ys: list[float] = []
-        for row in reader:
-            line = reader.line_num
-            if not row or all(not c.strip() for c in row):
-                continue
-            try:
-                x, y = float(row[ix]), float(row[iy])
-            except (ValueError, IndexError):
-                raise ConfigError(
-                    f"row {line}: expected numbers in x,y, got {','.join(row)!r}",
-                    file=name,
-                    line=line,
-                ) from None
-            if not (math.isfinite(x) and math.isfinite(y)):
-                raise ConfigError(f"row {line}: non-finite value", file=name, line=line)
-            xs.append(x)
-            ys.append(y)
-    if len(xs) < 3:
-        raise ConfigError(f"need at least 3 waypoints, got {len(xs)}", file=name)
-    return np.array(xs), np.array(ys)
+    from pathbench.csvio import read_columns
+
+    cols = read_columns(file, ("x", "y"), what="waypoint", min_rows=3)
+    return cols["x"], cols["y"]
 
 
 # ------------------------------------------------------------------- lookup

@@ -22,7 +22,6 @@
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import asdict, dataclass
 from pathlib import Path as FsPath
@@ -175,48 +174,11 @@ def excite(
 
 
 def read_log(path: str | FsPath) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``t, throttle, speed`` columns of a CSV log, checked row by row."""
-    name = str(path)
-    try:
-        fh = open(path, newline="", encoding="utf-8")  # noqa: SIM115
-    except OSError as exc:
-        raise ConfigError(f"cannot read log: {exc.strerror}", file=name) from None
-    with fh:
-        reader = csv.reader(fh)
-        header = [h.strip().lower() for h in next(reader, [])]
-        for need in ("t", "throttle", "speed"):
-            if need not in header:
-                raise ConfigError(
-                    f"missing column '{need}' (columns: {', '.join(header) or 'none'})",
-                    file=name,
-                    line=1,
-                )
-        idx = [header.index(c) for c in ("t", "throttle", "speed")]
-        rows: list[list[float]] = []
-        for row in reader:
-            line = reader.line_num
-            if not row or all(not c.strip() for c in row):
-                continue
-            try:
-                vals = [float(row[i]) for i in idx]
-            except (ValueError, IndexError):
-                raise ConfigError(
-                    f"row {line}: expected numbers, got {','.join(row)!r}", file=name, line=line
-                ) from None
-            if not all(math.isfinite(x) for x in vals):
-                raise ConfigError(f"row {line}: NaN or infinite value", file=name, line=line)
-            if rows and vals[0] <= rows[-1][0]:
-                raise ConfigError(
-                    f"row {line}: time {vals[0]:g} s does not increase (previous "
-                    f"{rows[-1][0]:g} s)",
-                    file=name,
-                    line=line,
-                )
-            rows.append(vals)
-    if len(rows) < 10:
-        raise ConfigError(f"need at least 10 samples, got {len(rows)}", file=name)
-    a = np.array(rows)
-    return a[:, 0], a[:, 1], a[:, 2]
+    """``t, throttle, speed`` columns of a CSV log (time strictly increasing, ≥ 10 rows)."""
+    from pathbench.csvio import read_columns
+
+    c = read_columns(path, ("t", "throttle", "speed"), what="log", increasing="t", min_rows=10)
+    return c["t"], c["throttle"], c["speed"]
 
 
 # --------------------------------------------------------------------------- design

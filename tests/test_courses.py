@@ -80,9 +80,9 @@ def test_named_lookup_in_course_dir(tmp_path, monkeypatch):
         ("d.yaml", "kind: circle\nradius: -4\n", ":2: radius: must be > 0"),
         ("e.yaml", "radius: 4\n", "missing 'kind'"),
         ("f.csv", "x,z\n1,2\n", ":1: missing column 'y'"),
-        ("g.csv", "x,y\n0,0\n1,nan\n2,0\n", ":3: row 3: non-finite value"),
+        ("g.csv", "x,y\n0,0\n1,nan\n2,0\n", ":3: row 3: NaN or infinite value"),
         ("h.csv", "x,y\n0,0\n1,abc\n", ":3: row 3: expected numbers"),
-        ("i.csv", "x,y\n0,0\n1,1\n", "need at least 3 waypoints"),
+        ("i.csv", "x,y\n0,0\n1,1\n", "need at least 3 waypoint rows"),
         ("j.yaml", "kind: circle\n  radius: 3\n", "invalid YAML"),
     ],
 )

@@ -49,10 +49,10 @@ def test_identified_and_designed_pid_meets_specs_on_the_simulator():
     [("", "missing column 't'"),
      ("t,throttle\n0,1\n", "missing column 'speed'"),
      ("t,throttle,speed\n" + "".join(f"{i},0.1,{i}\n" for i in range(5)) + "3,0.1,2\n",
-      ":7: row 7: time 3 s does not increase"),
+      ":7: row 7: t 3 does not increase"),
      ("t,throttle,speed\n0,0.1,nan\n", ":2: row 2: NaN"),
      ("t,throttle,speed\n0,abc,1\n", ":2: row 2: expected numbers"),
-     ("t,throttle,speed\n0,0.1,1\n1,0.1,1\n", "need at least 10 samples")],
+     ("t,throttle,speed\n0,0.1,1\n1,0.1,1\n", "need at least 10 log rows")],
 )  # fmt: skip
 def test_bad_logs(tmp_path, text, needle):
     f = tmp_path / "log.csv"

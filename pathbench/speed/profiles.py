@@ -87,20 +87,25 @@ class Trapezium:
         return f
 
 
+@dataclass(frozen=True)
+class WaveParams:
+    """Parameters of the square and sine profiles."""
+
+    amplitude_kmh: float = field(default=5.0, metadata={"doc": "amplitude [km/h]"})
+    period_s: float = field(default=20.0, metadata={"doc": "period [s]"})
+
+    def __post_init__(self) -> None:
+        require(self, positive=("period_s",), non_negative=("amplitude_kmh",))
+
+
 @PROFILES.register("square")
 class Square:
     """Square wave around the target speed."""
 
-    @dataclass(frozen=True)
-    class Params:
-        amplitude_kmh: float = field(default=5.0, metadata={"doc": "amplitude [km/h]"})
-        period_s: float = field(default=20.0, metadata={"doc": "period [s]"})
-
-        def __post_init__(self) -> None:
-            require(self, positive=("period_s",), non_negative=("amplitude_kmh",))
+    Params = WaveParams
 
     @staticmethod
-    def build(v: float, p: Params) -> Profile:
+    def build(v: float, p: WaveParams) -> Profile:
         a, per = p.amplitude_kmh * KMH, p.period_s
         if a > v:
             raise ParamError("amplitude_kmh", "must not exceed the target speed")
@@ -111,16 +116,10 @@ class Square:
 class Sine:
     """Sine wave around the target speed."""
 
-    @dataclass(frozen=True)
-    class Params:
-        amplitude_kmh: float = field(default=5.0, metadata={"doc": "amplitude [km/h]"})
-        period_s: float = field(default=20.0, metadata={"doc": "period [s]"})
-
-        def __post_init__(self) -> None:
-            require(self, positive=("period_s",), non_negative=("amplitude_kmh",))
+    Params = WaveParams
 
     @staticmethod
-    def build(v: float, p: Params) -> Profile:
+    def build(v: float, p: WaveParams) -> Profile:
         a, w = p.amplitude_kmh * KMH, 2.0 * math.pi / p.period_s
         if a > v:
             raise ParamError("amplitude_kmh", "must not exceed the target speed")

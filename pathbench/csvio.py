@@ -1,0 +1,86 @@
+"""Numeric CSV columns with errors that name the file and the row."""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+
+import numpy as np
+
+from pathbench.errors import ConfigError
+
+
+def read_columns(
+    file: str | os.PathLike[str],
+    columns: tuple[str, ...],
+    *,
+    what: str = "data",
+    increasing: str | None = None,
+    min_rows: int = 1,
+) -> dict[str, np.ndarray]:
+    """Read named numeric columns from a CSV file with a header row.
+
+    Parameters
+    ----------
+    file
+        The CSV file.
+    columns
+        Column names required (case-insensitive); other columns are ignored.
+    what
+        What the file holds, for messages (``"waypoints"``, ``"log"``).
+    increasing
+        A column that must strictly increase (e.g. time).
+    min_rows
+        Fewest data rows accepted.
+
+    Raises
+    ------
+    ConfigError
+        Unreadable file, missing column, non-numeric or non-finite value,
+        non-increasing ``increasing`` column, too few rows — naming file and row.
+    """
+    name = str(file)
+    try:
+        fh = open(file, newline="", encoding="utf-8")  # noqa: SIM115
+    except OSError as exc:
+        raise ConfigError(f"cannot read {what}: {exc.strerror}", file=name) from None
+    with fh:
+        reader = csv.reader(fh)
+        header = [h.strip().lower() for h in next(reader, [])]
+        for need in columns:
+            if need not in header:
+                raise ConfigError(
+                    f"missing column '{need}' (columns: {', '.join(header) or 'none'})",
+                    file=name,
+                    line=1,
+                )
+        idx = [header.index(c) for c in columns]
+        inc = columns.index(increasing) if increasing else None
+        rows: list[list[float]] = []
+        for row in reader:
+            line = reader.line_num
+            if not row or all(not c.strip() for c in row):
+                continue
+            try:
+                vals = [float(row[i]) for i in idx]
+            except (ValueError, IndexError):
+                raise ConfigError(
+                    f"row {line}: expected numbers in {','.join(columns)}, got {','.join(row)!r}",
+                    file=name,
+                    line=line,
+                ) from None
+            if not all(math.isfinite(v) for v in vals):
+                raise ConfigError(f"row {line}: NaN or infinite value", file=name, line=line)
+            if inc is not None and rows and vals[inc] <= rows[-1][inc]:
+                raise ConfigError(
+                    f"row {line}: {increasing} {vals[inc]:g} does not increase (previous "
+                    f"{rows[-1][inc]:g})",
+                    file=name,
+                    line=line,
+                )
+            rows.append(vals)
+    if len(rows) < min_rows:
+        raise ConfigError(f"need at least {min_rows} {what} rows, got {len(rows)}", file=name)
+    data = np.array(rows, dtype=float).reshape(-1, len(columns))
+    return {c: data[:, i] for i, c in enumerate(columns)}
