@@ -105,10 +105,11 @@ class Path:
         # dense samples for the global search
         n = max(2, int(math.ceil(self.length / 0.25)) + 1)
         ss = np.linspace(0.0, self.length, n)
-        pts = np.array([self.evaluate(float(s))[:2] for s in ss])
+        pts = np.array([self.evaluate(float(s)) for s in ss])
         self._gs = ss
         self._gx = pts[:, 0].copy()
         self._gy = pts[:, 1].copy()
+        self._gk = pts[:, 3].copy()
 
     # ------------------------------------------------------------------ builders
     @classmethod
@@ -277,6 +278,14 @@ class Path:
         """World position [m] of the point at arc length ``s`` and ``lateral`` offset (left +)."""
         x, y, th, _ = self.evaluate(s)
         return x - lateral * math.sin(th), y + lateral * math.cos(th)
+
+    def curvature_preview(self, s: np.ndarray) -> np.ndarray:
+        """Curvature [1/m] at many arc lengths at once, interpolated from 0.25 m samples.
+
+        For look-ahead (e.g. an MPC's preview); 0 beyond the ends. Exact on arcs and
+        lines, smeared over one sample at a curvature step.
+        """
+        return np.interp(s, self._gs, self._gk, left=0.0, right=0.0)
 
     def heading(self, s: float) -> float:
         """Tangent heading at ``s`` [rad]."""

@@ -553,6 +553,7 @@ def run_campaign(
             if rec is not None and not _is_failure(rec):
                 continue
         todo.append(job)
+    todo.sort(key=estimated_cost, reverse=True)  # longest first: no long job left for the end
     summary = RunSummary(res.root, len(selected), len(selected) - len(todo), len(todo))
     summary.stale = len(finished - ids)
     started = _now_iso()
@@ -624,6 +625,29 @@ def run_campaign(
             }
         )
     return summary
+
+
+#: rough cost of one control step of a tracker, relative to the others (MPC solves a QP)
+TRACKER_COST = {"mpc": 10.0}
+_LENGTHS: dict[str, float] = {}
+
+
+def estimated_cost(job: Job) -> float:
+    """Rough wall time of a job (simulated time × tracker cost), for dispatch order only."""
+    from pathbench.job import canonical_json
+
+    c = job.spec["course"]
+    key = canonical_json(c)
+    if key not in _LENGTHS:
+        try:
+            from pathbench.courses import build_course
+
+            _LENGTHS[key] = build_course(c["kind"], c["params"]).length
+        except Exception:  # a broken course fails in its job, not here
+            _LENGTHS[key] = 100.0
+    duration = job.spec["sim"].get("duration_s")
+    t = duration if duration else _LENGTHS[key] / max(float(job.spec["speed_kmh"]) / 3.6, 0.5)
+    return t * TRACKER_COST.get(job.spec["tracker"]["name"], 1.0)
 
 
 def _is_failure(rec: dict[str, Any]) -> bool:

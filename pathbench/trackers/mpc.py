@@ -179,6 +179,7 @@ class MPC(Tracker):
         self._pvec = np.zeros(9 + n)
         self._pvec[4:8] = (p.w_cte, p.w_psi, p.w_delta, p.w_ddelta)
         self._shift = min(dt / p.step, 1.0)
+        self._preview_k = np.arange(n) + 0.5  # curvature at the middle of each step
 
     def _solver(self, kind: str) -> Any:
         """The IPOPT solver (built on first use: it is the reference and the fall-back)."""
@@ -261,13 +262,10 @@ class MPC(Tracker):
         self.solves = 0
 
     def _warm(self, a: np.ndarray) -> np.ndarray:
-        """Shift each block of ``n`` values by ``dt/h`` of a step (linear interpolation)."""
-        n, s = self.n, self._shift
-        out = a.copy()
-        for b in range(len(a) // n):
-            blk = a[b * n : (b + 1) * n]
-            nxt = np.append(blk[1:], blk[-1])
-            out[b * n : (b + 1) * n] = blk + s * (nxt - blk)
+        """Shift a plan by ``dt/h`` of a step (linear interpolation; the last value held)."""
+        out = np.empty_like(a)
+        out[:-1] = a[:-1] + self._shift * (a[1:] - a[:-1])
+        out[-1] = a[-1]
         return out
 
     def steer(self, obs: Observation, path: Path) -> float:
@@ -281,11 +279,7 @@ class MPC(Tracker):
         pv[2] = self._d_prev
         pv[3] = v
         pv[8] = obs.steer
-        step = v * p.step
-        s0 = ref.s
-        curv = path.curvature
-        for k in range(n):
-            pv[9 + k] = curv(s0 + (k + 0.5) * step)
+        pv[9:] = path.curvature_preview(ref.s + v * p.step * self._preview_k)
         x0 = self._warm(self._w)
         lam_x0 = self._warm(self._lam_x)
         lam_g0 = self._warm(self._lam_g)
