@@ -603,6 +603,9 @@ def run_campaign(
     except KeyboardInterrupt:
         state = "interrupted"
         raise
+    except BaseException:
+        state = "failed"
+        raise
     finally:
         summary.wall_s = time.perf_counter() - t0
         if progress:

@@ -18,8 +18,9 @@ forward speed ``v``::
 
 The paper prints ``lf cf / m`` in the last row of ``B``: it is ``lf cf / Iz``.
 
-``(A, B)`` is discretised with a zero-order hold at the control period and the
-discrete algebraic Riccati equation solved for ``Q = diag(q1..q4)``, ``R = r``
+``(A, B)`` is discretised with a zero-order hold at the control period (the
+matrix exponential of ``[[A, B], [0, 0]] Δt``) and the discrete algebraic Riccati
+equation solved for ``Q = diag(q1..q4)``, ``R = r``
 (``scipy.linalg.solve_discrete_are``); ``K = (R + BᵀPB)⁻¹ BᵀPA`` and ``δ_fb = −K x``.
 The gain depends on speed, so it is scheduled: recomputed for each 0.25 m/s band
 of forward speed (and cached), never reused across bands; below 1 m/s the 1 m/s
@@ -48,8 +49,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import solve_discrete_are
-from scipy.signal import cont2discrete
 
 from pathbench.config import ParamError, require
 from pathbench.path import Path, wrap_angle
@@ -80,8 +79,14 @@ def discrete_gain(
     vehicle: VehicleParams, v: float, dt: float, q: np.ndarray, r: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(K, Ad, Bd)``: discrete LQR gain (1×4) and the ZOH model at speed ``v``."""
+    from scipy.linalg import expm, solve_discrete_are  # deferred: a slow import
+
     a, b = error_model(vehicle, v)
-    ad, bd, *_ = cont2discrete((a, b, np.eye(4), np.zeros((4, 1))), dt, method="zoh")
+    # zero-order hold: expm([[A, B], [0, 0]] dt) = [[Ad, Bd], [0, I]]
+    m = np.zeros((5, 5))
+    m[:4, :4], m[:4, 4:] = a * dt, b * dt
+    em = expm(m)
+    ad, bd = em[:4, :4], em[:4, 4:]
     p = solve_discrete_are(ad, bd, q, np.array([[r]]))
     k = np.linalg.solve(np.array([[r]]) + bd.T @ p @ bd, bd.T @ p @ ad)
     return k, ad, bd

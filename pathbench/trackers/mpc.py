@@ -59,7 +59,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-import casadi as ca
 import numpy as np
 
 from pathbench.config import ParamError, require
@@ -76,6 +75,8 @@ def _build_problem(vehicle: VehicleParams, n: int, h: float) -> dict[str, Any]:
     are eliminated (rolled out with RK4), which keeps the QP of each SQP iteration at
     ``n`` variables — about 10x faster with qrqp than multiple shooting here.
     """
+    import casadi as ca  # deferred: a slow import, needed only by MPC jobs
+
     lr, wb = vehicle.lr, vehicle.wheelbase
     tau = vehicle.steer_tau + vehicle.steer_delay
     decay = math.exp(-h / tau) if tau > 0 else 0.0
@@ -185,6 +186,8 @@ class MPC(Tracker):
         """The IPOPT solver (built on first use: it is the reference and the fall-back)."""
         s = self._solvers.get(kind)
         if s is None:
+            import casadi as ca
+
             p = self.params
             # warm-started interior point: small initial barrier, adaptive barrier update,
             # and little push away from the bounds (measured 3.9 → 2.0 ms per solve, same
@@ -212,6 +215,8 @@ class MPC(Tracker):
         if "gn_step" in self._built:
             self._gn_step = self._built["gn_step"]
             return
+        import casadi as ca
+
         x, p, r, g = self._nlp["x"], self._nlp["p"], self._nlp["r"], self._nlp["g"]
         n = self.n
         # residuals and their (sparse) Jacobian in SX; JᵀJ is formed at run time in MX,
