@@ -46,6 +46,7 @@ lint: install
 ## speed benchmark (not part of the tests)
 bench: install
 	$(PY) benchmarks/bench.py
+	$(PY) benchmarks/memory.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache *.egg-info
