@@ -31,8 +31,9 @@ def main() -> int:
     print("parent peak resident memory vs campaign size (process pool, 2 workers):")
     for n in (100, 2000):
         with tempfile.TemporaryDirectory() as tmp:
-            out = subprocess.run([sys.executable, "-c", SCRIPT.replace("{{", "{").replace("}}", "}"),
-                                  str(n), tmp], capture_output=True, text=True, check=True)  # fmt: skip
+            code = SCRIPT.replace("{{", "{").replace("}}", "}")
+            cmd = [sys.executable, "-c", code, str(n), tmp]
+            out = subprocess.run(cmd, capture_output=True, text=True, check=True)
             jobs, ran, rss = out.stdout.split()
             print(f"  {int(jobs):6d} jobs ({ran} run): {float(rss):6.0f} MB")
     return 0
