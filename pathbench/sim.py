@@ -55,7 +55,7 @@ class SimSettings:
     control_hz: float = field(default=50.0, metadata={"doc": "control (and record) rate [Hz]"})
     max_time_s: float | None = field(
         default=None,
-        metadata={"doc": "simulated time limit [s]; default 2x the nominal time + 20 s"},
+        metadata={"doc": "simulated time limit; default 2x the nominal time + 20 s [s]"},
     )
     divergence_cte: float = field(default=5.0, metadata={"doc": "|cte| that ends a run [m]"})
     start: Literal["rolling", "standing"] = field(
