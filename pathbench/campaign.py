@@ -201,6 +201,15 @@ def _located(src: Any, values: dict[str, Any]) -> LocatedDict:
     return out
 
 
+def _check_keys(node: Any, valid: list[str], prefix: str, file: str, what: str) -> None:
+    """Refuse keys of ``node`` not in ``valid``, with the line and a did-you-mean."""
+    for k in node:
+        if k not in valid:
+            f, ln = _where(node, k)
+            raise ConfigError(what, file=f or file, line=ln, key=f"{prefix}.{k}",
+                              hint=suggest(str(k), valid))  # fmt: skip
+
+
 def _unit(doc: str) -> str:
     if doc.endswith("]") and "[" in doc:
         return doc[doc.rindex("[") + 1 : -1]
@@ -667,16 +676,8 @@ def _vehicles(raw: LocatedDict, file: str, src_dir: FsPath, units: dict[str, str
         if not isinstance(mapping, dict):
             pf, pl = _where(raw, sect)
             raise ConfigError("expected a mapping", file=pf or file, line=pl, key=sect)
+        _check_keys(mapping, valid, sect, file, "unknown parameter")
         for k in mapping:
-            if k not in valid:
-                kf, kl = _where(mapping, k)
-                raise ConfigError(
-                    "unknown parameter",
-                    file=kf or file,
-                    line=kl,
-                    key=f"{sect}.{k}",
-                    hint=suggest(str(k), valid),
-                )
             units[f"{sect}.{k}"] = "kg" if k == "mass_delta_kg" else fu.get(k, "")
     out: Group = []
     plant_combos = list(_combos(_axes(plant, "plant")))
@@ -707,16 +708,7 @@ def _sims(raw: LocatedDict, file: str, units: dict[str, str]) -> Group:
         units[f"sim.{fl.name}"] = _unit(fl.metadata.get("doc", ""))
     units["sim.initial_heading_deg"] = "deg"
     valid = [k for k in hints if k not in SIM_DEG_KEYS.values()] + list(SIM_DEG_KEYS)
-    for k in node:
-        if k not in valid:
-            f, ln = _where(node, k)
-            raise ConfigError(
-                "unknown setting",
-                file=f or file,
-                line=ln,
-                key=f"sim.{k}",
-                hint=suggest(str(k), valid),
-            )
+    _check_keys(node, valid, "sim", file, "unknown setting")
     out: Group = []
     for combo in _combos(_axes(node, "sim")):
         vals = dict(combo)

@@ -190,37 +190,39 @@ def _step(tr: Trace) -> tuple[int, float, float] | None:
     return i0, v0, v1
 
 
-@metric("rise_time", "s", "speed step response: 10 % to 90 % rise time (NaN without a step)")
-def _rise_time(tr: Trace, ctx: MetricContext) -> float:
+def _step_response(tr: Trace) -> tuple[np.ndarray, np.ndarray] | None:
+    """(time, fraction of the step reached) from the step on, or None without a step."""
     st = _step(tr)
     if st is None:
-        return math.nan
+        return None
     i0, v0, v1 = st
-    frac = (tr["v"][i0:] - v0) / (v1 - v0)
-    t = tr["t"][i0:]
+    return tr["t"][i0:], (tr["v"][i0:] - v0) / (v1 - v0)
+
+
+@metric("rise_time", "s", "speed step response: 10 % to 90 % rise time (NaN without a step)")
+def _rise_time(tr: Trace, ctx: MetricContext) -> float:
+    sr = _step_response(tr)
+    if sr is None:
+        return math.nan
+    t, frac = sr
     a, b = np.flatnonzero(frac >= 0.1), np.flatnonzero(frac >= 0.9)
     return float(t[b[0]] - t[a[0]]) if len(a) and len(b) else math.nan
 
 
 @metric("overshoot", "%", "speed step response: peak overshoot beyond the final reference")
 def _overshoot(tr: Trace, ctx: MetricContext) -> float:
-    st = _step(tr)
-    if st is None:
-        return math.nan
-    i0, v0, v1 = st
-    frac = (tr["v"][i0:] - v0) / (v1 - v0)
-    return float(max(0.0, (np.max(frac) - 1.0) * 100.0))
+    sr = _step_response(tr)
+    return math.nan if sr is None else float(max(0.0, (np.max(sr[1]) - 1.0) * 100.0))
 
 
 @metric("settling_time", "s", "speed step response: time from the step until |v − v_ref| stays "
         "within 2 % of the step (NaN if it never does)")  # fmt: skip
 def _settling_time(tr: Trace, ctx: MetricContext) -> float:
-    st = _step(tr)
-    if st is None:
+    sr = _step_response(tr)
+    if sr is None:
         return math.nan
-    i0, v0, v1 = st
-    err = np.abs(tr["v"][i0:] - v1) > 0.02 * abs(v1 - v0)
-    t = tr["t"][i0:]
+    t, frac = sr
+    err = np.abs(frac - 1.0) > 0.02
     if err[-1]:
         return math.nan
     idx = np.flatnonzero(err)
