@@ -331,13 +331,17 @@ def dask_client(address: str | None, workers: int) -> Iterator[Any]:
         finally:
             client.close()
         return
-    cluster = LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-    )
+    import dask
+
+    # a job that kills its worker fails at once (as in the process pool), not after retries
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,
+        )
     client = Client(cluster)
     try:
         yield client
@@ -377,11 +381,10 @@ def run_dask(
             try:
                 out = fut.result()
             except Exception as exc:
-                out = failed(
-                    job,
-                    f"{type(exc).__name__}: {exc}",
-                    f"the Dask task failed: {type(exc).__name__}: {exc}",
-                )
+                name = type(exc).__name__
+                why = "worker process died (KilledWorker)" if name == "KilledWorker" else (
+                    f"{name}: {exc}")  # fmt: skip
+                out = failed(job, why, f"the Dask task failed: {name}: {exc}")
             on_result(job, out)
             fut.release()
         if not futures:

@@ -223,3 +223,30 @@ trackers: {{stanley: {{}}}}
     ):
         pool.run(camp.expand(), lambda job, out: got.append(out), timeout=30)
     assert got == []  # no job was blamed for it
+
+
+def test_faulty_jobs_are_isolated_on_dask(tmp_path):
+    """The same isolation on a real dask.distributed LocalCluster: an exception fails its
+    job, a job that kills its worker fails (KilledWorker, no retries), a hang times out and
+    its worker is restarted; the good jobs finish."""
+    plugin = HERE / "plugins" / "faulty.py"
+    camp = write(
+        tmp_path,
+        f"""
+name: faulty-dask
+plugins: [{plugin}]
+courses: [lane_change]
+speeds_kmh: [20]
+trackers: {{stanley: {{k: [1.0, 2.0]}}, raises: {{}}, exits: {{}}, hangs: {{}}}}
+job_timeout_s: 2
+""",
+    )
+    summary = run_campaign(load_campaign(camp), tmp_path / "out", executor="dask", workers=2)
+    df = pd.read_parquet(tmp_path / "out" / "metrics.parquet").set_index("tracker")
+    assert (df.loc[["stanley"], "status"] == "ok").all()
+    assert df.loc["raises", "status"] == "failed"
+    assert (
+        df.loc["exits", "status"] == "failed" and "worker process died" in df.loc["exits", "reason"]
+    )
+    assert df.loc["hangs", "status"] == "timeout"
+    assert summary.exit_code == 3
