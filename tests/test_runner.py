@@ -238,9 +238,10 @@ plugins: [{plugin}]
 courses: [lane_change]
 speeds_kmh: [20]
 trackers: {{stanley: {{k: [1.0, 2.0]}}, raises: {{}}, exits: {{}}, hangs: {{}}}}
-job_timeout_s: 2
+job_timeout_s: 5
 """,
     )
+    # 5 s: a task's clock starts on the worker, which imports pathbench with its first task
     summary = run_campaign(load_campaign(camp), tmp_path / "out", executor="dask", workers=2)
     df = pd.read_parquet(tmp_path / "out" / "metrics.parquet").set_index("tracker")
     assert (df.loc[["stanley"], "status"] == "ok").all()
