@@ -333,8 +333,13 @@ def dask_client(address: str | None, workers: int) -> Iterator[Any]:
         return
     import dask
 
-    # a job that kills its worker fails at once (as in the process pool), not after retries
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+    # a job that kills its worker fails at once (as in the process pool), not after retries;
+    # a worker holds only the task it runs (saturation 1.0), so no other job dies with it
+    cfg = {
+        "distributed.scheduler.allowed-failures": 0,
+        "distributed.scheduler.worker-saturation": 1.0,
+    }
+    with dask.config.set(cfg):
         cluster = LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
@@ -369,6 +374,7 @@ def run_dask(
         )
         futures[fut] = (job, math.nan)
     running_since: dict[Any, float] = {}
+    running_on: dict[Any, str] = {}
     while futures:
         try:
             done, _ = dwait(list(futures), timeout=0.5, return_when="FIRST_COMPLETED")
@@ -394,7 +400,11 @@ def run_dask(
         keys_running = {k: w for w, ks in processing.items() for k in ks}
         for fut, (job, _) in list(futures.items()):
             if fut.key in keys_running:
-                started = running_since.setdefault(fut, now)
+                where = running_on.get(fut)
+                if where != keys_running[fut.key]:  # (re)started on this worker: clock restarts
+                    running_on[fut] = keys_running[fut.key]
+                    running_since[fut] = now
+                started = running_since[fut]
                 if now - started > timeout:
                     worker = keys_running[fut.key]
                     futures.pop(fut)
