@@ -31,6 +31,8 @@ import numpy as np
 from scipy.optimize import least_squares, minimize
 
 from pathbench.errors import ConfigError
+from pathbench.metrics import overshoot_of, rise_time_of, settled_after
+from pathbench.speed.pid import pid_output
 from pathbench.vehicle.params import VehicleParams
 
 
@@ -203,15 +205,9 @@ def closed_loop(
     out = np.empty(n)
     for k in range(n):
         out[k] = v
-        e = v_target - v
         dv = (v - v_prev) / dt
         v_prev = v
-        u = kp * e + ki * (integ + e * dt) - kd * dv
-        if (u < 1.0 or e < 0) and (u > -1.0 or e > 0):
-            integ += e * dt
-        else:
-            u = kp * e + ki * integ - kd * dv
-        u = min(max(u, -1.0), 1.0)
+        u, integ = pid_output(0.0, kp, ki, v_target - v, integ, dt, -kd * dv)
         buf.append(u)
         ud = buf.pop(0)
         # the offset b is the resistance at the operating point: it acts when moving
@@ -222,15 +218,16 @@ def closed_loop(
 
 
 def step_figures(t: np.ndarray, v: np.ndarray, target: float) -> dict[str, float]:
-    """Rise time (10–90 %), overshoot [%], 2 % settling time, steady-state error [%]."""
+    """Rise time (10–90 %), overshoot [%], 2 % settling time, steady-state error [%]
+    (NaN where the response never gets there), as in :mod:`pathbench.metrics`."""
     frac = v / target
-    a, b = np.flatnonzero(frac >= 0.1), np.flatnonzero(frac >= 0.9)
-    rise = float(t[b[0]] - t[a[0]]) if len(a) and len(b) else math.inf
-    over = max(0.0, (float(np.max(frac)) - 1.0) * 100.0)
-    err = np.abs(frac - 1.0) > 0.02
-    settle = math.inf if err[-1] else float(t[np.flatnonzero(err)[-1] + 1]) if err.any() else 0.0
     ss = abs(float(np.mean(frac[t >= t[-1] - 2.0])) - 1.0) * 100.0
-    return {"rise_time": rise, "overshoot": over, "settling_time": settle, "ss_error_pct": ss}
+    return {
+        "rise_time": rise_time_of(t, frac),
+        "overshoot": overshoot_of(frac),
+        "settling_time": settled_after(t, np.abs(frac - 1.0) > 0.02),
+        "ss_error_pct": ss,
+    }
 
 
 def design_pid(

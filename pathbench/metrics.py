@@ -73,6 +73,27 @@ def _rms(a: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(a)))) if len(a) else math.nan
 
 
+def settled_after(x: np.ndarray, outside: np.ndarray) -> float:
+    """How far along ``x`` (time or distance, from ``x[0]``) the last sample ``outside``
+    a band lies, i.e. where the signal enters the band for good; 0 if it never leaves,
+    NaN if it ends outside."""
+    if not len(outside) or outside[-1]:
+        return math.nan
+    idx = np.flatnonzero(outside)
+    return float(x[idx[-1] + 1] - x[0]) if len(idx) else 0.0
+
+
+def rise_time_of(t: np.ndarray, frac: np.ndarray) -> float:
+    """10–90 % rise time [s] of a response given as a fraction of its step (NaN: not reached)."""
+    a, b = np.flatnonzero(frac >= 0.1), np.flatnonzero(frac >= 0.9)
+    return float(t[b[0]] - t[a[0]]) if len(a) and len(b) else math.nan
+
+
+def overshoot_of(frac: np.ndarray) -> float:
+    """Peak overshoot [%] of a response given as the fraction of its step."""
+    return float(max(0.0, (np.max(frac) - 1.0) * 100.0))
+
+
 def _rate(tr: Trace, col: str) -> np.ndarray:
     t = tr["t"]
     if len(t) < 2:
@@ -136,14 +157,7 @@ def _rms_heading(tr: Trace, ctx: MetricContext) -> float:
     "NaN if it never does",
 )
 def _settle_distance(tr: Trace, ctx: MetricContext) -> float:
-    out = np.abs(tr["cte"]) > ctx.settle_band
-    if not len(out) or out[-1]:
-        return math.nan
-    idx = np.flatnonzero(out)
-    if not len(idx):
-        return 0.0
-    dist = tr["dist"]
-    return float(dist[idx[-1] + 1] - dist[0])
+    return settled_after(tr["dist"], np.abs(tr["cte"]) > ctx.settle_band)
 
 
 @metric("rms_steer_rate", "rad/s", "RMS rate of the actual road-wheel angle")
@@ -204,15 +218,13 @@ def _rise_time(tr: Trace, ctx: MetricContext) -> float:
     sr = _step_response(tr)
     if sr is None:
         return math.nan
-    t, frac = sr
-    a, b = np.flatnonzero(frac >= 0.1), np.flatnonzero(frac >= 0.9)
-    return float(t[b[0]] - t[a[0]]) if len(a) and len(b) else math.nan
+    return rise_time_of(*sr)
 
 
 @metric("overshoot", "%", "speed step response: peak overshoot beyond the final reference")
 def _overshoot(tr: Trace, ctx: MetricContext) -> float:
     sr = _step_response(tr)
-    return math.nan if sr is None else float(max(0.0, (np.max(sr[1]) - 1.0) * 100.0))
+    return math.nan if sr is None else overshoot_of(sr[1])
 
 
 @metric("settling_time", "s", "speed step response: time from the step until |v − v_ref| stays "
@@ -222,11 +234,7 @@ def _settling_time(tr: Trace, ctx: MetricContext) -> float:
     if sr is None:
         return math.nan
     t, frac = sr
-    err = np.abs(frac - 1.0) > 0.02
-    if err[-1]:
-        return math.nan
-    idx = np.flatnonzero(err)
-    return float(t[idx[-1] + 1] - t[0]) if len(idx) else 0.0
+    return settled_after(t, np.abs(frac - 1.0) > 0.02)
 
 
 @metric("ss_speed_error", "m/s", "speed step response: mean v − v_ref over the last 10 % "

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 from pathbench.config import require
 from pathbench.speed.base import SPEED_CONTROLLERS, SpeedController
+from pathbench.speed.pid import pid_output
 from pathbench.trackers.base import Observation
 
 
@@ -90,12 +91,10 @@ class AdaptivePID(SpeedController):
         e = v_ref - obs.vx
         d, _ = self.adapt(e, dt)
         self.history.append((self.kp, self.ki, self.kd))
-        u = self._u0 + self.kp * e + self.ki * (self._integral + e * dt) + self.kd * d
-        if (u < 1.0 or e < 0.0) and (u > -1.0 or e > 0.0):
-            self._integral += e * dt
-        else:
-            u = self._u0 + self.kp * e + self.ki * self._integral + self.kd * d
-        return 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
+        u, self._integral = pid_output(
+            self._u0, self.kp, self.ki, e, self._integral, dt, self.kd * d
+        )
+        return u
 
     def stats(self) -> dict[str, float]:
         return {"kp_final": self.kp, "ki_final": self.ki, "kd_final": self.kd}

@@ -19,6 +19,24 @@ from pathbench.speed.base import SPEED_CONTROLLERS, SpeedController
 from pathbench.trackers.base import Observation
 
 
+def pid_output(
+    u0: float, kp: float, ki: float, e: float, integral: float, dt: float, d_term: float
+) -> tuple[float, float]:
+    """One step of the saturated PID law with conditional integration.
+
+    ``u = u0 + kp e + ki (Σe Δt) + d_term``, clipped to [−1, 1]; the integral grows only
+    while the output is not saturated in the direction of the error. Returns
+    ``(u, new integral)``. Shared by the ``pid`` and ``adaptive_pid`` controllers and by
+    the gain design in :mod:`pathbench.identify`, so all three use one law.
+    """
+    u = u0 + kp * e + ki * (integral + e * dt) + d_term
+    if (u < 1.0 or e < 0.0) and (u > -1.0 or e > 0.0):
+        integral += e * dt
+    else:
+        u = u0 + kp * e + ki * integral + d_term
+    return (1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)), integral
+
+
 @SPEED_CONTROLLERS.register("pid")
 class PIDSpeed(SpeedController):
     """Fixed-gain PID on speed error."""
@@ -43,9 +61,5 @@ class PIDSpeed(SpeedController):
         e = v_ref - v
         dv = 0.0 if self._v_prev is None else (v - self._v_prev) / dt
         self._v_prev = v
-        u = self._u0 + p.kp * e + p.ki * (self._integral + e * dt) - p.kd * dv
-        if (u < 1.0 or e < 0.0) and (u > -1.0 or e > 0.0):
-            self._integral += e * dt
-        else:
-            u = self._u0 + p.kp * e + p.ki * self._integral - p.kd * dv
-        return 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
+        u, self._integral = pid_output(self._u0, p.kp, p.ki, e, self._integral, dt, -p.kd * dv)
+        return u
