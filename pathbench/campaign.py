@@ -15,7 +15,9 @@ Schema (``pathbench validate FILE`` shows the result)::
     plugins: [my_trackers.py]       # extra components (see pathbench.plugins)
     vehicle: e2o                    # preset or file, or a mapping:
     # vehicle: {name: e2o, mass_delta_kg: 180, mu: 0.8}   (nominal = plant)
-    plant: {mass_delta_kg: [0, 180]}    # the simulated car only (controllers keep the nominal)
+    plant: {mass_delta_kg: [0, 180]}    # the simulated car only (controllers keep the nominal);
+                                    # any vehicle field, mass_delta_kg, cornering_stiffness_scale,
+                                    # iz_scale, extra_steer_delay (s, added latency)
     sim: {dt: 0.01, control_hz: 50, max_time_s: 300, divergence_cte: 5.0,
           initial_offset: 0.0, initial_heading_deg: 0.0, start: rolling, model: dynamic}
     courses: [straight, circle, courses/my.csv, {kind: circle, radius: [15, 25]}]
@@ -26,7 +28,10 @@ Schema (``pathbench validate FILE`` shows the result)::
     speed_controller: pid           # or {pid: {kp: 0.5}, adaptive_pid: {...}}
     speed_profile: {step: {v0_kmh: 0, t_step: 1}}   # constant (default), step, trapezium,
                                     # square, sine; around each of speeds_kmh
-    noise: {position_std: 0.0}
+    noise: {position_std: 0.0}      # white noise on the true state the controllers see
+    estimator: ekf                  # truth (default) | ekf, or a sweep [truth, ekf]
+    sensors: {gyro_bias: 3e-4, gnss_hz: [0, 1]}   # sensor set of the EKF (pathbench.sensors)
+    road: {bank_deg: 2, wind_force_n: 300, gust_std_n: 100, bump_force_std_n: 150}
     seeds: 1                        # a count (0..n-1) or a list of integers
     job_timeout_s: 120              # wall-clock limit of one job
 
@@ -35,8 +40,9 @@ Any scalar parameter may be swept: a list, or ``{linspace: [lo, hi, n]}``,
 ``{range: [start, stop, step]}`` (stop included if hit to 1e-9).
 
 Nesting order of the expansion (outermost first): course, speed, tracker,
-tracker gains (in key order), speed controller, its gains, vehicle variants,
-plant variants, sim variants, noise variants, seed.
+tracker gains (in key order), speed controller, its gains, speed profile, vehicle
+variants, plant variants, sim variants, noise variants, estimator and sensor
+variants, road variants, seed.
 """
 
 from __future__ import annotations
@@ -76,13 +82,23 @@ TOP_KEYS = (
     "speed_controller",
     "speed_profile",
     "noise",
+    "estimator",
+    "sensors",
+    "road",
     "seeds",
     "job_timeout_s",
 )
-MERGED_KEYS = ("sim", "noise", "plant")
+MERGED_KEYS = ("sim", "noise", "plant", "sensors", "road")
 SWEEP_FORMS = ("linspace", "logspace", "range")
-VEHICLE_EXTRA = ("mass_delta_kg",)
+#: vehicle/plant keys that are not VehicleParams fields: name -> (unit, meaning)
+VEHICLE_EXTRA = {
+    "mass_delta_kg": ("kg", "added mass at the CG; yaw inertia grows in proportion"),
+    "cornering_stiffness_scale": ("-", "multiplies cf and cr"),
+    "iz_scale": ("-", "multiplies the yaw inertia"),
+    "extra_steer_delay": ("s", "added to the steering transport delay (latency)"),
+}
 SIM_DEG_KEYS = {"initial_heading_deg": "initial_heading"}
+ROAD_DEG_KEYS = {"bank_deg": "bank"}
 
 
 # --------------------------------------------------------------------------- sweeps
@@ -405,6 +421,8 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
     groups.append(vehicles)
     groups.append(_sims(raw, file, units))
     groups.append(_noise(raw, file, units))
+    groups.append(_estimators(raw, file, units))
+    groups.append(_roads(raw, file, units))
     groups.append(_seeds(raw, file))
 
     jobs: list[Job] = []
@@ -416,6 +434,8 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
         for ax, sp in parts:
             axes.update(ax)
             spec.update(sp)
+        if "sensors" in spec:
+            _check_rates(spec, raw, file)
         job = Job(spec=spec, axes=axes)
         jid = job.job_id
         if jid in seen:
@@ -610,7 +630,8 @@ def _profiles(raw: LocatedDict, file: str, units: dict[str, str]) -> Group:
 
 
 def apply_overrides(base: Any, overrides: dict[str, Any], node: Any, prefix: str) -> Any:
-    """Vehicle overrides: field values plus ``mass_delta_kg`` (adds mass; Iz scales with it)."""
+    """Vehicle overrides: field values, then ``mass_delta_kg`` (adds mass; Iz scales with
+    it), then ``cornering_stiffness_scale`` (cf and cr), ``iz_scale`` and ``extra_steer_delay``."""
     from pathbench.vehicle.params import VehicleParams
 
     fields = {k: v for k, v in overrides.items() if k not in VEHICLE_EXTRA}
@@ -632,6 +653,30 @@ def apply_overrides(base: Any, overrides: dict[str, Any], node: Any, prefix: str
             )
         # added load at the CG: mass grows, yaw inertia in proportion (same radius of gyration)
         veh = veh.replace(mass=veh.mass + dm, iz=veh.iz * (veh.mass + dm) / veh.mass)
+    for key in ("cornering_stiffness_scale", "iz_scale"):
+        if key not in overrides:
+            continue
+        k = overrides[key]
+        number = isinstance(k, int | float) and not isinstance(k, bool)
+        if not (number and math.isfinite(k) and k > 0):
+            f, ln = _where(node, key)
+            raise ConfigError(
+                f"expected a factor > 0, got {k!r}", file=f, line=ln, key=f"{prefix}.{key}"
+            )
+        if k != 1:
+            if key == "iz_scale":
+                veh = veh.replace(iz=veh.iz * k)
+            else:
+                veh = veh.replace(cf=veh.cf * k, cr=veh.cr * k)
+    if "extra_steer_delay" in overrides:
+        d = overrides["extra_steer_delay"]
+        number = isinstance(d, int | float) and not isinstance(d, bool)
+        if not (number and math.isfinite(d) and veh.steer_delay + d >= 0):
+            f, ln = _where(node, "extra_steer_delay")
+            raise ConfigError(f"expected a delay in s (total >= 0), got {d!r}", file=f, line=ln,
+                              key=f"{prefix}.extra_steer_delay")  # fmt: skip
+        if d:
+            veh = veh.replace(steer_delay=veh.steer_delay + d)
     return veh
 
 
@@ -678,7 +723,7 @@ def _vehicles(raw: LocatedDict, file: str, src_dir: FsPath, units: dict[str, str
             raise ConfigError("expected a mapping", file=pf or file, line=pl, key=sect)
         _check_keys(mapping, valid, sect, file, "unknown parameter")
         for k in mapping:
-            units[f"{sect}.{k}"] = "kg" if k == "mass_delta_kg" else fu.get(k, "")
+            units[f"{sect}.{k}"] = VEHICLE_EXTRA[k][0] if k in VEHICLE_EXTRA else fu.get(k, "")
     out: Group = []
     plant_combos = list(_combos(_axes(plant, "plant")))
     for vc in _combos(_axes(v_over, "vehicle")):
@@ -692,6 +737,22 @@ def _vehicles(raw: LocatedDict, file: str, src_dir: FsPath, units: dict[str, str
             }
             out.append((ax, {"vehicle": nominal.to_dict(), "plant": real.to_dict()}))
     return out
+
+
+def _to_radians(
+    combo: dict[str, Any], deg_keys: dict[str, str], node: Any, file: str, prefix: str
+) -> dict[str, Any]:
+    """``combo`` with each ``*_deg`` key replaced by its radian field."""
+    vals = dict(combo)
+    for deg_key, rad_key in deg_keys.items():
+        if deg_key in vals:
+            v = vals.pop(deg_key)
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                f, ln = _where(node, deg_key)
+                raise ConfigError(f"expected a number, got {v!r}", file=f or file, line=ln,
+                                  key=f"{prefix}.{deg_key}")  # fmt: skip
+            vals[rad_key] = math.radians(v)
+    return vals
 
 
 def _sims(raw: LocatedDict, file: str, units: dict[str, str]) -> Group:
@@ -711,19 +772,7 @@ def _sims(raw: LocatedDict, file: str, units: dict[str, str]) -> Group:
     _check_keys(node, valid, "sim", file, "unknown setting")
     out: Group = []
     for combo in _combos(_axes(node, "sim")):
-        vals = dict(combo)
-        for deg_key, rad_key in SIM_DEG_KEYS.items():
-            if deg_key in vals:
-                v = vals.pop(deg_key)
-                if isinstance(v, bool) or not isinstance(v, int | float):
-                    f, ln = _where(node, deg_key)
-                    raise ConfigError(
-                        f"expected a number, got {v!r}",
-                        file=f or file,
-                        line=ln,
-                        key=f"sim.{deg_key}",
-                    )
-                vals[rad_key] = math.radians(v)
+        vals = _to_radians(combo, SIM_DEG_KEYS, node, file, "sim")
         s = build(SimSettings, _located(node, vals), prefix="sim")
         out.append(({f"sim.{k}": v for k, v in combo.items()}, {"sim": dataclasses.asdict(s)}))
     return out
@@ -757,3 +806,100 @@ def _seeds(raw: LocatedDict, file: str) -> Group:
                     f"seeds are integers, got {v!r}", file=f or file, line=ln, key="seeds"
                 )
     return [({"seed": int(v)}, {"seed": int(v)}) for v in vals]
+
+
+def _check_rates(spec: dict[str, Any], raw: LocatedDict, file: str) -> None:
+    """Every sensor rate must be a whole number of simulation steps."""
+    from pathbench.config import ParamError
+    from pathbench.sensors import SensorSpec
+
+    try:
+        SensorSpec(**spec["sensors"]).periods(spec["sim"]["dt"])
+    except ParamError as exc:
+        node = raw.get("sensors")
+        f, ln = None, None
+        if isinstance(node, dict) and exc.field in node:
+            f, ln = _where(node, exc.field)
+        if ln is None:
+            f, ln = _where(raw, "sensors" if "sensors" in raw else "estimator")
+        raise ConfigError(str(exc.message), file=f or file, line=ln,
+                          key=f"sensors.{exc.field}") from None  # fmt: skip
+
+
+def _section(raw: LocatedDict, key: str, file: str) -> LocatedDict:
+    node = raw.get(key) or _located(raw, {})
+    if not isinstance(node, dict):
+        f, ln = _where(raw, key)
+        raise ConfigError("expected a mapping", file=f or file, line=ln, key=key)
+    return node
+
+
+def _estimators(raw: LocatedDict, file: str, units: dict[str, str]) -> Group:
+    from pathbench.sensors import ESTIMATORS, SensorSpec
+
+    names = sweep_values(raw.get("estimator", "truth"), "estimator", raw, "estimator")
+    f, ln = _where(raw, "estimator")
+    for n in names:
+        if n not in ESTIMATORS:
+            raise ConfigError(
+                f"unknown estimator {n!r} (known: {', '.join(ESTIMATORS)})",
+                file=f or file,
+                line=ln,
+                key="estimator",
+                hint=suggest(str(n), list(ESTIMATORS)),
+            )
+    node = _section(raw, "sensors", file)
+    for fl in dataclasses.fields(SensorSpec):
+        units[f"sensors.{fl.name}"] = _unit(fl.metadata.get("doc", ""))
+    if node and "ekf" not in names:
+        sf, sl = _where(raw, "sensors")
+        raise ConfigError(
+            "sensors are read only by the EKF",
+            file=sf or file,
+            line=sl,
+            key="sensors",
+            hint="add 'estimator: ekf' (or a sweep [truth, ekf])",
+        )
+    if "ekf" in names:
+        noise = raw.get("noise")
+        if isinstance(noise, dict) and any(
+            any(v for v in sweep_values(val, f"noise.{k}")) for k, val in noise.items()
+        ):
+            nf, nl = _where(raw, "noise")
+            raise ConfigError(
+                "white observation noise and the EKF exclude each other",
+                file=nf or file,
+                line=nl,
+                key="noise",
+                hint="model the sensors under 'sensors:' instead",
+            )
+    out: Group = []
+    for n in dict.fromkeys(names):
+        if n == "truth":
+            out.append(({"estimator": "truth"}, {}))
+            continue
+        for combo in _combos(_axes(node, "sensors")):
+            spec = build(SensorSpec, _located(node, combo), prefix="sensors")
+            ax = {"estimator": "ekf", **{f"sensors.{k}": v for k, v in combo.items()}}
+            out.append((ax, {"sensors": dataclasses.asdict(spec)}))
+    return out
+
+
+def _roads(raw: LocatedDict, file: str, units: dict[str, str]) -> Group:
+    from pathbench.road import RoadSpec
+
+    node = _section(raw, "road", file)
+    for fl in dataclasses.fields(RoadSpec):
+        if fl.name not in ROAD_DEG_KEYS.values():
+            units[f"road.{fl.name}"] = _unit(fl.metadata.get("doc", ""))
+    units["road.bank_deg"] = "deg"
+    deg = ROAD_DEG_KEYS.values()
+    valid = [fl.name for fl in dataclasses.fields(RoadSpec) if fl.name not in deg]
+    _check_keys(node, [*valid, *ROAD_DEG_KEYS], "road", file, "unknown disturbance")
+    out: Group = []
+    for combo in _combos(_axes(node, "road")):
+        vals = _to_radians(combo, ROAD_DEG_KEYS, node, file, "road")
+        road = build(RoadSpec, _located(node, vals), prefix="road")
+        ax = {f"road.{k}": v for k, v in combo.items()}
+        out.append((ax, {"road": dataclasses.asdict(road)} if road.active else {}))
+    return out

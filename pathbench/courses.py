@@ -1,7 +1,7 @@
 """Courses: named reference paths.
 
 A course is built by a registered *kind* (``straight``, ``lane_change``,
-``circle``, ``sinusoid``, ``figure_eight``, ``u_turn``, ``waypoints``) from its
+``circle``, ``sinusoid``, ``figure_eight``, ``u_turn``, ``stadium``, ``waypoints``) from its
 parameters. Courses are found, in this order, as
 
 1. a file path (``*.yaml`` with ``kind:`` and parameters, or ``*.csv`` with
@@ -205,6 +205,28 @@ class UTurn:
         return Path.from_segments(
             [("line", p.lead), ("arc", math.pi * p.radius, 1.0 / p.radius), ("line", p.lead)]
         )
+
+
+@COURSES.register("stadium")
+class Stadium:
+    """Closed stadium loop: straight, 180° left arc, straight back, 180° left arc
+    (exact lines and arcs); ends where it started, for loop-closure tests."""
+
+    @dataclass(frozen=True)
+    class Params:
+        straight: float = field(default=70.4, metadata={"doc": "length of each straight [m]"})
+        radius: float = field(default=15.0, metadata={"doc": "radius of the turns [m]"})
+        laps: float = field(default=1.0, metadata={"doc": "number of laps (whole)"})
+
+        def __post_init__(self) -> None:
+            _positive(self, "straight", "radius", "laps")
+            if not float(self.laps).is_integer():
+                raise ParamError("laps", f"must be a whole number, got {self.laps}")
+
+    @staticmethod
+    def build(p: Params) -> Path:
+        lap = [("line", p.straight), ("arc", math.pi * p.radius, 1.0 / p.radius)] * 2
+        return Path.from_segments(lap * int(p.laps))
 
 
 @COURSES.register("waypoints")

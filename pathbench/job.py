@@ -45,7 +45,9 @@ class Job:
         params), ``speed_controller`` (name, params), ``vehicle`` (nominal
         :class:`~pathbench.vehicle.params.VehicleParams` fields), ``plant``
         (the simulated car's fields), ``sim`` (SimSettings fields), ``noise``
-        and ``seed``. JSON-able.
+        and ``seed``; and only when used (so that older jobs keep their ids)
+        ``speed_profile``, ``sensors`` (SensorSpec fields: the controllers see
+        the EKF estimate) and ``road`` (RoadSpec fields). JSON-able.
     axes : dict
         The user-facing coordinates of the job in its campaign (course name,
         speed, tracker, every gain as ``tracker.<gain>``, …): the columns of
@@ -78,7 +80,8 @@ class Job:
 
 
 def build_components(job: Job) -> tuple[Any, ...]:
-    """(course, vehicle, plant, tracker, speed controller, settings, noise) of a job."""
+    """(course, vehicle, plant, tracker, speed controller, settings, noise, sensors, road)
+    of a job (``sensors`` and ``road`` may be None)."""
     from pathbench import speed as _speed  # noqa: F401  (registration)
     from pathbench import trackers as _trackers  # noqa: F401
     from pathbench.courses import build_course
@@ -100,7 +103,16 @@ def build_components(job: Job) -> tuple[Any, ...]:
     scls = SPEED_CONTROLLERS.get(sp["speed_controller"]["name"])
     speed = scls(scls.Params(**sp["speed_controller"]["params"]), vehicle)
     noise = NoiseSpec(**sp["noise"])
-    return course, vehicle, plant, tracker, speed, settings, noise
+    sensors = road = None
+    if sp.get("sensors") is not None:
+        from pathbench.sensors import SensorSpec
+
+        sensors = SensorSpec(**sp["sensors"])
+    if sp.get("road") is not None:
+        from pathbench.road import RoadSpec
+
+        road = RoadSpec(**sp["road"])
+    return course, vehicle, plant, tracker, speed, settings, noise, sensors, road
 
 
 def reference(job: Job) -> Any:
@@ -128,7 +140,9 @@ def execute(job: Job) -> dict[str, Any]:
 
     t0 = time.perf_counter()
     try:
-        course, vehicle, plant, tracker, speed, settings, noise = build_components(job)
+        course, vehicle, plant, tracker, speed, settings, noise, sensors, road = build_components(
+            job
+        )
         res = simulate(
             course,
             vehicle,
@@ -139,6 +153,8 @@ def execute(job: Job) -> dict[str, Any]:
             plant=plant,
             noise=noise,
             seed=job.rng_seed,
+            sensors=sensors,
+            road=road,
         )
         trace = {
             k: (v if k in FLOAT64_COLUMNS else v.astype(np.float32))

@@ -38,12 +38,19 @@ class MetricContext:
     ss_end_margin : float
         Metres before the end excluded from that window (trackers looking ahead
         see the path end and the straight extension beyond it).
+    lane_half_width : float
+        |cte| [m] beyond which the car counts as out of its lane.
+    reversal_gap : float
+        Smallest road-wheel angle change [rad] that counts as a steering reversal
+        (0.125° ≈ 2° at the steering wheel with a 16:1 ratio).
     """
 
     path: Path
     settle_band: float = 0.1
     ss_fraction: float = 0.25
     ss_end_margin: float = 10.0
+    lane_half_width: float = 0.5
+    reversal_gap: float = math.radians(0.125)
 
 
 @dataclass(frozen=True)
@@ -173,6 +180,127 @@ def _max_lat_accel(tr: Trace, ctx: MetricContext) -> float:
 @metric("rms_lat_jerk", "m/s^3", "RMS lateral jerk (finite difference at the control rate)")
 def _rms_lat_jerk(tr: Trace, ctx: MetricContext) -> float:
     return _rms(_rate(tr, "lat_accel"))
+
+
+def _abs_percentile(a: np.ndarray, q: float) -> float:
+    return float(np.percentile(np.abs(a), q)) if len(a) else math.nan
+
+
+@metric("lat_accel_p95", "m/s^2", "95th percentile of the absolute lateral acceleration")
+def _lat_accel_p95(tr: Trace, ctx: MetricContext) -> float:
+    return _abs_percentile(tr["lat_accel"], 95.0)
+
+
+@metric("lat_jerk_p95", "m/s^3", "95th percentile of the absolute lateral jerk")
+def _lat_jerk_p95(tr: Trace, ctx: MetricContext) -> float:
+    return _abs_percentile(_rate(tr, "lat_accel"), 95.0)
+
+
+def count_reversals(a: np.ndarray, gap: float) -> int:
+    """Reversals of a signal: direction changes after a swing of at least ``gap``
+    (the hysteresis count of steering reversal rate, after Macdonald & Hoffmann 1980)."""
+    count = 0
+    direction = 0
+    lo = hi = ext = float(a[0]) if len(a) else 0.0
+    for v in map(float, a):
+        if direction == 0:
+            lo, hi = min(lo, v), max(hi, v)
+            if v - lo >= gap:
+                direction, ext = 1, v
+            elif hi - v >= gap:
+                direction, ext = -1, v
+        elif direction > 0:
+            if v > ext:
+                ext = v
+            elif ext - v >= gap:
+                count, direction, ext = count + 1, -1, v
+        else:
+            if v < ext:
+                ext = v
+            elif v - ext >= gap:
+                count, direction, ext = count + 1, 1, v
+    return count
+
+
+@metric("steer_reversal_rate", "1/min", "steering reversals per minute: road-wheel angle "
+        "direction changes after a swing >= 0.125° (≈ 2° at the steering wheel)")  # fmt: skip
+def _steer_reversal_rate(tr: Trace, ctx: MetricContext) -> float:
+    t, d = tr["t"], tr["steer"]
+    if len(t) < 2 or not np.all(np.isfinite(d)):
+        return math.nan
+    return count_reversals(d, ctx.reversal_gap) / ((t[-1] - t[0]) / 60.0)
+
+
+def iso2631_wd(f: np.ndarray) -> np.ndarray:
+    """Gain of the ISO 2631-1 (1997) ``W_d`` weighting (horizontal acceleration) at
+    frequencies ``f`` [Hz].
+
+    ``W_d = H_h H_l H_t`` with band limits f1 = 0.4 Hz, f2 = 100 Hz (Q = 1/√2) and the
+    acceleration–velocity transition f3 = f4 = 2 Hz, Q4 = 0.63 (ISO 2631-1 Annex A)::
+
+        H_h = s² / (s² + ω1 s/Q1 + ω1²)        H_l = ω2² / (s² + ω2 s/Q1 + ω2²)
+        H_t = (1 + s/ω3) / (1 + s/(Q4 ω4) + s²/ω4²)
+    """
+    w1, w2, w3, w4 = (2.0 * math.pi * fc for fc in (0.4, 100.0, 2.0, 2.0))
+    q1, q4 = 1.0 / math.sqrt(2.0), 0.63
+    s = 2j * math.pi * np.asarray(f, dtype=float)
+    hh = s * s / (s * s + w1 / q1 * s + w1 * w1)
+    hl = w2 * w2 / (s * s + w2 / q1 * s + w2 * w2)
+    ht = (1.0 + s / w3) / (1.0 + s / (q4 * w4) + s * s / (w4 * w4))
+    return np.abs(hh * hl * ht)
+
+
+def uniform(t: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, float]:
+    """``a`` on a uniform time base (resampled linearly if ``t`` is not) and its step."""
+    dt = np.diff(t)
+    h = float(np.median(dt))
+    if np.max(np.abs(dt - h)) <= 0.01 * h:
+        return a, h
+    grid = np.arange(t[0], t[-1] + 0.5 * h, h)
+    return np.interp(grid, t, a), h
+
+
+def weighted_rms(t: np.ndarray, a: np.ndarray) -> float:
+    """ISO 2631-1 ``W_d``-weighted RMS of ``a`` sampled at times ``t``.
+
+    The weighting is applied in the frequency domain with the exact analogue gain
+    (a bilinear-transformed filter at a 50 Hz control rate is 9 % low at 8 Hz), to the
+    signal followed by its mirror image, so the periodic extension has no jump.
+    """
+    a, h = uniform(t, a)
+    x = np.concatenate([a, a[::-1]])
+    spec = np.fft.rfft(x) * iso2631_wd(np.fft.rfftfreq(len(x), h))
+    return _rms(np.fft.irfft(spec, n=len(x))[: len(a)])
+
+
+@metric("iso_wd_lat_accel", "m/s^2", "ISO 2631-1 W_d frequency-weighted RMS lateral "
+        "acceleration (sway; steady cornering is weighted out)")  # fmt: skip
+def _iso_wd(tr: Trace, ctx: MetricContext) -> float:
+    t, a = tr["t"], tr["lat_accel"]
+    if len(t) < 10 or not np.all(np.isfinite(a)):
+        return math.nan
+    return weighted_rms(t, a)
+
+
+@metric("time_beyond_lane", "s", "time with |cte| beyond the lane half-width (0.5 m)")
+def _time_beyond_lane(tr: Trace, ctx: MetricContext) -> float:
+    t = tr["t"]
+    if len(t) < 2:
+        return 0.0
+    out = np.abs(tr["cte"][:-1]) > ctx.lane_half_width
+    return float(np.sum(np.diff(t)[out]))
+
+
+@metric("rms_loc_error", "m", "RMS distance between the position the controllers saw and "
+        "the true one (0 with estimator truth; NaN when not recorded)")  # fmt: skip
+def _rms_loc_error(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(tr["loc_err"]) if "loc_err" in tr else math.nan
+
+
+@metric("final_loc_error", "m", "localisation error at the end of the run (dead-reckoning "
+        "drift on a closed loop)")  # fmt: skip
+def _final_loc_error(tr: Trace, ctx: MetricContext) -> float:
+    return float(tr["loc_err"][-1]) if "loc_err" in tr and len(tr) else math.nan
 
 
 @metric("rms_speed_error", "m/s", "RMS of speed minus reference speed")

@@ -121,8 +121,14 @@ def _worker_main(conn: Connection, plugins: Sequence[PluginSource]) -> None:
         conn.send(READY)
     except (BrokenPipeError, OSError):
         return
+    parent = os.getppid()
     while True:
         try:
+            # a forked worker holds copies of the parent's pipe ends, so a killed parent
+            # gives no EOF: look for being orphaned while waiting
+            while not conn.poll(1.0):
+                if os.getppid() != parent:
+                    return
             msg = conn.recv()
         except (EOFError, OSError):
             return

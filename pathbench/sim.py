@@ -2,13 +2,17 @@
 
 The loop, per simulation step ``dt`` (default 0.01 s)::
 
+    sensors   — (estimator ekf) sensors due at this step measure the true state,
+                the EKF predicts to this instant and fuses them
     every control period (default 1/50 s):
-        sense   — the true state becomes the Observation
+        sense   — the Observation: the true state (estimator truth, plus white
+                  ``noise`` if given) or the EKF's estimate
         project — the CG on the path (for the record and for termination)
         control — tracker.steer(obs, path) → δ_cmd (saturated at ±max_steer),
                   speed.command(v_ref, obs) → throttle
         record  — one trace sample
     actuate   — steering actuator and powertrain advance one step
+    disturb   — road forces (bank, wind, bumps) for the coming step
     integrate — one RK4 step of the vehicle model
 
 A run ends with status
@@ -37,6 +41,8 @@ from pathbench.config import ParamError
 from pathbench.courses import Course
 from pathbench.noise import NoiseSpec
 from pathbench.path import Path, wrap_angle
+from pathbench.road import RoadDisturbance, RoadSpec
+from pathbench.sensors import SensorSpec, SensorSuite
 from pathbench.speed.base import SpeedController
 from pathbench.trace import COLUMNS, Trace
 from pathbench.trackers.base import Observation, Tracker
@@ -144,6 +150,8 @@ def simulate(
     plant: VehicleParams | None = None,
     noise: NoiseSpec | None = None,
     seed: int = 0,
+    sensors: SensorSpec | None = None,
+    road: RoadSpec | None = None,
 ) -> SimResult:
     """Run one closed loop.
 
@@ -162,9 +170,14 @@ def simulate(
     plant
         Parameters the simulated car actually has (default: ``vehicle``).
     noise
-        Observation noise (default: none).
+        White observation noise on the true state (default: none).
     seed
-        Seed of the noise generator.
+        Seed of the noise, sensor and road generators (independent streams).
+    sensors
+        If given, the controllers see the EKF estimate from these sensors
+        (``estimator: ekf``); ``None`` = the true state.
+    road
+        Road disturbances (default: none).
 
     Returns
     -------
@@ -223,6 +236,18 @@ def simulate(
             noise.speed_std,
             noise.yaw_rate_std,
         )
+    suite = None
+    if sensors is not None:
+        if noisy:
+            raise ParamError("noise", "white observation noise and an EKF exclude each other")
+        suite = SensorSuite(sensors, vehicle, dt, seed ^ 0x5E45, (x, y, yaw, vx, r))
+        suite_step = suite.step
+        n_imu = suite.n_imu
+    dist_gen = None
+    if road is not None and road.active:
+        dist_gen = RoadDisturbance(road, car.mass, seed ^ 0x20AD)
+        set_external = model.set_external
+        set_external(*dist_gen.forces(0.0, 0.0))
     tracker_steer = tracker.steer
     speed_cmd = speed.command
     steer_cmd_fn = steer_act.command
@@ -241,6 +266,12 @@ def simulate(
     wall0 = perf()
     k = 0
     while k <= max_steps:
+        if suite is not None:
+            ay = 0.0
+            if k % n_imu == 0:
+                d = deriv(x, y, yaw, vx, vy, r, steer_act.delta, 0.0, fx)
+                ay = d[4] + vx * r
+            suite_step(k, x, y, vx, r, ay)
         if k % n_ctrl == 0:
             t = k * dt
             if not (isfinite(x) and isfinite(y) and isfinite(yaw) and isfinite(vy)):
@@ -262,12 +293,15 @@ def simulate(
             vr = vref_fn(t)
             delta = steer_act.delta
             obs.t = t
-            obs.x = x
-            obs.y = y
-            obs.yaw = yaw
-            obs.vx = vx
-            obs.vy = vy
-            obs.yaw_rate = r
+            if suite is not None:
+                obs.x, obs.y, obs.yaw, obs.vx, obs.vy, obs.yaw_rate = suite.estimate()
+            else:
+                obs.x = x
+                obs.y = y
+                obs.yaw = yaw
+                obs.vx = vx
+                obs.vy = vy
+                obs.yaw_rate = r
             obs.steer = delta
             obs.v_ref = vr
             if noisy:
@@ -294,14 +328,18 @@ def simulate(
                 (
                     t, ref.s, dist, x, y, yaw, math.hypot(vx, vy), vx, vy, r, vr, cte,
                     wrap_angle(yaw - ref.heading), ref.curvature, d_cmd, delta, u,
-                    dv[4] + vx * r, (c1 - c0) * 1e3,
+                    dv[4] + vx * r, (c1 - c0) * 1e3, math.hypot(obs.x - x, obs.y - y),
+                    wrap_angle(obs.yaw - yaw),
                 )
             )  # fmt: skip
         delta, ddelta = steer_adv()
         fx = pt_adv(u, vx)
         xn, yn, yaw, vx, vy, r = step(x, y, yaw, vx, vy, r, delta, ddelta, fx, dt)
-        dist += math.hypot(xn - x, yn - y)
+        ds = math.hypot(xn - x, yn - y)
+        dist += ds
         x, y = xn, yn
+        if dist_gen is not None:
+            set_external(*dist_gen.forces(dt, ds))
         k += 1
     wall = perf() - wall0
     data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))

@@ -34,6 +34,8 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "throttle": ("-", "throttle/brake command in [-1, 1]"),
     "lat_accel": ("m/s^2", "lateral acceleration at the CG (body frame)"),
     "ctrl_ms": ("ms", "wall time of the tracker call"),
+    "loc_err": ("m", "distance between the position the controllers saw and the true one"),
+    "loc_yaw_err": ("rad", "yaw the controllers saw minus the true yaw"),
 }
 
 

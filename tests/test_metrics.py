@@ -93,3 +93,71 @@ def test_every_metric_declared_with_unit_and_description():
     assert required <= set(metrics.METRICS.names())
     for _, m in metrics.METRICS.items():
         assert m.unit and len(m.description) > 10
+
+
+# ISO 2631-1 (1997) Table 3, W_d weighting factors (x 1000) at one-third-octave centres
+ISO_WD = {0.5: 853, 0.8: 992, 1.0: 1011, 2.0: 890, 4.0: 512, 8.0: 253}
+
+
+@pytest.mark.parametrize("f", sorted(ISO_WD))
+def test_iso2631_wd_gain_matches_the_standard_table(f):
+    assert metrics.iso2631_wd(np.array([f]))[0] == pytest.approx(ISO_WD[f] / 1000, rel=5e-3)
+
+
+@pytest.mark.parametrize("f", [1.0, 2.0, 4.0, 8.0])
+def test_weighted_rms_of_a_sine(f):
+    """A 1 m/s² sine at f, sampled at the 50 Hz control rate: RMS x W_d(f)."""
+    t = np.arange(0.0, 60.0, 0.02)
+    a = np.sin(2 * math.pi * f * t)
+    assert metrics.weighted_rms(t, a) == pytest.approx(ISO_WD[f] / 1000 / math.sqrt(2), rel=0.015)
+
+
+def test_steady_cornering_is_weighted_out_and_irregular_time_is_resampled():
+    path = build_course("straight").path
+    n = 2001
+    m = metrics.compute(synthetic(n, lat_accel=np.full(n, 2.0)), path)
+    assert m["iso_wd_lat_accel"] < 1e-6
+    assert m["lat_accel_p95"] == pytest.approx(2.0)
+    rng = np.random.default_rng(0)
+    t = np.sort(rng.uniform(0.0, 60.0, 3000))
+    a = np.sin(2 * math.pi * 2.0 * t)
+    assert metrics.weighted_rms(t, a) == pytest.approx(0.890 / math.sqrt(2), rel=0.03)
+
+
+def test_steering_reversals():
+    """A 1° road-wheel sine at 0.5 Hz for 40 s reverses at each of its 40 extrema; a
+    0.05° dither (below the 0.125° gap) never counts."""
+    path = build_course("straight").path
+    n = 2001
+    t = np.linspace(0.0, 40.0, n)
+    steer = math.radians(1.0) * np.sin(2 * math.pi * 0.5 * t)
+    m = metrics.compute(synthetic(n, steer=steer), path)
+    assert metrics.count_reversals(steer, math.radians(0.125)) == 40
+    assert m["steer_reversal_rate"] == pytest.approx(40 / (40 / 60))
+    dither = math.radians(0.05) * np.sin(2 * math.pi * 3.0 * t)
+    assert metrics.compute(synthetic(n, steer=dither), path)["steer_reversal_rate"] == 0.0
+
+
+def test_time_beyond_lane_and_percentiles():
+    path = build_course("straight").path
+    n = 2001  # t step 0.02 s over 40 s
+    cte = np.zeros(n)
+    cte[500:600] = 0.6  # 100 samples = 2.0 s beyond 0.5 m
+    cte[700:750] = -0.55
+    ay = np.linspace(0.0, 4.0, n)
+    m = metrics.compute(synthetic(n, cte=cte, lat_accel=ay), path)
+    assert m["time_beyond_lane"] == pytest.approx(3.0, abs=1e-9)
+    assert m["lat_accel_p95"] == pytest.approx(0.95 * 4.0, rel=1e-3)
+    assert m["lat_jerk_p95"] == pytest.approx(4.0 / 40.0, rel=1e-6)
+
+
+def test_localisation_metrics_need_the_column():
+    path = build_course("straight").path
+    n = 101
+    tr = synthetic(n)
+    tr.columns["loc_err"] = np.linspace(0.0, 1.0, n)
+    m = metrics.compute(tr, path)
+    assert m["final_loc_error"] == 1.0
+    assert m["rms_loc_error"] == pytest.approx(math.sqrt(np.mean(np.linspace(0, 1, n) ** 2)))
+    del tr.columns["loc_err"]
+    assert math.isnan(metrics.compute(tr, path)["rms_loc_error"])

@@ -34,6 +34,9 @@ Below ``BLEND_V_LO`` the ``dynamic`` model is purely kinematic, above
 ``BLEND_V_HI`` purely dynamic, and in between the two right-hand sides are mixed
 linearly in ``vx``; so starting from rest is never singular.
 
+External forces (``set_external``) add to the longitudinal and lateral force
+balances: ``m (v̇x − vy r) = … + F_ext,x`` and ``m (v̇y + vx r) = … + F_ext,y``.
+
 Longitudinal resistances: rolling ``c_rr m g`` and drag ``drag_coeff vx²``; braking
 and rolling resistance fade out linearly below ``STOP_V`` so the car stops and
 never reverses.
@@ -80,6 +83,10 @@ class BicycleModel:
     step : callable
         ``step(x, y, yaw, vx, vy, r, delta, ddelta, fx, dt)`` → state after one RK4
         step of ``dt`` seconds with ``δ(t) = delta + ddelta t``.
+    set_external : callable
+        ``set_external(f_long, f_lat)``: external forces [N] at the CG held from now on
+        (road disturbances: bumps along the body x axis, bank and wind along y; they act
+        in the dynamic right-hand side, not in the kinematic one used at walking speed).
     """
 
     def __init__(
@@ -90,6 +97,7 @@ class BicycleModel:
         self.params = params
         self.kind = kind
         self.deriv = _make_deriv(params, kind)
+        self.set_external: Callable[[float, float], None] = self.deriv.set_external  # type: ignore[attr-defined]
         if hold_speed:
             free = self.deriv
 
@@ -153,6 +161,12 @@ def _make_deriv(p: VehicleParams, kind: str) -> Deriv:
     inv_kt = 1.0 / KIN_TAU
     inv_stop = 1.0 / STOP_V
     cos, sin, tan, atan2, copysign = math.cos, math.sin, math.tan, math.atan2, math.copysign
+    ext_long = 0.0  # external longitudinal force (road disturbance) [N]
+    ext_lat = 0.0  # external lateral force at the CG (bank, wind) [N]
+
+    def set_external(f_long: float, f_lat: float) -> None:
+        nonlocal ext_long, ext_lat
+        ext_long, ext_lat = f_long, f_lat
 
     def deriv(
         x: float,
@@ -172,9 +186,9 @@ def _make_deriv(p: VehicleParams, kind: str) -> Deriv:
         # longitudinal force: brake and rolling resistance fade out near standstill
         fade = vx * inv_stop if vx < STOP_V else 1.0
         if fx >= 0.0:
-            f_long = fx - roll * fade - drag * vx * abs(vx)
+            f_long = fx - roll * fade - drag * vx * abs(vx) + ext_long
         else:
-            f_long = fx * fade - roll * fade - drag * vx * abs(vx)
+            f_long = fx * fade - roll * fade - drag * vx * abs(vx) + ext_long
         w = (vx - v_lo) * inv_blend if dynamic else 0.0
         if w < 1.0:
             # kinematic right-hand side
@@ -205,7 +219,7 @@ def _make_deriv(p: VehicleParams, kind: str) -> Deriv:
         cd = cos(delta)
         fyf_c = fyf * cd
         dvx = r * vy + (f_long - fyf * sin(delta)) * inv_m
-        dvy = -r * vx + (fyf_c + fyr) * inv_m
+        dvy = -r * vx + (fyf_c + fyr + ext_lat) * inv_m
         dr = (lf * fyf_c - lr * fyr) * inv_iz
         if w >= 1.0:
             return dx, dy, r, dvx, dvy, dr
@@ -219,6 +233,7 @@ def _make_deriv(p: VehicleParams, kind: str) -> Deriv:
             w * dr + k * dr_k,
         )
 
+    deriv.set_external = set_external  # type: ignore[attr-defined]
     return deriv
 
 

@@ -1,0 +1,92 @@
+"""Road disturbances: bank, side wind with gusts, and a bumpy surface.
+
+All act on the simulated car only, as external forces at the CG (see
+:meth:`pathbench.vehicle.models.BicycleModel.set_external`):
+
+* **bank** ``φ``: the lateral component of gravity, ``F_y = −m g sin φ`` (a
+  positive bank lowers the right-hand side of the road, pushing the car right);
+* **side wind**: a mean lateral force plus gusts, a first-order Gauss–Markov
+  process in time (standard deviation ``gust_std_n``, correlation time ``gust_tau_s``);
+* **bumps**: a longitudinal force, a first-order Gauss–Markov process in
+  *distance* (standard deviation ``bump_force_std_n``, correlation length
+  ``bump_length_m``), so a faster car meets the bumps at a higher frequency —
+  the paper's low-frequency speed oscillation on a bumpy test track.
+
+The random parts are drawn from a generator seeded by the job, independent of
+the sensor noise.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from dataclasses import dataclass, field
+
+from pathbench.config import require
+from pathbench.vehicle.params import G
+
+
+@dataclass(frozen=True)
+class RoadSpec:
+    """Road disturbances (SI units; ``bank`` in rad — campaigns take ``bank_deg``)."""
+
+    bank: float = field(default=0.0, metadata={"doc": "road bank angle, + = right side low [rad]"})
+    wind_force_n: float = field(
+        default=0.0, metadata={"doc": "mean lateral wind force, + = to the left [N]"}
+    )
+    gust_std_n: float = field(default=0.0, metadata={"doc": "gust force standard deviation [N]"})
+    gust_tau_s: float = field(default=2.0, metadata={"doc": "gust correlation time [s]"})
+    bump_force_std_n: float = field(
+        default=0.0, metadata={"doc": "bump longitudinal force standard deviation [N]"}
+    )
+    bump_length_m: float = field(default=5.0, metadata={"doc": "bump correlation length [m]"})
+
+    def __post_init__(self) -> None:
+        require(
+            self,
+            positive=("gust_tau_s", "bump_length_m"),
+            non_negative=("gust_std_n", "bump_force_std_n"),
+        )
+        if not abs(self.bank) < 0.5:
+            from pathbench.config import ParamError
+
+            raise ParamError("bank", f"must be within ±0.5 rad (±28.6°), got {self.bank}")
+
+    @property
+    def active(self) -> bool:
+        """True if any disturbance is present."""
+        return any((self.bank, self.wind_force_n, self.gust_std_n, self.bump_force_std_n))
+
+
+class RoadDisturbance:
+    """Generates the external forces of a :class:`RoadSpec` along one run.
+
+    Parameters
+    ----------
+    spec
+        The disturbances.
+    mass
+        Mass of the simulated car [kg] (for the bank force).
+    seed
+        Seed of the gust and bump generator.
+    """
+
+    def __init__(self, spec: RoadSpec, mass: float, seed: int) -> None:
+        self.spec = spec
+        self.gauss = random.Random(seed).gauss
+        self.f_bank = -mass * G * math.sin(spec.bank)
+        g = self.gauss
+        self.gust = g(0.0, spec.gust_std_n) if spec.gust_std_n else 0.0
+        self.bump = g(0.0, spec.bump_force_std_n) if spec.bump_force_std_n else 0.0
+
+    def forces(self, dt: float, ds: float) -> tuple[float, float]:
+        """(longitudinal, lateral) force [N] after ``dt`` seconds and ``ds`` metres."""
+        sp = self.spec
+        g = self.gauss
+        if sp.gust_std_n:
+            a = math.exp(-dt / sp.gust_tau_s)
+            self.gust = a * self.gust + math.sqrt(1.0 - a * a) * g(0.0, sp.gust_std_n)
+        if sp.bump_force_std_n and ds > 0.0:
+            a = math.exp(-ds / sp.bump_length_m)
+            self.bump = a * self.bump + math.sqrt(1.0 - a * a) * g(0.0, sp.bump_force_std_n)
+        return self.bump, self.f_bank + sp.wind_force_n + self.gust
