@@ -125,6 +125,10 @@ def simulate(
     sim_set: list[str] = typer.Option(
         None, "--sim", help="Simulation setting KEY=VALUE (dt, control_hz, model, start, …)."
     ),
+    estimator: str = typer.Option("truth", "--estimator", help="truth or ekf."),
+    sensor_set: list[str] = typer.Option(None, "--sensor", help="Sensor/EKF KEY=VALUE (SI)."),
+    road_set: list[str] = typer.Option(None, "--road", help="Road disturbance KEY=VALUE (SI)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and road disturbances."),
     plot: FsPath | None = typer.Option(None, "--plot", help="Write a PNG of the run."),
     out: FsPath | None = typer.Option(None, "--out", help="Write the trace as Parquet."),
 ) -> None:
@@ -152,7 +156,20 @@ def simulate(
         parse_assignments(speed_set, "--speed-set"),
         dt_ctrl,
     )
-    res = run(crs, veh, trk, spd, speed_kmh / 3.6, settings)
+    from pathbench.road import RoadSpec
+    from pathbench.sensors import ESTIMATORS, SensorSpec
+
+    if estimator not in ESTIMATORS:
+        raise ConfigError(f"unknown estimator {estimator!r} (known: {', '.join(ESTIMATORS)})",
+                          key="--estimator")  # fmt: skip
+    sensors = None
+    if estimator == "ekf":
+        sensors = build(SensorSpec, parse_assignments(sensor_set, "--sensor"), prefix="--sensor")
+    elif sensor_set:
+        raise ConfigError("sensors are read only by the EKF", key="--sensor",
+                          hint="add --estimator ekf")  # fmt: skip
+    road = build(RoadSpec, parse_assignments(road_set, "--road"), prefix="--road")
+    res = run(crs, veh, trk, spd, speed_kmh / 3.6, settings, sensors=sensors, road=road, seed=seed)
     title = f"{tracker} on {crs.name} at {speed_kmh:g} km/h ({veh.name})"
     tbl = Table(title=f"{title}: {res.status} — {res.reason}")
     tbl.add_column("metric")
@@ -178,6 +195,54 @@ def simulate(
 
         save(job_figure(res.trace, crs.path, title), plot)
         console.print(f"plot written to {plot}")
+
+
+@app.command()
+def score(
+    drive: FsPath = typer.Argument(..., help="Drive file: CSV or Parquet with t, x, y, yaw."),
+    course: str = typer.Option(..., "--course", "-c", help="Course name or file it drove."),
+    speed_kmh: float | None = typer.Option(None, "--speed-kmh", help="Reference speed [km/h]."),
+    yaw_deg: bool = typer.Option(False, "--yaw-deg", help="The yaw column is in degrees."),
+    results: FsPath | None = typer.Option(
+        None, "--results", help="Append the drive to this results folder (source: external)."
+    ),
+    label: str | None = typer.Option(
+        None, "--label", help="Name of the drive in results (default: the file name)."
+    ),
+    plot: FsPath | None = typer.Option(None, "--plot", help="Write a PNG of the drive."),
+) -> None:
+    """Score a recorded drive with the metrics of simulated jobs."""
+    from pathbench.courses import load_course
+    from pathbench.metrics import METRICS
+    from pathbench.score import external_job, score_drive
+
+    if speed_kmh is not None and not speed_kmh > 0:
+        raise ConfigError(f"must be > 0, got {speed_kmh:g}", key="--speed-kmh")
+    crs = load_course(course)
+    if results is not None and not (results / "manifest.json").is_file():
+        raise ConfigError(
+            "not a results folder (no manifest.json)", file=str(results),
+            hint="run a campaign into it first, e.g. pathbench run campaigns/paper.yaml",
+        )  # fmt: skip
+    res = score_drive(drive, crs, speed_kmh=speed_kmh, yaw_deg=yaw_deg)
+    tbl = Table(title=f"{drive} on {crs.name}: {res.trace.meta['reason']}")
+    tbl.add_column("metric")
+    tbl.add_column("value", justify="right")
+    tbl.add_column("unit")
+    for name, value in res.metrics.items():
+        tbl.add_row(name, _fmt(value), METRICS.get(name).unit)
+    console.print(tbl)
+    if plot is not None:
+        from pathbench.report.plots import job_figure, save
+
+        save(job_figure(res.trace, crs.path, f"{drive.name} on {crs.name}"), plot)
+        console.print(f"plot written to {plot}")
+    if results is not None:
+        from pathbench.store import ResultsDir, add_external
+
+        job = external_job(res, label or drive.stem, speed_kmh)
+        rows = add_external(ResultsDir(results), job, res)
+        console.print(f"added to {results} as job {job.job_id} ({rows} rows in metrics.parquet)")
 
 
 # ------------------------------------------------------------------ campaigns

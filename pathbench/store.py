@@ -266,21 +266,37 @@ class ResultsDir:
         write_json(self.job_path(jid), rec)
         return rec
 
-    def write_metrics(self, jobs: list[Any], units: Mapping[str, str]) -> int:
-        """Rebuild ``metrics.parquet`` from the records of ``jobs`` (in their order).
+    def external_records(self) -> list[dict[str, Any]]:
+        """Records of scored external drives (``source: external``), oldest first."""
+        if not self.jobs_dir.is_dir():
+            return []
+        out = []
+        for p in self.jobs_dir.glob("*.json"):
+            rec = self.record(p.stem)
+            if rec is not None and rec.get("spec", {}).get("source") == "external":
+                out.append(rec)
+        return sorted(out, key=lambda r: (r.get("finished") or "", r["id"]))
 
-        Returns the number of rows (jobs with a record).
+    def write_metrics(self, jobs: list[Any], units: Mapping[str, str]) -> int:
+        """Rebuild ``metrics.parquet`` from the records of ``jobs`` (in their order),
+        followed by every scored external drive in the folder.
+
+        Returns the number of rows.
         """
         from pathbench.metrics import METRICS
 
         rows = []
+        ids = set()
         for job in jobs:
             rec = self.record(job.job_id)
             if rec is not None:
                 rows.append(rec)
+                ids.add(rec["id"])
+        external = [r for r in self.external_records() if r["id"] not in ids]
+        rows.extend(external)
         axis_cols: list[str] = []
-        for job in jobs:
-            for k in job.axes:
+        for axes in [job.axes for job in jobs] + [r["axes"] for r in external]:
+            for k in axes:
                 if k not in axis_cols:
                     axis_cols.append(k)
         metric_cols: list[str] = list(METRICS.names())
@@ -351,3 +367,34 @@ def _column(vals: list[Any]) -> list[Any]:
     if present and all(isinstance(v, int | float) and not isinstance(v, bool) for v in present):
         return [float("nan") if v is None else float(v) for v in vals]
     return [None if v is None else str(v) for v in vals]
+
+
+def add_external(res: ResultsDir, job: Any, scored: Any) -> int:
+    """Write a scored drive (:class:`~pathbench.score.ScoreResult`) into a results folder
+    as a job with ``source: external`` and rebuild ``metrics.parquet`` (the folder's jobs
+    in their order, then the external drives). Returns the number of rows."""
+    from types import SimpleNamespace
+
+    import pyarrow.parquet as pq
+
+    res.prepare()
+    trace = scored.trace
+    outcome = {
+        "status": trace.meta["status"],
+        "reason": trace.meta["reason"],
+        "metrics": {k: float(v) for k, v in scored.metrics.items()},
+        "steps": len(trace),
+        "wall_s": None,
+        "trace": trace.columns,
+    }
+    res.write_outcome(job, outcome)
+    jobs: list[Any] = []
+    units: dict[str, str] = {}
+    if res.metrics_path.is_file():
+        units = field_units(res.metrics_path)
+        for jid in pq.read_table(res.metrics_path, columns=["id"]).column("id").to_pylist():
+            rec = res.record(jid)
+            if rec is not None and rec.get("spec", {}).get("source") != "external":
+                jobs.append(SimpleNamespace(job_id=jid, axes=rec.get("axes", {})))
+    units.setdefault("speed_kmh", "km/h")
+    return res.write_metrics(jobs, units)
