@@ -15,12 +15,14 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-## the main job: the paper's campaigns (lateral, then longitudinal; resumable) and their reports
+## the main job: the paper's campaigns (lateral, longitudinal, robustness; resumable), reports
 run: install
 	$(PB) run campaigns/paper.yaml --out results/paper
 	$(PB) report results/paper
 	$(PB) run campaigns/longitudinal.yaml --out results/longitudinal
 	$(PB) report results/longitudinal
+	$(PB) run campaigns/robustness.yaml --out results/robustness
+	$(PB) report results/robustness
 
 ## every tracker on every course with default gains, one figure
 demo: install

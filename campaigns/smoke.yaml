@@ -1,6 +1,7 @@
-# CI smoke campaign: every registered tracker on two short courses, well under 20 s.
+# CI smoke campaign: every registered tracker on two short courses, on the true state and
+# on the EKF estimate, with a light side wind; well under 20 s.
 name: smoke
-description: every tracker on a lane change and a short circle at 20 km/h
+description: every tracker on a lane change and a short circle at 20 km/h, truth and EKF
 vehicle: e2o
 sim: {initial_offset: 0.3}
 courses:
@@ -14,4 +15,6 @@ trackers:
   lqr: {q1: [1.0]}
   mpc: {w_cte: [10.0]}
 speed_controller: pid
+estimator: [truth, ekf]
+road: {wind_force_n: 100}
 job_timeout_s: 60

@@ -184,3 +184,18 @@ def test_smoke_campaign_covers_every_registered_tracker():
     assert set(camp.axes["tracker"]) == set(TRACKERS.names())
     paper = load_campaign(ROOT / "campaigns" / "paper.yaml")
     assert set(paper.axes["tracker"]) == set(TRACKERS.names())
+
+
+def test_robustness_campaign_shape():
+    """Five trackers under truth and EKF and a stiffness x delay sweep at 20 and 35 km/h."""
+    from pathbench.trackers import TRACKERS
+
+    camp = load_campaign(ROOT / "campaigns" / "robustness.yaml")
+    assert set(camp.axes["tracker"]) == set(TRACKERS.names())
+    assert camp.axes["speed_kmh"] == (20.0, 35.0)
+    assert camp.axes["estimator"] == ("truth", "ekf")
+    assert camp.axes["plant.cornering_stiffness_scale"] == (0.7, 1.0, 1.3)
+    assert len(camp.axes["plant.extra_steer_delay"]) == 3
+    assert len(camp) == 2 * 2 * 5 * 2 * 9
+    for job in camp.jobs:  # controllers design on the nominal e2o
+        assert job.spec["vehicle"]["cf"] == camp.jobs[0].spec["vehicle"]["cf"]

@@ -128,7 +128,18 @@ def build_report(
         + ".\n"
     )
 
-    lateral = df[df["course"].notna()] if "course" in df else df.iloc[0:0]
+    # the sections on gains and trackers compare runs in the nominal world only
+    from pathbench.report import robustness
+
+    nominal = df[robustness.nominal_mask(df)]
+    perturbed = robustness.perturbation_axes(df)
+    if perturbed:
+        text(
+            "Perturbation axes: "
+            + ", ".join(f"`{a}` (nominal {robustness.nominal_value(df, a)})" for a in perturbed)
+            + ". The sections up to the robustness section show the nominal runs only.\n"
+        )
+    lateral = nominal[nominal["course"].notna()] if "course" in nominal else df.iloc[0:0]
     courses = list(dict.fromkeys(lateral["course"])) if len(lateral) else []
     speeds = sorted(lateral["speed_kmh"].dropna().unique()) if len(lateral) else []
     trackers = list(dict.fromkeys(lateral["tracker"])) if len(lateral) else []
@@ -246,8 +257,12 @@ def build_report(
             + "\n"
         )
 
-    # ---- longitudinal: speed responses, step metrics, before/after the mass change
+    # ---- robustness: degradation against each perturbation axis
     findings = []
+    if perturbed and "course" in df and df["course"].notna().any():
+        findings += _robustness(df[df["course"].notna()], res, fig, text)
+
+    # ---- longitudinal: speed responses, step metrics, before/after the mass change
     if "rise_time" in df and df["rise_time"].notna().any():
         findings += _longitudinal(df, res, fig, text)
 
@@ -313,6 +328,60 @@ def build_report(
         write_text(dest / "report.html", _html(sections, dest, title))
         rep.files.append(dest / "report.html")
     return rep
+
+
+def _robustness(df: pd.DataFrame, res: ResultsDir, fig: Any, text: Any) -> list[str]:
+    """Degradation figure and tables, and which tracker degrades least."""
+    from pathbench.report import robustness
+    from pathbench.store import field_units
+
+    axes = robustness.perturbation_axes(df)
+    curves = {a: robustness.one_axis_curves(df, a) for a in axes}
+    curves = {a: t for a, t in curves.items() if len(t)}
+    if curves:
+        fig(
+            "robustness",
+            plots.degradation(curves, units=field_units(res.metrics_path)),
+            "RMS cte relative to the nominal twin run against each perturbation (the other "
+            "perturbations at nominal; median over courses and speeds; × = median run lost)",
+        )
+    summ = robustness.summary(df)
+    if not len(summ):
+        return []
+    text(
+        "## Robustness\n\nEach perturbed run against its nominal twin (same tracker, gains, "
+        "course, speed and seed; every perturbation at nominal). *lost*: the run did not "
+        "finish although its twin did; *median ×*: median of RMS cte / twin's RMS cte "
+        "(lost runs count as infinitely degraded); medians of RMS cte [m] at nominal and over "
+        "the finished perturbed runs.\n\n" + _md_table(summ) + "\n"
+    )
+    for a, t in curves.items():
+        text(f"### Median RMS cte / nominal against `{a}`\n\n" + _md_table(t) + "\n")
+    best = summ.index[0]
+    row = summ.iloc[0]
+    notes = [
+        f"- degrades least under the perturbations: **{best}** (lost {int(row['lost'])} of "
+        f"{int(row['perturbed runs'])} perturbed runs, median ×{row['median ×']:.2f}); then "
+        + ", ".join(
+            f"{t} (lost {int(r['lost'])}, ×{r['median ×']:.2f})"
+            for t, r in summ.iloc[1:].iterrows()
+        )
+    ]
+    if len(summ) > 1:
+        acc = summ["perturbed rms_cte"].idxmin()
+        if acc != best:
+            notes.append(
+                f"- but the smallest RMS cte over the finished perturbed runs is **{acc}**'s "
+                f"({summ.loc[acc, 'perturbed rms_cte'] * 100:.1f} cm against "
+                f"{row['perturbed rms_cte'] * 100:.1f} cm for {best}): relative robustness "
+                f"and absolute accuracy rank differently"
+            )
+    for a, t in curves.items():
+        worst_val = t.index[-1]
+        lost = [c for c in t.columns if np.isinf(t.loc[worst_val, c])]
+        if lost:
+            notes.append(f"- at `{a}` = {worst_val}: the median run is lost for {', '.join(lost)}")
+    return notes
 
 
 STEP_COLS = [

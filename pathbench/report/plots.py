@@ -13,6 +13,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import matplotlib.ticker
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -338,4 +339,50 @@ def speed_response(traces: Mapping[str, Trace], *, title: str = "") -> Figure:
     ax.legend(fontsize=7)
     if title:
         ax.set_title(title)
+    return fig
+
+
+def degradation(
+    curves: Mapping[str, Any],
+    *,
+    units: Mapping[str, str] | None = None,
+    metric: str = "rms_cte",
+    title: str = "",
+) -> Figure:
+    """Median degradation (metric / nominal twin's) against each perturbation axis.
+
+    ``curves`` maps an axis name to a table (rows: axis values, columns: trackers);
+    values at which the median run was lost (``inf``) are drawn as crosses on the top
+    edge.
+    """
+    n = len(curves)
+    fig, axes = new_figure(1, n, size=(3.6 * n, 3.0))
+    with plt.rc_context(STYLE):
+        for ax, (axis, table) in zip(axes[0], curves.items(), strict=True):
+            vals = np.asarray(table.to_numpy(dtype=float))
+            finite = vals[np.isfinite(vals)]
+            top = max(2.0, float(np.max(finite)) * 1.5) if len(finite) else 2.0
+            labels = [str(v) for v in table.index]
+            x = np.arange(len(labels))
+            for j, trk in enumerate(table.columns):
+                y = vals[:, j]
+                (line,) = ax.plot(x, np.where(np.isfinite(y), y, np.nan), marker="o", ms=4,
+                                  label=trk)  # fmt: skip
+                lost = np.isinf(y)
+                if lost.any():
+                    ax.plot(x[lost], np.full(lost.sum(), top * (0.93 + 0.012 * j)), "x",
+                            color=line.get_color(), ms=8, mew=2)  # fmt: skip
+            ax.set_yscale("log")
+            lo = min(0.8, float(np.min(finite)) * 0.9) if len(finite) else 0.8
+            ax.set_ylim(lo, top)
+            ticks = [t for t in (0.5, 0.8, 1, 1.5, 2, 3, 5, 10, 20, 50, 100) if lo <= t <= top]
+            ax.set_yticks(ticks, [f"{t:g}" for t in ticks])
+            ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+            ax.axhline(1.0, color="0.4", lw=0.8, ls="--")
+            ax.set_xticks(x, labels)
+            unit = (units or {}).get(axis, "")
+            ax.set_xlabel(f"{axis} [{unit}]" if unit else axis)
+            ax.set_ylabel(f"{metric} / nominal [-]")
+        axes[0][0].legend(loc="upper left")
+        fig.suptitle(title or f"degradation of {metric} (× = median run lost)")
     return fig
