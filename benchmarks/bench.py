@@ -10,6 +10,8 @@ Reports, on one core:
   write every trace and record, rebuild metrics.parquet — with the process pool
   at ``-j 1`` and ``-j 2`` and with the Dask executor on a local cluster of 2
   workers (cluster start-up reported separately);
+* the same with the EKF on simulated sensors, and with road disturbances;
+* ``pathbench score`` throughput on a recorded 1 km drive;
 * the MPC's solve time in closed loop (sinusoid, 35 km/h, N = 20), fast and IPOPT;
 * peak resident memory of this (parent) process.
 
@@ -45,18 +47,37 @@ def bare_rk4(veh: pb.VehicleParams, n: int = 200_000) -> float:
     return (time.perf_counter() - t0) / n * 1e6
 
 
-def closed_loop(veh: pb.VehicleParams, tracker: str, repeats: int) -> tuple[float, int, str]:
-    """Median closed-loop steps/s of one job."""
+def closed_loop(
+    veh: pb.VehicleParams, tracker: str, repeats: int, **kw: object
+) -> tuple[float, int, str]:
+    """Median closed-loop steps/s of one job (``kw``: sensors, road for simulate)."""
     course = build_course("sinusoid", {"periods": 20.0})  # 1 km
     rates = []
     res = None
     for _ in range(repeats):
         trk = TRACKERS.get(tracker)({}, veh)
         spd = SPEED_CONTROLLERS.get("pid")({}, veh)
-        res = pb.simulate(course, veh, trk, spd, 35 / 3.6)
+        res = pb.simulate(course, veh, trk, spd, 35 / 3.6, **kw)
         rates.append(res.steps / res.wall_s)
     assert res is not None
     return statistics.median(rates), res.steps, res.status
+
+
+def score_rate(veh: pb.VehicleParams) -> float:
+    """Samples per second of ``pathbench score`` on a 1 km drive (read, project, metrics)."""
+    from pathbench.score import score_drive
+    from pathbench.store import write_trace
+
+    course = build_course("sinusoid", {"periods": 20.0})
+    trk = TRACKERS.get("stanley")({}, veh)
+    spd = SPEED_CONTROLLERS.get("pid")({}, veh)
+    res = pb.simulate(course, veh, trk, spd, 35 / 3.6)
+    with tempfile.TemporaryDirectory() as tmp:
+        f = f"{tmp}/drive.parquet"
+        write_trace(f, res.trace)
+        t0 = time.perf_counter()
+        score_drive(f, course)
+        return len(res.trace) / (time.perf_counter() - t0)
 
 
 def mpc_solve_times() -> dict[str, float]:
@@ -144,6 +165,22 @@ def main(argv: list[str] | None = None) -> int:
         rate, steps, status = closed_loop(veh, name, args.repeats)
         out[f"closed_loop_steps_per_s.{name}"] = rate
         print(f"  {name:14s} {rate:10,.0f} steps/s   ({steps} steps per job, status {status})")
+    from pathbench.road import RoadSpec
+    from pathbench.sensors import SensorSpec
+
+    for label, kw in (
+        ("stanley + EKF (encoder 50 Hz, IMU 100 Hz)", {"sensors": SensorSpec()}),
+        ("stanley + EKF + 1 Hz GNSS", {"sensors": SensorSpec(gnss_hz=1.0)}),
+        ("stanley + road (bank, gusts, bumps)",
+         {"road": RoadSpec(bank=0.03, gust_std_n=200.0, bump_force_std_n=200.0)}),
+    ):  # fmt: skip
+        rate, steps, status = closed_loop(veh, "stanley", args.repeats, **kw)
+        key = label.split("(")[0].strip().replace(" ", "")
+        out[f"closed_loop_steps_per_s.{key}"] = rate
+        print(f"  {label:42s} {rate:10,.0f} steps/s   (status {status})")
+    out["score_samples_per_s"] = score_rate(veh)
+    print(f"score a recorded drive (1 km, 50 Hz samples): {out['score_samples_per_s']:,.0f} "
+          "samples/s")  # fmt: skip
     m = mpc_solve_times()
     print("MPC in closed loop (sinusoid, 35 km/h, N = 20; tracker call incl. Python work):")
     for s, label in (("sqp", "fast (Gauss-Newton SQP, qrqp)"), ("ipopt", "IPOPT")):

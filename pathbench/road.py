@@ -78,14 +78,17 @@ class RoadDisturbance:
         g = self.gauss
         self.gust = g(0.0, spec.gust_std_n) if spec.gust_std_n else 0.0
         self.bump = g(0.0, spec.bump_force_std_n) if spec.bump_force_std_n else 0.0
+        self._dt, self._ga, self._gb = -1.0, 0.0, 0.0
 
     def forces(self, dt: float, ds: float) -> tuple[float, float]:
         """(longitudinal, lateral) force [N] after ``dt`` seconds and ``ds`` metres."""
         sp = self.spec
         g = self.gauss
         if sp.gust_std_n:
-            a = math.exp(-dt / sp.gust_tau_s)
-            self.gust = a * self.gust + math.sqrt(1.0 - a * a) * g(0.0, sp.gust_std_n)
+            if dt != self._dt:  # the step is constant in a run: compute its factors once
+                a = math.exp(-dt / sp.gust_tau_s)
+                self._dt, self._ga, self._gb = dt, a, math.sqrt(1.0 - a * a) * sp.gust_std_n
+            self.gust = self._ga * self.gust + g(0.0, self._gb)
         if sp.bump_force_std_n and ds > 0.0:
             a = math.exp(-ds / sp.bump_length_m)
             self.bump = a * self.bump + math.sqrt(1.0 - a * a) * g(0.0, sp.bump_force_std_n)

@@ -371,8 +371,9 @@ def _robustness(df: pd.DataFrame, res: ResultsDir, fig: Any, text: Any) -> list[
         acc = summ["perturbed rms_cte"].idxmin()
         if acc != best:
             notes.append(
-                f"- but the smallest RMS cte over the finished perturbed runs is **{acc}**'s "
-                f"({summ.loc[acc, 'perturbed rms_cte'] * 100:.1f} cm against "
+                f"- but the smallest median RMS cte over the perturbed runs that finished is "
+                f"**{acc}**'s ({summ.loc[acc, 'perturbed rms_cte'] * 100:.1f} cm, "
+                f"{int(summ.loc[acc, 'lost'])} lost, against "
                 f"{row['perturbed rms_cte'] * 100:.1f} cm for {best}): relative robustness "
                 f"and absolute accuracy rank differently"
             )
