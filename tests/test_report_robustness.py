@@ -89,3 +89,13 @@ plant: {extra_steer_delay: [0.0, 0.1]}
     order = sorted(ratios.index, key=lambda t: (lost[t], ratios[t]))
     assert list(summ.index) == order
     assert any(p.name == "robustness.png" for p in rep.figures)
+    assert "### Comfort under the perturbations" in md
+    # every markdown table row has as many cells as its header
+    lines = md.splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith("|---"):
+            n = lines[i - 1].count("|")
+            j = i + 1
+            while j < len(lines) and lines[j].startswith("|"):
+                assert lines[j].count("|") == n, (lines[i - 1], lines[j])
+                j += 1

@@ -202,15 +202,18 @@ def build_report(
                 + _md_table(rank)
                 + "\n"
             )
-        comfort = best.groupby("tracker")[
-            ["max_abs_cte", "rms_steer_rate", "rms_lat_jerk", "max_lat_accel"]
-        ].mean()
-        comfort.columns = [
-            "max abs cte [m]",
-            "RMS steer rate [rad/s]",
-            "RMS lateral jerk [m/s³]",
-            "max lateral accel [m/s²]",
-        ]
+        comfort_cols = {
+            "max_abs_cte": "max abs cte [m]",
+            "time_beyond_lane": "time beyond 0.5 m [s]",
+            "rms_steer_rate": "RMS steer rate [rad/s]",
+            "steer_reversal_rate": "steering reversals [1/min]",
+            "lat_accel_p95": "p95 lateral accel [m/s²]",
+            "lat_jerk_p95": "p95 lateral jerk [m/s³]",
+            "iso_wd_lat_accel": "ISO 2631 Wd lateral [m/s²]",
+        }
+        comfort_cols = {k: v for k, v in comfort_cols.items() if k in best}
+        comfort = best.groupby("tracker")[list(comfort_cols)].mean()
+        comfort.columns = list(comfort_cols.values())
         comfort.index.name = "tracker"
         text(
             "## Accuracy and comfort (means over courses and speeds, best gains)\n\n"
@@ -357,6 +360,35 @@ def _robustness(df: pd.DataFrame, res: ResultsDir, fig: Any, text: Any) -> list[
     )
     for a, t in curves.items():
         text(f"### Median RMS cte / nominal against `{a}`\n\n" + _md_table(t) + "\n")
+    nom = df[robustness.nominal_mask(df)]
+    pert = df[~robustness.nominal_mask(df) & (df["status"] == "ok")]
+    cols = [c for c in ("iso_wd_lat_accel", "steer_reversal_rate", "lat_jerk_p95") if c in df]
+    if cols and len(pert):
+        rows = {}
+        for trk in summ.index:
+            a = nom[(nom["tracker"] == trk) & (nom["status"] == "ok")][cols].median()
+            b = pert[pert["tracker"] == trk][cols].median()
+            rows[trk] = {f"{c} nominal": a[c] for c in cols} | {
+                f"{c} perturbed": b[c] for c in cols
+            }
+        ct = pd.DataFrame(rows).T[[f"{c} {w}" for c in cols for w in ("nominal", "perturbed")]]
+        ct.index.name = "tracker"
+        text(
+            "### Comfort under the perturbations (medians over finished runs; ISO 2631 Wd "
+            "lateral [m/s²], steering reversals [1/min], p95 lateral jerk [m/s³])\n\n"
+            + _md_table(ct)
+            + "\n"
+        )
+    if "estimator" in df and (df["estimator"] == "ekf").any() and "rms_loc_error" in df:
+        ekf = df[(df["estimator"] == "ekf") & (df["status"] == "ok")]
+        loc = ekf.groupby("tracker")[["rms_loc_error", "final_loc_error"]].median()
+        loc.columns = ["RMS localisation error [m]", "final localisation error [m]"]
+        loc.index.name = "tracker"
+        text(
+            "### Localisation error of the EKF runs (medians over finished runs)\n\n"
+            + _md_table(loc)
+            + "\n"
+        )
     best = summ.index[0]
     row = summ.iloc[0]
     notes = [
