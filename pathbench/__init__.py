@@ -1,6 +1,6 @@
 """pathbench: a reproducible benchmark of path-tracking controllers for car-like vehicles."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 from pathbench import speed as _speed  # noqa: F401  (registers speed controllers)
 from pathbench import trackers as _trackers  # noqa: F401  (registers trackers)

@@ -546,6 +546,14 @@ def run_campaign(
     res = ResultsDir(out or Path("results") / campaign.name)
     old = res.manifest()
     if old is not None and old.get("campaign_hash") != campaign.campaign_hash and not force:
+        from pathbench import __version__
+
+        if old.get("pathbench") not in (None, __version__):
+            raise ConfigError(
+                f"{res.root} holds results of pathbench {old.get('pathbench')} (this is "
+                f"{__version__}; job ids include the version, so none would be reused)",
+                hint="delete the folder, use --out for another, or --force to run into it",
+            )
         raise ConfigError(
             f"{res.root} holds results of a different campaign "
             f"(hash {old.get('campaign_hash')} vs {campaign.campaign_hash})",

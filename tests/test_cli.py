@@ -148,4 +148,6 @@ def test_listings_and_show():
     assert "bmw320i" in pb("list", "vehicles", check=0).stdout
     show = pb("vehicle", "show", "e2o", check=0).stdout
     assert "understeer_gradient" in show and "characteristic_speed" in show
-    assert "pathbench 0.1.0" in pb("--version", check=0).stdout
+    from pathbench import __version__
+
+    assert f"pathbench {__version__}" in pb("--version", check=0).stdout

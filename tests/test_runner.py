@@ -141,6 +141,14 @@ def test_only_and_changed_campaign(tmp_path):
     assert s.skipped == 2 and s.ran == 6  # the two 15 km/h jobs already there are kept
     with pytest.raises(ConfigError, match="no axis 'trackr'"):
         run_campaign(camp, tmp_path / "x", only={"trackr": ["stanley"]})
+    # results of another pathbench version: said so (ids include the version)
+    import json
+
+    man = json.loads((out / "manifest.json").read_text())
+    man.update(pathbench="0.0.1", campaign_hash="x")
+    (out / "manifest.json").write_text(json.dumps(man))
+    with pytest.raises(ConfigError, match=r"results of pathbench 0\.0\.1 \(this is"):
+        run_campaign(camp, out, workers=1)
 
 
 def test_sigkill_then_resume_equals_uninterrupted(tmp_path):
