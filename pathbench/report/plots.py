@@ -72,13 +72,21 @@ def job_figure(trace: Trace, path: Path | None = None, title: str = "") -> Figur
         ax_e.plot(trace["dist"], trace["cte"] * 100.0, color="C0")
         ax_e.axhline(0.0, color="0.3", lw=0.8)
         ax_e.set_ylabel("cross-track error [cm]")
-        ax_d.plot(
-            trace["dist"], np.degrees(trace["steer_cmd"]), color="C1", lw=1.0, label="command"
-        )
-        ax_d.plot(trace["dist"], np.degrees(trace["steer"]), color="C0", label="actual")
         ax_d.set_ylabel("road-wheel angle [deg]")
         ax_d.set_xlabel("distance travelled [m]")
-        ax_d.legend(loc="best")
+        if len(trace) and np.isfinite(trace["steer"]).any():
+            ax_d.plot(trace["dist"], np.degrees(trace["steer_cmd"]), color="C1", lw=1.0,
+                      label="command")  # fmt: skip
+            ax_d.plot(trace["dist"], np.degrees(trace["steer"]), color="C0", label="actual")
+            ax_d.legend(loc="best")
+        else:  # a recorded drive without a steering column
+            ax_d.text(0.5, 0.5, "no steering angle recorded", transform=ax_d.transAxes,
+                      ha="center", va="center", color="0.4")  # fmt: skip
+        if "loc_err" in trace and np.nanmax(np.abs(trace["loc_err"]), initial=0.0) > 0:
+            ax_l = ax_e.twinx()
+            ax_l.plot(trace["dist"], trace["loc_err"] * 100.0, color="C3", lw=0.9, alpha=0.8)
+            ax_l.set_ylabel("localisation error [cm]", color="C3")
+            ax_l.grid(False)
         status = trace.meta.get("status")
         if title or status:
             fig.suptitle(f"{title}  [{status}]" if status else title)
