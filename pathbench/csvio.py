@@ -11,6 +11,27 @@ import numpy as np
 from pathbench.errors import ConfigError
 
 
+def read_rows(
+    file: str | os.PathLike[str], what: str = "data"
+) -> tuple[list[str], list[tuple[int, list[str]]]]:
+    """The lower-cased header of a CSV file and its non-blank rows with their line numbers.
+
+    Raises
+    ------
+    ConfigError
+        The file cannot be read.
+    """
+    try:
+        fh = open(file, newline="", encoding="utf-8")  # noqa: SIM115
+    except OSError as exc:
+        raise ConfigError(f"cannot read {what}: {exc.strerror}", file=str(file)) from None
+    with fh:
+        reader = csv.reader(fh)
+        header = [h.strip().lower() for h in next(reader, [])]
+        rows = [(reader.line_num, row) for row in reader if row and any(c.strip() for c in row)]
+    return header, rows
+
+
 def read_columns(
     file: str | os.PathLike[str],
     columns: tuple[str, ...],
@@ -41,45 +62,36 @@ def read_columns(
         non-increasing ``increasing`` column, too few rows — naming file and row.
     """
     name = str(file)
-    try:
-        fh = open(file, newline="", encoding="utf-8")  # noqa: SIM115
-    except OSError as exc:
-        raise ConfigError(f"cannot read {what}: {exc.strerror}", file=name) from None
-    with fh:
-        reader = csv.reader(fh)
-        header = [h.strip().lower() for h in next(reader, [])]
-        for need in columns:
-            if need not in header:
-                raise ConfigError(
-                    f"missing column '{need}' (columns: {', '.join(header) or 'none'})",
-                    file=name,
-                    line=1,
-                )
-        idx = [header.index(c) for c in columns]
-        inc = columns.index(increasing) if increasing else None
-        rows: list[list[float]] = []
-        for row in reader:
-            line = reader.line_num
-            if not row or all(not c.strip() for c in row):
-                continue
-            try:
-                vals = [float(row[i]) for i in idx]
-            except (ValueError, IndexError):
-                raise ConfigError(
-                    f"row {line}: expected numbers in {','.join(columns)}, got {','.join(row)!r}",
-                    file=name,
-                    line=line,
-                ) from None
-            if not all(math.isfinite(v) for v in vals):
-                raise ConfigError(f"row {line}: NaN or infinite value", file=name, line=line)
-            if inc is not None and rows and vals[inc] <= rows[-1][inc]:
-                raise ConfigError(
-                    f"row {line}: {increasing} {vals[inc]:g} does not increase (previous "
-                    f"{rows[-1][inc]:g})",
-                    file=name,
-                    line=line,
-                )
-            rows.append(vals)
+    header, body = read_rows(file, what)
+    for need in columns:
+        if need not in header:
+            raise ConfigError(
+                f"missing column '{need}' (columns: {', '.join(header) or 'none'})",
+                file=name,
+                line=1,
+            )
+    idx = [header.index(c) for c in columns]
+    inc = columns.index(increasing) if increasing else None
+    rows: list[list[float]] = []
+    for line, row in body:
+        try:
+            vals = [float(row[i]) for i in idx]
+        except (ValueError, IndexError):
+            raise ConfigError(
+                f"row {line}: expected numbers in {','.join(columns)}, got {','.join(row)!r}",
+                file=name,
+                line=line,
+            ) from None
+        if not all(math.isfinite(v) for v in vals):
+            raise ConfigError(f"row {line}: NaN or infinite value", file=name, line=line)
+        if inc is not None and rows and vals[inc] <= rows[-1][inc]:
+            raise ConfigError(
+                f"row {line}: {increasing} {vals[inc]:g} does not increase (previous "
+                f"{rows[-1][inc]:g})",
+                file=name,
+                line=line,
+            )
+        rows.append(vals)
     if len(rows) < min_rows:
         raise ConfigError(f"need at least {min_rows} {what} rows, got {len(rows)}", file=name)
     data = np.array(rows, dtype=float).reshape(-1, len(columns))

@@ -22,7 +22,6 @@ floating-point rounding.
 
 from __future__ import annotations
 
-import csv
 import hashlib
 import math
 import os
@@ -34,6 +33,7 @@ import numpy as np
 
 from pathbench import metrics as _metrics
 from pathbench.courses import Course
+from pathbench.csvio import read_rows
 from pathbench.errors import ConfigError
 from pathbench.path import wrap_angle
 from pathbench.registry import suggest
@@ -99,27 +99,19 @@ def read_drive(file: str | os.PathLike[str]) -> dict[str, np.ndarray]:
 
 
 def _read_csv(name: str) -> tuple[dict[str, np.ndarray], str]:
-    try:
-        fh = open(name, newline="", encoding="utf-8")  # noqa: SIM115
-    except OSError as exc:
-        raise ConfigError(f"cannot read the drive: {exc.strerror}", file=name) from None
-    with fh:
-        reader = csv.reader(fh)
-        header = [h.strip().lower() for h in next(reader, [])]
-        use = [(i, h) for i, h in enumerate(header) if h in COLUMNS]
-        rows: list[list[float]] = []
-        for row in reader:
-            if not row or all(not c.strip() for c in row):
-                continue
-            try:
-                rows.append([float(row[i]) if row[i].strip() else math.nan for i, _ in use])
-            except (ValueError, IndexError):
-                raise ConfigError(
-                    f"line {reader.line_num}: expected numbers in "
-                    f"{', '.join(h for _, h in use)}, got {','.join(row)!r}",
-                    file=name,
-                    line=reader.line_num,
-                ) from None
+    header, body = read_rows(name, "the drive")
+    use = [(i, h) for i, h in enumerate(header) if h in COLUMNS]
+    rows: list[list[float]] = []
+    for line, row in body:
+        try:
+            rows.append([float(row[i]) if row[i].strip() else math.nan for i, _ in use])
+        except (ValueError, IndexError):
+            raise ConfigError(
+                f"line {line}: expected numbers in {', '.join(h for _, h in use)}, "
+                f"got {','.join(row)!r}",
+                file=name,
+                line=line,
+            ) from None
     data = np.array(rows, dtype=float).reshape(-1, len(use))
     return {h: data[:, j] for j, (_, h) in enumerate(use)}, "line"
 
