@@ -6,7 +6,7 @@ true state: they see the estimate of an EKF that fuses
 * a **wheel encoder**: forward speed ``vx (1 + scale_error) + noise``;
 * an **IMU**: yaw rate ``r + bias + noise`` and lateral acceleration
   ``a_y + bias + noise``;
-* optionally **GNSS**: CG position ``(x, y) + noise``;
+* optionally **GNSS**: CG position ``(x, y) + bias + noise``;
 
 each sampled at its own rate (a whole number of simulation steps). Biases and
 scale errors are fixed per run (the configured values); the noise is white and
@@ -88,6 +88,8 @@ class SensorSpec:
     accel_bias: float = field(default=0.02, metadata={"doc": "lateral accelerometer bias [m/s^2]"})
     gnss_hz: float = field(default=0.0, metadata={"doc": "GNSS position rate, 0 = no GNSS [Hz]"})
     gnss_std: float = field(default=0.5, metadata={"doc": "GNSS noise, x and y each [m]"})
+    gnss_bias_x: float = field(default=0.0, metadata={"doc": "GNSS position bias in x [m]"})
+    gnss_bias_y: float = field(default=0.0, metadata={"doc": "GNSS position bias in y [m]"})
     ekf_accel_std: float = field(
         default=0.05, metadata={"doc": "EKF process noise: longitudinal acceleration [m/s^2]"}
     )
@@ -369,8 +371,10 @@ class SensorSuite:
         if k % self.n_enc == 0:
             ekf.update_speed(vx * self._enc[0] + g(0.0, self._enc[1]))
         if self.n_gnss and k % self.n_gnss == 0 and k > 0:
-            sd = self.spec.gnss_std
-            ekf.update_position(x + g(0.0, sd), y + g(0.0, sd))
+            sp = self.spec
+            ekf.update_position(
+                x + sp.gnss_bias_x + g(0.0, sp.gnss_std), y + sp.gnss_bias_y + g(0.0, sp.gnss_std)
+            )
 
     def estimate(self) -> tuple[float, float, float, float, float, float]:
         """(x, y, yaw, vx, vy, r) as a controller sees it (body velocities from v and β)."""

@@ -149,3 +149,11 @@ def test_lateral_acceleration_of_a_banked_road() -> None:
 
     d = RoadDisturbance(RoadSpec(bank=math.radians(3.0)), 1000.0, 0)
     assert d.forces(0.01, 0.1)[1] == pytest.approx(-1000.0 * G * math.sin(math.radians(3.0)))
+
+
+def test_gnss_bias_pulls_the_estimate_by_the_bias() -> None:
+    """A GNSS that reads 0.5 m north of the truth: the fused estimate ends near 0.5 m off
+    (GNSS is the only absolute position reference)."""
+    res = _run("loop", 20.0, SensorSpec(gnss_hz=1.0, gnss_bias_y=0.5), seed=1)
+    tail = res.trace["loc_err"][-500:]
+    assert float(np.mean(tail)) == pytest.approx(0.5, abs=0.15)
