@@ -204,8 +204,6 @@ class Ekf:
         self._qa = spec.ekf_accel_std**2
         self._qr = spec.ekf_yaw_accel_std**2
         self._F = np.eye(self.N)
-        self._h_enc = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
-        self._h_gyro = np.array([0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0])
         self._h_x = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
         self._h_y = np.array([0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
@@ -259,24 +257,29 @@ class Ekf:
         P[2, 2] += q * dt**3 / 3.0
         P[2, 4] += q * dt**2 / 2.0
         P[4, 2] += q * dt**2 / 2.0
-        self.P = P
+        self.P = 0.5 * (P + P.T)
 
     def _update(self, h: np.ndarray, innovation: float, r: float) -> None:
+        """Scalar measurement update with the row ``h``."""
         P = self.P
         ph = P @ h
-        s = float(h @ ph) + r
+        self._gain(ph, float(h @ ph) + r, innovation)
+
+    def _gain(self, ph: np.ndarray, s: float, innovation: float) -> None:
         k = ph / s
         self.x += k * innovation
-        P = P - np.outer(k, ph)
-        self.P = 0.5 * (P + P.T)
+        self.P -= np.outer(k, ph)  # symmetric up to rounding; predict() re-symmetrises
 
     def update_speed(self, z: float) -> None:
         """Wheel-encoder forward speed [m/s], modelled as the wheel speed ``w``."""
-        self._update(self._h_enc, z - float(self.x[3]), self.r_enc)
+        ph = self.P[:, 3].copy()  # P h for h = e_3
+        self._gain(ph, float(ph[3]) + self.r_enc, z - float(self.x[3]))
 
     def update_yaw_rate(self, z: float) -> None:
         """Gyro yaw rate [rad/s], modelled as ``r + b``."""
-        self._update(self._h_gyro, z - float(self.x[4]) - float(self.x[5]), self.r_gyro)
+        P = self.P
+        ph = P[:, 4] + P[:, 5]  # P h for h = e_4 + e_5
+        self._gain(ph, float(ph[4] + ph[5]) + self.r_gyro, z - float(self.x[4] + self.x[5]))
 
     def update_lat_accel(self, z: float) -> None:
         """Accelerometer lateral acceleration [m/s²], modelled as ``v r = g w r``."""
