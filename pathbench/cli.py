@@ -203,6 +203,9 @@ def score(
     course: str = typer.Option(..., "--course", "-c", help="Course name or file it drove."),
     speed_kmh: float | None = typer.Option(None, "--speed-kmh", help="Reference speed [km/h]."),
     yaw_deg: bool = typer.Option(False, "--yaw-deg", help="The yaw column is in degrees."),
+    column: list[str] = typer.Option(
+        None, "--column", help="NAME=SOURCE: read the file's column SOURCE as NAME (e.g. yaw=psi)."
+    ),
     results: FsPath | None = typer.Option(
         None, "--results", help="Append the drive to this results folder (source: external)."
     ),
@@ -224,7 +227,8 @@ def score(
             "not a results folder (no manifest.json)", file=str(results),
             hint="run a campaign into it first, e.g. pathbench run campaigns/paper.yaml",
         )  # fmt: skip
-    res = score_drive(drive, crs, speed_kmh=speed_kmh, yaw_deg=yaw_deg)
+    mapping = {k: str(v) for k, v in parse_assignments(column, "--column").items()}
+    res = score_drive(drive, crs, speed_kmh=speed_kmh, yaw_deg=yaw_deg, columns=mapping)
     tbl = Table(title=f"{drive} on {crs.name}: {res.trace.meta['reason']}")
     tbl.add_column("metric")
     tbl.add_column("value", justify="right")

@@ -46,8 +46,13 @@ PROJECTED = ("s", "cte", "heading_err", "kappa")
 OVERLAP_CTE = 5.0
 
 
-def read_drive(file: str | os.PathLike[str]) -> dict[str, np.ndarray]:
+def read_drive(
+    file: str | os.PathLike[str], columns: dict[str, str] | None = None
+) -> dict[str, np.ndarray]:
     """The known trace columns of a drive file (CSV or Parquet), checked.
+
+    ``columns`` maps trace column names to the file's own names where they differ,
+    e.g. ``{"yaw": "heading", "t": "time"}`` (case-insensitive).
 
     Raises
     ------
@@ -57,10 +62,20 @@ def read_drive(file: str | os.PathLike[str]) -> dict[str, np.ndarray]:
         file, the line (CSV) or row (Parquet) and the column.
     """
     name = str(file)
+    rename = {}
+    for k, src in (columns or {}).items():
+        if k not in COLUMNS:
+            raise ConfigError(f"unknown trace column '{k}'", file=name, key="--column",
+                              hint=suggest(k, list(COLUMNS)))  # fmt: skip
+        rename[str(src).strip().lower()] = k
     if name.endswith(".parquet"):
-        cols, where = _read_parquet(name)
+        cols, where, found = _read_parquet(name, rename)
     else:
-        cols, where = _read_csv(name)
+        cols, where, found = _read_csv(name, rename)
+    for src in rename:
+        if src not in found:
+            raise ConfigError(f"no column '{src}' (columns: {', '.join(found) or 'none'})",
+                              file=name, key="--column", hint=suggest(src, found))  # fmt: skip
     missing = [c for c in REQUIRED if c not in cols]
     if missing:
         hints = [h for h in (suggest(m, list(cols)) for m in missing) if h]
@@ -98,8 +113,9 @@ def read_drive(file: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     return cols
 
 
-def _read_csv(name: str) -> tuple[dict[str, np.ndarray], str]:
-    header, body = read_rows(name, "the drive")
+def _read_csv(name: str, rename: dict[str, str]) -> tuple[dict[str, np.ndarray], str, list[str]]:
+    found, body = read_rows(name, "the drive")
+    header = [rename.get(h, h) for h in found]
     use = [(i, h) for i, h in enumerate(header) if h in COLUMNS]
     rows: list[list[float]] = []
     for line, row in body:
@@ -113,10 +129,12 @@ def _read_csv(name: str) -> tuple[dict[str, np.ndarray], str]:
                 line=line,
             ) from None
     data = np.array(rows, dtype=float).reshape(-1, len(use))
-    return {h: data[:, j] for j, (_, h) in enumerate(use)}, "line"
+    return {h: data[:, j] for j, (_, h) in enumerate(use)}, "line", found
 
 
-def _read_parquet(name: str) -> tuple[dict[str, np.ndarray], str]:
+def _read_parquet(
+    name: str, rename: dict[str, str]
+) -> tuple[dict[str, np.ndarray], str, list[str]]:
     import pyarrow.parquet as pq
 
     try:
@@ -124,13 +142,15 @@ def _read_parquet(name: str) -> tuple[dict[str, np.ndarray], str]:
     except (OSError, ValueError) as exc:
         raise ConfigError(f"cannot read the drive as Parquet: {exc}", file=name) from None
     out = {}
-    for k in tbl.column_names:
-        if k.lower() in COLUMNS:
+    found = [k.lower() for k in tbl.column_names]
+    for k, low in zip(tbl.column_names, found, strict=True):
+        col = rename.get(low, low)
+        if col in COLUMNS:
             try:
-                out[k.lower()] = tbl.column(k).to_numpy(zero_copy_only=False).astype(float)
+                out[col] = tbl.column(k).to_numpy(zero_copy_only=False).astype(float)
             except (TypeError, ValueError):
                 raise ConfigError(f"column '{k}' is not numeric", file=name) from None
-    return out, "row"
+    return out, "row", found
 
 
 def drive_trace(
@@ -250,6 +270,7 @@ def score_drive(
     *,
     speed_kmh: float | None = None,
     yaw_deg: bool = False,
+    columns: dict[str, str] | None = None,
 ) -> ScoreResult:
     """Read, project and score one drive file.
 
@@ -263,8 +284,10 @@ def score_drive(
         Reference speed [km/h], if the file has no ``v_ref``.
     yaw_deg
         The file's yaw column is in degrees.
+    columns
+        Trace column name → the file's name for it, where they differ.
     """
-    cols = read_drive(file)
+    cols = read_drive(file, columns)
     if yaw_deg:
         cols["yaw"] = np.radians(cols["yaw"])
     trace = drive_trace(cols, course, speed_kmh=speed_kmh, file=str(file))

@@ -166,3 +166,25 @@ def test_score_appends_to_a_results_folder(tmp_path):
     assert "car" in (out / "report" / "report.md").read_text()
     bad = run("score", str(drive), "-c", "lane_change", "--results", str(tmp_path / "nope"))
     assert bad.returncode == 2 and "not a results folder" in bad.stderr
+
+
+def test_columns_under_other_names(tmp_path):
+    """A log with its own names (time, east, north, psi in degrees) scores like the trace."""
+    res = _sim("lane_change", "stanley", 20.0)
+    df = res.trace.to_pandas()[["t", "x", "y", "yaw"]].copy()
+    df["yaw"] = np.degrees(df["yaw"])
+    df.columns = ["Time", "east", "north", "psi"]
+    f = tmp_path / "log.csv"
+    df.to_csv(f, index=False, float_format="%.17g")
+    cols = {"t": "time", "x": "east", "y": "north", "yaw": "psi"}
+    sc = score_drive(f, load_course("lane_change"), yaw_deg=True, columns=cols)
+    assert sc.metrics["rms_cte"] == pytest.approx(res.metrics["rms_cte"], rel=1e-12)
+    assert sc.metrics["rms_heading_err"] == pytest.approx(res.metrics["rms_heading_err"], rel=1e-9)
+    with pytest.raises(ConfigError, match=r"no column 'psii' .*did you mean 'psi'"):
+        score_drive(f, load_course("lane_change"), columns={**cols, "yaw": "psii"})
+    with pytest.raises(ConfigError, match=r"unknown trace column 'yew' \(did you mean 'yaw'"):
+        score_drive(f, load_course("lane_change"), columns={"yew": "psi"})
+    r = run("score", str(f), "-c", "lane_change", "--yaw-deg", "--column", "t=time",
+            "--column", "x=east", "--column", "y=north", "--column", "yaw=psi")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "rms_cte" in r.stdout
