@@ -44,8 +44,9 @@ its velocity). Measurements: encoder ``w`` (it reads ``vx = v cos β`` — withi
 with ``ekf_use_lat_accel``, the accelerometer as ``v r`` with its noise inflated by
 ``ay_model_std`` for the unmodelled ``v̇y``. The accelerometer is off by default: its
 bias (0.02 m/s² is 0.0036 rad/s at 20 km/h, ten times the gyro bias) pulls the
-yaw-rate estimate off; in a filter with the gyro bias as a state it raised the end
-localisation error on the lane change from 0.44 m to 2.9 m.
+yaw-rate estimate off: fusing it raised the end-point localisation error at 20 km/h
+(Stanley, 5 seeds, no GNSS) from 0.72 to 3.1 m on the lane change, 0.38 to 2.4 m on the
+235 m loop and 0.93 to 5.3 m on the sinusoid.
 
 The filter is not told the biases; they are what makes dead reckoning drift, as on
 the paper's car (1.2 m over a 235 m loop). The paper's filter has the five states
