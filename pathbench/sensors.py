@@ -33,8 +33,8 @@ IMU step ``Δt``) has constant speed and yaw rate, with the velocity along
     w ← w + n_w                  r ← r + n_r                  b ← b      g ← g
 
 with white accelerations ``n_w ~ N(0, σ_a² Δt)``, ``n_r ~ N(0, σ_α² Δt)`` and the
-steady-state sideslip of the nominal vehicle (Rajamani 2012, eq. 3.31 with
-per-axle stiffness and curvature ``κ = r / v``)::
+steady-state sideslip of the nominal vehicle (Rajamani 2012, ch. 3, steady-state
+cornering, with per-axle stiffness and curvature ``κ = r / v``)::
 
     β = κ (lr − m lf v² / (cr L))
 

@@ -120,8 +120,8 @@ def test_truth_estimator_sees_the_true_state() -> None:
 
 @pytest.mark.parametrize("kmh", [20.0, 50.0])
 def test_sideslip_model_matches_steady_state_cornering(kmh: float) -> None:
-    """The EKF's β = κ (lr − m lf v²/(cr L)) (Rajamani eq. 3.31) against the dynamic model
-    with linear tyres in steady cornering."""
+    """The EKF's β = κ (lr − m lf v²/(cr L)) (Rajamani ch. 3, steady-state cornering)
+    against the dynamic model with linear tyres in steady cornering."""
     veh = VEH.replace(tire="linear")
     m = BicycleModel(veh, hold_speed=True)
     v = kmh / 3.6
