@@ -99,3 +99,18 @@ plant: {extra_steer_delay: [0.0, 0.1]}
             while j < len(lines) and lines[j].startswith("|"):
                 assert lines[j].count("|") == n, (lines[i - 1], lines[j])
                 j += 1
+
+
+def test_no_robustness_section_without_an_error_to_compare(tmp_path) -> None:
+    """On a straight without an initial offset every RMS cte is 0: there is no
+    degradation to speak of, and the report says nothing about it."""
+    camp = loads_campaign(
+        "name: flat\ncourses: [straight]\nspeeds_kmh: [20]\ntrackers: {stanley: {}}\n"
+        "plant: {mass_delta_kg: [0, 180]}\n"
+    )
+    out = tmp_path / "res"
+    run_campaign(camp, out, workers=1)
+    build_report(out)
+    md = (out / "report" / "report.md").read_text()
+    assert "Perturbation axes: `plant.mass_delta_kg`" in md
+    assert "## Robustness" not in md and "degrades least" not in md

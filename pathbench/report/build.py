@@ -338,6 +338,9 @@ def _robustness(df: pd.DataFrame, res: ResultsDir, fig: Any, text: Any) -> list[
     from pathbench.report import robustness
     from pathbench.store import field_units
 
+    summ = robustness.summary(df)
+    if not len(summ) or not summ["perturbed runs"].any():
+        return []  # no perturbed run has a nominal twin with an error to compare with
     axes = robustness.perturbation_axes(df)
     curves = {a: robustness.one_axis_curves(df, a) for a in axes}
     curves = {a: t for a, t in curves.items() if len(t)}
@@ -348,9 +351,6 @@ def _robustness(df: pd.DataFrame, res: ResultsDir, fig: Any, text: Any) -> list[
             "RMS cte relative to the nominal twin run against each perturbation (the other "
             "perturbations at nominal; median over courses and speeds; × = median run lost)",
         )
-    summ = robustness.summary(df)
-    if not len(summ):
-        return []
     text(
         "## Robustness\n\nEach perturbed run against its nominal twin (same tracker, gains, "
         "course, speed and seed; every perturbation at nominal). *lost*: the run did not "
@@ -391,15 +391,16 @@ def _robustness(df: pd.DataFrame, res: ResultsDir, fig: Any, text: Any) -> list[
         )
     best = summ.index[0]
     row = summ.iloc[0]
-    notes = [
-        f"- degrades least under the perturbations: **{best}** (lost {int(row['lost'])} of "
-        f"{int(row['perturbed runs'])} perturbed runs, median ×{row['median ×']:.2f}); then "
-        + ", ".join(
-            f"{t} (lost {int(r['lost'])}, ×{r['median ×']:.2f})"
-            for t, r in summ.iloc[1:].iterrows()
-        )
-    ]
+    notes = []
     if len(summ) > 1:
+        notes.append(
+            f"- degrades least under the perturbations: **{best}** (lost {int(row['lost'])} of "
+            f"{int(row['perturbed runs'])} perturbed runs, median ×{row['median ×']:.2f}); then "
+            + ", ".join(
+                f"{t} (lost {int(r['lost'])}, ×{r['median ×']:.2f})"
+                for t, r in summ.iloc[1:].iterrows()
+            )
+        )
         acc = summ["perturbed rms_cte"].idxmin()
         if acc != best:
             notes.append(
