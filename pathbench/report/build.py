@@ -137,7 +137,7 @@ def build_report(
         text(
             "Perturbation axes: "
             + ", ".join(f"`{a}` (nominal {robustness.nominal_value(df, a)})" for a in perturbed)
-            + ". The sections up to the robustness section show the nominal runs only.\n"
+            + ". The tracker and gain sections below compare nominal runs only.\n"
         )
     lateral = nominal[nominal["course"].notna()] if "course" in nominal else df.iloc[0:0]
     courses = list(dict.fromkeys(lateral["course"])) if len(lateral) else []
