@@ -8,7 +8,9 @@ true state: they see the estimate of an EKF that fuses
   ``a_y + bias + noise``;
 * optionally **GNSS**: CG position ``(x, y) + bias + noise``;
 
-each sampled at its own rate (a whole number of simulation steps). Biases and
+each sampled at its own rate (a whole number of simulation steps). The accelerometer
+reads the kinematic lateral acceleration ``v̇y + vx r`` (on a banked road a real one
+would also sense the bank's share of gravity; it is not fused by default). Biases and
 scale errors are fixed per run (the configured values); the noise is white and
 Gaussian, drawn from a generator seeded by the job. The measured road-wheel angle
 is passed through exactly.
