@@ -44,11 +44,14 @@ cornering, with per-axle stiffness and curvature ``κ = r / v``)::
 its velocity). Measurements: encoder ``w`` (it reads ``vx = v cos β`` — within
 0.2 % of ``v`` for ``|β| < 0.06`` rad), gyro ``r + b``, GNSS ``(x, y)``, and, only
 with ``ekf_use_lat_accel``, the accelerometer as ``v r`` with its noise inflated by
-``ay_model_std`` for the unmodelled ``v̇y``. The accelerometer is off by default: its
-bias (0.02 m/s² is 0.0036 rad/s at 20 km/h, ten times the gyro bias) pulls the
-yaw-rate estimate off: fusing it raised the end-point localisation error at 20 km/h
-(Stanley, 5 seeds, no GNSS) from 0.72 to 3.1 m on the lane change, 0.38 to 2.4 m on the
-235 m loop and 0.93 to 5.3 m on the sinusoid.
+``ay_model_std`` for the unmodelled ``v̇y``. The accelerometer is off by default:
+fused, it makes the gyro bias and the speed ratio observable through ``a_y = v r``, a
+model that is wrong whenever ``v̇y ≠ 0`` (entering and leaving turns); those constant
+states keep that error, and heading and distance drift (with both held fixed, fusing a
+perfect accelerometer is harmless). Even with perfect sensors the end-point error on
+the 235 m loop rises from 0.003 m to 2.1 m; with the default sensors (20 km/h, Stanley,
+5 seeds, no GNSS) from 0.72 to 3.1 m on the lane change, 0.38 to 2.4 m on the loop and
+0.93 to 5.3 m on the sinusoid. (Estimating ``v̇y`` would need a lateral dynamic model in the filter.)
 
 The filter is not told the biases; they are what makes dead reckoning drift, as on
 the paper's car (1.2 m over a 235 m loop). The paper's filter has the five states

@@ -243,6 +243,7 @@ def simulate(
         suite = SensorSuite(sensors, vehicle, dt, seed ^ 0x5E45, (x, y, yaw, vx, r))
         suite_step = suite.step
         n_imu = suite.n_imu
+        need_ay = suite.use_ay  # the accelerometer's reading is only needed when fused
     dist_gen = None
     if road is not None and road.active:
         dist_gen = RoadDisturbance(road, car.mass, seed ^ 0x20AD)
@@ -268,7 +269,7 @@ def simulate(
     while k <= max_steps:
         if suite is not None:
             ay = 0.0
-            if k % n_imu == 0:
+            if need_ay and k % n_imu == 0:
                 d = deriv(x, y, yaw, vx, vy, r, steer_act.delta, 0.0, fx)
                 ay = d[4] + vx * r
             suite_step(k, x, y, vx, r, ay)

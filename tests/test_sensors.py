@@ -157,3 +157,22 @@ def test_gnss_bias_pulls_the_estimate_by_the_bias() -> None:
     res = _run("loop", 20.0, SensorSpec(gnss_hz=1.0, gnss_bias_y=0.5), seed=1)
     tail = res.trace["loc_err"][-500:]
     assert float(np.mean(tail)) == pytest.approx(0.5, abs=0.15)
+
+
+def test_fusing_the_accelerometer_hurts() -> None:
+    """Why ekf_use_lat_accel is off by default. Fused as a_y = v r, the accelerometer makes
+    the gyro bias and the speed ratio observable through a model that is wrong whenever
+    v̇y ≠ 0 (entering and leaving the turns); those constant states take that error for
+    good and heading and distance drift, even with perfect sensors."""
+    perfect = dict(encoder_std=0.0, encoder_scale_error=0.0, gyro_std=0.0, gyro_bias=0.0,
+                   accel_std=0.0, accel_bias=0.0)  # fmt: skip
+    off = _run("loop", 20.0, SensorSpec(**perfect), seed=1).trace["loc_err"][-1]
+    on = _run("loop", 20.0, SensorSpec(ekf_use_lat_accel=True, **perfect), seed=1)
+    real_off = _run("loop", 20.0, SensorSpec(), seed=1).trace["loc_err"][-1]
+    real_on = _run("loop", 20.0, SensorSpec(ekf_use_lat_accel=True), seed=1).trace["loc_err"][-1]
+    print(f"end-point error, perfect sensors: accelerometer off {off:.3f} m, fused "
+          f"{on.trace['loc_err'][-1]:.2f} m; default sensors: {real_off:.2f} m, fused "
+          f"{real_on:.2f} m")  # fmt: skip
+    assert off < 0.02
+    assert on.trace["loc_err"][-1] > 0.5
+    assert real_on > 3.0 * real_off
