@@ -281,7 +281,7 @@ def score_drive(
     course
         The course it drove, in the same frame.
     speed_kmh
-        Reference speed [km/h], if the file has no ``v_ref``.
+        Reference speed [km/h] (replaces the file's ``v_ref`` column, if any).
     yaw_deg
         The file's yaw column is in degrees.
     columns
