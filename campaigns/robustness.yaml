@@ -18,3 +18,5 @@ estimator: [truth, ekf]
 plant:
   cornering_stiffness_scale: [0.7, 1.0, 1.3]
   extra_steer_delay: [0.0, 0.05, 0.1]
+# three sensor-noise draws for the EKF runs (the deterministic truth runs collapse to one)
+seeds: 3

@@ -32,7 +32,9 @@ Schema (``pathbench validate FILE`` shows the result)::
     estimator: ekf                  # truth (default) | ekf, or a sweep [truth, ekf]
     sensors: {gyro_bias: 3e-4, gnss_hz: [0, 1]}   # sensor set of the EKF (pathbench.sensors)
     road: {bank_deg: 2, wind_force_n: 300, gust_std_n: 100, bump_force_std_n: 150}
-    seeds: 1                        # a count (0..n-1) or a list of integers
+    seeds: 1                        # a count (0..n-1) or a list of integers; only jobs
+                                    # that draw random numbers (noise, sensors, gusts,
+                                    # bumps) are multiplied, the rest collapse onto seed 0
     job_timeout_s: 120              # wall-clock limit of one job
 
 Any scalar parameter may be swept: a list, or ``{linspace: [lo, hi, n]}``,
@@ -436,6 +438,10 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
             spec.update(sp)
         if "sensors" in spec:
             _check_rates(spec, raw, file)
+        if not uses_random_numbers(spec):
+            # the seed cannot change this job: seed sweeps collapse onto seed 0
+            spec["seed"] = 0
+            axes["seed"] = 0
         job = Job(spec=spec, axes=axes)
         jid = job.job_id
         if jid in seen:
@@ -806,6 +812,18 @@ def _seeds(raw: LocatedDict, file: str) -> Group:
                     f"seeds are integers, got {v!r}", file=f or file, line=ln, key="seeds"
                 )
     return [({"seed": int(v)}, {"seed": int(v)}) for v in vals]
+
+
+def uses_random_numbers(spec: dict[str, Any]) -> bool:
+    """Whether a job draws random numbers (observation noise, sensors, gusts or bumps)."""
+    noise = spec.get("noise") or {}
+    road = spec.get("road") or {}
+    return bool(
+        any(noise.values())
+        or spec.get("sensors") is not None
+        or road.get("gust_std_n")
+        or road.get("bump_force_std_n")
+    )
 
 
 def _check_rates(spec: dict[str, Any], raw: LocatedDict, file: str) -> None:

@@ -80,6 +80,7 @@ trackers:
   pure_pursuit: {}
 sim: {initial_offset: [0, 0.5]}
 plant: {mass_delta_kg: [0, 180]}
+noise: {position_std: 0.01}
 seeds: 2
 """)
     # 3 courses x 3 speeds x (3*2 + 1) tracker variants x 2 sim x 2 plant x 2 seeds
@@ -199,3 +200,20 @@ def test_robustness_campaign_shape():
     assert len(camp) == 2 * 2 * 5 * 2 * 9
     for job in camp.jobs:  # controllers design on the nominal e2o
         assert job.spec["vehicle"]["cf"] == camp.jobs[0].spec["vehicle"]["cf"]
+
+
+def test_seeds_multiply_only_jobs_that_draw_random_numbers():
+    text = """
+courses: [straight]
+speeds_kmh: [20]
+trackers: {stanley: {}}
+estimator: [truth, ekf]
+road: {bank_deg: [0, 2], gust_std_n: [0, 100]}
+seeds: 3
+"""
+    camp = loads_campaign(text)
+    det = [j for j in camp.jobs if j.axes["estimator"] == "truth" and not j.axes["road.gust_std_n"]]
+    assert len(det) == 2 and {j.axes["seed"] for j in det} == {0}  # the two bank angles
+    rnd = [j for j in camp.jobs if j not in det]
+    assert len(rnd) == 6 * 3  # (ekf x 2 banks x 2 gusts + truth x 2 banks x gusts) x 3 seeds
+    assert camp.duplicates == 2 * 2

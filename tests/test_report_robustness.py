@@ -114,3 +114,14 @@ def test_no_robustness_section_without_an_error_to_compare(tmp_path) -> None:
     md = (out / "report" / "report.md").read_text()
     assert "Perturbation axes: `plant.mass_delta_kg`" in md
     assert "## Robustness" not in md and "degrades least" not in md
+
+
+def test_deterministic_twin_serves_every_seed() -> None:
+    rows = [{"id": "n", "course": "c", "speed_kmh": 20.0, "tracker": "a", "estimator": "truth",
+             "seed": 0, "status": "ok", "rms_cte": 0.1}]  # fmt: skip
+    for seed in range(3):
+        rows.append({"id": f"e{seed}", "course": "c", "speed_kmh": 20.0, "tracker": "a",
+                     "estimator": "ekf", "seed": seed, "status": "ok",
+                     "rms_cte": 0.2 + 0.1 * seed})  # fmt: skip
+    deg = rb.degradation(pd.DataFrame(rows)).set_index("id")
+    assert list(deg["ratio"].round(9)) == [2.0, 3.0, 4.0]

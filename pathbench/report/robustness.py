@@ -6,7 +6,8 @@ Its *nominal* value is the neutral one when the campaign has it (``truth``, a sc
 of 1, a delta, delay, disturbance or noise of 0), else its first value.
 
 Every job is compared with its *nominal twin*: the job with the same tracker, gains,
-course, speed, seed and so on, but every perturbation axis at its nominal value.
+course, speed, seed and so on, but every perturbation axis at its nominal value (a
+nominal job that draws no random numbers exists once, for every seed).
 The degradation of a job is ``metric(job) / metric(twin)``; a job that did not
 finish (its twin did) degrades without bound. A tracker's robustness is judged by
 how many perturbed runs it lost, then by its median degradation.
@@ -76,12 +77,21 @@ def degradation(df: pd.DataFrame, metric: str = "rms_cte") -> pd.DataFrame:
     keys = [c for c in axis_columns(df) if c not in axes and c != "source"]
     nom_mask = nominal_mask(df)
     key_frame = df[keys].astype(str)
-    twin = {}
+    # a nominal job that draws no random numbers exists once (seed 0) for every seed of
+    # its randomised variants: look twins up without the seed as well
+    unseeded = [i for i, k in enumerate(keys) if k != "seed"]
+    twin: dict[tuple, float] = {}
     for idx in df.index[nom_mask]:
         row = df.loc[idx]
-        twin[tuple(key_frame.loc[idx])] = row[metric] if row["status"] == "ok" else math.nan
+        value = row[metric] if row["status"] == "ok" else math.nan
+        full = tuple(key_frame.loc[idx])
+        twin[full] = value
+        twin.setdefault(("*", *(full[i] for i in unseeded)), value)
     out = df[~nom_mask].copy()
-    nominal = [twin.get(tuple(key_frame.loc[i]), math.nan) for i in out.index]
+    nominal = []
+    for i in out.index:
+        full = tuple(key_frame.loc[i])
+        nominal.append(twin.get(full, twin.get(("*", *(full[j] for j in unseeded)), math.nan)))
     out["nominal"] = nominal
     ratio = []
     for (_, row), n in zip(out.iterrows(), nominal, strict=True):
