@@ -197,7 +197,9 @@ def test_robustness_campaign_shape():
     assert camp.axes["estimator"] == ("truth", "ekf")
     assert camp.axes["plant.cornering_stiffness_scale"] == (0.7, 1.0, 1.3)
     assert len(camp.axes["plant.extra_steer_delay"]) == 3
-    assert len(camp) == 2 * 2 * 5 * 2 * 9
+    # truth jobs once; EKF jobs for each of the three seeds
+    assert len(camp) == 2 * 2 * 5 * 9 * (1 + 3)
+    assert camp.duplicates == 2 * 2 * 5 * 9 * 2
     for job in camp.jobs:  # controllers design on the nominal e2o
         assert job.spec["vehicle"]["cf"] == camp.jobs[0].spec["vehicle"]["cf"]
 
