@@ -95,6 +95,19 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
+def _metrics_table(title: str, metrics: dict[str, float]) -> Table:
+    """One row per metric: name, value, unit (tracker statistics have none)."""
+    from pathbench.metrics import METRICS
+
+    tbl = Table(title=title)
+    tbl.add_column("metric")
+    tbl.add_column("value", justify="right")
+    tbl.add_column("unit")
+    for name, value in metrics.items():
+        tbl.add_row(name, _fmt(value), METRICS.get(name).unit if name in METRICS else "")
+    return tbl
+
+
 def _build_controllers(
     vehicle: Any,
     tracker: str,
@@ -135,7 +148,6 @@ def simulate(
     """Run one closed-loop job and print its metrics."""
     from pathbench.config import build
     from pathbench.courses import load_course
-    from pathbench.metrics import METRICS
     from pathbench.sim import SimSettings
     from pathbench.sim import simulate as run
     from pathbench.vehicle.params import VehicleParams, load_vehicle
@@ -171,14 +183,7 @@ def simulate(
     road = build(RoadSpec, parse_assignments(road_set, "--road"), prefix="--road")
     res = run(crs, veh, trk, spd, speed_kmh / 3.6, settings, sensors=sensors, road=road, seed=seed)
     title = f"{tracker} on {crs.name} at {speed_kmh:g} km/h ({veh.name})"
-    tbl = Table(title=f"{title}: {res.status} — {res.reason}")
-    tbl.add_column("metric")
-    tbl.add_column("value", justify="right")
-    tbl.add_column("unit")
-    for name, value in res.metrics.items():
-        unit = METRICS.get(name).unit if name in METRICS else ""
-        tbl.add_row(name, _fmt(value), unit)
-    console.print(tbl)
+    console.print(_metrics_table(f"{title}: {res.status} — {res.reason}", res.metrics))
     rate = res.steps / max(res.wall_s, 1e-9)
     console.print(f"{res.steps} steps in {res.wall_s * 1e3:.1f} ms ({rate:,.0f} steps/s)")
     if out is not None:
@@ -216,7 +221,6 @@ def score(
 ) -> None:
     """Score a recorded drive with the metrics of simulated jobs."""
     from pathbench.courses import load_course
-    from pathbench.metrics import METRICS
     from pathbench.score import external_job, score_drive
 
     if speed_kmh is not None and not speed_kmh > 0:
@@ -229,13 +233,7 @@ def score(
         )  # fmt: skip
     mapping = {k: str(v) for k, v in parse_assignments(column, "--column").items()}
     res = score_drive(drive, crs, speed_kmh=speed_kmh, yaw_deg=yaw_deg, columns=mapping)
-    tbl = Table(title=f"{drive} on {crs.name}: {res.trace.meta['reason']}")
-    tbl.add_column("metric")
-    tbl.add_column("value", justify="right")
-    tbl.add_column("unit")
-    for name, value in res.metrics.items():
-        tbl.add_row(name, _fmt(value), METRICS.get(name).unit)
-    console.print(tbl)
+    console.print(_metrics_table(f"{drive} on {crs.name}: {res.trace.meta['reason']}", res.metrics))
     if plot is not None:
         from pathbench.report.plots import job_figure, save
 

@@ -122,3 +122,11 @@ def test_road_section_in_a_campaign() -> None:
     assert camp.jobs[1].spec["road"]["bank"] == pytest.approx(math.radians(2.0))
     assert camp.units["road.bank_deg"] == "deg"
     assert camp.units["road.wind_force_n"] == "N"
+
+
+def test_bank_force_is_the_lateral_component_of_gravity() -> None:
+    """A positive bank (right side low) pushes the car right with m g sin(φ)."""
+    from pathbench.road import RoadDisturbance
+
+    d = RoadDisturbance(RoadSpec(bank=math.radians(3.0)), 1000.0, 0)
+    assert d.forces(0.01, 0.1)[1] == pytest.approx(-1000.0 * G * math.sin(math.radians(3.0)))

@@ -15,7 +15,7 @@ from pathbench.sim import SimSettings, simulate
 from pathbench.speed.pid import PIDSpeed
 from pathbench.trackers.stanley import Stanley
 from pathbench.vehicle.models import BicycleModel
-from pathbench.vehicle.params import G, load_vehicle
+from pathbench.vehicle.params import load_vehicle
 
 VEH = load_vehicle("e2o")
 
@@ -141,14 +141,6 @@ def test_sensor_rates_must_divide_the_step() -> None:
     with pytest.raises(ParamError, match="imu_hz"):
         SensorSpec(imu_hz=30.0).periods(0.01)
     assert SensorSpec(gnss_hz=0.0).periods(0.01) == (2, 1, 0)
-
-
-def test_lateral_acceleration_of_a_banked_road() -> None:
-    """Sanity of G: bank forces are m g sin(φ)."""
-    from pathbench.road import RoadDisturbance, RoadSpec
-
-    d = RoadDisturbance(RoadSpec(bank=math.radians(3.0)), 1000.0, 0)
-    assert d.forces(0.01, 0.1)[1] == pytest.approx(-1000.0 * G * math.sin(math.radians(3.0)))
 
 
 def test_gnss_bias_pulls_the_estimate_by_the_bias() -> None:

@@ -338,11 +338,12 @@ def _robustness(df: pd.DataFrame, res: ResultsDir, fig: Any, text: Any) -> list[
     from pathbench.report import robustness
     from pathbench.store import field_units
 
-    summ = robustness.summary(df)
+    deg = robustness.degradation(df)
+    summ = robustness.summary(df, deg=deg)
     if not len(summ) or not summ["perturbed runs"].any():
         return []  # no perturbed run has a nominal twin with an error to compare with
     axes = robustness.perturbation_axes(df)
-    curves = {a: robustness.one_axis_curves(df, a) for a in axes}
+    curves = {a: robustness.one_axis_curves(df, a, deg=deg) for a in axes}
     curves = {a: t for a, t in curves.items() if len(t)}
     if curves:
         fig(

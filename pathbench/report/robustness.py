@@ -105,16 +105,19 @@ def degradation(df: pd.DataFrame, metric: str = "rms_cte") -> pd.DataFrame:
     return out
 
 
-def one_axis_curves(df: pd.DataFrame, axis: str, metric: str = "rms_cte") -> pd.DataFrame:
+def one_axis_curves(
+    df: pd.DataFrame, axis: str, metric: str = "rms_cte", deg: pd.DataFrame | None = None
+) -> pd.DataFrame:
     """Median ``metric`` ratio to nominal per tracker and value of ``axis``, the other
     perturbation axes at nominal (value at nominal = 1). Rows: axis values; columns:
-    trackers; ``inf`` where every run at that value was lost."""
+    trackers; ``inf`` where every run at that value was lost. ``deg``: the result of
+    :func:`degradation` for ``metric``, if already computed."""
     others = [a for a in perturbation_axes(df) if a != axis]
     sel = df
     for a in others:
         nom = nominal_value(df, a)
         sel = sel[sel[a].isna() | (sel[a] == nom)]
-    deg = degradation(df, metric)
+    deg = degradation(df, metric) if deg is None else deg
     deg = deg[deg.index.isin(sel.index)]
     nom = nominal_value(df, axis)
     rows = {}
@@ -133,11 +136,14 @@ def one_axis_curves(df: pd.DataFrame, axis: str, metric: str = "rms_cte") -> pd.
     return table
 
 
-def summary(df: pd.DataFrame, metric: str = "rms_cte") -> pd.DataFrame:
+def summary(
+    df: pd.DataFrame, metric: str = "rms_cte", deg: pd.DataFrame | None = None
+) -> pd.DataFrame:
     """Per tracker: perturbed runs, runs lost, median degradation (lost runs count as
     infinitely degraded), worst finished degradation, and the medians of the metric
-    at nominal and over the finished perturbed runs; most robust first."""
-    deg = degradation(df, metric)
+    at nominal and over the finished perturbed runs; most robust first. ``deg``: the
+    result of :func:`degradation` for ``metric``, if already computed."""
+    deg = degradation(df, metric) if deg is None else deg
     rows = []
     for trk, part in deg.groupby("tracker"):
         known = part["ratio"].dropna().to_numpy()
