@@ -430,12 +430,14 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
     jobs: list[Job] = []
     seen: set[str] = set()
     dup = 0
+    top_speeds: dict[int, float] = {}  # id of a plant dict (shared by its jobs) → top speed
     for parts in itertools.product(*groups):
         spec: dict[str, Any] = {}
         axes: dict[str, Any] = {}
         for ax, sp in parts:
             axes.update(ax)
             spec.update(sp)
+        _check_top_speed(spec, top_speeds, raw, file)
         if "sensors" in spec:
             _check_rates(spec, raw, file)
         if not uses_random_numbers(spec):
@@ -495,7 +497,7 @@ def _courses(raw: LocatedDict, file: str, src_dir: FsPath) -> Group:
             try:
                 courses = [load_course(spec)]
             except ConfigError as exc:
-                raise exc.located(file=f, line=ln, prefix=None if exc.file else key) from None
+                raise _referenced(exc, f, ln, key, None if exc.file else key) from None
         elif isinstance(item, dict):
             kind = item.get("kind")
             if kind is None:
@@ -523,9 +525,8 @@ def _courses(raw: LocatedDict, file: str, src_dir: FsPath) -> Group:
                         build_course(str(kind), _located(item, combo), name=label, prefix=key)
                     )
                 except ConfigError as exc:
-                    raise exc.located(
-                        file=f, line=ln, prefix=None if exc.key else f"{key}.kind"
-                    ) from None
+                    prefix = None if exc.key else f"{key}.kind"
+                    raise _referenced(exc, f, ln, key, prefix) from None
         else:
             raise ConfigError(
                 f"expected a course name, file or mapping, got {item!r}", file=f, line=ln, key=key
@@ -545,6 +546,43 @@ def _courses(raw: LocatedDict, file: str, src_dir: FsPath) -> Group:
                 ({"course": c.name}, {"course": {"name": c.name, "kind": c.kind, "params": params}})
             )
     return out
+
+
+def _referenced(
+    exc: ConfigError, file: str, line: int | None, key: str, prefix: str | None
+) -> ConfigError:
+    """Locate an error met while reading a file the campaign names.
+
+    An error about the referenced file as a whole (not found, unreadable: it has a file
+    but no line) is reported at the campaign's line, naming that file:
+    ``x.yaml:4: courses[2]: courses/gone.yaml: file not found``. An error at a line of
+    the referenced file stays there, where the fix is; other errors get ``prefix``.
+    """
+    if exc.file and exc.file != file and exc.line is None:
+        return ConfigError(
+            f"{exc.file}: {exc.message}", file=file, line=line, key=exc.key or key, hint=exc.hint
+        )
+    return exc.located(file=file, line=line, prefix=prefix)
+
+
+def _check_top_speed(
+    spec: dict[str, Any], cache: dict[int, float], raw: LocatedDict, file: str
+) -> None:
+    """Refuse a campaign speed the simulated car cannot reach (above its top speed)."""
+    from pathbench.vehicle.params import VehicleParams
+
+    key = id(spec["plant"])
+    if key not in cache:
+        cache[key] = VehicleParams(**spec["plant"]).top_speed
+    v = spec["speed_kmh"] / 3.6
+    if v > cache[key]:
+        why = VehicleParams(**spec["plant"]).check_speed(v)
+        node = raw["speeds_kmh"]
+        if isinstance(node, LocatedList) and spec["speed_kmh"] in node:
+            f, ln = _where(node, node.index(spec["speed_kmh"]))
+        else:
+            f, ln = _where(raw, "speeds_kmh")
+        raise ConfigError(str(why), file=f or file, line=ln, key="speeds_kmh")
 
 
 def _speeds(raw: LocatedDict, file: str) -> Group:
@@ -592,6 +630,7 @@ def _component_group(
             key=key,
         )
     out: Group = []
+    owners: dict[str, dict[str, str]] = {}  # column → {component name: unit}
     for name, params in node.items():
         nf, nl = _where(node, name)
         try:
@@ -602,7 +641,15 @@ def _component_group(
             params = _located(node, {})
         prefix = f"{key}.{name}"
         for pname, _, _, doc in describe(cls.Params):
-            units.setdefault(f"{col}.{pname}", _unit(doc))
+            # one column may hold gains of several components (pure pursuit's k [s],
+            # Stanley's k [1/s]): then its unit is given per component
+            seen = owners.setdefault(f"{col}.{pname}", {})
+            seen[name] = _unit(doc)
+            units[f"{col}.{pname}"] = (
+                next(iter(seen.values()))
+                if len(set(seen.values())) == 1
+                else ", ".join(f"{u or '-'} ({n})" for n, u in seen.items())
+            )
         for combo in _combos(_axes(params, prefix)):
             p = build(cls.Params, _located(params, combo), prefix=prefix)
             full = dataclasses.asdict(p)
@@ -716,9 +763,8 @@ def _vehicles(raw: LocatedDict, file: str, src_dir: FsPath, units: dict[str, str
     try:
         base = load_vehicle(spec)
     except ConfigError as exc:
-        raise exc.located(
-            file=nf or file, line=nl, prefix=None if exc.file else "vehicle.name"
-        ) from None
+        pre = None if exc.file else "vehicle.name"
+        raise _referenced(exc, nf or file, nl, "vehicle", pre) from None
     fu = field_units()
     valid = [fl.name for fl in dataclasses.fields(VehicleParams)] + list(VEHICLE_EXTRA)
     v_over = _located(node, {k: v for k, v in node.items() if k != "name"})

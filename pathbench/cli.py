@@ -19,7 +19,7 @@ from rich.table import Table
 from pathbench import __version__
 from pathbench.errors import ConfigError, PathbenchError
 
-console = Console()
+console = Console(soft_wrap=True)  # long lines stay whole in logs (no hard wrapping)
 
 _STATE = {"debug": False}
 
@@ -44,8 +44,12 @@ app = _App(
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     add_completion=False,
+    # plain click help: rich markup would eat the units in brackets ("[km/h]")
+    rich_markup_mode=None,
 )
-vehicle_app = typer.Typer(help="Inspect and exercise vehicle models.", no_args_is_help=True)
+vehicle_app = typer.Typer(
+    help="Inspect and exercise vehicle models.", no_args_is_help=True, rich_markup_mode=None
+)
 app.add_typer(vehicle_app, name="vehicle")
 
 
@@ -67,8 +71,9 @@ def _main(
 
 # ------------------------------------------------------------------ helpers
 def parse_assignments(items: list[str] | None, option: str) -> dict[str, Any]:
-    """``["k=3", "d=2.0"]`` → ``{"k": 3, "d": 2.0}`` (values parsed as YAML scalars)."""
-    import yaml
+    """``["k=3", "d=2.0"]`` → ``{"k": 3, "d": 2.0}`` (values parsed as in a campaign file,
+    so ``1e-3`` is a number)."""
+    from pathbench.yamlio import scalar
 
     out: dict[str, Any] = {}
     for item in items or []:
@@ -78,10 +83,26 @@ def parse_assignments(items: list[str] | None, option: str) -> dict[str, Any]:
         key = key.strip()
         if not key:
             raise ConfigError(f"missing key in {item!r}", key=option)
-        try:
-            out[key] = yaml.safe_load(raw)
-        except yaml.YAMLError:
-            out[key] = raw
+        out[key] = scalar(raw)
+    return out
+
+
+def degrees_in(values: dict[str, Any], deg_keys: dict[str, str], option: str) -> dict[str, Any]:
+    """Angles on the command line have the campaign's names and unit: ``bank_deg=2``
+    [deg] becomes the radian field ``bank``; the radian name itself is refused."""
+    out = dict(values)
+    for deg_key, rad_key in deg_keys.items():
+        if rad_key in out:
+            raise ConfigError(
+                f"unknown key '{rad_key}'",
+                key=option,
+                hint=f"give {deg_key}=… in degrees, as in a campaign",
+            )
+        if deg_key in out:
+            v = out.pop(deg_key)
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                raise ConfigError(f"expected a number, got {v!r}", key=f"{option}.{deg_key}")
+            out[rad_key] = math.radians(v)
     return out
 
 
@@ -93,6 +114,20 @@ def _fmt(value: Any) -> str:
             return f"{value:.4g}"
         return f"{value:.4f}".rstrip("0").rstrip(".") if abs(value) < 1e4 else f"{value:.1f}"
     return str(value)
+
+
+def _show(tbl: Table) -> None:
+    """Print a table with its title and caption as plain lines of their own.
+
+    (rich wraps a title to the table's width, which cuts long titles mid-phrase.)
+    """
+    if tbl.title:
+        console.print(str(tbl.title), markup=False, highlight=False, soft_wrap=True)
+        tbl.title = None
+    caption, tbl.caption = tbl.caption, None
+    console.print(tbl)
+    if caption:
+        console.print(str(caption), markup=False, highlight=False, soft_wrap=True)
 
 
 def _metrics_table(title: str, metrics: dict[str, float]) -> Table:
@@ -136,11 +171,19 @@ def simulate(
     speed_controller: str = typer.Option("pid", "--speed-controller", help="Speed controller."),
     speed_set: list[str] = typer.Option(None, "--speed-set", help="Speed-controller KEY=VALUE."),
     sim_set: list[str] = typer.Option(
-        None, "--sim", help="Simulation setting KEY=VALUE (dt, control_hz, model, start, …)."
+        None,
+        "--sim",
+        help="Simulation setting KEY=VALUE as in a campaign's sim: (dt, control_hz, "
+        "initial_offset, initial_heading_deg, model, start, …).",
     ),
     estimator: str = typer.Option("truth", "--estimator", help="truth or ekf."),
     sensor_set: list[str] = typer.Option(None, "--sensor", help="Sensor/EKF KEY=VALUE (SI)."),
-    road_set: list[str] = typer.Option(None, "--road", help="Road disturbance KEY=VALUE (SI)."),
+    road_set: list[str] = typer.Option(
+        None,
+        "--road",
+        help="Road disturbance KEY=VALUE as in a campaign's road: (bank_deg, "
+        "wind_force_n, gust_std_n, …).",
+    ),
     seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and road disturbances."),
     plot: FsPath | None = typer.Option(None, "--plot", help="Write a PNG of the run."),
     out: FsPath | None = typer.Option(None, "--out", help="Write the trace as Parquet."),
@@ -158,7 +201,12 @@ def simulate(
     veh = load_vehicle(vehicle)
     if vset:
         veh = build(VehicleParams, parse_assignments(vset, "--vset"), prefix="--vset", base=veh)
-    settings = build(SimSettings, parse_assignments(sim_set, "--sim"), prefix="--sim")
+    from pathbench.campaign import ROAD_DEG_KEYS, SIM_DEG_KEYS
+
+    sim_vals = degrees_in(parse_assignments(sim_set, "--sim"), SIM_DEG_KEYS, "--sim")
+    settings = build(SimSettings, sim_vals, prefix="--sim")
+    if (why := veh.check_speed(speed_kmh / 3.6)) is not None:
+        raise ConfigError(why, key="--speed-kmh")
     dt_ctrl = settings.steps_per_control * settings.dt
     trk, spd = _build_controllers(
         veh,
@@ -180,10 +228,11 @@ def simulate(
     elif sensor_set:
         raise ConfigError("sensors are read only by the EKF", key="--sensor",
                           hint="add --estimator ekf")  # fmt: skip
-    road = build(RoadSpec, parse_assignments(road_set, "--road"), prefix="--road")
+    road_vals = degrees_in(parse_assignments(road_set, "--road"), ROAD_DEG_KEYS, "--road")
+    road = build(RoadSpec, road_vals, prefix="--road")
     res = run(crs, veh, trk, spd, speed_kmh / 3.6, settings, sensors=sensors, road=road, seed=seed)
     title = f"{tracker} on {crs.name} at {speed_kmh:g} km/h ({veh.name})"
-    console.print(_metrics_table(f"{title}: {res.status} — {res.reason}", res.metrics))
+    _show(_metrics_table(f"{title}: {res.status} — {res.reason}", res.metrics))
     rate = res.steps / max(res.wall_s, 1e-9)
     console.print(f"{res.steps} steps in {res.wall_s * 1e3:.1f} ms ({rate:,.0f} steps/s)")
     if out is not None:
@@ -233,7 +282,7 @@ def score(
         )  # fmt: skip
     mapping = {k: str(v) for k, v in parse_assignments(column, "--column").items()}
     res = score_drive(drive, crs, speed_kmh=speed_kmh, yaw_deg=yaw_deg, columns=mapping)
-    console.print(_metrics_table(f"{drive} on {crs.name}: {res.trace.meta['reason']}", res.metrics))
+    _show(_metrics_table(f"{drive} on {crs.name}: {res.trace.meta['reason']}", res.metrics))
     if plot is not None:
         from pathbench.report.plots import job_figure, save
 
@@ -249,7 +298,11 @@ def score(
 
 # ------------------------------------------------------------------ campaigns
 class _RichProgress:
-    """Progress bar with done / failed / diverged counts, rate and ETA."""
+    """Progress of a campaign: a live bar on a terminal; otherwise (a log file, CI) a plain,
+    complete line every few seconds and at every tenth of the jobs."""
+
+    #: seconds between plain progress lines
+    EVERY_S = 5.0
 
     def __init__(self, quiet: bool) -> None:
         self.quiet = quiet
@@ -257,15 +310,21 @@ class _RichProgress:
         self._task: Any = None
         self._n = 0
         self._t0 = 0.0
+        self._last = 0.0
+        self._done = 0
+        self._tenth = 0
+        self.total = 0
 
     def start(self, total: int, skipped: int) -> None:
         import time
 
-        self._t0 = time.perf_counter()
+        self._t0 = self._last = time.perf_counter()
         self.total = total
+        self._done = skipped
+        self._tenth = 10 * skipped // max(total, 1)
         if skipped:
             console.print(f"{skipped} of {total} jobs already done: resuming")
-        if self.quiet:
+        if self.quiet or not console.is_terminal:
             return
         from rich.progress import (
             BarColumn,
@@ -291,18 +350,42 @@ class _RichProgress:
         self._bar.start()
         self._task = self._bar.add_task("jobs", total=total, completed=skipped, counts="", rate="")
 
+    @staticmethod
+    def _counts(counts: Any) -> str:
+        return (
+            f"ok {counts.get('ok', 0)} · diverged {counts.get('diverged', 0)} · "
+            f"timeout {counts.get('timeout', 0)} · failed {counts.get('failed', 0)}"
+        )
+
     def update(self, record: dict[str, Any], counts: Any) -> None:
         import time
 
         self._n += 1
-        if self._bar is None:
+        self._done += 1
+        now = time.perf_counter()
+        el = max(now - self._t0, 1e-9)
+        rate = self._n / el
+        if self._bar is not None:
+            self._bar.update(
+                self._task, advance=1, counts=self._counts(counts), rate=f"{rate:.1f} jobs/s"
+            )
             return
-        el = max(time.perf_counter() - self._t0, 1e-9)
-        text = (
-            f"ok {counts.get('ok', 0)} · diverged {counts.get('diverged', 0)} · "
-            f"timeout {counts.get('timeout', 0)} · failed {counts.get('failed', 0)}"
+        if self.quiet:
+            return
+        tenth = 10 * self._done // max(self.total, 1)
+        if now - self._last < self.EVERY_S and tenth == self._tenth:
+            return
+        self._last, self._tenth = now, tenth
+        left = self.total - self._done
+        eta = f"eta {left / rate:.0f} s" if left else "done"
+        pct = 100 * self._done / max(self.total, 1)
+        console.print(
+            f"running: {self._done}/{self.total} jobs ({pct:.0f} %) · {self._counts(counts)} · "
+            f"{rate:.1f} jobs/s · {el:.0f} s elapsed · {eta}",
+            markup=False,
+            highlight=False,
+            soft_wrap=True,
         )
-        self._bar.update(self._task, advance=1, counts=text, rate=f"{self._n / el:.1f} jobs/s")
 
     def finish(self) -> None:
         if self._bar is not None:
@@ -317,7 +400,7 @@ def _print_summary(summary: Any, quiet: bool) -> None:
         tbl.add_row(status, str(summary.counts.get(status, 0)))
     rate = summary.ran / summary.wall_s if summary.wall_s > 0 else 0.0
     tbl.caption = f"wall time {summary.wall_s:.2f} s ({rate:.1f} jobs/s)"
-    console.print(tbl)
+    _show(tbl)
     for jid, reason in summary.failures[:10]:
         console.print(f"  {jid}: {reason}", markup=False, highlight=False)
     if len(summary.failures) > 10:
@@ -387,7 +470,7 @@ def validate(campaign: FsPath = typer.Argument(..., help="Campaign YAML file."))
         tbl.add_row(axis, str(len(values)), shown, camp.units.get(axis, ""))
     if camp.description:
         tbl.caption = camp.description
-    console.print(tbl)
+    _show(tbl)
     if camp.duplicates:
         console.print(f"{camp.duplicates} duplicate jobs collapsed")
     console.print(f"{len(camp)} jobs")
@@ -434,23 +517,28 @@ def tune(
     base = load_campaign(campaign)
     sweeps = dict(parse_sweep(s) for s in sweep)
     groups = [b.strip() for b in by.split(",") if b.strip()]
-    sel, dest = run_tune(base, tracker, sweeps, objective=objective, by=groups, out=out,
+    sel, _dest = run_tune(base, tracker, sweeps, objective=objective, by=groups, out=out,
                          refine=refine, executor=executor, workers=jobs, address=address,
                          progress=_RichProgress(quiet))  # fmt: skip
     tbl = Table(title=f"best {', '.join(sel.gains)} of {tracker} per {' × '.join(groups)} "
                       f"(objective {objective})")  # fmt: skip
-    for col in [*groups, *sel.gains, objective]:
+    multi = bool(len(sel.best)) and bool((sel.best["cells"] > 1).any())
+    shown = f"mean {objective}" if multi else objective
+    for col in [*groups, *sel.gains, shown, *(["worst / cell best", "cells"] if multi else [])]:
         tbl.add_column(col)
     for _, row in sel.best.iterrows():
         cells = [_fmt(row[c]) for c in groups] + [_fmt(row[f"tracker.{g}"]) for g in sel.gains]
-        tbl.add_row(*cells, _fmt(row["objective"]))
-    console.print(tbl)
+        extra = [_fmt(row["worst_normalised"]), str(int(row["cells"]))] if multi else []
+        tbl.add_row(*cells, _fmt(row["objective"]), *extra)
+    _show(tbl)
     if sel.robust is None:
         console.print(f"[bold red]No robust choice:[/] {sel.message}")
     else:
         chosen = ", ".join(f"{k}={v:g}" for k, v in sel.robust.items())
-        console.print(f"robust choice (smallest worst objective / group best = "
-                      f"{sel.robust_worst:.3f}): {chosen}")  # fmt: skip
+        console.print(f"robust choice (smallest worst objective / cell best = "
+                      f"{sel.robust_worst:.3f} over {' × '.join(sel.cells)}): {chosen}",
+                      markup=False, highlight=False)  # fmt: skip
+        console.print(sel.margin_text(), markup=False, highlight=False)
     if sel.refined:
         r = sel.refined
         if "gains" in r:
@@ -462,12 +550,17 @@ def tune(
         else:
             console.print(f"refine: {r.get('note')}")
     console.print(sel.snippet(tracker), markup=False, highlight=False)
-    console.print(f"wrote {dest / 'tune.parquet'} and {dest / 'sensitivity.png'}")
+    console.print("wrote " + ", ".join(str(f) for f in sel.files))
 
 
 @app.command()
 def identify(
-    vehicle: str = typer.Option("e2o", "--vehicle", help="Vehicle preset or file (simulated)."),
+    vehicle: str | None = typer.Option(
+        None,
+        "--vehicle",
+        help="Vehicle preset or file: excited on the simulator, and the plant the designed "
+        "gains are checked on (default e2o; with --csv the check runs only if given).",
+    ),
     input_: str = typer.Option("square", "--input", help="square or sine throttle."),
     amplitude: float = typer.Option(0.05, "--amplitude", help="Throttle amplitude [-]."),
     period: float = typer.Option(10.0, "--period", help="Input period [s]."),
@@ -481,10 +574,10 @@ def identify(
     """Identify the throttle → speed plant and design PID gains that meet the specs."""
     from pathbench import identify as ident
     from pathbench.report.plots import identification_fit, save
-    from pathbench.store import write_json
+    from pathbench.store import write_json, write_text
     from pathbench.vehicle.params import load_vehicle
 
-    veh = load_vehicle(vehicle)
+    veh = load_vehicle(vehicle or "e2o") if (vehicle or csv is None) else None
     for name, val in (
         ("--period", period),
         ("--duration", duration),
@@ -497,6 +590,7 @@ def identify(
         t, u, v = ident.read_log(csv)
         source = str(csv)
     else:
+        assert veh is not None
         t, u, v = ident.excite(
             veh, input_, amplitude=amplitude, period=period, duration=duration, v0_kmh=v0_kmh
         )
@@ -517,31 +611,38 @@ def identify(
         out / "fit.png",
     )
     design = ident.design_pid(fo, target_kmh / 3.6, rise_time=rise_time)
-    check = ident.check_on_simulator(veh, design, target_kmh)
+    check = ident.check_on_simulator(veh, design, target_kmh) if veh is not None else None
     tbl = Table(title=f"identified throttle → speed ({source})")
     for col in ("model", "parameters", "R²"):
         tbl.add_column(col)
     tbl.add_row(
         "FOPDT",
-        f"K={fo.K:.4g} m/s, τ={fo.tau:.4g} s, θ={fo.theta:.3g} s, b={fo.b:.4g}",
+        f"K={fo.K:.4g} m/s, τ={fo.tau:.4g} s, θ={fo.theta:.3f} s, b={fo.b:.4g}",
         f"{r2_fo:.5f}",
     )
     tbl.add_row(
         "2nd order",
-        f"K={so.K:.4g}, τ1={so.tau1:.4g} s, τ2={so.tau2:.3g} s, θ={so.theta:.3g} s",
+        f"K={so.K:.4g}, τ1={so.tau1:.4g} s, τ2={so.tau2:.3f} s, θ={so.theta:.3f} s",
         f"{r2_so:.5f}",
     )
-    console.print(tbl)
+    _show(tbl)
     ms, cs = design["model_step"], check
     console.print(
         f"designed on the FOPDT model: rise {ms['rise_time']:.2f} s, overshoot "
         f"{ms['overshoot']:.1f} %, steady-state error {ms['ss_error_pct']:.2f} %"
     )
-    console.print(
-        f"checked on the full simulator ({veh.name}, 0 → {target_kmh:g} km/h): rise "
-        f"{cs['rise_time']:.2f} s, overshoot {cs['overshoot']:.1f} %, settling "
-        f"{cs['settling_time']:.2f} s, steady-state error {cs['ss_error_pct']:.2f} %"
-    )
+    if cs is None:
+        console.print(
+            f"not checked on a simulator: {csv} is a log of another car; give --vehicle "
+            "(a preset or a vehicle file of that car) to check the gains on its simulation"
+        )
+    else:
+        assert veh is not None
+        console.print(
+            f"checked on the full simulator with vehicle {veh.name} (0 → {target_kmh:g} "
+            f"km/h): rise {cs['rise_time']:.2f} s, overshoot {cs['overshoot']:.1f} %, settling "
+            f"{cs['settling_time']:.2f} s, steady-state error {cs['ss_error_pct']:.2f} %"
+        )
     snippet = (
         f"speed_controller:\n  pid: {{kp: {design['kp']:.4g}, ki: {design['ki']:.4g}, "
         f"kd: {design['kd']:.4g}}}"
@@ -549,9 +650,15 @@ def identify(
     console.print(snippet, markup=False, highlight=False)
     write_json(
         out / "ident.json",
-        {"source": source, **ident.summary(fo, r2_fo, so, r2_so), "design": design, "check": check},
+        {
+            "source": source,
+            **ident.summary(fo, r2_fo, so, r2_so),
+            "design": design,
+            "check": check,
+            "check_vehicle": veh.name if (veh is not None and check is not None) else None,
+        },
     )
-    (out / "pid.yaml").write_text(snippet + "\n", encoding="utf-8")
+    write_text(out / "pid.yaml", snippet + "\n")
     console.print(f"wrote {out / 'fit.png'}, {out / 'ident.json'}, {out / 'pid.yaml'}")
 
 
@@ -577,10 +684,10 @@ def vehicle_show(spec: str = typer.Argument(..., help="Preset name or vehicle YA
             f.metadata.get("doc", ""),
         )
     tbl.add_section()
-    for name, (value, unit) in veh.derived().items():
-        tbl.add_row(name, "-" if value is None else _fmt(value), unit, "derived")
-    tbl.add_row("max_steer", _fmt(math.degrees(veh.max_steer)), "deg", "derived (display)")
-    console.print(tbl)
+    for name, (value, unit, meaning) in veh.derived().items():
+        tbl.add_row(name, "-" if value is None else _fmt(value), unit, f"derived: {meaning}")
+    tbl.add_row("max_steer", _fmt(math.degrees(veh.max_steer)), "deg", "max_steer in degrees")
+    _show(tbl)
 
 
 @vehicle_app.command("step-steer")
@@ -590,7 +697,11 @@ def vehicle_step_steer(
     steer_deg: float = typer.Option(..., "--steer-deg", help="Road-wheel steer step [deg]."),
     duration: float = typer.Option(5.0, "--duration", help="Duration [s]."),
     out: FsPath = typer.Option(..., "--out", help="Trace Parquet file to write."),
-    ideal_steer: bool = typer.Option(False, "--ideal-steer", help="Bypass the steering actuator."),
+    ideal_steer: bool = typer.Option(
+        False,
+        "--ideal-steer",
+        help="Steering follows the command at once (no delay, deadband, lag or rate limit).",
+    ),
     tire: str | None = typer.Option(None, "--tire", help="Override the tyre model."),
     model: str = typer.Option("dynamic", "--model", help="dynamic or kinematic."),
     dt: float = typer.Option(0.01, "--dt", help="Integration step [s]."),
@@ -675,7 +786,7 @@ def list_(
             tbl.add_column(col)
         for name, m in METRICS.items():
             tbl.add_row(name, m.unit, m.description)
-    console.print(tbl)
+    _show(tbl)
 
 
 # ------------------------------------------------------------------ demo
@@ -683,7 +794,10 @@ def list_(
 def demo(
     out: FsPath = typer.Option(FsPath("results/demo"), "--out", help="Output folder."),
     vehicle: str = typer.Option("e2o", "--vehicle", help="Vehicle preset or YAML file."),
-    speeds: str = typer.Option("10,20,35", "--speeds-kmh", help="Comma-separated speeds."),
+    speeds: str = typer.Option("10,20,35", "--speeds-kmh", help="Comma-separated speeds [km/h]."),
+    courses: str | None = typer.Option(
+        None, "--courses", help="Comma-separated course names or files (default: all built in)."
+    ),
 ) -> None:
     """Every tracker on every course at each speed: a cte figure and a metrics table."""
     from pathbench.demo import run_demo
@@ -692,7 +806,8 @@ def demo(
         kmh = [float(s) for s in speeds.split(",") if s.strip()]
     except ValueError:
         raise ConfigError(f"expected numbers, got {speeds!r}", key="--speeds-kmh") from None
-    summary = run_demo(out, vehicle, kmh)
+    names = [c.strip() for c in courses.split(",") if c.strip()] if courses else None
+    summary = run_demo(out, vehicle, kmh, courses=names)
     console.print(summary)
 
 

@@ -23,6 +23,8 @@ def read_rows(
     """
     try:
         fh = open(file, newline="", encoding="utf-8")  # noqa: SIM115
+    except FileNotFoundError:
+        raise ConfigError("file not found", file=str(file)) from None
     except OSError as exc:
         raise ConfigError(f"cannot read {what}: {exc.strerror}", file=str(file)) from None
     with fh:

@@ -14,6 +14,7 @@ import io
 from pathlib import Path as FsPath
 
 from pathbench.courses import course_names, load_course
+from pathbench.metrics import METRICS
 from pathbench.report.plots import cte_grid, save
 from pathbench.sim import SimSettings, simulate
 from pathbench.speed import SPEED_CONTROLLERS
@@ -27,15 +28,17 @@ def run_demo(
     vehicle: str = "e2o",
     speeds_kmh: list[float] | None = None,
     initial_offset: float = 0.5,
+    courses: list[str] | None = None,
 ) -> str:
     """Run the demonstration (each run starts ``initial_offset`` m left of the path).
 
-    Returns a one-paragraph summary.
+    ``courses`` are course names or files (default: every built-in course); speeds
+    are in km/h. Returns a one-paragraph summary.
     """
     out = FsPath(out)
     speeds = speeds_kmh or [10.0, 20.0, 35.0]
     veh = load_vehicle(vehicle)
-    courses = course_names()
+    courses = courses or course_names()
     settings = SimSettings(initial_offset=initial_offset)
     runs: dict = {}
     rows = []
@@ -73,8 +76,11 @@ def run_demo(
     )
     out.mkdir(parents=True, exist_ok=True)
     save(fig, out / "cte_grid.png")
+    # the registry's metrics and whatever statistics each tracker or speed controller adds
+    fields = list(dict.fromkeys(["course", "speed_kmh", "tracker", "status", *METRICS.names()]))
+    fields += sorted({k for row in rows for k in row} - set(fields))
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer = csv.DictWriter(buf, fieldnames=fields, restval="")
     writer.writeheader()
     writer.writerows(rows)
     write_text(out / "metrics.csv", buf.getvalue())

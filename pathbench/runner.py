@@ -460,25 +460,52 @@ def parse_only(items: Sequence[str] | None) -> dict[str, list[str]]:
     return out
 
 
+def _value_matches(value: Any, want: str) -> bool:
+    """An axis value matches ``--only`` text equal to it as text or as a number."""
+    if value is None:
+        return False
+    if str(value) == want:
+        return True
+    try:
+        return float(value) == float(want)
+    except (TypeError, ValueError):
+        return False
+
+
 def _matches(job: Job, only: dict[str, list[str]]) -> bool:
-    for key, values in only.items():
-        v = job.axes.get(key)
-        if v is None:
-            return False
-        ok = False
-        for want in values:
-            if str(v) == want:
-                ok = True
-            else:
-                try:
-                    ok = float(v) == float(want)
-                except (TypeError, ValueError):
-                    ok = False
-            if ok:
-                break
-        if not ok:
-            return False
-    return True
+    return all(
+        any(_value_matches(job.axes.get(key), want) for want in values)
+        for key, values in only.items()
+    )
+
+
+def check_only(campaign: Campaign, only: dict[str, list[str]]) -> None:
+    """Refuse an ``--only`` axis the campaign lacks, or a value no job has on that axis.
+
+    Raises
+    ------
+    ConfigError
+        Naming the axis or value, with a did-you-mean from the campaign's axes or values.
+    """
+    from pathbench.registry import suggest
+
+    for key, wanted in only.items():
+        if key not in campaign.axes:
+            raise ConfigError(
+                f"no axis '{key}' in this campaign",
+                key="--only",
+                hint=suggest(key, list(campaign.axes)),
+            )
+        values = campaign.axes[key]
+        for want in wanted:
+            if not any(_value_matches(v, want) for v in values):
+                raise ConfigError(
+                    f"no job has {key}={want}",
+                    key="--only",
+                    hint=suggest(
+                        want, [f"{v:g}" if isinstance(v, float) else str(v) for v in values]
+                    ),
+                )
 
 
 def run_campaign(
@@ -534,15 +561,7 @@ def run_campaign(
             hint=suggest(executor, list(EXECUTORS)),
         )
     only = only or {}
-    for key in only:
-        if key not in campaign.axes:
-            from pathbench.registry import suggest
-
-            raise ConfigError(
-                f"no axis '{key}' in this campaign",
-                key="--only",
-                hint=suggest(key, list(campaign.axes)),
-            )
+    check_only(campaign, only)
     res = ResultsDir(out or Path("results") / campaign.name)
     old = res.manifest()
     if old is not None and old.get("campaign_hash") != campaign.campaign_hash and not force:
@@ -582,7 +601,12 @@ def run_campaign(
         todo.append(job)
     todo.sort(key=estimated_cost, reverse=True)  # longest first: no long job left for the end
     summary = RunSummary(res.root, len(selected), len(selected) - len(todo), len(todo))
-    summary.stale = len(finished - ids)
+    # records of jobs no longer in the campaign; scored external drives are kept, not stale
+    summary.stale = sum(
+        1
+        for jid in finished - ids
+        if ((res.record(jid) or {}).get("spec") or {}).get("source") != "external"
+    )
     started = _now_iso()
     info = {
         "campaign": campaign.name,

@@ -78,13 +78,12 @@ def read_drive(
                               file=name, key="--column", hint=suggest(src, found))  # fmt: skip
     missing = [c for c in REQUIRED if c not in cols]
     if missing:
-        hints = [h for h in (suggest(m, list(cols)) for m in missing) if h]
         raise ConfigError(
             f"missing column{'s' if len(missing) > 1 else ''} {', '.join(missing)} "
-            f"(found: {', '.join(cols) or 'none'}; need t [s], x [m], y [m], yaw [rad])",
+            f"(found: {', '.join(found) or 'none'}; need t [s], x [m], y [m], yaw [rad])",
             file=name,
             line=1 if where == "line" else None,
-            hint="; ".join(hints) or None,
+            hint=_rename_hint(missing, [f for f in found if f not in cols]),
         )
     n = len(cols["t"])
     if n < 10:
@@ -111,6 +110,38 @@ def read_drive(
             line=i + offset if where == "line" else None,
         )
     return cols
+
+
+def _r(v: float, digits: int) -> float:
+    """``v`` rounded for display, without a negative zero."""
+    return round(v, digits) + 0.0
+
+
+#: names other tools give the required columns, for the ``--column`` hint
+ALIASES = {
+    "t": ("time", "timestamp", "t_s", "time_s", "sec", "seconds"),
+    "x": ("x_m", "pos_x", "px", "east", "easting"),
+    "y": ("y_m", "pos_y", "py", "north", "northing"),
+    "yaw": ("psi", "heading", "theta", "yaw_rad", "yaw_deg", "heading_deg", "psi_deg"),
+}
+
+
+def _rename_hint(missing: list[str], unused: list[str]) -> str | None:
+    """``read them with --column yaw=psi`` for missing columns the file has under
+    another common (or a close) name."""
+    import difflib
+
+    pairs = []
+    for m in missing:
+        src = next((u for u in unused if u in ALIASES.get(m, ())), None)
+        if src is None:
+            close = difflib.get_close_matches(m, unused, n=1, cutoff=0.6)
+            src = close[0] if close else None
+        if src is not None:
+            pairs.append(f"--column {m}={src}" + (" --yaw-deg" if "deg" in src else ""))
+    if pairs:
+        return ("read it with " if len(pairs) == 1 else "read them with ") + " ".join(pairs)
+    return "name the file's columns with --column NAME=SOURCE, e.g. --column yaw=psi"
 
 
 def _read_csv(name: str, rename: dict[str, str]) -> tuple[dict[str, np.ndarray], str, list[str]]:
@@ -193,8 +224,8 @@ def drive_trace(
             f"{100 * near.mean():.0f} % of its samples are within {OVERLAP_CTE:g} m of the path "
             f"(median distance {np.median(gap):.1f} m)",
             file=file,
-            hint=f"is it in the course's frame? the course starts at ({x0:g}, {y0:g}) m "
-            f"heading {math.degrees(h0):g}°",
+            hint=f"is it in the course's frame? the course starts at ({_r(x0, 3):g}, "
+            f"{_r(y0, 3):g}) m heading {_r(math.degrees(h0), 2):g}°",
         )
     out: dict[str, np.ndarray] = {"t": t, "s": s}
     vx_, vy_ = np.gradient(x, t), np.gradient(y, t)

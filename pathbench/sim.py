@@ -79,7 +79,7 @@ class SimSettings:
     )
     duration_s: float | None = field(
         default=None,
-        metadata={"doc": "end the run (ok) at this time [s]; None = at the course end"},
+        metadata={"doc": "end the run (ok) at this time; None = at the course end [s]"},
     )
 
     def __post_init__(self) -> None:
@@ -292,7 +292,6 @@ def simulate(
                 status, reason = "ok", f"duration {duration:g} s reached"
                 break
             vr = vref_fn(t)
-            delta = steer_act.delta
             obs.t = t
             if suite is not None:
                 obs.x, obs.y, obs.yaw, obs.vx, obs.vy, obs.yaw_rate = suite.estimate()
@@ -303,7 +302,7 @@ def simulate(
                 obs.vx = vx
                 obs.vy = vy
                 obs.yaw_rate = r
-            obs.steer = delta
+            obs.steer = steer_act.delta  # the measured angle, before this period's command
             obs.v_ref = vr
             if noisy:
                 obs.x += gauss(0.0, n_pos)
@@ -324,6 +323,9 @@ def simulate(
                 break
             u = speed_cmd(vr, obs, dt_ctrl)
             steer_cmd_fn(d_cmd)
+            # the row records the angle applied over this step (after the command has
+            # reached the actuator: at once with ideal steering, after the delay otherwise)
+            delta, ddelta = steer_adv()
             dv = deriv(x, y, yaw, vx, vy, r, delta, 0.0, fx)
             record(
                 (
@@ -333,7 +335,8 @@ def simulate(
                     wrap_angle(obs.yaw - yaw),
                 )
             )  # fmt: skip
-        delta, ddelta = steer_adv()
+        else:
+            delta, ddelta = steer_adv()
         fx = pt_adv(u, vx)
         xn, yn, yaw, vx, vy, r = step(x, y, yaw, vx, vy, r, delta, ddelta, fx, dt)
         ds = math.hypot(xn - x, yn - y)

@@ -30,7 +30,11 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "heading_err": ("rad", "yaw minus path heading, wrapped to [-pi, pi)"),
     "kappa": ("1/m", "path curvature at s"),
     "steer_cmd": ("rad", "road-wheel angle commanded by the tracker (saturated)"),
-    "steer": ("rad", "actual road-wheel angle"),
+    "steer": (
+        "rad",
+        "actual road-wheel angle applied over the step that starts at this sample (it then "
+        "moves at the actuator's rate until the next step)",
+    ),
     "throttle": ("-", "throttle/brake command in [-1, 1]"),
     "lat_accel": ("m/s^2", "lateral acceleration at the CG (body frame)"),
     "ctrl_ms": ("ms", "wall time of the tracker call"),

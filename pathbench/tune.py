@@ -100,7 +100,24 @@ def tune_campaign(base: Campaign, tracker: str, sweeps: dict[str, list[float]]) 
 
 @dataclass
 class Selection:
-    """Best gains, per group and robust."""
+    """Best gains, per group and robust.
+
+    Attributes
+    ----------
+    table
+        Every run with its ``objective`` (∞ if it did not finish) and ``normalised``
+        objective (divided by the best of its cell).
+    best
+        Per ``by`` group: the grid point with the smallest worst normalised objective
+        over the group's cells, its mean ``objective`` over them, ``worst_normalised``
+        and the number of ``cells``.
+    robust
+        The grid point with the smallest worst normalised objective over all cells.
+    nearest_failure
+        The grid point nearest to ``robust`` (in grid steps of each gain) that did not
+        finish somewhere: ``gains``, ``steps`` and ``failed_in`` (the cells); None if
+        every point finished everywhere.
+    """
 
     table: pd.DataFrame
     best: pd.DataFrame
@@ -109,6 +126,9 @@ class Selection:
     gains: list[str]
     message: str = ""
     refined: dict[str, Any] = field(default_factory=dict)
+    cells: list[str] = field(default_factory=list)
+    nearest_failure: dict[str, Any] | None = None
+    files: list[FsPath] = field(default_factory=list)
 
     def snippet(self, tracker: str) -> str:
         """YAML to paste into a campaign (the robust choice)."""
@@ -118,40 +138,129 @@ class Selection:
         inner = ", ".join(f"{k}: {v:.6g}" for k, v in vals.items())
         return f"trackers:\n  {tracker}: {{{inner}}}"
 
+    def margin_text(self) -> str:
+        """The robust choice's distance to the nearest grid point that failed, in words."""
+        nf = self.nearest_failure
+        if self.robust is None:
+            return ""
+        if nf is None:
+            return "every grid point finished in every cell"
+        pt = ", ".join(f"{g}={v:g}" for g, v in nf["gains"].items())
+        where = "; ".join(nf["failed_in"][:3]) + (" …" if len(nf["failed_in"]) > 3 else "")
+        steps = nf["steps"]
+        return (
+            f"nearest grid point that did not finish: {pt}, {steps} grid step"
+            f"{'s' if steps != 1 else ''} away (at {where})"
+        )
 
-def select(df: pd.DataFrame, gains: list[str], objective: str, by: list[str]) -> Selection:
+
+def _cell_label(cells: list[str], key: Any) -> str:
+    key = key if isinstance(key, tuple) else (key,)
+    parts = []
+    for c, v in zip(cells, key, strict=True):
+        if c == "speed_kmh":
+            parts.append(f"{v:g} km/h")
+        else:
+            parts.append(f"{c}={v:g}" if isinstance(v, float) else f"{c}={v}")
+    return ", ".join(parts)
+
+
+def select(
+    df: pd.DataFrame,
+    gains: list[str],
+    objective: str,
+    by: list[str],
+    cells: list[str] | None = None,
+) -> Selection:
     """Best per group and the robust minimax choice (see the module docstring).
 
     Parameters
     ----------
     df
-        One row per run with ``status``, the ``objective`` column, the ``by`` columns
+        One row per run with ``status``, the ``objective`` column, the ``cells`` columns
         and one column ``tracker.<gain>`` per gain.
+    by
+        Columns of the groups that get a best point each (e.g. ``["course"]``).
+    cells
+        Columns that tell one run condition from another (course, speed, …): each run
+        is normalised by the best objective of its cell, so every cell weighs the same
+        whatever its scale. Default ``by``; ``by`` columns are always cells.
     """
     gcols = [f"tracker.{g}" for g in gains]
+    cells = list(dict.fromkeys([*by, *(cells or [])]))
     t = df.copy()
     t["objective"] = np.where(t["status"] == "ok", t[objective].astype(float), np.inf)
     t.loc[~np.isfinite(t["objective"]), "objective"] = np.inf
-    group_best = t.groupby(by)["objective"].transform("min")
-    t["normalised"] = np.where(np.isfinite(group_best) & (group_best > 0),
-                               t["objective"] / group_best, np.inf)  # fmt: skip
-    t.loc[(t["objective"] == group_best) & np.isfinite(group_best), "normalised"] = 1.0
-    ok = t[np.isfinite(t["objective"])]
-    best = ok.loc[ok.groupby(by)["objective"].idxmin()] if len(ok) else ok
+    cell_best = t.groupby(cells)["objective"].transform("min")
+    t["normalised"] = np.where(np.isfinite(cell_best) & (cell_best > 0),
+                               t["objective"] / cell_best, np.inf)  # fmt: skip
+    t.loc[(t["objective"] == cell_best) & np.isfinite(cell_best), "normalised"] = 1.0
+    # per by-group and grid point: worst normalised over the group's cells, mean objective
+    per = t.groupby([*by, *gcols]).agg(
+        worst_normalised=("normalised", "max"),
+        objective=("objective", "mean"),
+        cells=("normalised", "size"),
+    )
+    per = per.reset_index()
+    fin = per[np.isfinite(per["worst_normalised"])]
+    if len(fin):
+        order = fin.sort_values([*by, "worst_normalised", "objective"])
+        best = order.groupby(by, sort=False).head(1).reset_index(drop=True)
+    else:
+        best = fin
     worst = t.groupby(gcols)["normalised"].max()
+    nearest = None
     if len(worst) and np.isfinite(worst.min()):
         key = worst.idxmin()
         key = key if isinstance(key, tuple) else (key,)
         robust = {g: float(v) for g, v in zip(gains, key, strict=True)}
         msg = ""
         rw = float(worst.min())
+        nearest = _nearest_failure(t, worst, gains, key, cells)
     else:
         robust, rw = None, math.inf
         msg = ("every grid point diverged or failed in at least one "
-               f"{'/'.join(by)} group, so no gain works everywhere")  # fmt: skip
-    if not len(ok):
+               f"{'/'.join(cells)} cell, so no gain works everywhere")  # fmt: skip
+    if not np.isfinite(t["objective"]).any():
         msg = "every run diverged or failed: no gain finishes any course"
-    return Selection(t, best, robust, rw, gains, msg)
+    return Selection(t, best, robust, rw, gains, msg, cells=cells, nearest_failure=nearest)
+
+
+def _nearest_failure(
+    t: pd.DataFrame, worst: pd.Series, gains: list[str], key: tuple, cells: list[str]
+) -> dict[str, Any] | None:
+    """The failing grid point nearest to ``key`` (Chebyshev distance in grid steps)."""
+    failing = [k if isinstance(k, tuple) else (k,) for k in worst.index[~np.isfinite(worst)]]
+    if not failing:
+        return None
+    grids = [sorted(set(t[f"tracker.{g}"].astype(float))) for g in gains]
+
+    def steps(k: tuple) -> int:
+        return max(
+            abs(grid.index(float(a)) - grid.index(float(b)))
+            for grid, a, b in zip(grids, k, key, strict=True)
+        )
+
+    near = min(
+        failing,
+        key=lambda k: (
+            steps(k),
+            sum(abs(float(a) - float(b)) for a, b in zip(k, key, strict=True)),
+        ),
+    )
+    mask = np.ones(len(t), dtype=bool)
+    for g, v in zip(gains, near, strict=True):
+        mask &= np.isclose(t[f"tracker.{g}"].astype(float), float(v))
+    bad = t[mask & ~np.isfinite(t["objective"])]
+    failed_in = [
+        f"{_cell_label(cells, tuple(r[c] for c in cells))}: {r['status']}"
+        for _, r in bad.iterrows()
+    ]
+    return {
+        "gains": {g: float(v) for g, v in zip(gains, near, strict=True)},
+        "steps": steps(near),
+        "failed_in": failed_in,
+    }
 
 
 def tune(
@@ -193,9 +302,12 @@ def tune(
     run_campaign(camp, dest, **run_kwargs)
     df = pd.read_parquet(dest / "metrics.parquet")
     gains = list(sweeps)
-    sel = select(df, gains, objective, by)
-    cols = ["id", *by, *[f"tracker.{g}" for g in gains], "status", objective, "objective",
-            "normalised"]  # fmt: skip
+    gcols = {f"tracker.{g}" for g in gains}
+    # every axis that varies (course, speed, plant, seed, …) tells one cell from another
+    cells = [a for a, v in camp.axes.items() if len(v) > 1 and a not in gcols and a != "tracker"]
+    sel = select(df, gains, objective, by, cells)
+    cols = ["id", *sel.cells, *[f"tracker.{g}" for g in gains], "status", objective,
+            "objective", "normalised"]  # fmt: skip
     out_tbl = sel.table[[c for c in dict.fromkeys(cols) if c in sel.table]].copy()
     arrays = {c: out_tbl[c].to_numpy() for c in out_tbl.columns}
     unit = METRICS.get(objective).unit
@@ -203,12 +315,15 @@ def tune(
         arrays, {objective: unit, "objective": unit, "normalised": "-", "speed_kmh": "km/h"},
         {"objective": f"{objective}, infinite if the run did not finish",
          "normalised": "objective / best objective of its group"}))  # fmt: skip
-    plots.save(plots.sensitivity(sel.table, gains, by, objective),
+    plots.save(plots.sensitivity(sel.table, gains, sel.cells, objective),
                dest / "sensitivity.png")  # fmt: skip
+    sel.files = [dest / "tune.parquet", dest / "sensitivity.png"]
     if len(gains) == 2:
         plots.save(plots.tune_heatmap(sel.table, gains), dest / "heatmap.png")
+        sel.files.append(dest / "heatmap.png")
     if refine and sel.robust is not None:
-        sel.refined = _refine(base, tracker, sweeps, sel, objective, by, dest, run_kwargs)
+        quiet = {**run_kwargs, "progress": None}  # one evaluation = one small run: no bars
+        sel.refined = _refine(base, tracker, sweeps, sel, objective, sel.cells, dest, quiet)
     return sel, dest
 
 
@@ -258,6 +373,7 @@ def _refine(
     if lo == hi:
         return {"note": "a single grid value: nothing to refine"}
     fixed = {g: [v] for g, v in sel.robust.items() if g != gain}
+    # by: the cells (each evaluation is normalised by the grid's best of its cell)
     group_best = sel.table[np.isfinite(sel.table["objective"])].groupby(by)["objective"].min()
     evals: list[tuple[float, float]] = []
 

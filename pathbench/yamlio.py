@@ -8,6 +8,7 @@ name ``file:line: key``.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -50,6 +51,13 @@ class _Loader(yaml.SafeLoader):
     pass
 
 
+# YAML 1.1 (PyYAML) reads a float only with a dot: ``3e-4`` and ``1e3`` would be
+# strings. YAML 1.2's core schema, like Python's float(), accepts them; so do we.
+# (Quoted scalars are never resolved implicitly, so ``"3e-4"`` stays a string.)
+_FLOAT_12 = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
+
+
 def _construct_mapping(loader: _Loader, node: yaml.MappingNode) -> LocatedDict:
     out = LocatedDict()
     out.file = loader.name
@@ -80,21 +88,46 @@ _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _constr
 
 
 def loads(text: str, file: str | None = None) -> Any:
-    """Parse YAML text; syntax errors become a :class:`ConfigError` with the line."""
-    loader = _Loader(text)
-    loader.name = file  # type: ignore[assignment]
+    """Parse YAML text.
+
+    Every YAML error — reader (control characters), scanner, parser, composer,
+    constructor — becomes one :class:`ConfigError` naming the file and line.
+    """
+    loader = None
     try:
+        loader = _Loader(text)  # the reader checks for unprintable characters here
+        loader.name = file  # type: ignore[assignment]
         return loader.get_single_data()
     except ConfigError:
         raise
+    except yaml.reader.ReaderError as exc:
+        line = text.count("\n", 0, exc.position) + 1
+        col = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
+        raise ConfigError(
+            f"invalid YAML: unacceptable character #x{exc.character:04x} at column {col}",
+            file=file,
+            line=line,
+            hint="control characters are not allowed; is this a text file?",
+        ) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark else None
-        raise ConfigError(f"invalid YAML: {exc.problem or exc}", file=file, line=line) from None
+        what = ": ".join(str(p) for p in (exc.context, exc.problem) if p) or str(exc)
+        raise ConfigError(f"invalid YAML: {what}", file=file, line=line) from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"invalid YAML: {exc}", file=file) from None
+        raise ConfigError(f"invalid YAML: {exc}".splitlines()[0], file=file) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
+
+
+def scalar(text: str) -> Any:
+    """Parse one command-line value (``3``, ``1e-3``, ``true``, ``[1, 2]``) as YAML does
+    in a campaign file; text that is not valid YAML stays a string."""
+    try:
+        return loads(text)
+    except ConfigError:
+        return text
 
 
 def load(path: str | Path) -> Any:

@@ -55,3 +55,12 @@ def test_deadband_ignores_small_commands():
     assert d[-1] == pytest.approx(0.02)
     d = _run(act, [0.025] + [None] * 20)  # a change smaller than the deadband: held
     assert d[-1] == pytest.approx(0.02)
+
+
+def test_ideal_steering_has_no_delay_deadband_lag_or_rate_limit():
+    veh = VEHICLES.get("e2o").replace(steer_deadband=0.01)
+    act = SteeringActuator(veh, 0.01, ideal=True)
+    act.command(0.005)  # below the deadband, and the e2o has a 0.04 s delay
+    assert act.advance() == (0.005, 0.0)  # applied over the very step it was commanded in
+    act.command(0.9)  # beyond the angle limit: the only limit ideal steering keeps
+    assert act.advance()[0] == pytest.approx(veh.max_steer)

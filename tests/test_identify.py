@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -75,6 +76,16 @@ def test_identify_cli_from_a_log(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "pid: {kp:" in proc.stdout
     assert (out / "fit.png").read_bytes()[:4] == b"\x89PNG" and (out / "ident.json").is_file()
+    # a log of another car: the gains are not checked on the e2o unless --vehicle says so
+    assert "not checked on a simulator" in proc.stdout and "e2o" not in proc.stdout
+    info = json.loads((out / "ident.json").read_text())
+    assert info["check"] is None and info["check_vehicle"] is None
+    # dead time printed as a plain number, never as 1e-27
+    assert "e-" not in proc.stdout.split("θ=")[1].split(" s")[0]
+    checked = subprocess.run([*cmd, "--vehicle", "e2o"], capture_output=True, text=True,
+                             timeout=120)  # fmt: skip
+    assert checked.returncode == 0, checked.stderr
+    assert "checked on the full simulator with vehicle e2o" in checked.stdout
     bad = subprocess.run([sys.executable, "-m", "pathbench", "identify", "--csv",
                           str(tmp_path / "none.csv")], capture_output=True, text=True)  # fmt: skip
-    assert bad.returncode == 2 and "cannot read log" in bad.stderr
+    assert bad.returncode == 2 and "none.csv: file not found" in bad.stderr

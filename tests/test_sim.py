@@ -107,3 +107,18 @@ def test_speed_pid_anti_windup(e2o):
         assert pid.command(20.0, obs, 0.02) == 1.0
     obs.vx = 20.0  # reached: without anti-windup the integral would hold the throttle at 1
     assert pid.command(20.0, obs, 0.02) < 0.5
+
+
+def test_trace_steer_is_the_angle_applied_over_the_row(e2o):
+    """With ideal steering the applied angle is the command of the same row (no delay);
+    with the actuator, a constant command appears after the transport delay, first as
+    the start of the ramp (the row's angle is where the step begins)."""
+    res = run("lane_change", e2o, "stanley", 20.0, ideal_steer=True)
+    tr = res.trace
+    assert np.array_equal(tr["steer"], tr["steer_cmd"])
+    cfg = pb.SimSettings(duration_s=1.0)
+    trk = Constant(0.05, e2o)
+    spd = SPEED_CONTROLLERS.get("pid")({}, e2o)
+    tr = pb.simulate(pb.load_course("straight"), e2o, trk, spd, 5.0, cfg).trace
+    # 0.04 s delay = 2 control periods of 0.02 s: rows 0-2 start at 0, row 3 is under way
+    assert tr["steer"][:3].tolist() == [0.0, 0.0, 0.0] and tr["steer"][3] > 0.0

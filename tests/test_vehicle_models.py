@@ -135,3 +135,49 @@ def test_power_cap_and_brake_stop():
     for _ in range(n):
         f = pt.advance(0.5, 1.0)
     assert f == pytest.approx((1 - math.exp(-1)) * 0.5 * veh.max_drive_force, rel=1e-9)
+
+
+def _linear_single_track(veh, v, steer, dt, hold):
+    """Independent check: the linear single-track model (Rajamani eq. 2.31, states vy, r,
+    constant vx, per-axle stiffness) driven by the recorded angles, discretised exactly by
+    the matrix exponential: each sample's angle held over its step (``hold="zero"``, ideal
+    steering) or moving linearly to the next sample's (``"first"``, a rate-limited lag)."""
+    from scipy.linalg import expm
+
+    m, iz, lf, lr, cf, cr = veh.mass, veh.iz, veh.lf, veh.lr, veh.cf, veh.cr
+    a = np.array(
+        [
+            [-(cf + cr) / (m * v), -v - (cf * lf - cr * lr) / (m * v)],
+            [-(cf * lf - cr * lr) / (iz * v), -(cf * lf**2 + cr * lr**2) / (iz * v)],
+        ]
+    )
+    b = np.array([cf / m, cf * lf / iz])
+    # states (vy, r, δ, δ̇) with δ̇ constant over a step
+    big = np.zeros((4, 4))
+    big[:2, :2], big[:2, 2], big[2, 3] = a, b, 1.0
+    phi = expm(big * dt)
+    x = np.zeros(2)
+    r = [0.0]
+    for k in range(len(steer) - 1):
+        rate = (steer[k + 1] - steer[k]) / dt if hold == "first" else 0.0
+        x = phi[:2, :2] @ x + phi[:2, 2] * steer[k] + phi[:2, 3] * rate
+        r.append(x[1])
+    return np.array(r)
+
+
+@pytest.mark.parametrize("ideal", [True, False])
+def test_recorded_steer_is_the_angle_applied_over_its_step(e2o, ideal):
+    """The row's `steer` is what moves the car over the following step: an independent
+    linear single-track model driven by the recorded angles reproduces the yaw rate, and
+    with ideal steering the car first moves one step after the step command."""
+    veh = e2o.replace(tire="linear")
+    v, dt = 50 / 3.6, 0.01
+    out = step_steer(veh, v, math.radians(0.5), 3.0, dt=dt, ideal_steer=ideal)
+    r_lin = _linear_single_track(veh, v, out["steer"], dt, "zero" if ideal else "first")
+    r_ss = abs(out["yaw_rate"][-1])
+    assert np.max(np.abs(out["yaw_rate"] - r_lin)) < 2e-3 * r_ss
+    if ideal:
+        k = int(round(0.5 / dt))
+        assert out["steer"][k] == pytest.approx(math.radians(0.5))  # no delay, recorded at once
+        assert out["steer"][k - 1] == 0.0
+        assert out["yaw_rate"][k] == 0.0 and out["yaw_rate"][k + 1] > 0.0

@@ -64,3 +64,27 @@ def test_vehicle_yaml_errors_name_file_line_and_key(tmp_path, text, line, needle
 def test_unknown_preset():
     with pytest.raises(ConfigError, match="did you mean 'bmw320i'"):
         load_vehicle("bmw320")
+
+
+def test_turning_radii_agree_with_the_manufacturers_figure():
+    e2o = VEHICLES.get("e2o")
+    # the manufacturer's 3.9 m is kerb to kerb (outer front wheel); the rear-axle centre's
+    # kinematic radius is smaller: L / tan(δmax) (Rajamani §2.2, small-slip Ackermann)
+    assert e2o.turning_radius == pytest.approx(3.9, abs=1e-3)
+    assert e2o.rear_axle_turn_radius == pytest.approx(1.958 / math.tan(e2o.max_steer))
+    assert e2o.rear_axle_turn_radius == pytest.approx(2.594, abs=1e-3)
+    shown = {k: v for k, (v, _, _) in e2o.derived().items()}
+    assert "min_turn_radius" not in shown and shown["turning_radius"] == e2o.turning_radius
+
+
+def test_top_speed_is_where_full_power_meets_the_resistances():
+    e2o = VEHICLES.get("e2o")
+    v = e2o.top_speed
+    drive = min(e2o.max_drive_force, e2o.max_drive_power / v)
+    assert drive == pytest.approx(e2o.c_rr * e2o.mass * 9.80665 + e2o.drag_coeff * v * v)
+    # power-limited with no rolling resistance: the cube root of P / c_d (closed form)
+    bare = e2o.replace(c_rr=0.0)
+    assert bare.top_speed == pytest.approx((e2o.max_drive_power / e2o.drag_coeff) ** (1 / 3))
+    assert e2o.check_speed(0.99 * v) is None
+    why = e2o.check_speed(1e9 / 3.6)
+    assert "above the top speed of vehicle e2o" in why and f"{v * 3.6:.1f} km/h" in why

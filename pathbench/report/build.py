@@ -97,7 +97,8 @@ def build_report(
     df = pd.read_parquet(res.metrics_path)
     man = res.manifest() or {}
     rep = Report(dest)
-    rep.missing = int(man.get("jobs", len(df)) - len(df))
+    external = int((df["source"] == "external").sum()) if "source" in df else 0
+    rep.missing = int(man.get("jobs", len(df) - external) - (len(df) - external))
     rep.failed = int((df["status"] == "failed").sum()) + int(
         ((df["status"] == "timeout") & df["error"].notna()).sum()
     )
@@ -187,21 +188,8 @@ def build_report(
             ),
             "RMS cross-track error per tracker, course and speed (best gain of each)",
         )
-        rank = best.groupby("tracker")["rms_cte"].mean().sort_values().to_frame("mean RMS cte [m]")
-        rank["wins"] = (
-            best.loc[best.groupby(["course", "speed_kmh"])["rms_cte"].idxmin(), "tracker"]
-            .value_counts()
-            .reindex(rank.index)
-            .fillna(0)
-            .astype(int)
-        )
-        rank.index.name = "tracker"
         if len(trackers) > 1:
-            text(
-                "## Ranking (each tracker at its best gain per course and speed)\n\n"
-                + _md_table(rank)
-                + "\n"
-            )
+            text(_ranking_section(best))
         comfort_cols = {
             "max_abs_cte": "max abs cte [m]",
             "time_beyond_lane": "time beyond 0.5 m [s]",
@@ -274,7 +262,7 @@ def build_report(
         for course in courses:
             for lo, hi, band in (
                 (0, 15, "low speed (≤ 15 km/h)"),
-                (15, 25, "mid speed"),
+                (15, 25, "mid speed (15–25 km/h)"),
                 (25, 1e9, "high speed (> 25 km/h)"),
             ):
                 sel = best[
@@ -284,8 +272,9 @@ def build_report(
                 ]
                 if len(sel):
                     m = sel.groupby("tracker")["rms_cte"].mean().sort_values()
+                    kmh = ", ".join(f"{v:g}" for v in sorted(sel["speed_kmh"].unique()))
                     findings.append(
-                        f"- {course}, {band}: best **{m.index[0]}** "
+                        f"- {course}, {band} at {kmh} km/h: best **{m.index[0]}** "
                         f"(RMS cte {m.iloc[0] * 100:.1f} cm)"
                         + (f", then {m.index[1]} ({m.iloc[1] * 100:.1f} cm)" if len(m) > 1 else "")
                     )
@@ -308,9 +297,7 @@ def build_report(
 
     bad = df[df["status"].isin(["failed", "timeout", "diverged"])]
     if len(bad):
-        cols = [c for c in ("course", "speed_kmh", "tracker", "status", "reason") if c in bad]
-        tbl = bad.set_index("id")[cols]
-        text(f"## Runs that did not finish ({len(bad)})\n\n" + _md_table(tbl) + "\n")
+        text(f"## Runs that did not finish ({len(bad)})\n\n" + _md_table(_failures(df, bad)) + "\n")
     if rep.missing > 0:
         text(
             f"*{rep.missing} of {man.get('jobs')} jobs have no results yet: rerun "
@@ -331,6 +318,85 @@ def build_report(
         write_text(dest / "report.html", _html(sections, dest, title))
         rep.files.append(dest / "report.html")
     return rep
+
+
+def _failures(df: pd.DataFrame, bad: pd.DataFrame) -> pd.DataFrame:
+    """The runs that did not finish, with the gains each tracker was swept over."""
+    cols = [c for c in ("course", "speed_kmh", "tracker") if c in bad]
+    tbl = bad.set_index("id")[cols].copy()
+    if "tracker" in df:
+        swept = {t: swept_gains(df[df["tracker"] == t]) for t in bad["tracker"].dropna().unique()}
+        tbl["gains"] = [
+            plots.gain_label(row, swept.get(row["tracker"], [])) if row["tracker"] in swept else ""
+            for _, row in bad.iterrows()
+        ]
+    from pathbench.report import robustness
+
+    others = [c for c in robustness.perturbation_axes(df) if c in bad]
+    for c in others:
+        tbl[c] = bad[c].to_numpy()
+    tbl["status"] = bad["status"].to_numpy()
+    tbl["reason"] = bad["reason"].to_numpy()
+    return tbl
+
+
+def _ranking_section(best: pd.DataFrame) -> str:
+    """The ranking of trackers (each at its best gain per course and speed), computed only
+    over the course/speed cells the ranked trackers share.
+
+    A tracker (or a scored external drive) that has results on fewer cells than the others
+    is not averaged against them over different cells: the full ranking covers the
+    trackers that have every cell, and each partial one is ranked with the others on
+    the cells it has.
+    """
+    cover = {
+        t: frozenset(zip(g["course"], g["speed_kmh"], strict=True))
+        for t, g in best.groupby("tracker")
+    }
+    full = frozenset().union(*cover.values())
+    complete = [t for t, c in cover.items() if c == full]
+    partial = [t for t, c in cover.items() if c != full]
+
+    def table(trackers: list[str], cells: frozenset) -> str:
+        sub = best[best["tracker"].isin(trackers)]
+        sub = sub[[cell in cells for cell in zip(sub["course"], sub["speed_kmh"], strict=True)]]
+        rank = sub.groupby("tracker")["rms_cte"].mean().sort_values().to_frame("mean RMS cte [m]")
+        rank["wins"] = (
+            sub.loc[sub.groupby(["course", "speed_kmh"])["rms_cte"].idxmin(), "tracker"]
+            .value_counts()
+            .reindex(rank.index)
+            .fillna(0)
+            .astype(int)
+        )
+        rank.index.name = "tracker"
+        return _md_table(rank)
+
+    def cells_text(cells: frozenset) -> str:
+        return ", ".join(f"{c} {v:g} km/h" for c, v in sorted(cells))
+
+    out = ["## Ranking (each tracker at its best gain per course and speed)\n"]
+    if not partial:
+        out.append(table(complete, full))
+        return "\n".join(out) + "\n"
+    if len(complete) > 1:
+        out.append(
+            f"Over the {len(full)} course/speed cells that {', '.join(complete)} all "
+            f"finished:\n\n{table(complete, full)}"
+        )
+    for t in partial:
+        others = [o for o in cover if o != t and cover[t] <= cover[o]]
+        if others:
+            out.append(
+                f"**{t}** has results on {len(cover[t])} of the {len(full)} cells only "
+                f"({cells_text(cover[t])}); it is ranked on those cells alone:\n\n"
+                + table([t, *others], cover[t])
+            )
+        else:
+            out.append(
+                f"**{t}** has results on {len(cover[t])} cells ({cells_text(cover[t])}) "
+                f"that no other tracker covers entirely: not ranked."
+            )
+    return "\n\n".join(out) + "\n"
 
 
 def _robustness(df: pd.DataFrame, res: ResultsDir, fig: Any, text: Any) -> list[str]:

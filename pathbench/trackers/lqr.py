@@ -106,8 +106,8 @@ class LQR(Tracker):
         feedforward: bool = field(default=True, metadata={"doc": "curvature feed-forward"})
         preview_s: float = field(
             default=-1.0,
-            metadata={"doc": "feed-forward curvature taken this far ahead [s]; "
-                             "-1 = the steering lag plus delay of the vehicle"},
+            metadata={"doc": "feed-forward curvature taken this far ahead; "
+                             "-1 = the steering lag plus delay of the vehicle [s]"},
         )  # fmt: skip
 
         def __post_init__(self) -> None:

@@ -28,7 +28,7 @@ class PurePursuit(Tracker):
 
     @dataclass(frozen=True)
     class Params:
-        k: float = field(default=0.3, metadata={"doc": "look-ahead gain [s] (L_d = k v + d)"})
+        k: float = field(default=0.3, metadata={"doc": "look-ahead gain, L_d = k v + d [s]"})
         d: float = field(default=2.0, metadata={"doc": "minimum look-ahead distance [m]"})
 
         def __post_init__(self) -> None:

@@ -39,8 +39,8 @@ class SteeringActuator:
     dt
         Simulation step [s].
     ideal
-        If true, the angle follows the command immediately (only the angle limit
-        applies).
+        If true, the angle follows the command at once: no transport delay, no
+        deadband, no lag, no rate limit (only the angle limit applies).
     """
 
     __slots__ = (
@@ -61,8 +61,8 @@ class SteeringActuator:
         self._dt = dt
         self._max = params.max_steer
         self._rate = params.max_steer_rate
-        self._db = params.steer_deadband
-        self._delay = int(round(params.steer_delay / dt))
+        self._db = 0.0 if ideal else params.steer_deadband
+        self._delay = 0 if ideal else int(round(params.steer_delay / dt))
         self._a = 1.0 - math.exp(-dt / params.steer_tau) if params.steer_tau > 0 else 1.0
         self._ideal = ideal
         self._queue: deque[tuple[int, float]] = deque()

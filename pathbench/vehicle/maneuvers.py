@@ -80,7 +80,7 @@ def step_steer(
         if not commanded and t >= t_step - 1e-12:
             act.command(steer)
             commanded = True
-        d = act.delta
+        d, rate = act.advance()  # the angle applied over this step is the one recorded
         dv = m.deriv(x, y, yaw, vx, vy, r, d, 0.0, 0.0)
         for name, val in (
             ("t", t),
@@ -94,6 +94,5 @@ def step_steer(
             ("lat_accel", dv[4] + vx * r),
         ):
             out[name][k] = val
-        d0, rate = act.advance()
-        x, y, yaw, vx, vy, r = m.step(x, y, yaw, vx, vy, r, d0, rate, 0.0, dt)
+        x, y, yaw, vx, vy, r = m.step(x, y, yaw, vx, vy, r, d, rate, 0.0, dt)
     return out

@@ -145,24 +145,83 @@ class VehicleParams:
         return math.sqrt(-self.wheelbase / k) if k < -1e-7 else None
 
     @property
-    def min_turn_radius(self) -> float:
-        """Kinematic turning radius of the rear-axle centre, L / tan(max_steer) [m]."""
+    def rear_axle_turn_radius(self) -> float:
+        """Smallest kinematic turning radius of the rear-axle centre, L / tan(max_steer) [m]."""
         return self.wheelbase / math.tan(self.max_steer)
+
+    @property
+    def turning_radius(self) -> float:
+        """Smallest kerb-to-kerb turning radius: the outer front wheel's, L / sin(max_steer)
+        + track/2 [m] — the figure manufacturers quote (kinematic, single-track steering)."""
+        return self.wheelbase / math.sin(self.max_steer) + 0.5 * self.track_width
+
+    @property
+    def top_speed(self) -> float:
+        """Highest steady speed on a level road [m/s]: where the full-throttle drive force,
+        min(max_drive_force, max_drive_power / v), equals rolling resistance plus drag."""
+        rolling = self.c_rr * self.mass * G
+
+        def surplus(v: float) -> float:
+            drive = min(self.max_drive_force, self.max_drive_power / v)
+            return drive - rolling - self.drag_coeff * v * v
+
+        lo, hi = 1e-6, 1.0
+        if surplus(lo) <= 0:
+            return 0.0
+        while surplus(hi) > 0:  # the power limit makes the surplus negative eventually
+            lo, hi = hi, 2.0 * hi
+        for _ in range(60):  # bisection to ~1e-12 relative
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if surplus(mid) > 0 else (lo, mid)
+        return 0.5 * (lo + hi)
 
     def yaw_rate_gain(self, v: float) -> float:
         """Steady-state yaw-rate gain r/δ = v / (L + K_us v²) [1/s] (Rajamani eq. 3.17)."""
         return v / (self.wheelbase + self.understeer_gradient * v * v)
 
-    def derived(self) -> dict[str, tuple[float | None, str]]:
-        """Derived figures as ``name -> (value, unit)``, for display."""
+    def check_speed(self, v: float) -> str | None:
+        """Why the car cannot hold ``v`` [m/s] (above its top speed), or None if it can."""
+        top = self.top_speed
+        if v > top:
+            return (
+                f"{v * 3.6:g} km/h is above the top speed of vehicle {self.name}, "
+                f"{top * 3.6:.1f} km/h (full drive power {self.max_drive_power / 1e3:g} kW "
+                f"against drag and rolling resistance)"
+            )
+        return None
+
+    def derived(self) -> dict[str, tuple[float | None, str, str]]:
+        """Derived figures as ``name -> (value, unit, meaning)``, for display."""
         return {
-            "wheelbase": (self.wheelbase, "m"),
-            "fz_front": (self.fz_front, "N"),
-            "fz_rear": (self.fz_rear, "N"),
-            "understeer_gradient": (self.understeer_gradient, "rad/(m/s^2)"),
-            "characteristic_speed": (self.characteristic_speed, "m/s"),
-            "critical_speed": (self.critical_speed, "m/s"),
-            "min_turn_radius": (self.min_turn_radius, "m"),
+            "wheelbase": (self.wheelbase, "m", "lf + lr"),
+            "fz_front": (self.fz_front, "N", "static front axle load"),
+            "fz_rear": (self.fz_rear, "N", "static rear axle load"),
+            "understeer_gradient": (
+                self.understeer_gradient,
+                "rad/(m/s^2)",
+                "K_us = m (lr/cf - lf/cr) / L",
+            ),
+            "characteristic_speed": (
+                self.characteristic_speed,
+                "m/s",
+                "sqrt(L / K_us), understeer only",
+            ),
+            "critical_speed": (self.critical_speed, "m/s", "sqrt(-L / K_us), oversteer only"),
+            "turning_radius": (
+                self.turning_radius,
+                "m",
+                "kerb to kerb (outer front wheel), L / sin(max_steer) + track/2",
+            ),
+            "rear_axle_turn_radius": (
+                self.rear_axle_turn_radius,
+                "m",
+                "rear-axle centre, L / tan(max_steer)",
+            ),
+            "top_speed_kmh": (
+                self.top_speed * 3.6,
+                "km/h",
+                "level road: full drive force or power = rolling resistance + drag",
+            ),
         }
 
     def replace(self, **changes: Any) -> VehicleParams:
