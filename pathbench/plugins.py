@@ -28,6 +28,8 @@ def read_plugin(spec: str, base_dir: Path | None = None) -> PluginSource:
             p = base_dir / p
         try:
             return str(p), p.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise ConfigError(f"plugin file not found: {spec}") from None
         except OSError as exc:
             raise ConfigError(f"cannot read plugin '{spec}': {exc.strerror}") from None
     return spec, None

@@ -1,4 +1,4 @@
-# expect: :3: plugins[0]: cannot read plugin 'not_there.py': No such file or directory
+# expect: :3: plugins[0]: plugin file not found: not_there.py
 plugins:
   - not_there.py
 courses: [straight]

@@ -1,0 +1,183 @@
+"""The README stays true: every example in it runs as it says.
+
+* ``text`` blocks of ``$ pathbench …`` lines are examples: each runs (in a scratch folder
+  that sees the checkout's campaigns, courses and test files), exits 0 — or 2 where the
+  README prints the error, whose first line must then be the README's line, to the letter;
+* ``text`` blocks of ``pathbench …`` lines are synopses: each command exists and every
+  option they name is an option of that command (its ``--help``);
+* ``yaml`` blocks are a campaign (must ``validate``) or a vehicle file (must load);
+* ``bash`` blocks hold ``make`` targets: each is listed below with the reason this test
+  does not run it (CI runs them), so a new one cannot be added without a decision.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parent.parent
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+BLOCKS = re.findall(r"^```(\w*)\n(.*?)^```", README, re.S | re.M)
+
+#: commands in the README that this test does not run, and why
+NOT_RUN = {
+    "make run": "the main job (the paper campaigns, ~2 min): run by hand; its parts are tested",
+    "make test": "this test suite itself",
+    "make lint": "run by CI (.ci/run)",
+    "make smoke": "run by CI (.ci/run); `pathbench run campaigns/smoke.yaml` is an example here",
+    "make bench": "a benchmark, not a test (minutes, machine-dependent figures)",
+    "make demo": "`pathbench demo` with all courses (~45 s); the demo example here is shorter",
+}
+
+#: files the README's campaign example names, written for its validation
+CAMPAIGN_FIXTURES = {
+    "my_track.csv": "x,y\n" + "".join(f"{i * 5.0},{(i * 0.4) ** 2 / 10:.3f}\n" for i in range(25)),
+    "base.yaml": "sim: {dt: 0.01}\njob_timeout_s: 60\n",
+    "my_trackers.py": (
+        "from pathbench.trackers.base import TRACKERS\n"
+        "from pathbench.trackers.stanley import Stanley\n\n"
+        "@TRACKERS.register('my_stanley')\n"
+        "class MyStanley(Stanley):\n"
+        '    """Stanley under another name (a plugin)."""\n'
+    ),
+}
+
+#: a drive in the wrong frame: 909.8 m beside the straight (the scoring example's file)
+FAR_CSV = "t,x,y,yaw\n" + "".join(f"{i * 0.1:.1f},{i},909.8,0\n" for i in range(100))
+
+
+def _logical_lines(body: str) -> list[str]:
+    """Lines with ``\\`` continuations and indented continuation lines joined."""
+    out: list[str] = []
+    cont = False
+    for raw in body.splitlines():
+        line = raw.rstrip()
+        if not line:
+            cont = False
+            continue
+        if out and (cont or (raw[:1].isspace() and not out[-1].startswith("$"))):
+            out[-1] += " " + line.strip()
+        else:
+            out.append(line)
+        cont = out[-1].endswith("\\")
+        if cont:
+            out[-1] = out[-1][:-1].rstrip()
+    return out
+
+
+def examples() -> list[tuple[str, list[str]]]:
+    """(command, expected output lines) for every ``$ pathbench`` line, in README order."""
+    out = []
+    for lang, body in BLOCKS:
+        lines = _logical_lines(body)
+        if lang != "text" or not lines or not lines[0].startswith("$ pathbench"):
+            continue
+        for line in lines:
+            if line.startswith("$ "):
+                out.append((line[2:], []))
+            else:
+                out[-1][1].append(line)
+    return out
+
+
+def synopses() -> list[str]:
+    out = []
+    for lang, body in BLOCKS:
+        lines = _logical_lines(body)
+        if lang == "text" and lines and lines[0].startswith("pathbench "):
+            out += [ln for ln in lines if ln.startswith("pathbench ")]
+    return out
+
+
+def _pb(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run([sys.executable, "-m", "pathbench", *args], capture_output=True,
+                          text=True, timeout=300, cwd=cwd, env=env)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory) -> Path:
+    """A scratch folder that sees the checkout's campaigns, courses and tests."""
+    d = tmp_path_factory.mktemp("readme")
+    for name in ("campaigns", "courses", "tests"):
+        (d / name).symlink_to(ROOT / name)
+    (d / "far.csv").write_text(FAR_CSV)
+    return d
+
+
+def test_the_readme_has_examples_of_every_command():
+    ran = {shlex.split(cmd)[1] for cmd, _ in examples()}
+    assert {"list", "vehicle", "simulate", "validate", "run", "report", "score", "tune",
+            "identify", "demo"} <= ran  # fmt: skip
+    assert len(synopses()) >= 12
+
+
+@pytest.mark.parametrize(("command", "expected"), examples(), ids=lambda v: str(v)[:60])
+def test_readme_example_runs_as_written(workdir, command, expected):
+    args = shlex.split(command)
+    assert args[0] == "pathbench"
+    proc = _pb(args[1:], workdir)
+    errors = [e for e in expected if e.startswith("pathbench: error:")]
+    if errors:
+        assert proc.returncode == 2, proc.stdout + proc.stderr
+        assert proc.stderr.splitlines()[0] == errors[0]
+    else:
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        assert "Traceback" not in proc.stderr
+
+
+def _help(sub: list[str], cache: dict = {}) -> str:  # noqa: B006 (a cache on purpose)
+    key = tuple(sub)
+    if key not in cache:
+        proc = _pb([*sub, "--help"], ROOT)
+        assert proc.returncode == 0, f"pathbench {' '.join(sub)}: {proc.stderr}"
+        cache[key] = proc.stdout
+    return cache[key]
+
+
+@pytest.mark.parametrize("line", synopses(), ids=lambda v: v[:50])
+def test_readme_synopsis_names_real_options(line):
+    line = line.split(" #")[0].split("(see ")[0]  # drop comments and cross-references
+    words = line.split()
+    sub = words[1:3] if words[1] == "vehicle" else words[1:2]
+    text = _help(sub)
+    flags = re.findall(r"(?<![\w-])(--?[a-z][\w-]*)", line)
+    for flag in flags:
+        assert re.search(rf"(?<![\w-]){re.escape(flag)}(?![\w-])", text), (
+            f"pathbench {' '.join(sub)} has no option {flag}"
+        )
+
+
+def test_readme_yaml_examples_are_valid(tmp_path):
+    from pathbench.vehicle.params import load_vehicle
+
+    yamls = [body for lang, body in BLOCKS if lang == "yaml"]
+    assert len(yamls) >= 2
+    for name, text in CAMPAIGN_FIXTURES.items():
+        (tmp_path / name).write_text(text)
+    for i, body in enumerate(yamls):
+        f = tmp_path / f"example_{i}.yaml"
+        f.write_text(body)
+        if "courses:" in body:
+            proc = _pb(["validate", str(f)], tmp_path)
+            assert proc.returncode == 0, proc.stdout + proc.stderr
+            assert "jobs" in proc.stdout
+        else:
+            load_vehicle(str(f))
+
+
+def test_commands_not_run_are_listed_with_a_reason():
+    shell = []
+    for lang, body in BLOCKS:
+        if lang in ("bash", "sh", "shell"):
+            shell += [ln.split("#")[0].strip() for ln in body.splitlines() if ln.strip()]
+    assert shell, "the README's set-up commands are in a bash block"
+    for cmd in shell:
+        assert cmd in NOT_RUN, f"README command {cmd!r}: run it in this test or list it in NOT_RUN"
+    assert "make run" in shell and "make test" in shell
