@@ -3,16 +3,20 @@
 ``tune`` builds a grid campaign from a base campaign (its courses, speeds, vehicle,
 simulation and noise settings; the tracker's other parameters as the campaign sets
 them), runs it through the same engine as ``pathbench run`` (same job ids, so
-finished jobs are reused, resumable, parallel, Dask-capable), and selects:
+finished jobs are reused, resumable, parallel, Dask-capable), and selects. A *cell*
+is one run condition — every axis that varies in the grid except the tuned gains
+(course, speed, plant, seed, …); each run's objective is normalised by the best
+objective of its cell (``J / J_best ≥ 1``, so every cell weighs the same whatever its
+scale); diverged, failed and timed-out runs count as infinitely bad but stay in the table:
 
-* the best grid point per group (by default per course and speed): the lowest
-  objective among runs that finished (``ok``); diverged, failed and timed-out runs
-  count as infinitely bad but stay in the table;
-* one **robust** choice over all groups: each run's objective is normalised by the
-  best objective of its group (``J / J_best ≥ 1``, so every group weighs the same
-  whatever its scale), and the grid point with the smallest *worst* normalised
-  objective wins (a point that fails to finish in any group has worst = ∞). If
-  every point fails somewhere, there is no robust choice and the result says so.
+* the best grid point per ``by`` group (by default per course and speed, i.e. per
+  cell): the smallest worst normalised objective over the group's cells — for a
+  one-cell group, the lowest objective;
+* one **robust** choice over all cells: the grid point with the smallest *worst*
+  normalised objective (a point that fails to finish in any cell has worst = ∞). If
+  every point fails somewhere, there is no robust choice and the result says so;
+* the robust choice's margin: the nearest grid point (in grid steps) that did not
+  finish somewhere, and where.
 
 ``refine`` then runs a bounded scalar optimisation (``scipy.optimize.minimize_scalar``,
 method ``bounded``) of the worst normalised objective over one gain, between the

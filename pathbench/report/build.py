@@ -324,6 +324,8 @@ def _failures(df: pd.DataFrame, bad: pd.DataFrame) -> pd.DataFrame:
     """The runs that did not finish, with the gains each tracker was swept over."""
     cols = [c for c in ("course", "speed_kmh", "tracker") if c in bad]
     tbl = bad.set_index("id")[cols].copy()
+    if "speed_kmh" in tbl:
+        tbl["speed_kmh"] = [f"{v:g}" for v in tbl["speed_kmh"]]
     if "tracker" in df:
         swept = {t: swept_gains(df[df["tracker"] == t]) for t in bad["tracker"].dropna().unique()}
         tbl["gains"] = [
