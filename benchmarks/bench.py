@@ -57,7 +57,7 @@ def closed_loop(
     for _ in range(repeats):
         trk = TRACKERS.get(tracker)({}, veh)
         spd = SPEED_CONTROLLERS.get("pid")({}, veh)
-        res = pb.simulate(course, veh, trk, spd, 35 / 3.6, **kw)
+        res = pb.closed_loop(course, veh, trk, spd, 35 / 3.6, **kw)
         rates.append(res.steps / res.wall_s)
     assert res is not None
     return statistics.median(rates), res.steps, res.status
@@ -71,7 +71,7 @@ def score_rate(veh: pb.VehicleParams) -> float:
     course = build_course("sinusoid", {"periods": 20.0})
     trk = TRACKERS.get("stanley")({}, veh)
     spd = SPEED_CONTROLLERS.get("pid")({}, veh)
-    res = pb.simulate(course, veh, trk, spd, 35 / 3.6)
+    res = pb.closed_loop(course, veh, trk, spd, 35 / 3.6)
     with tempfile.TemporaryDirectory() as tmp:
         f = f"{tmp}/drive.parquet"
         write_trace(f, res.trace)
@@ -90,7 +90,7 @@ def mpc_solve_times() -> dict[str, float]:
     for solver in ("sqp", "ipopt"):
         trk = TRACKERS.get("mpc")({"solver": solver, "horizon": 20}, veh)
         spd = SPEED_CONTROLLERS.get("pid")({}, veh)
-        res = pb.simulate(course, veh, trk, spd, 35 / 3.6)
+        res = pb.closed_loop(course, veh, trk, spd, 35 / 3.6)
         ms = res.trace["ctrl_ms"]
         out[f"{solver}.median_ms"] = float(np.median(ms))
         out[f"{solver}.p99_ms"] = float(np.percentile(ms, 99))

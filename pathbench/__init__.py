@@ -1,29 +1,44 @@
-"""pathbench: a reproducible benchmark of path-tracking controllers for car-like vehicles."""
+"""pathbench: a reproducible benchmark of path-tracking controllers for car-like vehicles.
+
+The public names below are imported on first use (PEP 562), so ``import pathbench``
+and ``pathbench --version`` load nothing heavy.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __version__ = "0.2.0"
 
-from pathbench import speed as _speed  # noqa: F401  (registers speed controllers)
-from pathbench import trackers as _trackers  # noqa: F401  (registers trackers)
-from pathbench.courses import COURSES, load_course
-from pathbench.metrics import METRICS
-from pathbench.path import Path
-from pathbench.sim import SimResult, SimSettings, simulate
-from pathbench.speed.base import SPEED_CONTROLLERS
-from pathbench.trackers.base import TRACKERS
-from pathbench.vehicle.params import VEHICLES, VehicleParams, load_vehicle
+#: public name -> module that defines it
+_PUBLIC = {
+    "COURSES": "pathbench.courses",
+    "load_course": "pathbench.courses",
+    "METRICS": "pathbench.metrics",
+    "Path": "pathbench.path",
+    "RunSpec": "pathbench.runspec",
+    "SimResult": "pathbench.sim",
+    "simulate": "pathbench.sim",
+    "closed_loop": "pathbench.sim",
+    "SimSettings": "pathbench.settings",
+    "SPEED_CONTROLLERS": "pathbench.speed",
+    "TRACKERS": "pathbench.trackers",
+    "VEHICLES": "pathbench.vehicle.params",
+    "VehicleParams": "pathbench.vehicle.params",
+    "load_vehicle": "pathbench.vehicle_files",
+}
 
-__all__ = [
-    "COURSES",
-    "METRICS",
-    "SPEED_CONTROLLERS",
-    "TRACKERS",
-    "VEHICLES",
-    "Path",
-    "SimResult",
-    "SimSettings",
-    "VehicleParams",
-    "__version__",
-    "load_course",
-    "load_vehicle",
-    "simulate",
-]
+__all__ = ["__version__", *sorted(_PUBLIC)]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _PUBLIC:
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'pathbench' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return list(__all__)

@@ -64,10 +64,11 @@ import numpy as np
 from pathbench import yamlio
 from pathbench.config import build
 from pathbench.errors import ConfigError
-from pathbench.job import Job, canonical_json
+from pathbench.job import Job
 from pathbench.noise import NoiseSpec
 from pathbench.plugins import PluginSource, load_plugin, read_plugin
 from pathbench.registry import suggest
+from pathbench.runspec import canonical_json, uses_random_numbers
 from pathbench.yamlio import LocatedDict, LocatedList
 
 TOP_KEYS = (
@@ -475,7 +476,7 @@ Group = list[tuple[dict[str, Any], dict[str, Any]]]
 
 
 def _courses(raw: LocatedDict, file: str, src_dir: FsPath) -> Group:
-    from pathbench.courses import COURSES, build_course, load_course
+    from pathbench.courses import COURSES, build_course, course_spec, load_course
 
     node = raw["courses"]
     items = node if isinstance(node, list) else [node]
@@ -532,19 +533,7 @@ def _courses(raw: LocatedDict, file: str, src_dir: FsPath) -> Group:
                 f"expected a course name, file or mapping, got {item!r}", file=f, line=ln, key=key
             )
         for c in courses:
-            params = dataclasses.asdict(c.params)
-            if c.kind == "waypoints" and params.get("file"):
-                from pathbench.courses import read_waypoints_csv
-
-                xs, ys = read_waypoints_csv(params["file"])
-                params = {
-                    "file": "",
-                    "points": [[float(x), float(y)] for x, y in zip(xs, ys, strict=True)],
-                    "closed": params["closed"],
-                }
-            out.append(
-                ({"course": c.name}, {"course": {"name": c.name, "kind": c.kind, "params": params}})
-            )
+            out.append(({"course": c.name}, {"course": course_spec(c)}))
     return out
 
 
@@ -734,7 +723,8 @@ def apply_overrides(base: Any, overrides: dict[str, Any], node: Any, prefix: str
 
 
 def _vehicles(raw: LocatedDict, file: str, src_dir: FsPath, units: dict[str, str]) -> Group:
-    from pathbench.vehicle.params import VehicleParams, field_units, load_vehicle
+    from pathbench.vehicle.params import VehicleParams, field_units
+    from pathbench.vehicle_files import load_vehicle
 
     node = raw.get("vehicle", "e2o")
     f, ln = _where(raw, "vehicle")
@@ -860,18 +850,6 @@ def _seeds(raw: LocatedDict, file: str) -> Group:
     return [({"seed": int(v)}, {"seed": int(v)}) for v in vals]
 
 
-def uses_random_numbers(spec: dict[str, Any]) -> bool:
-    """Whether a job draws random numbers (observation noise, sensors, gusts or bumps)."""
-    noise = spec.get("noise") or {}
-    road = spec.get("road") or {}
-    return bool(
-        any(noise.values())
-        or spec.get("sensors") is not None
-        or road.get("gust_std_n")
-        or road.get("bump_force_std_n")
-    )
-
-
 def _check_rates(spec: dict[str, Any], raw: LocatedDict, file: str) -> None:
     """Every sensor rate must be a whole number of simulation steps."""
     from pathbench.config import ParamError
@@ -899,44 +877,21 @@ def _section(raw: LocatedDict, key: str, file: str) -> LocatedDict:
 
 
 def _estimators(raw: LocatedDict, file: str, units: dict[str, str]) -> Group:
-    from pathbench.sensors import ESTIMATORS, SensorSpec
+    from pathbench.sensors import SensorSpec, estimator_rule
 
     names = sweep_values(raw.get("estimator", "truth"), "estimator", raw, "estimator")
-    f, ln = _where(raw, "estimator")
-    for n in names:
-        if n not in ESTIMATORS:
-            raise ConfigError(
-                f"unknown estimator {n!r} (known: {', '.join(ESTIMATORS)})",
-                file=f or file,
-                line=ln,
-                key="estimator",
-                hint=suggest(str(n), list(ESTIMATORS)),
-            )
     node = _section(raw, "sensors", file)
     for fl in dataclasses.fields(SensorSpec):
         units[f"sensors.{fl.name}"] = _unit(fl.metadata.get("doc", ""))
-    if node and "ekf" not in names:
-        sf, sl = _where(raw, "sensors")
-        raise ConfigError(
-            "sensors are read only by the EKF",
-            file=sf or file,
-            line=sl,
-            key="sensors",
-            hint="add 'estimator: ekf' (or a sweep [truth, ekf])",
-        )
-    if "ekf" in names:
-        noise = raw.get("noise")
-        if isinstance(noise, dict) and any(
-            any(v for v in sweep_values(val, f"noise.{k}")) for k, val in noise.items()
-        ):
-            nf, nl = _where(raw, "noise")
-            raise ConfigError(
-                "white observation noise and the EKF exclude each other",
-                file=nf or file,
-                line=nl,
-                key="noise",
-                hint="model the sensors under 'sensors:' instead",
-            )
+    noise = raw.get("noise")
+    noisy = isinstance(noise, dict) and any(
+        any(v for v in sweep_values(val, f"noise.{k}")) for k, val in noise.items()
+    )
+    broken = estimator_rule(list(names), bool(node), noisy)
+    if broken is not None:
+        key, message, hint = broken
+        f, ln = _where(raw, key if key in raw else "estimator")
+        raise ConfigError(message, file=f or file, line=ln, key=key, hint=hint)
     out: Group = []
     for n in dict.fromkeys(names):
         if n == "truth":

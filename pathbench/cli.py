@@ -143,20 +143,24 @@ def _metrics_table(title: str, metrics: dict[str, float]) -> Table:
     return tbl
 
 
-def _build_controllers(
-    vehicle: Any,
-    tracker: str,
-    tracker_set: dict[str, Any],
-    speed: str,
-    speed_set: dict[str, Any],
-    dt_ctrl: float,
-) -> tuple[Any, Any]:
-    from pathbench.speed import SPEED_CONTROLLERS
-    from pathbench.trackers import TRACKERS
+#: the rule keys of a run spec, as the options of ``simulate`` that set them
+_OPTION_OF = {
+    "speed_kmh": "--speed-kmh",
+    "sensors": "--sensor",
+    "estimator": "--estimator",
+    "noise": "--noise",
+    "sim": "--sim",
+    "road": "--road",
+}
 
-    tcls = TRACKERS.get(tracker)
-    scls = SPEED_CONTROLLERS.get(speed)
-    return tcls(tracker_set, vehicle, dt_ctrl), scls(speed_set, vehicle)
+
+def _as_option(exc: ConfigError) -> ConfigError:
+    """A run-spec error with its key named as the command-line option that set it."""
+    key = exc.key or ""
+    head, dot, rest = key.partition(".")
+    if head in _OPTION_OF:
+        key = _OPTION_OF[head] + (dot + rest if rest else "")
+    return ConfigError(exc.message, file=exc.file, line=exc.line, key=key or None, hint=exc.hint)
 
 
 # ------------------------------------------------------------------ simulate
@@ -189,52 +193,50 @@ def simulate(
     out: FsPath | None = typer.Option(None, "--out", help="Write the trace as Parquet."),
 ) -> None:
     """Run one closed-loop job and print its metrics."""
+    from pathbench.campaign import ROAD_DEG_KEYS, SIM_DEG_KEYS
     from pathbench.config import build
-    from pathbench.courses import load_course
-    from pathbench.sim import SimSettings
+    from pathbench.road import RoadSpec
+    from pathbench.runspec import RunSpec
+    from pathbench.sensors import SensorSpec
+    from pathbench.settings import SimSettings
     from pathbench.sim import simulate as run
-    from pathbench.vehicle.params import VehicleParams, load_vehicle
+    from pathbench.vehicle.params import VehicleParams
+    from pathbench.vehicle_files import load_vehicle
 
     if not speed_kmh > 0:
         raise ConfigError(f"must be > 0, got {speed_kmh:g}", key="--speed-kmh")
-    crs = load_course(course)
     veh = load_vehicle(vehicle)
     if vset:
         veh = build(VehicleParams, parse_assignments(vset, "--vset"), prefix="--vset", base=veh)
-    from pathbench.campaign import ROAD_DEG_KEYS, SIM_DEG_KEYS
-
     sim_vals = degrees_in(parse_assignments(sim_set, "--sim"), SIM_DEG_KEYS, "--sim")
-    settings = build(SimSettings, sim_vals, prefix="--sim")
-    if (why := veh.check_speed(speed_kmh / 3.6)) is not None:
-        raise ConfigError(why, key="--speed-kmh")
-    dt_ctrl = settings.steps_per_control * settings.dt
-    trk, spd = _build_controllers(
-        veh,
-        tracker,
-        parse_assignments(set_, "--set"),
-        speed_controller,
-        parse_assignments(speed_set, "--speed-set"),
-        dt_ctrl,
-    )
-    from pathbench.road import RoadSpec
-    from pathbench.sensors import ESTIMATORS, SensorSpec
-
-    if estimator not in ESTIMATORS:
-        raise ConfigError(f"unknown estimator {estimator!r} (known: {', '.join(ESTIMATORS)})",
-                          key="--estimator")  # fmt: skip
-    sensors = None
-    if estimator == "ekf":
-        sensors = build(SensorSpec, parse_assignments(sensor_set, "--sensor"), prefix="--sensor")
-    elif sensor_set:
-        raise ConfigError("sensors are read only by the EKF", key="--sensor",
-                          hint="add --estimator ekf")  # fmt: skip
     road_vals = degrees_in(parse_assignments(road_set, "--road"), ROAD_DEG_KEYS, "--road")
-    road = build(RoadSpec, road_vals, prefix="--road")
-    res = run(crs, veh, trk, spd, speed_kmh / 3.6, settings, sensors=sensors, road=road, seed=seed)
+    sensors: Any = parse_assignments(sensor_set, "--sensor")
+    if estimator == "ekf":
+        sensors = build(SensorSpec, sensors, prefix="--sensor")
+    try:
+        spec = RunSpec.create(
+            course=course,
+            speed_kmh=speed_kmh,
+            tracker=tracker,
+            tracker_params=parse_assignments(set_, "--set"),
+            vehicle=veh,
+            speed_controller=speed_controller,
+            speed_params=parse_assignments(speed_set, "--speed-set"),
+            sim=build(SimSettings, sim_vals, prefix="--sim"),
+            estimator=estimator,
+            sensors=sensors,
+            road=build(RoadSpec, road_vals, prefix="--road"),
+            seed=seed,
+        )
+    except ConfigError as exc:
+        raise _as_option(exc) from None
+    res = run(spec)
+    crs = spec.course
     title = f"{tracker} on {crs.name} at {speed_kmh:g} km/h ({veh.name})"
     _show(_metrics_table(f"{title}: {res.status} — {res.reason}", res.metrics))
     rate = res.steps / max(res.wall_s, 1e-9)
-    console.print(f"{res.steps} steps in {res.wall_s * 1e3:.1f} ms ({rate:,.0f} steps/s)")
+    console.print(f"{res.steps} steps in {res.wall_s * 1e3:.1f} ms ({rate:,.0f} steps/s); "
+                  f"job id {spec.job_id} (the same run in a campaign has this id)")  # fmt: skip
     if out is not None:
         from pathbench.store import write_trace
 
@@ -575,7 +577,7 @@ def identify(
     from pathbench import identify as ident
     from pathbench.report.plots import identification_fit, save
     from pathbench.store import write_json, write_text
-    from pathbench.vehicle.params import load_vehicle
+    from pathbench.vehicle_files import load_vehicle
 
     veh = load_vehicle(vehicle or "e2o") if (vehicle or csv is None) else None
     for name, val in (
@@ -668,7 +670,8 @@ def vehicle_show(spec: str = typer.Argument(..., help="Preset name or vehicle YA
     """Print a vehicle's parameters and derived figures."""
     import dataclasses
 
-    from pathbench.vehicle.params import VehicleParams, load_vehicle
+    from pathbench.vehicle.params import VehicleParams
+    from pathbench.vehicle_files import load_vehicle
 
     veh = load_vehicle(spec)
     tbl = Table(title=f"vehicle {veh.name}")
@@ -710,7 +713,8 @@ def vehicle_step_steer(
     from pathbench.config import build
     from pathbench.store import table, write_parquet
     from pathbench.vehicle.maneuvers import STEP_STEER_UNITS, step_steer
-    from pathbench.vehicle.params import VehicleParams, load_vehicle
+    from pathbench.vehicle.params import VehicleParams
+    from pathbench.vehicle_files import load_vehicle
 
     veh = load_vehicle(spec)
     if tire is not None:

@@ -34,6 +34,21 @@ class ParamError(ValueError):
         super().__init__(f"{field}: {message}")
 
 
+def whole_steps(field: str, hz: float, dt: float) -> int:
+    """Steps of ``dt`` [s] in one period of a rate ``hz`` [Hz] that must be a whole number
+    of them (the control rate, each sensor's rate).
+
+    Raises
+    ------
+    ParamError
+        ``field``: the period is shorter than ``dt`` or not a whole multiple of it.
+    """
+    ratio = 1.0 / (hz * dt)
+    if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+        raise ParamError(field, f"the period 1/{hz:g} s must be a whole multiple of dt = {dt:g} s")
+    return int(round(ratio))
+
+
 def require(
     obj: Any, *, positive: tuple[str, ...] = (), non_negative: tuple[str, ...] = ()
 ) -> None:

@@ -20,6 +20,7 @@ Example ``courses/circle.yaml``::
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
@@ -285,6 +286,20 @@ def course_dirs() -> list[FsPath]:
         if d.is_dir() and d.resolve() not in [o.resolve() for o in out]:
             out.append(d)
     return out
+
+
+def course_spec(course: Course) -> dict[str, Any]:
+    """The JSON-able description of a course that a job carries: ``name``, ``kind`` and
+    ``params``, with a waypoint file's points inlined (so a worker needs no files)."""
+    params = dataclasses.asdict(course.params)
+    if course.kind == "waypoints" and params.get("file"):
+        xs, ys = read_waypoints_csv(params["file"])
+        params = {
+            "file": "",
+            "points": [[float(x), float(y)] for x, y in zip(xs, ys, strict=True)],
+            "closed": params["closed"],
+        }
+    return {"name": course.name, "kind": course.kind, "params": params}
 
 
 def course_names() -> list[str]:

@@ -16,11 +16,11 @@ from pathlib import Path as FsPath
 from pathbench.courses import course_names, load_course
 from pathbench.metrics import METRICS
 from pathbench.report.plots import cte_grid, save
-from pathbench.sim import SimSettings, simulate
-from pathbench.speed import SPEED_CONTROLLERS
+from pathbench.runspec import RunSpec
+from pathbench.sim import simulate
 from pathbench.store import write_text
 from pathbench.trackers import TRACKERS
-from pathbench.vehicle.params import load_vehicle
+from pathbench.vehicle_files import load_vehicle
 
 
 def run_demo(
@@ -39,7 +39,6 @@ def run_demo(
     speeds = speeds_kmh or [10.0, 20.0, 35.0]
     veh = load_vehicle(vehicle)
     courses = courses or course_names()
-    settings = SimSettings(initial_offset=initial_offset)
     runs: dict = {}
     rows = []
     steps = 0
@@ -47,15 +46,10 @@ def run_demo(
     for cname in courses:
         course = load_course(cname)
         for kmh in speeds:
-            for tname, tcls in TRACKERS.items():
-                res = simulate(
-                    course,
-                    veh,
-                    tcls({}, veh),
-                    SPEED_CONTROLLERS.get("pid")({}, veh),
-                    kmh / 3.6,
-                    settings,
-                )
+            for tname in TRACKERS.names():
+                spec = RunSpec.create(course=course, speed_kmh=kmh, tracker=tname, vehicle=veh,
+                                      sim={"initial_offset": initial_offset})  # fmt: skip
+                res = simulate(spec)
                 runs.setdefault((cname, kmh), {})[tname] = res.trace
                 rows.append(
                     {

@@ -278,17 +278,20 @@ def check_on_simulator(
     duration: float = 40.0,
 ) -> dict[str, float]:
     """Step 0 → target on the full simulator (long straight, Stanley); step-response metrics."""
-    import pathbench as pb
     from pathbench.courses import build_course
-    from pathbench.speed import SPEED_CONTROLLERS
-    from pathbench.speed.profiles import make_profile
-    from pathbench.trackers import TRACKERS
+    from pathbench.runspec import RunSpec
+    from pathbench.sim import simulate
 
-    course = build_course("straight", {"length": 2000.0})
-    spd = SPEED_CONTROLLERS.get("pid")({k: gains[k] for k in ("kp", "ki", "kd")}, vehicle)
-    trk = TRACKERS.get("stanley")({}, vehicle)
-    prof = make_profile("step", {"v0_kmh": 0.0, "t_step": 1.0}, v_target_kmh / 3.6)
-    res = pb.simulate(course, vehicle, trk, spd, prof, pb.SimSettings(duration_s=duration))
+    spec = RunSpec.create(
+        course=build_course("straight", {"length": 2000.0}),
+        speed_kmh=v_target_kmh,
+        tracker="stanley",
+        vehicle=vehicle,
+        speed_params={k: gains[k] for k in ("kp", "ki", "kd")},
+        profile=("step", {"v0_kmh": 0.0, "t_step": 1.0}),
+        sim={"duration_s": duration},
+    )
+    res = simulate(spec)
     m = res.metrics
     v1 = v_target_kmh / 3.6
     return {

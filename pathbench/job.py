@@ -13,8 +13,6 @@ outcome with its traceback text.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import time
 import traceback
@@ -24,14 +22,10 @@ from typing import Any
 import numpy as np
 
 from pathbench import __version__
+from pathbench.runspec import RunSpec, canonical_json, spec_id, spec_seed
 
 # trace columns kept in float64 in files (positions and times); the rest go float32
 FLOAT64_COLUMNS = ("t", "s", "dist", "x", "y")
-
-
-def canonical_json(obj: Any) -> str:
-    """Deterministic JSON: sorted keys, no whitespace, floats as repr."""
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=True)
 
 
 @dataclass(frozen=True)
@@ -64,66 +58,23 @@ class Job:
 
     @property
     def job_id(self) -> str:
-        """12 hex digits of SHA-256 over :attr:`canonical`."""
-        return hashlib.sha256(self.canonical.encode()).hexdigest()[:12]
+        """12 hex digits of SHA-256 over :attr:`canonical` (:func:`~pathbench.runspec.spec_id`)."""
+        return spec_id(self.spec)
 
     @property
     def rng_seed(self) -> int:
         """The job's random seed, derived from its spec (not from order or worker)."""
-        return int(hashlib.sha256(self.canonical.encode()).hexdigest()[12:28], 16)
+        return spec_seed(self.spec)
+
+    def run_spec(self) -> RunSpec:
+        """The :class:`~pathbench.runspec.RunSpec` of this job (not for external drives)."""
+        return RunSpec.from_job(self.spec)
 
     def __hash__(self) -> int:
         return hash(self.canonical)
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Job) and self.canonical == other.canonical
-
-
-def build_components(job: Job) -> tuple[Any, ...]:
-    """(course, vehicle, plant, tracker, speed controller, settings, noise, sensors, road)
-    of a job (``sensors`` and ``road`` may be None)."""
-    from pathbench import speed as _speed  # noqa: F401  (registration)
-    from pathbench import trackers as _trackers  # noqa: F401
-    from pathbench.courses import build_course
-    from pathbench.noise import NoiseSpec
-    from pathbench.sim import SimSettings
-    from pathbench.speed.base import SPEED_CONTROLLERS
-    from pathbench.trackers.base import TRACKERS
-    from pathbench.vehicle.params import VehicleParams
-
-    sp = job.spec
-    c = sp["course"]
-    course = build_course(c["kind"], c["params"], name=c["name"])
-    vehicle = VehicleParams(**sp["vehicle"])
-    plant = VehicleParams(**sp["plant"])
-    settings = SimSettings(**sp["sim"])
-    dt_ctrl = settings.steps_per_control * settings.dt
-    tcls = TRACKERS.get(sp["tracker"]["name"])
-    tracker = tcls(tcls.Params(**sp["tracker"]["params"]), vehicle, dt_ctrl)
-    scls = SPEED_CONTROLLERS.get(sp["speed_controller"]["name"])
-    speed = scls(scls.Params(**sp["speed_controller"]["params"]), vehicle)
-    noise = NoiseSpec(**sp["noise"])
-    sensors = road = None
-    if sp.get("sensors") is not None:
-        from pathbench.sensors import SensorSpec
-
-        sensors = SensorSpec(**sp["sensors"])
-    if sp.get("road") is not None:
-        from pathbench.road import RoadSpec
-
-        road = RoadSpec(**sp["road"])
-    return course, vehicle, plant, tracker, speed, settings, noise, sensors, road
-
-
-def reference(job: Job) -> Any:
-    """The job's reference speed: a float [m/s] or a profile ``v_ref(t)``."""
-    v = float(job.spec["speed_kmh"]) / 3.6
-    prof = job.spec.get("speed_profile")
-    if not prof or prof["name"] == "constant":
-        return v
-    from pathbench.speed.profiles import make_profile
-
-    return make_profile(prof["name"], prof["params"], v)
 
 
 def execute(job: Job) -> dict[str, Any]:
@@ -140,22 +91,7 @@ def execute(job: Job) -> dict[str, Any]:
 
     t0 = time.perf_counter()
     try:
-        course, vehicle, plant, tracker, speed, settings, noise, sensors, road = build_components(
-            job
-        )
-        res = simulate(
-            course,
-            vehicle,
-            tracker,
-            speed,
-            reference(job),
-            settings,
-            plant=plant,
-            noise=noise,
-            seed=job.rng_seed,
-            sensors=sensors,
-            road=road,
-        )
+        res = simulate(job.run_spec())
         trace = {
             k: (v if k in FLOAT64_COLUMNS else v.astype(np.float32))
             for k, v in res.trace.columns.items()

@@ -681,14 +681,12 @@ def run_campaign(
     return summary
 
 
-#: rough cost of one control step of a tracker, relative to the others (MPC solves a QP)
-TRACKER_COST = {"mpc": 10.0}
 _LENGTHS: dict[str, float] = {}
 
 
 def estimated_cost(job: Job) -> float:
     """Rough wall time of a job (simulated time × tracker cost), for dispatch order only."""
-    from pathbench.job import canonical_json
+    from pathbench.runspec import canonical_json
 
     c = job.spec["course"]
     key = canonical_json(c)
@@ -701,7 +699,11 @@ def estimated_cost(job: Job) -> float:
             _LENGTHS[key] = 100.0
     duration = job.spec["sim"].get("duration_s")
     t = duration if duration else _LENGTHS[key] / max(float(job.spec["speed_kmh"]) / 3.6, 0.5)
-    return t * TRACKER_COST.get(job.spec["tracker"]["name"], 1.0)
+    from pathbench.trackers import TRACKERS
+
+    name = job.spec["tracker"]["name"]
+    cost = TRACKERS.get(name).relative_cost if name in TRACKERS else 1.0
+    return t * cost
 
 
 def _is_failure(rec: dict[str, Any]) -> bool:

@@ -67,10 +67,51 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pathbench.config import ParamError, require
+from pathbench.config import ParamError, require, whole_steps
 from pathbench.vehicle.params import VehicleParams
 
 ESTIMATORS = ("truth", "ekf")
+
+
+def estimator_rule(
+    estimators: list[str] | tuple[str, ...], sensors_given: bool, noise_active: bool
+) -> tuple[str, str, str] | None:
+    """The one rule on what the controllers see, for a campaign, a run or the simulator.
+
+    Parameters
+    ----------
+    estimators
+        The estimators asked for (``truth``, ``ekf``; a campaign may sweep both).
+    sensors_given
+        Sensor settings were given.
+    noise_active
+        White observation noise on the true state was asked for.
+
+    Returns
+    -------
+    (key, message, hint) of the rule broken, or None: an unknown estimator; sensor
+    settings without the EKF (only the EKF reads sensors); white noise together with
+    the EKF (the EKF's sensors carry their own noise).
+    """
+    for name in estimators:
+        if name not in ESTIMATORS:
+            from pathbench.registry import suggest
+
+            hint = suggest(str(name), list(ESTIMATORS))
+            return (
+                "estimator",
+                f"unknown estimator {name!r} (known: {', '.join(ESTIMATORS)})",
+                hint if hint.startswith("did you mean") else "",
+            )
+    if sensors_given and "ekf" not in estimators:
+        return ("sensors", "sensors are read only by the EKF", "add the estimator ekf")
+    if noise_active and "ekf" in estimators:
+        return (
+            "noise",
+            "white observation noise and the EKF exclude each other",
+            "model the sensors' noise in the sensor settings instead",
+        )
+    return None
 
 
 @dataclass(frozen=True)
@@ -149,19 +190,11 @@ class SensorSpec:
         ParamError
             A rate whose period is not a whole number of steps ``dt``.
         """
-        out = []
-        for name in ("encoder_hz", "imu_hz", "gnss_hz"):
-            hz = getattr(self, name)
-            if hz == 0:
-                out.append(0)
-                continue
-            ratio = 1.0 / (hz * dt)
-            if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
-                raise ParamError(
-                    name, f"the period 1/{hz:g} s must be a whole multiple of dt = {dt:g} s"
-                )
-            out.append(int(round(ratio)))
-        return out[0], out[1], out[2]
+        enc, imu, gnss = (
+            whole_steps(name, getattr(self, name), dt) if getattr(self, name) else 0
+            for name in ("encoder_hz", "imu_hz", "gnss_hz")
+        )
+        return enc, imu, gnss
 
 
 class Ekf:

@@ -31,7 +31,7 @@ import math
 import random
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -40,71 +40,20 @@ from pathbench import metrics as _metrics
 from pathbench.config import ParamError
 from pathbench.courses import Course
 from pathbench.noise import NoiseSpec
+from pathbench.observation import Observation
 from pathbench.path import Path, wrap_angle
 from pathbench.road import RoadDisturbance, RoadSpec
-from pathbench.sensors import SensorSpec, SensorSuite
+from pathbench.runspec import RunSpec
+from pathbench.sensors import SensorSpec, SensorSuite, estimator_rule
+from pathbench.settings import SimSettings
 from pathbench.speed.base import SpeedController
 from pathbench.trace import COLUMNS, Trace
-from pathbench.trackers.base import Observation, Tracker
+from pathbench.trackers.base import Tracker
 from pathbench.vehicle.actuators import Powertrain, SteeringActuator, resistance_force
 from pathbench.vehicle.models import BicycleModel
 from pathbench.vehicle.params import VehicleParams
 
 Status = Literal["ok", "diverged", "timeout"]
-
-
-@dataclass(frozen=True)
-class SimSettings:
-    """Settings of one closed-loop run (SI units)."""
-
-    dt: float = field(default=0.01, metadata={"doc": "integration step [s]"})
-    control_hz: float = field(default=50.0, metadata={"doc": "control (and record) rate [Hz]"})
-    max_time_s: float | None = field(
-        default=None,
-        metadata={"doc": "simulated time limit; default 2x the nominal time + 20 s [s]"},
-    )
-    divergence_cte: float = field(default=5.0, metadata={"doc": "|cte| that ends a run [m]"})
-    start: Literal["rolling", "standing"] = field(
-        default="rolling", metadata={"doc": "rolling: start at the reference speed"}
-    )
-    initial_offset: float = field(default=0.0, metadata={"doc": "initial lateral offset [m]"})
-    initial_heading: float = field(
-        default=0.0, metadata={"doc": "initial heading relative to the path [rad]"}
-    )
-    model: Literal["dynamic", "kinematic"] = field(
-        default="dynamic", metadata={"doc": "vehicle model"}
-    )
-    ideal_steer: bool = field(
-        default=False, metadata={"doc": "steering follows the command at once"}
-    )
-    duration_s: float | None = field(
-        default=None,
-        metadata={"doc": "end the run (ok) at this time; None = at the course end [s]"},
-    )
-
-    def __post_init__(self) -> None:
-        if not self.dt > 0:
-            raise ParamError("dt", f"must be > 0, got {self.dt}")
-        if not self.control_hz > 0:
-            raise ParamError("control_hz", f"must be > 0, got {self.control_hz}")
-        ratio = 1.0 / (self.control_hz * self.dt)
-        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
-            raise ParamError(
-                "control_hz",
-                f"the control period 1/{self.control_hz:g} s must be a whole multiple of "
-                f"dt = {self.dt:g} s",
-            )
-        if self.duration_s is not None and not self.duration_s > 0:
-            raise ParamError("duration_s", f"must be > 0, got {self.duration_s}")
-        if self.max_time_s is not None and not self.max_time_s > 0:
-            raise ParamError("max_time_s", f"must be > 0, got {self.max_time_s}")
-        if not self.divergence_cte > 0:
-            raise ParamError("divergence_cte", f"must be > 0, got {self.divergence_cte}")
-
-    @property
-    def steps_per_control(self) -> int:
-        """Simulation steps per control period."""
-        return int(round(1.0 / (self.control_hz * self.dt)))
 
 
 @dataclass
@@ -139,7 +88,30 @@ class SimResult:
         return self.trace.to_pandas()
 
 
-def simulate(
+def simulate(spec: RunSpec) -> SimResult:
+    """Run one closed loop described by a :class:`~pathbench.runspec.RunSpec` — the way
+    every run is made (campaign jobs, ``pathbench simulate``, the demo, identification).
+
+    The controllers are built on the nominal vehicle; the random streams (sensor
+    noise, gusts, bumps) are seeded by :attr:`RunSpec.rng_seed`.
+    """
+    tracker, speed = spec.controllers()
+    return closed_loop(
+        spec.course,
+        spec.vehicle,
+        tracker,
+        speed,
+        spec.reference(),
+        spec.sim,
+        plant=spec.plant,
+        noise=spec.noise,
+        seed=spec.rng_seed,
+        sensors=spec.sensors,
+        road=spec.road,
+    )
+
+
+def closed_loop(
     path: Path | Course,
     vehicle: VehicleParams,
     tracker: Tracker,
@@ -153,7 +125,8 @@ def simulate(
     sensors: SensorSpec | None = None,
     road: RoadSpec | None = None,
 ) -> SimResult:
-    """Run one closed loop.
+    """Run one closed loop of already-built controllers (for test doubles and tools that
+    are not registered components; :func:`simulate` is the way to run a spec).
 
     Parameters
     ----------
@@ -238,8 +211,9 @@ def simulate(
         )
     suite = None
     if sensors is not None:
-        if noisy:
-            raise ParamError("noise", "white observation noise and an EKF exclude each other")
+        broken = estimator_rule(["ekf"], True, noisy)
+        if broken is not None:
+            raise ParamError(broken[0], broken[1])
         suite = SensorSuite(sensors, vehicle, dt, seed ^ 0x5E45, (x, y, yaw, vx, r))
         suite_step = suite.step
         n_imu = suite.n_imu

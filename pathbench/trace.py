@@ -84,11 +84,5 @@ class Trace:
 
         return pd.DataFrame(self.columns)
 
-    def plot(self, path: Any = None, ax: Any = None) -> Any:
-        """Driven line over the path and cte vs distance (see :mod:`pathbench.report.plots`)."""
-        from pathbench.report.plots import job_figure
-
-        return job_figure(self, path)
-
     def __repr__(self) -> str:
         return f"Trace({len(self)} samples, columns={list(self.columns)})"

@@ -50,7 +50,7 @@ def pb(*args, check=None):
         ),
         (
             ["simulate", "-c", "circle", "-v", "20", "-t", "stanley", "--sim", "control_hz=33"],
-            "--sim.control_hz: the control period",
+            "--sim.control_hz: the period 1/33 s must be a whole multiple of dt",
         ),
         (["vehicle", "show", "bmw"], "unknown vehicle 'bmw'"),
         (["list", "trackerz"], "cannot list 'trackerz' (did you mean 'trackers'?)"),

@@ -20,7 +20,7 @@ def test_every_tracker_every_course(vehicle, tracker):
         for speed in SPEED_CONTROLLERS.names():
             trk = TRACKERS.get(tracker)({}, veh)
             spd = SPEED_CONTROLLERS.get(speed)({}, veh)
-            res = pb.simulate(pb.load_course(course), veh, trk, spd, 10 / 3.6)
+            res = pb.closed_loop(pb.load_course(course), veh, trk, spd, 10 / 3.6)
             assert res.status == "ok", (course, speed, res.reason)
             core = ("rms_cte", "max_abs_cte", "rms_heading_err", "rms_steer_rate",
                     "max_lat_accel", "rms_speed_error", "completion", "ctrl_ms_mean")  # fmt: skip
@@ -39,6 +39,6 @@ def test_paper_trackers_on_paper_courses_at_paper_speeds(tracker, kmh):
     for course in PAPER_COURSES:
         trk = TRACKERS.get(tracker)({}, veh)
         spd = SPEED_CONTROLLERS.get("pid")({}, veh)
-        res = pb.simulate(pb.load_course(course), veh, trk, spd, kmh / 3.6)
+        res = pb.closed_loop(pb.load_course(course), veh, trk, spd, kmh / 3.6)
         assert res.status == "ok", (course, res.reason)
         assert res.metrics["rms_cte"] < 1.0, course

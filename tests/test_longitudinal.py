@@ -11,10 +11,10 @@ import pathbench as pb
 from pathbench import metrics
 from pathbench.courses import build_course
 from pathbench.job import execute
+from pathbench.observation import Observation
 from pathbench.speed import SPEED_CONTROLLERS
 from pathbench.speed.profiles import make_profile
 from pathbench.trace import COLUMNS, Trace
-from pathbench.trackers.base import Observation
 
 
 def test_adaptive_rule_matches_the_papers_equations_step_by_step():

@@ -155,7 +155,7 @@ def test_readme_synopsis_names_real_options(line):
 
 
 def test_readme_yaml_examples_are_valid(tmp_path):
-    from pathbench.vehicle.params import load_vehicle
+    from pathbench.vehicle_files import load_vehicle
 
     yamls = [body for lang, body in BLOCKS if lang == "yaml"]
     assert len(yamls) >= 2

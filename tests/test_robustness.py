@@ -9,13 +9,14 @@ import pytest
 
 from pathbench.campaign import loads_campaign
 from pathbench.courses import build_course
-from pathbench.job import build_components, execute
+from pathbench.job import execute
 from pathbench.road import RoadSpec
-from pathbench.sim import SimSettings, simulate
+from pathbench.sim import SimSettings, closed_loop
 from pathbench.speed.pid import PIDSpeed
 from pathbench.trackers.lqr import LQR
 from pathbench.trackers.stanley import Stanley
-from pathbench.vehicle.params import G, load_vehicle
+from pathbench.vehicle.params import G
+from pathbench.vehicle_files import load_vehicle
 
 BASE = """
 courses: [lane_change]
@@ -43,8 +44,9 @@ def test_mismatch_axes_change_the_plant_only() -> None:
         assert (p["steer_deadband"], p["mu"]) == (0.002, 0.7)
         assert job.axes["plant.cornering_stiffness_scale"] == k
         # the controller is designed on the nominal car: same LQR gains as from the preset
-        _, vehicle, plant, tracker, *_ = build_components(job)
-        assert vehicle == nominal and plant.cf != nominal.cf
+        spec = job.run_spec()
+        tracker, _ = spec.controllers()
+        assert spec.vehicle == nominal and spec.car.cf != nominal.cf
         ref = LQR(LQR.Params(), nominal, tracker.dt)
         v = 20.0 / 3.6
         np.testing.assert_array_equal(tracker.gain(v), ref.gain(v))
@@ -87,7 +89,7 @@ def _straight(road: RoadSpec | None, veh, seed: int = 0, tracker=Stanley):
     course = build_course("straight", {"length": 300.0})
     tr = tracker(tracker.Params(), veh, 0.02)
     sp = PIDSpeed(PIDSpeed.Params(), veh)
-    return simulate(course, veh, tr, sp, 20 / 3.6, SimSettings(), road=road, seed=seed)
+    return closed_loop(course, veh, tr, sp, 20 / 3.6, SimSettings(), road=road, seed=seed)
 
 
 def test_bank_angle_steady_state_sideslip() -> None:

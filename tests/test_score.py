@@ -16,11 +16,11 @@ from pathbench.errors import ConfigError
 from pathbench.metrics import METRICS
 from pathbench.score import read_drive, score_drive
 from pathbench.sensors import SensorSpec
-from pathbench.sim import SimSettings, simulate
+from pathbench.sim import SimSettings, closed_loop
 from pathbench.speed.pid import PIDSpeed
 from pathbench.store import write_trace
 from pathbench.trackers.base import TRACKERS
-from pathbench.vehicle.params import load_vehicle
+from pathbench.vehicle_files import load_vehicle
 
 VEH = load_vehicle("e2o")
 
@@ -33,7 +33,7 @@ def run(*args: str) -> subprocess.CompletedProcess:
 def _sim(course: str, tracker: str, kmh: float, **kw):
     cls = TRACKERS.get(tracker)
     trk = cls(cls.Params(), VEH, 0.02)
-    return simulate(load_course(course), VEH, trk, PIDSpeed(PIDSpeed.Params(), VEH), kmh / 3.6,
+    return closed_loop(load_course(course), VEH, trk, PIDSpeed(PIDSpeed.Params(), VEH), kmh / 3.6,
                     SimSettings(initial_offset=0.5), **kw)  # fmt: skip
 
 

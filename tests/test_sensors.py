@@ -11,11 +11,11 @@ from scipy.stats import chi2, norm
 
 from pathbench.courses import build_course, load_course
 from pathbench.sensors import Ekf, SensorSpec, SensorSuite
-from pathbench.sim import SimSettings, simulate
+from pathbench.sim import SimSettings, closed_loop
 from pathbench.speed.pid import PIDSpeed
 from pathbench.trackers.stanley import Stanley
 from pathbench.vehicle.models import BicycleModel
-from pathbench.vehicle.params import load_vehicle
+from pathbench.vehicle_files import load_vehicle
 
 VEH = load_vehicle("e2o")
 
@@ -24,7 +24,7 @@ def _run(course: Any, kmh: float, sensors: SensorSpec | None = None, seed: int =
     tr = Stanley(Stanley.Params(), VEH, 1.0 / sim.get("control_hz", 50.0))
     sp = PIDSpeed(PIDSpeed.Params(), VEH)
     c = load_course(course) if isinstance(course, str) else course
-    return simulate(c, VEH, tr, sp, kmh / 3.6, SimSettings(**sim), sensors=sensors, seed=seed)
+    return closed_loop(c, VEH, tr, sp, kmh / 3.6, SimSettings(**sim), sensors=sensors, seed=seed)
 
 
 def _nees_over_seeds(course: str, gnss_hz: float, m: int = 20) -> tuple[float, float, float]:

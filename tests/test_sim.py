@@ -36,7 +36,8 @@ class Constant(Tracker):
 
 def _sim(veh, tracker, course="straight", kmh=20.0, **cfg):
     spd = SPEED_CONTROLLERS.get("pid")({}, veh)
-    return pb.simulate(pb.load_course(course), veh, tracker, spd, kmh / 3.6, pb.SimSettings(**cfg))
+    course_ = pb.load_course(course)
+    return pb.closed_loop(course_, veh, tracker, spd, kmh / 3.6, pb.SimSettings(**cfg))
 
 
 def test_ok_run_trace_layout(e2o):
@@ -98,7 +99,7 @@ def test_settings_validation():
 
 
 def test_speed_pid_anti_windup(e2o):
-    from pathbench.trackers.base import Observation
+    from pathbench.observation import Observation
 
     pid = SPEED_CONTROLLERS.get("pid")({"kp": 1.0, "ki": 1.0}, e2o)
     pid.reset(0.0)
@@ -119,6 +120,6 @@ def test_trace_steer_is_the_angle_applied_over_the_row(e2o):
     cfg = pb.SimSettings(duration_s=1.0)
     trk = Constant(0.05, e2o)
     spd = SPEED_CONTROLLERS.get("pid")({}, e2o)
-    tr = pb.simulate(pb.load_course("straight"), e2o, trk, spd, 5.0, cfg).trace
+    tr = pb.closed_loop(pb.load_course("straight"), e2o, trk, spd, 5.0, cfg).trace
     # 0.04 s delay = 2 control periods of 0.02 s: rows 0-2 start at 0, row 3 is under way
     assert tr["steer"][:3].tolist() == [0.0, 0.0, 0.0] and tr["steer"][3] > 0.0

@@ -100,7 +100,7 @@ def test_pure_pursuit_goal_point_is_at_lookahead_distance():
 def test_stanley_law_by_hand(e2o):
     """δ = θ_e + atan(k e / (k_soft + v)) with e = −cte at the front axle."""
     from pathbench.courses import build_course
-    from pathbench.trackers.base import Observation
+    from pathbench.observation import Observation
 
     path = build_course("straight").path
     trk = TRACKERS.get("stanley")({"k": 2.0, "k_soft": 1.0}, e2o)

@@ -8,7 +8,8 @@ import pytest
 
 from pathbench.config import ParamError
 from pathbench.errors import ConfigError
-from pathbench.vehicle.params import VEHICLES, VehicleParams, load_vehicle
+from pathbench.vehicle.params import VEHICLES, VehicleParams
+from pathbench.vehicle_files import load_vehicle
 
 
 def test_validation():

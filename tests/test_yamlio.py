@@ -58,7 +58,7 @@ def test_campaign_and_cli_accept_exponents(tmp_path):
     assert proc.returncode == 0, proc.stderr
     car = tmp_path / "car.yaml"
     car.write_text("base: e2o\nmass: 9.05e2\n")
-    from pathbench.vehicle.params import load_vehicle
+    from pathbench.vehicle_files import load_vehicle
 
     assert load_vehicle(str(car)).mass == 905.0
 

@@ -26,9 +26,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from pathbench.config import require
+from pathbench.observation import Observation
 from pathbench.speed.base import SPEED_CONTROLLERS, SpeedController
 from pathbench.speed.pid import pid_output
-from pathbench.trackers.base import Observation
 
 
 @SPEED_CONTROLLERS.register("adaptive_pid")

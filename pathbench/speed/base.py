@@ -11,8 +11,8 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 from pathbench.config import build
+from pathbench.observation import Observation
 from pathbench.registry import Registry
-from pathbench.trackers.base import Observation
 from pathbench.vehicle.params import VehicleParams
 
 SPEED_CONTROLLERS: Registry[type[SpeedController]] = Registry("speed controller")

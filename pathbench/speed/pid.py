@@ -15,8 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from pathbench.config import require
+from pathbench.observation import Observation
 from pathbench.speed.base import SPEED_CONTROLLERS, SpeedController
-from pathbench.trackers.base import Observation
 
 
 def pid_output(

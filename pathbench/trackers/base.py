@@ -15,11 +15,10 @@ which keeps the search hint between calls.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from pathbench.config import build
+from pathbench.observation import Observation
 from pathbench.path import Path, Projection
 from pathbench.registry import Registry
 from pathbench.vehicle.params import VehicleParams
@@ -29,45 +28,7 @@ Reference = Projection
 
 TRACKERS: Registry[type[Tracker]] = Registry("tracker")
 
-
-@dataclass(slots=True)
-class Observation:
-    """The vehicle state a controller sees at one control instant (SI units, CG).
-
-    The simulator updates one instance in place; do not keep references to it.
-
-    Attributes
-    ----------
-    t : float
-        Time [s].
-    x, y : float
-        CG position [m].
-    yaw : float
-        Heading [rad] (not wrapped).
-    vx, vy : float
-        Body-frame velocity [m/s].
-    yaw_rate : float
-        [rad/s].
-    steer : float
-        Measured road-wheel angle [rad].
-    v_ref : float
-        Reference speed [m/s].
-    """
-
-    t: float = 0.0
-    x: float = 0.0
-    y: float = 0.0
-    yaw: float = 0.0
-    vx: float = 0.0
-    vy: float = 0.0
-    yaw_rate: float = 0.0
-    steer: float = 0.0
-    v_ref: float = 0.0
-
-    @property
-    def speed(self) -> float:
-        """Speed over ground [m/s]."""
-        return math.hypot(self.vx, self.vy)
+__all__ = ["TRACKERS", "Observation", "Reference", "Tracker"]
 
 
 class Tracker:
@@ -86,6 +47,8 @@ class Tracker:
 
     Params: ClassVar[type]
     registry_name: ClassVar[str] = ""
+    #: rough cost of one control step relative to a closed-form law (dispatch order only)
+    relative_cost: ClassVar[float] = 1.0
 
     def __init__(self, params: Any, vehicle: VehicleParams, dt: float = 0.02) -> None:
         if not isinstance(params, self.Params):

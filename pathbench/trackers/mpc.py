@@ -127,6 +127,8 @@ KKT_TOL = 1e-4  #: stationarity residual accepted (a failed QP inside the step s
 class MPC(Tracker):
     """Kinematic-bicycle MPC in path coordinates, CasADi, built once per run."""
 
+    relative_cost = 10.0  # a QP per control step (measured: ~10x a closed-form law)
+
     @dataclass(frozen=True)
     class Params:
         w_cte: float = field(default=10.0, metadata={"doc": "weight on cross-track error [1/m^2]"})

@@ -2,7 +2,7 @@
 
 from pathbench.vehicle.actuators import Powertrain, SteeringActuator
 from pathbench.vehicle.models import BicycleModel
-from pathbench.vehicle.params import VEHICLES, VehicleParams, load_vehicle
+from pathbench.vehicle.params import VEHICLES, VehicleParams
 
 __all__ = [
     "VEHICLES",
@@ -10,5 +10,4 @@ __all__ = [
     "Powertrain",
     "SteeringActuator",
     "VehicleParams",
-    "load_vehicle",
 ]

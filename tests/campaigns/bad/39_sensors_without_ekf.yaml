@@ -1,4 +1,4 @@
-# expect: :5: sensors: sensors are read only by the EKF (add 'estimator: ekf' (or a sweep [truth, ekf]))
+# expect: :5: sensors: sensors are read only by the EKF (add the estimator ekf)
 courses: [straight]
 speeds_kmh: [10]
 trackers: {stanley: {}}

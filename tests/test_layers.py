@@ -1,0 +1,115 @@
+"""The layers hold: no module imports one of a higher layer (read from the source, by ast).
+
+The layers are written once, here and in docs/design.md; a module belongs to the
+layer of the longest prefix that names it. Imports inside functions count too.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+PKG = Path(__file__).parent.parent / "pathbench"
+
+#: lowest first; a module may import its own layer and those below
+LAYERS: list[tuple[str, tuple[str, ...]]] = [
+    ("base", ("pathbench.errors", "pathbench.registry", "pathbench.config", "pathbench.yamlio",
+              "pathbench.csvio", "pathbench.plugins", "pathbench.observation")),
+    ("model", ("pathbench.vehicle", "pathbench.path", "pathbench.courses", "pathbench.trace",
+               "pathbench.vehicle_files", "pathbench.settings")),
+    ("control", ("pathbench.trackers", "pathbench.speed", "pathbench.sensors", "pathbench.road",
+                 "pathbench.noise", "pathbench.metrics")),
+    ("run", ("pathbench.runspec", "pathbench.sim")),
+    ("figures", ("pathbench.report.plots",)),
+    ("records", ("pathbench.job", "pathbench.store", "pathbench.campaign")),
+    ("orchestration", ("pathbench.runner", "pathbench.tune", "pathbench.score",
+                       "pathbench.identify", "pathbench.demo")),
+    ("report", ("pathbench.report",)),
+    ("cli", ("pathbench.cli", "pathbench.__main__")),
+]  # fmt: skip
+
+
+def layer_of(module: str) -> int | None:
+    best, depth = None, -1
+    for i, (_, prefixes) in enumerate(LAYERS):
+        for p in prefixes:
+            if (module == p or module.startswith(p + ".")) and len(p) > depth:
+                best, depth = i, len(p)
+    return best
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(PKG.parent).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def imports(path: Path) -> list[tuple[int, str]]:
+    """(line, module) of every pathbench module ``path`` imports, wherever the import is."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if node.module == "pathbench":  # from pathbench import x: x is a module or the root
+                for a in node.names:
+                    if a.name != "__version__":
+                        out.append((node.lineno, f"pathbench.{a.name}"))
+            elif node.module.startswith("pathbench."):
+                for a in node.names:  # from pathbench.report import plots: the module plots
+                    sub = PKG.parent / f"{node.module}.{a.name}".replace(".", "/")
+                    is_module = sub.with_suffix(".py").is_file() or sub.is_dir()
+                    out.append(
+                        (node.lineno, f"{node.module}.{a.name}" if is_module else node.module)
+                    )
+        elif isinstance(node, ast.Import):
+            out += [(node.lineno, a.name) for a in node.names if a.name.startswith("pathbench.")]
+    return out
+
+
+def test_every_module_has_a_layer():
+    missing = [module_name(p) for p in PKG.rglob("*.py")
+               if module_name(p) != "pathbench" and layer_of(module_name(p)) is None]  # fmt: skip
+    assert not missing, f"add these modules to LAYERS: {missing}"
+
+
+def test_no_module_imports_a_higher_layer():
+    bad = []
+    for path in sorted(PKG.rglob("*.py")):
+        mod = module_name(path)
+        if mod == "pathbench":  # the lazy facade names everything on demand
+            continue
+        mine = layer_of(mod)
+        for line, target in imports(path):
+            theirs = layer_of(target)
+            if theirs is not None and mine is not None and theirs > mine:
+                bad.append(
+                    f"{path.relative_to(PKG.parent)}:{line}: {mod} ({LAYERS[mine][0]}) imports "
+                    f"{target} ({LAYERS[theirs][0]})"
+                )
+    assert not bad, "\n".join(bad)
+
+
+def test_the_checker_sees_a_violation(tmp_path):
+    """The test above can fail: a model-layer module importing the runner is caught."""
+    f = PKG / "path.py"
+    src = tmp_path / "path.py"
+    src.write_text(f.read_text() + "\n\ndef _x():\n    from pathbench.runner import run_campaign\n")
+    found = [t for _, t in imports(src)]
+    assert "pathbench.runner" in found
+    assert layer_of("pathbench.runner") > layer_of("pathbench.path")
+
+
+def test_import_pathbench_loads_nothing_heavy():
+    code = (
+        "import sys, pathbench; "
+        "heavy = [m for m in ('numpy', 'casadi', 'pandas', 'matplotlib', 'pathbench.sim') "
+        "if m in sys.modules]; print(heavy, pathbench.__version__)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.startswith("[] "), out.stdout
+    # and the public names still resolve on first use
+    import pathbench
+
+    assert pathbench.RunSpec.__name__ == "RunSpec" and callable(pathbench.simulate)

@@ -1,0 +1,75 @@
+"""RunSpec: one description of a run, the same from a campaign and from hand."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pathbench as pb
+from pathbench.campaign import load_campaign, loads_campaign
+from pathbench.errors import ConfigError
+from pathbench.job import execute
+from pathbench.runspec import RunSpec
+
+ROOT = Path(__file__).parent.parent
+
+
+@pytest.mark.parametrize("campaign", sorted((ROOT / "campaigns").glob("*.yaml")), ids=str)
+def test_a_jobs_spec_survives_the_round_trip(campaign):
+    jobs = load_campaign(campaign).expand()
+    for job in jobs[:: max(1, len(jobs) // 60)]:
+        spec = RunSpec.from_job(job.spec)
+        assert spec.to_job_spec() == job.spec
+        assert spec.job_id == job.job_id and spec.rng_seed == job.rng_seed
+
+
+def test_a_run_by_hand_is_the_campaign_job():
+    camp = loads_campaign(
+        "courses: [lane_change]\nspeeds_kmh: [20]\ntrackers: {stanley: {k: 2}}\n"
+        "estimator: ekf\nsensors: {gnss_hz: 1}\nroad: {gust_std_n: 100}\nseeds: [3]\n"
+        "sim: {initial_offset: 0.3}\n",
+        file="x.yaml",
+    )
+    (job,) = camp.expand()
+    spec = RunSpec.create(
+        course="lane_change", speed_kmh=20, tracker="stanley", tracker_params={"k": 2},
+        sim={"initial_offset": 0.3}, estimator="ekf", sensors={"gnss_hz": 1},
+        road={"gust_std_n": 100}, seed=3,
+    )  # fmt: skip
+    assert spec.job_id == job.job_id
+    by_hand = pb.simulate(spec)
+    from_campaign = execute(job)
+    assert by_hand.status == from_campaign["status"] == "ok"
+    assert by_hand.metrics["rms_cte"] == pytest.approx(from_campaign["metrics"]["rms_cte"])
+    np.testing.assert_allclose(by_hand.trace["cte"], from_campaign["trace"]["cte"], atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "key", "needle"),
+    [
+        ({"estimator": "ekf", "noise": {"position_std": 0.1}}, "noise", "exclude each other"),
+        ({"sensors": {"gnss_hz": 1}}, "sensors", "read only by the EKF"),
+        ({"estimator": "ekf", "sensors": {"gnss_hz": 3}}, "sensors.gnss_hz", "whole multiple"),
+        ({"speed_kmh": 500}, "speed_kmh", "above the top speed"),
+        ({"estimator": "ekff"}, "estimator", "(known: truth, ekf) (did you mean 'ekf'?)"),
+        ({"estimator": "kalman"}, "estimator", "unknown estimator 'kalman' (known: truth, ekf)"),
+        ({"tracker_params": {"kk": 1}}, "trackers.stanley.kk", "did you mean 'k'?"),
+        ({"sim": {"control_hz": 33}}, "sim.control_hz", "whole multiple"),
+    ],
+)
+def test_rules_between_the_parts_are_checked_once_at_construction(kwargs, key, needle):
+    args = {"course": "straight", "speed_kmh": 20, "tracker": "stanley", **kwargs}
+    with pytest.raises(ConfigError) as exc:
+        RunSpec.create(**args)
+    assert exc.value.key == key and needle in str(exc.value)
+
+
+def test_the_plant_differs_from_the_design_vehicle():
+    e2o = pb.load_vehicle("e2o")
+    heavy = e2o.replace(mass=1085.0)
+    spec = RunSpec.create(course="straight", speed_kmh=20, tracker="lqr", plant=heavy)
+    tracker, _ = spec.controllers()
+    assert spec.car is heavy and tracker.vehicle == e2o
+    assert spec.to_job_spec()["plant"]["mass"] == 1085.0
