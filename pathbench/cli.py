@@ -574,12 +574,8 @@ def identify(
     out: FsPath = typer.Option(FsPath("results/identify"), "--out", help="Output folder."),
 ) -> None:
     """Identify the throttle → speed plant and design PID gains that meet the specs."""
-    from pathbench import identify as ident
-    from pathbench.report.plots import identification_fit, save
-    from pathbench.store import write_json, write_text
-    from pathbench.vehicle_files import load_vehicle
+    from pathbench.identify import identify_plant
 
-    veh = load_vehicle(vehicle or "e2o") if (vehicle or csv is None) else None
     for name, val in (
         ("--period", period),
         ("--duration", duration),
@@ -588,80 +584,19 @@ def identify(
     ):
         if not val > 0:
             raise ConfigError(f"must be > 0, got {val:g}", key=name)
-    if csv is not None:
-        t, u, v = ident.read_log(csv)
-        source = str(csv)
-    else:
-        assert veh is not None
-        t, u, v = ident.excite(
-            veh, input_, amplitude=amplitude, period=period, duration=duration, v0_kmh=v0_kmh
-        )
-        source = f"simulated {veh.name}, {input_} input"
-    fo, r2_fo = ident.fit_fopdt(t, u, v)
-    so, r2_so = ident.fit_sopdt(t, u, v, fo)
-    out.mkdir(parents=True, exist_ok=True)
-    save(
-        identification_fit(
-            t,
-            u,
-            v,
-            {
-                f"FOPDT (R² {r2_fo:.4f})": fo.simulate(t, u, v[0]),
-                f"second order (R² {r2_so:.4f})": so.simulate(t, u, v[0]),
-            },
-        ),
-        out / "fit.png",
-    )
-    design = ident.design_pid(fo, target_kmh / 3.6, rise_time=rise_time)
-    check = ident.check_on_simulator(veh, design, target_kmh) if veh is not None else None
-    tbl = Table(title=f"identified throttle → speed ({source})")
+    res = identify_plant(vehicle=vehicle, input_=input_, amplitude=amplitude, period=period,
+                         duration=duration, v0_kmh=v0_kmh, csv=csv, target_kmh=target_kmh,
+                         rise_time=rise_time, out=out)  # fmt: skip
+    tbl = Table(title=f"identified throttle → speed ({res.source})")
     for col in ("model", "parameters", "R²"):
         tbl.add_column(col)
-    tbl.add_row(
-        "FOPDT",
-        f"K={fo.K:.4g} m/s, τ={fo.tau:.4g} s, θ={fo.theta:.3f} s, b={fo.b:.4g}",
-        f"{r2_fo:.5f}",
-    )
-    tbl.add_row(
-        "2nd order",
-        f"K={so.K:.4g}, τ1={so.tau1:.4g} s, τ2={so.tau2:.3f} s, θ={so.theta:.3f} s",
-        f"{r2_so:.5f}",
-    )
+    for row in res.model_rows():
+        tbl.add_row(*row)
     _show(tbl)
-    ms, cs = design["model_step"], check
-    console.print(
-        f"designed on the FOPDT model: rise {ms['rise_time']:.2f} s, overshoot "
-        f"{ms['overshoot']:.1f} %, steady-state error {ms['ss_error_pct']:.2f} %"
-    )
-    if cs is None:
-        console.print(
-            f"not checked on a simulator: {csv} is a log of another car; give --vehicle "
-            "(a preset or a vehicle file of that car) to check the gains on its simulation"
-        )
-    else:
-        assert veh is not None
-        console.print(
-            f"checked on the full simulator with vehicle {veh.name} (0 → {target_kmh:g} "
-            f"km/h): rise {cs['rise_time']:.2f} s, overshoot {cs['overshoot']:.1f} %, settling "
-            f"{cs['settling_time']:.2f} s, steady-state error {cs['ss_error_pct']:.2f} %"
-        )
-    snippet = (
-        f"speed_controller:\n  pid: {{kp: {design['kp']:.4g}, ki: {design['ki']:.4g}, "
-        f"kd: {design['kd']:.4g}}}"
-    )
-    console.print(snippet, markup=False, highlight=False)
-    write_json(
-        out / "ident.json",
-        {
-            "source": source,
-            **ident.summary(fo, r2_fo, so, r2_so),
-            "design": design,
-            "check": check,
-            "check_vehicle": veh.name if (veh is not None and check is not None) else None,
-        },
-    )
-    write_text(out / "pid.yaml", snippet + "\n")
-    console.print(f"wrote {out / 'fit.png'}, {out / 'ident.json'}, {out / 'pid.yaml'}")
+    for line in res.summary_lines():
+        console.print(line, markup=False, highlight=False)
+    console.print(res.snippet(), markup=False, highlight=False)
+    console.print("wrote " + ", ".join(str(f) for f in res.files))
 
 
 # ------------------------------------------------------------------ vehicle

@@ -23,7 +23,8 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+import os
+from dataclasses import asdict, dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -306,3 +307,134 @@ def check_on_simulator(
 def summary(fo: FOPDT, r2_fo: float, so: SOPDT, r2_so: float) -> dict[str, Any]:
     """JSON-able fit summary."""
     return {"fopdt": {**asdict(fo), "r2": r2_fo}, "sopdt": {**asdict(so), "r2": r2_so}}
+
+
+@dataclass
+class Identification:
+    """What :func:`identify_plant` found, designed, checked and wrote.
+
+    Attributes
+    ----------
+    source : str
+        Where the data came from (a log file, or the simulated car and input).
+    fopdt, sopdt : FOPDT, SOPDT
+        The fitted models, with ``r2_fopdt``, ``r2_sopdt`` their coefficients of
+        determination.
+    design : dict
+        PID gains designed on the FOPDT model and its closed-loop step figures.
+    check : dict or None
+        The gains' step response on the full simulator of ``check_vehicle``; None when
+        a log of another car was given without a vehicle to check on.
+    files : list of Path
+        ``fit.png``, ``ident.json``, ``pid.yaml``.
+    """
+
+    source: str
+    fopdt: FOPDT
+    r2_fopdt: float
+    sopdt: SOPDT
+    r2_sopdt: float
+    design: dict[str, Any]
+    check: dict[str, Any] | None
+    check_vehicle: str | None
+    target_kmh: float
+    csv: str | None = None
+    files: list[FsPath] = field(default_factory=list)
+
+    def snippet(self) -> str:
+        """The designed gains as a campaign's ``speed_controller`` section."""
+        d = self.design
+        return (
+            f"speed_controller:\n  pid: {{kp: {d['kp']:.4g}, ki: {d['ki']:.4g}, kd: {d['kd']:.4g}}}"
+        )
+
+    def model_rows(self) -> list[tuple[str, str, str]]:
+        """(model, parameters, R²) for display (dead times in plain seconds)."""
+        fo, so = self.fopdt, self.sopdt
+        return [
+            ("FOPDT", f"K={fo.K:.4g} m/s, τ={fo.tau:.4g} s, θ={fo.theta:.3f} s, b={fo.b:.4g}",
+             f"{self.r2_fopdt:.5f}"),
+            ("2nd order", f"K={so.K:.4g}, τ1={so.tau1:.4g} s, τ2={so.tau2:.3f} s, "
+             f"θ={so.theta:.3f} s", f"{self.r2_sopdt:.5f}"),
+        ]  # fmt: skip
+
+    def summary_lines(self) -> list[str]:
+        """The design and the check, in words."""
+        ms, cs = self.design["model_step"], self.check
+        lines = [
+            f"designed on the FOPDT model: rise {ms['rise_time']:.2f} s, overshoot "
+            f"{ms['overshoot']:.1f} %, steady-state error {ms['ss_error_pct']:.2f} %"
+        ]
+        if cs is None:
+            lines.append(
+                f"not checked on a simulator: {self.csv} is a log of another car; give "
+                "--vehicle (a preset or a vehicle file of that car) to check the gains on "
+                "its simulation"
+            )
+        else:
+            lines.append(
+                f"checked on the full simulator with vehicle {self.check_vehicle} (0 → "
+                f"{self.target_kmh:g} km/h): rise {cs['rise_time']:.2f} s, overshoot "
+                f"{cs['overshoot']:.1f} %, settling {cs['settling_time']:.2f} s, steady-state "
+                f"error {cs['ss_error_pct']:.2f} %"
+            )
+        return lines
+
+
+def identify_plant(
+    *,
+    vehicle: str | None = None,
+    input_: str = "square",
+    amplitude: float = 0.05,
+    period: float = 10.0,
+    duration: float = 60.0,
+    v0_kmh: float = 20.0,
+    csv: str | os.PathLike[str] | None = None,
+    target_kmh: float = 20.0,
+    rise_time: float = 4.0,
+    out: str | os.PathLike[str] = "results/identify",
+) -> Identification:
+    """Identify the throttle → speed plant, design PID gains for it, check them, and write
+    ``fit.png``, ``ident.json`` and ``pid.yaml`` into ``out``.
+
+    The data is a log (``csv``: ``t, throttle, speed``) or an open-loop drive of the
+    simulated ``vehicle`` (default e2o) with a square or sine throttle around the throttle
+    that holds ``v0_kmh``. The gains are checked on the simulator of ``vehicle``; for a
+    log of another car only when ``vehicle`` is given.
+    """
+    from pathbench.report.plots import identification_fit, save
+    from pathbench.store import write_json, write_text
+    from pathbench.vehicle_files import load_vehicle
+
+    veh = load_vehicle(vehicle or "e2o") if (vehicle or csv is None) else None
+    if csv is not None:
+        t, u, v = read_log(csv)
+        source = str(csv)
+    else:
+        assert veh is not None
+        t, u, v = excite(
+            veh, input_, amplitude=amplitude, period=period, duration=duration, v0_kmh=v0_kmh
+        )
+        source = f"simulated {veh.name}, {input_} input"
+    fo, r2_fo = fit_fopdt(t, u, v)
+    so, r2_so = fit_sopdt(t, u, v, fo)
+    dest = FsPath(out)
+    dest.mkdir(parents=True, exist_ok=True)
+    curves = {
+        f"FOPDT (R² {r2_fo:.4f})": fo.simulate(t, u, v[0]),
+        f"second order (R² {r2_so:.4f})": so.simulate(t, u, v[0]),
+    }
+    save(identification_fit(t, u, v, curves), dest / "fit.png")
+    design = design_pid(fo, target_kmh / 3.6, rise_time=rise_time)
+    check = check_on_simulator(veh, design, target_kmh) if veh is not None else None
+    res = Identification(
+        source, fo, r2_fo, so, r2_so, design, check,
+        veh.name if (veh is not None and check is not None) else None,
+        target_kmh, str(csv) if csv is not None else None,
+    )  # fmt: skip
+    write_json(dest / "ident.json", {"source": source, **summary(fo, r2_fo, so, r2_so),
+                                     "design": design, "check": check,
+                                     "check_vehicle": res.check_vehicle})  # fmt: skip
+    write_text(dest / "pid.yaml", res.snippet() + "\n")
+    res.files = [dest / "fit.png", dest / "ident.json", dest / "pid.yaml"]
+    return res

@@ -61,19 +61,33 @@ class Metric:
     unit: str
     description: str
     fn: Callable[[Trace, MetricContext], float]
+    group: str = "accuracy"
 
 
 METRICS: Registry[Metric] = Registry("metric")
 
+#: what a metric measures; report tables select metrics by group, not by name
+GROUPS = ("accuracy", "comfort", "effort", "localisation", "longitudinal", "timing")
 
-def metric(name: str, unit: str, description: str) -> Callable[[Callable], Callable]:
-    """Declare a metric computed by the decorated ``fn(trace, ctx) -> float``."""
+
+def metric(
+    name: str, unit: str, description: str, group: str = "accuracy"
+) -> Callable[[Callable], Callable]:
+    """Declare a metric computed by the decorated ``fn(trace, ctx) -> float``; ``group``
+    is one of :data:`GROUPS`."""
+    if group not in GROUPS:
+        raise ValueError(f"metric {name}: group must be one of {GROUPS}, got {group!r}")
 
     def deco(fn: Callable[[Trace, MetricContext], float]) -> Callable:
-        METRICS.register(name)(Metric(name, unit, description, fn))
+        METRICS.register(name)(Metric(name, unit, description, fn, group))
         return fn
 
     return deco
+
+
+def names_in(group: str) -> list[str]:
+    """Names of the metrics of ``group``, in declaration order."""
+    return [n for n, m in METRICS.items() if m.group == group]
 
 
 def _rms(a: np.ndarray) -> float:
@@ -167,17 +181,22 @@ def _settle_distance(tr: Trace, ctx: MetricContext) -> float:
     return settled_after(tr["dist"], np.abs(tr["cte"]) > ctx.settle_band)
 
 
-@metric("rms_steer_rate", "rad/s", "RMS rate of the actual road-wheel angle")
+@metric("rms_steer_rate", "rad/s", "RMS rate of the actual road-wheel angle", group="effort")
 def _rms_steer_rate(tr: Trace, ctx: MetricContext) -> float:
     return _rms(_rate(tr, "steer"))
 
 
-@metric("max_lat_accel", "m/s^2", "largest absolute lateral acceleration")
+@metric("max_lat_accel", "m/s^2", "largest absolute lateral acceleration", group="comfort")
 def _max_lat_accel(tr: Trace, ctx: MetricContext) -> float:
     return float(np.max(np.abs(tr["lat_accel"]))) if len(tr) else math.nan
 
 
-@metric("rms_lat_jerk", "m/s^3", "RMS lateral jerk (finite difference at the control rate)")
+@metric(
+    "rms_lat_jerk",
+    "m/s^3",
+    "RMS lateral jerk (finite difference at the control rate)",
+    group="comfort",
+)
 def _rms_lat_jerk(tr: Trace, ctx: MetricContext) -> float:
     return _rms(_rate(tr, "lat_accel"))
 
@@ -186,12 +205,17 @@ def _abs_percentile(a: np.ndarray, q: float) -> float:
     return float(np.percentile(np.abs(a), q)) if len(a) else math.nan
 
 
-@metric("lat_accel_p95", "m/s^2", "95th percentile of the absolute lateral acceleration")
+@metric(
+    "lat_accel_p95",
+    "m/s^2",
+    "95th percentile of the absolute lateral acceleration",
+    group="comfort",
+)
 def _lat_accel_p95(tr: Trace, ctx: MetricContext) -> float:
     return _abs_percentile(tr["lat_accel"], 95.0)
 
 
-@metric("lat_jerk_p95", "m/s^3", "95th percentile of the absolute lateral jerk")
+@metric("lat_jerk_p95", "m/s^3", "95th percentile of the absolute lateral jerk", group="comfort")
 def _lat_jerk_p95(tr: Trace, ctx: MetricContext) -> float:
     return _abs_percentile(_rate(tr, "lat_accel"), 95.0)
 
@@ -223,7 +247,8 @@ def count_reversals(a: np.ndarray, gap: float) -> int:
 
 
 @metric("steer_reversal_rate", "1/min", "steering reversals per minute: road-wheel angle "
-        "direction changes after a swing >= 0.125° (≈ 2° at the steering wheel)")  # fmt: skip
+        "direction changes after a swing >= 0.125° (≈ 2° at the steering wheel)",
+        group="effort")  # fmt: skip
 def _steer_reversal_rate(tr: Trace, ctx: MetricContext) -> float:
     t, d = tr["t"], tr["steer"]
     if len(t) < 2 or not np.all(np.isfinite(d)):
@@ -274,7 +299,7 @@ def weighted_rms(t: np.ndarray, a: np.ndarray) -> float:
 
 
 @metric("iso_wd_lat_accel", "m/s^2", "ISO 2631-1 W_d frequency-weighted RMS lateral "
-        "acceleration (sway; steady cornering is weighted out)")  # fmt: skip
+        "acceleration (sway; steady cornering is weighted out)", group="comfort")  # fmt: skip
 def _iso_wd(tr: Trace, ctx: MetricContext) -> float:
     t, a = tr["t"], tr["lat_accel"]
     if len(t) < 10 or not np.all(np.isfinite(a)):
@@ -292,18 +317,19 @@ def _time_beyond_lane(tr: Trace, ctx: MetricContext) -> float:
 
 
 @metric("rms_loc_error", "m", "RMS distance between the position the controllers saw and "
-        "the true one (0 with estimator truth; NaN when not recorded)")  # fmt: skip
+        "the true one (0 with estimator truth; NaN when not recorded)",
+        group="localisation")  # fmt: skip
 def _rms_loc_error(tr: Trace, ctx: MetricContext) -> float:
     return _rms(tr["loc_err"]) if "loc_err" in tr else math.nan
 
 
 @metric("final_loc_error", "m", "localisation error at the end of the run (dead-reckoning "
-        "drift on a closed loop)")  # fmt: skip
+        "drift on a closed loop)", group="localisation")  # fmt: skip
 def _final_loc_error(tr: Trace, ctx: MetricContext) -> float:
     return float(tr["loc_err"][-1]) if "loc_err" in tr and len(tr) else math.nan
 
 
-@metric("rms_speed_error", "m/s", "RMS of speed minus reference speed")
+@metric("rms_speed_error", "m/s", "RMS of speed minus reference speed", group="longitudinal")
 def _rms_speed_error(tr: Trace, ctx: MetricContext) -> float:
     return _rms(tr["v"] - tr["v_ref"])
 
@@ -341,7 +367,12 @@ def _step_response(tr: Trace) -> tuple[np.ndarray, np.ndarray] | None:
     return tr["t"][i0:], (tr["v"][i0:] - v0) / (v1 - v0)
 
 
-@metric("rise_time", "s", "speed step response: 10 % to 90 % rise time (NaN without a step)")
+@metric(
+    "rise_time",
+    "s",
+    "speed step response: 10 % to 90 % rise time (NaN without a step)",
+    group="longitudinal",
+)
 def _rise_time(tr: Trace, ctx: MetricContext) -> float:
     sr = _step_response(tr)
     if sr is None:
@@ -349,14 +380,19 @@ def _rise_time(tr: Trace, ctx: MetricContext) -> float:
     return rise_time_of(*sr)
 
 
-@metric("overshoot", "%", "speed step response: peak overshoot beyond the final reference")
+@metric(
+    "overshoot",
+    "%",
+    "speed step response: peak overshoot beyond the final reference",
+    group="longitudinal",
+)
 def _overshoot(tr: Trace, ctx: MetricContext) -> float:
     sr = _step_response(tr)
     return math.nan if sr is None else overshoot_of(sr[1])
 
 
 @metric("settling_time", "s", "speed step response: time from the step until |v − v_ref| stays "
-        "within 2 % of the step (NaN if it never does)")  # fmt: skip
+        "within 2 % of the step (NaN if it never does)", group="longitudinal")  # fmt: skip
 def _settling_time(tr: Trace, ctx: MetricContext) -> float:
     sr = _step_response(tr)
     if sr is None:
@@ -366,7 +402,7 @@ def _settling_time(tr: Trace, ctx: MetricContext) -> float:
 
 
 @metric("ss_speed_error", "m/s", "speed step response: mean v − v_ref over the last 10 % "
-        "(at least 1 s) after the step")  # fmt: skip
+        "(at least 1 s) after the step", group="longitudinal")  # fmt: skip
 def _ss_speed_error(tr: Trace, ctx: MetricContext) -> float:
     st = _step(tr)
     if st is None:
@@ -378,22 +414,27 @@ def _ss_speed_error(tr: Trace, ctx: MetricContext) -> float:
     return float(np.mean(tr["v"][mask] - v1))
 
 
-@metric("throttle_activity", "-", "RMS change of the throttle command per control step")
+@metric(
+    "throttle_activity",
+    "-",
+    "RMS change of the throttle command per control step",
+    group="longitudinal",
+)
 def _throttle_activity(tr: Trace, ctx: MetricContext) -> float:
     return _rms(np.diff(tr["throttle"])) if len(tr) > 1 else math.nan
 
 
-@metric("ctrl_ms_mean", "ms", "mean wall time of one tracker call")
+@metric("ctrl_ms_mean", "ms", "mean wall time of one tracker call", group="timing")
 def _ctrl_mean(tr: Trace, ctx: MetricContext) -> float:
     return float(np.mean(tr["ctrl_ms"])) if len(tr) else math.nan
 
 
-@metric("ctrl_ms_p99", "ms", "99th percentile wall time of one tracker call")
+@metric("ctrl_ms_p99", "ms", "99th percentile wall time of one tracker call", group="timing")
 def _ctrl_p99(tr: Trace, ctx: MetricContext) -> float:
     return float(np.percentile(tr["ctrl_ms"], 99)) if len(tr) else math.nan
 
 
-@metric("sim_time", "s", "simulated time until the run ended")
+@metric("sim_time", "s", "simulated time until the run ended", group="timing")
 def _sim_time(tr: Trace, ctx: MetricContext) -> float:
     return float(tr["t"][-1]) if len(tr) else 0.0
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Callable, Iterator
-from typing import Generic, TypeVar
+from typing import Any, ClassVar, Generic, TypeVar
 
 from pathbench.errors import UnknownNameError
 
@@ -40,9 +40,26 @@ class Registry(Generic[T]):
         What the registry holds, singular (used in error messages), e.g. ``"tracker"``.
     """
 
+    #: every registry made, so that tests can snapshot and restore them all
+    _instances: ClassVar[list[Registry[Any]]] = []
+
     def __init__(self, kind: str) -> None:
         self.kind = kind
         self._items: dict[str, T] = {}
+        Registry._instances.append(self)
+
+    @classmethod
+    def instances(cls) -> list[Registry[Any]]:
+        """Every registry (trackers, speed controllers, courses, metrics, …)."""
+        return list(cls._instances)
+
+    def snapshot(self) -> dict[str, T]:
+        """The current entries (for :meth:`restore`)."""
+        return dict(self._items)
+
+    def restore(self, snapshot: dict[str, T]) -> None:
+        """Put back the entries of a :meth:`snapshot`, forgetting later registrations."""
+        self._items = dict(snapshot)
 
     def register(self, name: str) -> Callable[[T], T]:
         """Decorator registering its argument under ``name``."""

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 from pathbench.campaign import load_campaign, loads_campaign, sweep_values
 from pathbench.cli import app
@@ -55,7 +56,9 @@ def test_malformed_campaign_exit_code_in_a_real_process():
 
 def test_paper_expansion_count_and_order():
     camp = load_campaign(ROOT / "campaigns" / "paper.yaml")
-    assert len(camp) == 4 * 3 * 5 * 3 == 180
+    assert len(camp) == expected_jobs(
+        yaml.safe_load((ROOT / "campaigns" / "paper.yaml").read_text())
+    )
     head = [(j.axes["course"], j.axes["speed_kmh"], j.axes["tracker"]) for j in camp.jobs[:15]]
     trackers = ["pure_pursuit", "stanley", "pid", "lqr", "mpc"]
     assert head == [("straight", 10.0, t) for t in trackers for _ in range(3)]
@@ -179,27 +182,46 @@ def test_validate_prints_count_and_axes(capsys):
 
 
 def test_smoke_campaign_covers_every_registered_tracker():
+    """CI's smoke campaign runs every built-in tracker (the only campaign that must)."""
     from pathbench.trackers import TRACKERS
 
     camp = load_campaign(ROOT / "campaigns" / "smoke.yaml")
     assert set(camp.axes["tracker"]) == set(TRACKERS.names())
-    paper = load_campaign(ROOT / "campaigns" / "paper.yaml")
-    assert set(paper.axes["tracker"]) == set(TRACKERS.names())
+
+
+def expected_jobs(raw: dict) -> int:
+    """Jobs of a campaign, counted from its YAML independently of the expansion code:
+    courses × speeds × Σ over trackers of the product of their list-valued gains × the
+    plant's list-valued keys × (truth + EKF runs × seeds)."""
+    n_gains = 0
+    for params in raw["trackers"].values():
+        prod = 1
+        for v in (params or {}).values():
+            prod *= len(v) if isinstance(v, list) else 1
+        n_gains += prod
+    plant = 1
+    for v in (raw.get("plant") or {}).values():
+        plant *= len(v) if isinstance(v, list) else 1
+    est = raw.get("estimator", "truth")
+    est = est if isinstance(est, list) else [est]
+    seeds = raw.get("seeds", 1)
+    views = ("truth" in est) + ("ekf" in est) * seeds  # truth runs draw nothing: one seed
+    return len(raw["courses"]) * len(raw["speeds_kmh"]) * n_gains * plant * views
 
 
 def test_robustness_campaign_shape():
     """Five trackers under truth and EKF and a stiffness x delay sweep at 20 and 35 km/h."""
-    from pathbench.trackers import TRACKERS
-
     camp = load_campaign(ROOT / "campaigns" / "robustness.yaml")
-    assert set(camp.axes["tracker"]) == set(TRACKERS.names())
+    assert set(camp.axes["tracker"]) == {"pure_pursuit", "stanley", "pid", "lqr", "mpc"}
     assert camp.axes["speed_kmh"] == (20.0, 35.0)
     assert camp.axes["estimator"] == ("truth", "ekf")
     assert camp.axes["plant.cornering_stiffness_scale"] == (0.7, 1.0, 1.3)
     assert len(camp.axes["plant.extra_steer_delay"]) == 3
     # truth jobs once; EKF jobs for each of the three seeds
-    assert len(camp) == 2 * 2 * 5 * 9 * (1 + 3)
-    assert camp.duplicates == 2 * 2 * 5 * 9 * 2
+    raw = yaml.safe_load((ROOT / "campaigns" / "robustness.yaml").read_text())
+    assert len(camp) == expected_jobs(raw)
+    truth_jobs = expected_jobs({**raw, "estimator": "truth"})
+    assert camp.duplicates == truth_jobs * (raw["seeds"] - 1)  # truth repeats across seeds
     for job in camp.jobs:  # controllers design on the nominal e2o
         assert job.spec["vehicle"]["cf"] == camp.jobs[0].spec["vehicle"]["cf"]
 

@@ -14,6 +14,7 @@ from pathbench.trackers import TRACKERS
 
 @pytest.mark.parametrize("vehicle", pb.VEHICLES.names())
 @pytest.mark.parametrize("tracker", TRACKERS.names())
+@pytest.mark.slow
 def test_every_tracker_every_course(vehicle, tracker):
     veh = pb.load_vehicle(vehicle)
     for course in course_names():

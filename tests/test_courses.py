@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path as FsPath
 
 import numpy as np
 import pytest
@@ -105,4 +104,10 @@ def test_every_kind_builds():
         if name == "waypoints":
             continue
         c = build_course(name)
-        assert c.length > 10 and FsPath(PACKAGE_COURSES).is_dir()
+        assert c.length > 10
+        s = np.linspace(0.0, c.length, 200)
+        xy = np.array([c.path.position(si) for si in s])
+        # arc length is arc length: the chord sum over a fine sampling matches the length
+        chords = np.hypot(*np.diff(xy, axis=0).T).sum()
+        assert chords == pytest.approx(c.length, rel=2e-3), name
+        assert np.all(np.isfinite([c.path.curvature(si) for si in s]))

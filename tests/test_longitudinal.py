@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -85,7 +86,7 @@ def test_step_metrics_of_a_first_order_response():
 def _longitudinal_jobs():
     from pathbench.campaign import load_campaign
 
-    camp = load_campaign("campaigns/longitudinal.yaml")
+    camp = load_campaign(Path(__file__).parent.parent / "campaigns" / "longitudinal.yaml")
     return {(j.axes["speed_controller"], j.axes["plant.mass_delta_kg"]): j for j in camp.jobs}
 
 

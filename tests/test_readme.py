@@ -101,16 +101,6 @@ def _pb(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
                           text=True, timeout=300, cwd=cwd, env=env)  # fmt: skip
 
 
-@pytest.fixture(scope="module")
-def workdir(tmp_path_factory) -> Path:
-    """A scratch folder that sees the checkout's campaigns, courses and tests."""
-    d = tmp_path_factory.mktemp("readme")
-    for name in ("campaigns", "courses", "tests"):
-        (d / name).symlink_to(ROOT / name)
-    (d / "far.csv").write_text(FAR_CSV)
-    return d
-
-
 def test_the_readme_has_examples_of_every_command():
     ran = {shlex.split(cmd)[1] for cmd, _ in examples()}
     assert {"list", "vehicle", "simulate", "validate", "run", "report", "score", "tune",
@@ -118,18 +108,26 @@ def test_the_readme_has_examples_of_every_command():
     assert len(synopses()) >= 12
 
 
-@pytest.mark.parametrize(("command", "expected"), examples(), ids=lambda v: str(v)[:60])
-def test_readme_example_runs_as_written(workdir, command, expected):
-    args = shlex.split(command)
-    assert args[0] == "pathbench"
-    proc = _pb(args[1:], workdir)
-    errors = [e for e in expected if e.startswith("pathbench: error:")]
-    if errors:
-        assert proc.returncode == 2, proc.stdout + proc.stderr
-        assert proc.stderr.splitlines()[0] == errors[0]
-    else:
-        assert proc.returncode == 0, proc.stdout + proc.stderr
-        assert "Traceback" not in proc.stderr
+@pytest.mark.slow
+def test_readme_examples_run_as_written(tmp_path):
+    """In README order (later examples use what earlier ones wrote), in a scratch folder
+    that sees the checkout's campaigns, courses and tests."""
+    for name in ("campaigns", "courses", "tests"):
+        (tmp_path / name).symlink_to(ROOT / name)
+    (tmp_path / "far.csv").write_text(FAR_CSV)
+    problems = []
+    for command, expected in examples():
+        args = shlex.split(command)
+        assert args[0] == "pathbench"
+        proc = _pb(args[1:], tmp_path)
+        errors = [e for e in expected if e.startswith("pathbench: error:")]
+        if errors:
+            first = (proc.stderr.splitlines() or [""])[0]
+            if proc.returncode != 2 or first != errors[0]:
+                problems.append(f"$ {command}\n  exit {proc.returncode}, printed {first!r}")
+        elif proc.returncode != 0 or "Traceback" in proc.stderr:
+            problems.append(f"$ {command}\n  exit {proc.returncode}: {proc.stderr[-500:]}")
+    assert not problems, "\n".join(problems)
 
 
 def _help(sub: list[str], cache: dict = {}) -> str:  # noqa: B006 (a cache on purpose)

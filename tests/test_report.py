@@ -68,7 +68,8 @@ trackers: {{stanley: {{k: [1.0, 2.0]}}, raises: {{}}}}
     assert rep.failed == 1 and rep.missing == 3
     md = (tmp_path / "r" / "report" / "report.md").read_text()
     assert "3 jobs missing" in md and "1 failed" in md
-    assert "RuntimeError" in md or "failed" in md
+    fails = md.split("## Runs that did not finish")[1]
+    assert "RuntimeError" in fails and "| failed |" in fails
     assert not (tmp_path / "r" / "report" / "report.html").exists()
 
 
@@ -137,3 +138,30 @@ def test_report_longitudinal_section(tmp_path):
     assert "## Speed control: step response" in md and "effect of +180 kg" in md
     assert "changes the settling time least with **adaptive_pid**" in md
     assert "## Ranking" not in md  # one tracker: no tracker ranking
+
+
+def test_single_axes_figures_draw_into_a_given_axes():
+    """Figure functions take ax=None (a new figure) or an axes to draw into."""
+    import pandas as pd
+
+    from pathbench.report import plots
+
+    fig, axes = plots.new_figure(1, 2)
+    stats = pd.DataFrame({"mean": [0.1, 0.3], "p99": [0.2, 0.9]}, index=["a", "b"])
+    out = plots.compute_time(stats, ax=axes[0][1])
+    assert out is fig and len(axes[0][1].patches) == 4 and not axes[0][0].patches
+    assert plots.compute_time(stats) is not fig
+
+
+def test_a_section_is_one_registration():
+    """A section registered from outside the package appears in the report, in order."""
+    from pathbench.report.section import SECTIONS, ordered, section
+
+    @section("test_probe", order=15)
+    def probe(ctx, doc):
+        """Says how many jobs."""
+        doc.text(f"## Probe\n\n{len(ctx.df)} rows\n")
+
+    names = [s.name for s in ordered()]
+    assert names.index("overview") < names.index("test_probe") < names.index("paper_figures")
+    assert SECTIONS.get("test_probe").description == "Says how many jobs."

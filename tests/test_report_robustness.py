@@ -89,7 +89,11 @@ plant: {extra_steer_delay: [0.0, 0.1]}
     order = sorted(ratios.index, key=lambda t: (lost[t], ratios[t]))
     assert list(summ.index) == order
     assert any(p.name == "robustness.png" for p in rep.figures)
-    assert "### Comfort under the perturbations" in md
+    comfort = md.split("### Comfort and effort under the perturbations")[1].split("###")[0]
+    from pathbench.metrics import names_in
+
+    for name in names_in("comfort") + names_in("effort"):  # chosen by group, not by name
+        assert f": {name} [" in comfort
     # every markdown table row has as many cells as its header
     lines = md.splitlines()
     for i, line in enumerate(lines):

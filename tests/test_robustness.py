@@ -70,7 +70,10 @@ def test_zero_perturbation_reproduces_the_nominal_job() -> None:
     np.testing.assert_array_equal(a["trace"]["cte"], b["trace"]["cte"])
 
 
-def test_softer_tyres_and_delay_degrade_tracking() -> None:
+def test_delay_degrades_tracking_and_tyre_stiffness_reaches_the_plant() -> None:
+    """+0.2 s of steering latency triples the error; 30 % softer tyres change it measurably
+    (measured: Stanley on the lane change at 20 km/h, started on the path, 3.5 → 2.3 mm —
+    smaller: the more understeering car damps Stanley's response; not a degradation)."""
     camp = loads_campaign(
         BASE.replace("{lqr: {}}", "{stanley: {}}")
         + "plant: {cornering_stiffness_scale: [1.0, 0.7], extra_steer_delay: [0.0, 0.2]}\n"
@@ -82,7 +85,7 @@ def test_softer_tyres_and_delay_degrade_tracking() -> None:
         for j in camp.jobs
     }
     assert rms[(1.0, 0.2)] > 1.5 * rms[(1.0, 0.0)]
-    assert rms[(0.7, 0.0)] != rms[(1.0, 0.0)]
+    assert abs(rms[(0.7, 0.0)] / rms[(1.0, 0.0)] - 1.0) > 0.2
 
 
 def _straight(road: RoadSpec | None, veh, seed: int = 0, tracker=Stanley):

@@ -233,6 +233,7 @@ trackers: {{stanley: {{}}}}
     assert got == []  # no job was blamed for it
 
 
+@pytest.mark.slow
 def test_faulty_jobs_are_isolated_on_dask(tmp_path):
     """The same isolation on a real dask.distributed LocalCluster: an exception fails its
     job, a job that kills its worker fails (KilledWorker, no retries), a hang times out and

@@ -45,6 +45,14 @@ def new_figure(
     return fig, axes
 
 
+def one_axes(ax: Any, size: tuple[float, float]) -> tuple[Figure, Any]:
+    """The figure and axes to draw on: ``ax``'s own, or a new styled figure of ``size``."""
+    if ax is not None:
+        return ax.figure, ax
+    fig, axes = new_figure(1, 1, size=size)
+    return fig, axes[0][0]
+
+
 def save(fig: Figure, dest: Any) -> None:
     """Save a figure as PNG with the house style."""
     with plt.rc_context(STYLE):
@@ -158,17 +166,14 @@ def gain_label(row: Mapping[str, Any], gains: Sequence[str]) -> str:
     return ", ".join(parts) if parts else "default"
 
 
-def summary_heatmap(table: Any, *, title: str = "") -> Figure:
+def summary_heatmap(table: Any, *, title: str = "", ax: Any = None) -> Figure:
     """RMS cross-track error [cm], trackers (rows) × (course, speed) (columns).
 
     ``table`` is a DataFrame indexed by tracker with a (course, speed) column
     MultiIndex (each tracker at its best gain); NaN cells (no finished run) are grey.
     """
     data = np.asarray(table.to_numpy(dtype=float)) * 100.0
-    fig, axes = new_figure(
-        1, 1, size=(max(6.0, 0.55 * data.shape[1] + 2.5), 0.55 * data.shape[0] + 1.6)
-    )
-    ax = axes[0][0]
+    fig, ax = one_axes(ax, (max(6.0, 0.55 * data.shape[1] + 2.5), 0.55 * data.shape[0] + 1.6))
     with plt.rc_context(STYLE):
         masked = np.ma.masked_invalid(data)
         cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.85")
@@ -230,10 +235,9 @@ def driven_paths(path: Path, traces: Mapping[str, Trace], *, title: str = "") ->
     return fig
 
 
-def compute_time(stats: Any, *, title: str = "") -> Figure:
+def compute_time(stats: Any, *, title: str = "", ax: Any = None) -> Figure:
     """Controller compute time per step [ms] per tracker: ``mean`` and ``p99`` columns (log)."""
-    fig, axes = new_figure(1, 1, size=(5.5, 3.0))
-    ax = axes[0][0]
+    fig, ax = one_axes(ax, (5.5, 3.0))
     names = list(stats.index)
     x = np.arange(len(names))
     ax.bar(x - 0.2, stats["mean"], 0.4, label="mean")
@@ -295,14 +299,13 @@ def sensitivity(table: Any, gains: Sequence[str], by: Sequence[str], objective: 
     return fig
 
 
-def tune_heatmap(table: Any, gains: Sequence[str]) -> Figure:
+def tune_heatmap(table: Any, gains: Sequence[str], ax: Any = None) -> Figure:
     """Worst normalised objective over all groups, for two swept gains (∞ shown grey)."""
     ga, gb = (f"tracker.{g}" for g in gains[:2])
     worst = table.groupby([ga, gb])["normalised"].max().unstack(gb)
     data = np.array(worst.to_numpy(dtype=float))
     data[~np.isfinite(data)] = np.nan
-    fig, axes = new_figure(1, 1, size=(5.5, 4.0))
-    ax = axes[0][0]
+    fig, ax = one_axes(ax, (5.5, 4.0))
     with plt.rc_context(STYLE):
         cmap = matplotlib.colormaps["viridis_r"].with_extremes(bad="0.85")
         im = ax.imshow(np.ma.masked_invalid(data), aspect="auto", origin="lower", cmap=cmap)
@@ -332,10 +335,9 @@ def identification_fit(t: np.ndarray, u: np.ndarray, v: np.ndarray,
     return fig
 
 
-def speed_response(traces: Mapping[str, Trace], *, title: str = "") -> Figure:
+def speed_response(traces: Mapping[str, Trace], *, title: str = "", ax: Any = None) -> Figure:
     """Speed against time with the reference, one line per label."""
-    fig, axes = new_figure(1, 1, size=(7.0, 3.4))
-    ax = axes[0][0]
+    fig, ax = one_axes(ax, (7.0, 3.4))
     first = True
     for n, (label, tr) in enumerate(traces.items()):
         if first:

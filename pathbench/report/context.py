@@ -1,0 +1,121 @@
+"""What every report section sees: the results table, the nominal lateral runs, the best
+gain per tracker and cell, and one cached trace loader."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import pandas as pd
+import pyarrow.parquet as pq
+
+from pathbench.report import robustness
+from pathbench.store import ResultsDir
+from pathbench.trace import Trace
+
+
+def swept_gains(df: pd.DataFrame) -> list[str]:
+    """Tracker parameters that take more than one value among ``df``'s rows."""
+    out = []
+    for col in df.columns:
+        if col.startswith("tracker.") and df[col].dropna().nunique() > 1:
+            out.append(col.removeprefix("tracker."))
+    return out
+
+
+@dataclass
+class Context:
+    """The data of one report.
+
+    Attributes
+    ----------
+    df : DataFrame
+        ``metrics.parquet``: every job of the folder, scored drives included.
+    res : ResultsDir
+        The folder (traces, records, field units).
+    manifest : dict
+        Its manifest (campaign name, job count, …).
+    findings : list of str
+        Findings the sections computed so far (markdown bullets); the findings
+        section renders them.
+    """
+
+    df: pd.DataFrame
+    res: ResultsDir
+    manifest: dict[str, Any]
+    findings: list[str] = field(default_factory=list)
+
+    @cached_property
+    def external(self) -> int:
+        """Scored drives in the folder (``source: external``), not jobs of the campaign."""
+        return int((self.df["source"] == "external").sum()) if "source" in self.df else 0
+
+    @cached_property
+    def missing(self) -> int:
+        """Jobs of the campaign without a result yet."""
+        ran = len(self.df) - self.external
+        return int(self.manifest.get("jobs", ran) - ran)
+
+    @cached_property
+    def failed(self) -> int:
+        """Jobs that raised, lost their worker or hit their wall-clock limit."""
+        df = self.df
+        return int((df["status"] == "failed").sum()) + int(
+            ((df["status"] == "timeout") & df["error"].notna()).sum()
+        )
+
+    @cached_property
+    def perturbed(self) -> list[str]:
+        """Perturbation axes (see :mod:`pathbench.report.robustness`)."""
+        return robustness.perturbation_axes(self.df)
+
+    @cached_property
+    def nominal(self) -> pd.DataFrame:
+        """Runs with every perturbation at its nominal value."""
+        return self.df[robustness.nominal_mask(self.df)]
+
+    @cached_property
+    def lateral(self) -> pd.DataFrame:
+        """Nominal runs on a course (the tracker and gain sections compare these)."""
+        n = self.nominal
+        return n[n["course"].notna()] if "course" in n else self.df.iloc[0:0]
+
+    @cached_property
+    def courses(self) -> list[str]:
+        return list(dict.fromkeys(self.lateral["course"])) if len(self.lateral) else []
+
+    @cached_property
+    def speeds(self) -> list[float]:
+        lat = self.lateral
+        return sorted(lat["speed_kmh"].dropna().unique()) if len(lat) else []
+
+    @cached_property
+    def trackers(self) -> list[str]:
+        return list(dict.fromkeys(self.lateral["tracker"])) if len(self.lateral) else []
+
+    @cached_property
+    def best(self) -> pd.DataFrame:
+        """Each tracker's best finished run (lowest RMS cte) per course and speed."""
+        ok = self.lateral[self.lateral["status"] == "ok"]
+        if not len(ok):
+            return pd.DataFrame()
+        return ok.loc[ok.groupby(["tracker", "course", "speed_kmh"])["rms_cte"].idxmin()]
+
+    def trace(self, job_id: str) -> Trace | None:
+        """A job's trace from the folder (None if it kept none)."""
+        p = self.res.trace_path(job_id)
+        if not p.is_file():
+            return None
+        tbl = pq.read_table(p)
+        return Trace({c: tbl.column(c).to_numpy().astype(float) for c in tbl.column_names})
+
+    def traces(self, rows: pd.DataFrame, key: Any) -> dict[Any, Trace]:
+        """``{key(row): trace}`` for the rows that kept a trace, each tagged with its status."""
+        out = {}
+        for _, row in rows.iterrows():
+            tr = self.trace(row["id"])
+            if tr is not None:
+                tr.meta["status"] = row["status"]
+                out[key(row)] = tr
+        return out

@@ -1,0 +1,15 @@
+"""The built-in report sections (each module registers one; see :mod:`..section`)."""
+
+from pathbench.report.sections import (  # noqa: F401  (registration)
+    compute_time,
+    driven_paths,
+    failures,
+    findings,
+    gain_findings,
+    longitudinal,
+    metric_tables,
+    overview,
+    paper_figures,
+    ranking,
+    robustness,
+)

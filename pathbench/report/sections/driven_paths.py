@@ -1,0 +1,30 @@
+"""The driven paths of each tracker at its best gain, at the highest speed."""
+
+from __future__ import annotations
+
+from pathbench.report import plots
+from pathbench.report.section import section
+
+
+@section("driven_paths", order=50)
+def driven_paths(ctx, doc) -> None:
+    """Driven paths on every course at the highest speed, best gains, zoomed where worst."""
+    best = ctx.best
+    if not len(best):
+        return
+    from pathbench.courses import build_course
+
+    vmax = max(ctx.speeds)
+    for course in ctx.courses:
+        sel = best[(best["course"] == course) & (best["speed_kmh"] == vmax)]
+        traces = ctx.traces(sel, lambda row: row["tracker"])
+        if not traces:
+            continue
+        spec = (ctx.res.record(sel.iloc[0]["id"]) or {}).get("spec", {}).get("course")
+        if spec:
+            path = build_course(spec["kind"], spec["params"]).path
+            doc.figure(
+                f"path_{course}",
+                plots.driven_paths(path, traces, title=f"{course} at {vmax:g} km/h, best gains"),
+                f"driven path on {course} at {vmax:g} km/h",
+            )
