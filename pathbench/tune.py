@@ -37,44 +37,9 @@ import yaml
 from pathbench.campaign import Campaign, loads_campaign
 from pathbench.errors import ConfigError
 from pathbench.registry import suggest
+from pathbench.sweeps import parse_sweep
 
-
-def parse_sweep(text: str) -> tuple[str, list[float]]:
-    """``"k=0.5:8:16"`` (linspace), ``"k=0.1,1,5"`` (list), ``"k=0.1:10:5:log"`` (log-spaced).
-
-    Raises
-    ------
-    ConfigError
-        Malformed text (naming the ``--sweep`` option).
-    """
-    name, sep, spec = text.partition("=")
-    name = name.strip()
-    if not sep or not name or not spec.strip():
-        raise ConfigError(f"expected GAIN=SPEC, got {text!r}", key="--sweep",
-                          hint="e.g. k=0.5:8:16, k=0.1,1,5 or k=0.1:10:5:log")  # fmt: skip
-    try:
-        if ":" in spec:
-            parts = spec.split(":")
-            log = parts[-1] == "log"
-            if log:
-                parts = parts[:-1]
-            if len(parts) != 3:
-                raise ValueError
-            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
-            if n < 1:
-                raise ValueError
-            if log:
-                if lo <= 0 or hi <= 0:
-                    raise ConfigError(f"log sweep bounds must be > 0, got {spec!r}",
-                                      key=f"--sweep {name}")  # fmt: skip
-                vals = np.geomspace(lo, hi, n)
-            else:
-                vals = np.linspace(lo, hi, n)
-            return name, [float(f"{v:.12g}") for v in vals]
-        return name, [float(v) for v in spec.split(",") if v.strip()]
-    except ValueError:
-        raise ConfigError(f"cannot read sweep {spec!r}", key=f"--sweep {name}",
-                          hint="lo:hi:n, lo:hi:n:log or a,b,c") from None  # fmt: skip
+__all__ = ["Selection", "parse_sweep", "select", "tune", "tune_campaign"]
 
 
 def tune_campaign(base: Campaign, tracker: str, sweeps: dict[str, list[float]]) -> Campaign:

@@ -148,3 +148,20 @@ def where(obj: Any, key: Any = None) -> tuple[str | None, int | None]:
     if key is not None and hasattr(obj, "line_of"):
         return file, obj.line_of(key)
     return file, getattr(obj, "line", None)
+
+
+def error(
+    message: str,
+    node: Any = None,
+    name: Any = None,
+    *,
+    key: str | None = None,
+    hint: str | None = None,
+    file: str | None = None,
+    line: int | None = None,
+) -> ConfigError:
+    """The one way to report bad input found in a loaded YAML node: a
+    :class:`ConfigError` located at ``node`` (or at its entry ``name``), falling back
+    to ``file`` and ``line`` where the node does not know its own."""
+    f, ln = where(node, name) if node is not None else (None, None)
+    return ConfigError(message, file=f or file, line=ln or line, key=key, hint=hint)

@@ -16,14 +16,15 @@ PKG = Path(__file__).parent.parent / "pathbench"
 #: lowest first; a module may import its own layer and those below
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("pathbench.errors", "pathbench.registry", "pathbench.config", "pathbench.yamlio",
-              "pathbench.csvio", "pathbench.plugins", "pathbench.observation")),
+              "pathbench.csvio", "pathbench.plugins", "pathbench.observation", "pathbench.sweeps")),
     ("model", ("pathbench.vehicle", "pathbench.path", "pathbench.courses", "pathbench.trace",
                "pathbench.vehicle_files", "pathbench.settings")),
     ("control", ("pathbench.trackers", "pathbench.speed", "pathbench.sensors", "pathbench.road",
                  "pathbench.noise", "pathbench.metrics")),
     ("run", ("pathbench.runspec", "pathbench.sim")),
     ("figures", ("pathbench.report.plots",)),
-    ("records", ("pathbench.job", "pathbench.store", "pathbench.campaign")),
+    ("records", ("pathbench.job", "pathbench.store", "pathbench.campaign",
+                 "pathbench.campaign_files", "pathbench.campaign_vehicles")),
     ("orchestration", ("pathbench.runner", "pathbench.tune", "pathbench.score",
                        "pathbench.identify", "pathbench.demo")),
     ("report", ("pathbench.report",)),
