@@ -13,13 +13,12 @@ from pathlib import Path as FsPath
 from typing import Any
 
 import typer
-from rich.console import Console
 from rich.table import Table
 
 from pathbench import __version__
+from pathbench.cli_args import parse_assignments, simulate_spec
+from pathbench.cli_render import RichProgress, console, fmt, metrics_table, print_summary, show
 from pathbench.errors import ConfigError, PathbenchError
-
-console = Console(soft_wrap=True)  # long lines stay whole in logs (no hard wrapping)
 
 _STATE = {"debug": False}
 
@@ -69,100 +68,6 @@ def _main(
     _STATE["debug"] = debug
 
 
-# ------------------------------------------------------------------ helpers
-def parse_assignments(items: list[str] | None, option: str) -> dict[str, Any]:
-    """``["k=3", "d=2.0"]`` → ``{"k": 3, "d": 2.0}`` (values parsed as in a campaign file,
-    so ``1e-3`` is a number)."""
-    from pathbench.yamlio import scalar
-
-    out: dict[str, Any] = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ConfigError(f"expected KEY=VALUE, got {item!r}", key=option)
-        key, _, raw = item.partition("=")
-        key = key.strip()
-        if not key:
-            raise ConfigError(f"missing key in {item!r}", key=option)
-        out[key] = scalar(raw)
-    return out
-
-
-def degrees_in(values: dict[str, Any], deg_keys: dict[str, str], option: str) -> dict[str, Any]:
-    """Angles on the command line have the campaign's names and unit: ``bank_deg=2``
-    [deg] becomes the radian field ``bank``; the radian name itself is refused."""
-    out = dict(values)
-    for deg_key, rad_key in deg_keys.items():
-        if rad_key in out:
-            raise ConfigError(
-                f"unknown key '{rad_key}'",
-                key=option,
-                hint=f"give {deg_key}=… in degrees, as in a campaign",
-            )
-        if deg_key in out:
-            v = out.pop(deg_key)
-            if isinstance(v, bool) or not isinstance(v, int | float):
-                raise ConfigError(f"expected a number, got {v!r}", key=f"{option}.{deg_key}")
-            out[rad_key] = math.radians(v)
-    return out
-
-
-def _fmt(value: Any) -> str:
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "-"
-        if value != 0 and (abs(value) >= 1e5 or abs(value) < 1e-3):
-            return f"{value:.4g}"
-        return f"{value:.4f}".rstrip("0").rstrip(".") if abs(value) < 1e4 else f"{value:.1f}"
-    return str(value)
-
-
-def _show(tbl: Table) -> None:
-    """Print a table with its title and caption as plain lines of their own.
-
-    (rich wraps a title to the table's width, which cuts long titles mid-phrase.)
-    """
-    if tbl.title:
-        console.print(str(tbl.title), markup=False, highlight=False, soft_wrap=True)
-        tbl.title = None
-    caption, tbl.caption = tbl.caption, None
-    console.print(tbl)
-    if caption:
-        console.print(str(caption), markup=False, highlight=False, soft_wrap=True)
-
-
-def _metrics_table(title: str, metrics: dict[str, float]) -> Table:
-    """One row per metric: name, value, unit (tracker statistics have none)."""
-    from pathbench.metrics import METRICS
-
-    tbl = Table(title=title)
-    tbl.add_column("metric")
-    tbl.add_column("value", justify="right")
-    tbl.add_column("unit")
-    for name, value in metrics.items():
-        tbl.add_row(name, _fmt(value), METRICS.get(name).unit if name in METRICS else "")
-    return tbl
-
-
-#: the rule keys of a run spec, as the options of ``simulate`` that set them
-_OPTION_OF = {
-    "speed_kmh": "--speed-kmh",
-    "sensors": "--sensor",
-    "estimator": "--estimator",
-    "noise": "--noise",
-    "sim": "--sim",
-    "road": "--road",
-}
-
-
-def _as_option(exc: ConfigError) -> ConfigError:
-    """A run-spec error with its key named as the command-line option that set it."""
-    key = exc.key or ""
-    head, dot, rest = key.partition(".")
-    if head in _OPTION_OF:
-        key = _OPTION_OF[head] + (dot + rest if rest else "")
-    return ConfigError(exc.message, file=exc.file, line=exc.line, key=key or None, hint=exc.hint)
-
-
 # ------------------------------------------------------------------ simulate
 @app.command()
 def simulate(
@@ -193,47 +98,15 @@ def simulate(
     out: FsPath | None = typer.Option(None, "--out", help="Write the trace as Parquet."),
 ) -> None:
     """Run one closed-loop job and print its metrics."""
-    from pathbench.campaign import ROAD_DEG_KEYS, SIM_DEG_KEYS
-    from pathbench.config import build
-    from pathbench.road import RoadSpec
-    from pathbench.runspec import RunSpec
-    from pathbench.sensors import SensorSpec
-    from pathbench.settings import SimSettings
     from pathbench.sim import simulate as run
-    from pathbench.vehicle.params import VehicleParams
-    from pathbench.vehicle_files import load_vehicle
 
-    if not speed_kmh > 0:
-        raise ConfigError(f"must be > 0, got {speed_kmh:g}", key="--speed-kmh")
-    veh = load_vehicle(vehicle)
-    if vset:
-        veh = build(VehicleParams, parse_assignments(vset, "--vset"), prefix="--vset", base=veh)
-    sim_vals = degrees_in(parse_assignments(sim_set, "--sim"), SIM_DEG_KEYS, "--sim")
-    road_vals = degrees_in(parse_assignments(road_set, "--road"), ROAD_DEG_KEYS, "--road")
-    sensors: Any = parse_assignments(sensor_set, "--sensor")
-    if estimator == "ekf":
-        sensors = build(SensorSpec, sensors, prefix="--sensor")
-    try:
-        spec = RunSpec.create(
-            course=course,
-            speed_kmh=speed_kmh,
-            tracker=tracker,
-            tracker_params=parse_assignments(set_, "--set"),
-            vehicle=veh,
-            speed_controller=speed_controller,
-            speed_params=parse_assignments(speed_set, "--speed-set"),
-            sim=build(SimSettings, sim_vals, prefix="--sim"),
-            estimator=estimator,
-            sensors=sensors,
-            road=build(RoadSpec, road_vals, prefix="--road"),
-            seed=seed,
-        )
-    except ConfigError as exc:
-        raise _as_option(exc) from None
+    spec = simulate_spec(course, speed_kmh, tracker, set_, vehicle, vset, speed_controller,
+                          speed_set, sim_set, estimator, sensor_set, road_set, seed)  # fmt: skip
+    veh = spec.vehicle
     res = run(spec)
     crs = spec.course
     title = f"{tracker} on {crs.name} at {speed_kmh:g} km/h ({veh.name})"
-    _show(_metrics_table(f"{title}: {res.status} — {res.reason}", res.metrics))
+    show(metrics_table(f"{title}: {res.status} — {res.reason}", res.metrics))
     rate = res.steps / max(res.wall_s, 1e-9)
     console.print(f"{res.steps} steps in {res.wall_s * 1e3:.1f} ms ({rate:,.0f} steps/s); "
                   f"job id {spec.job_id} (the same run in a campaign has this id)")  # fmt: skip
@@ -284,7 +157,7 @@ def score(
         )  # fmt: skip
     mapping = {k: str(v) for k, v in parse_assignments(column, "--column").items()}
     res = score_drive(drive, crs, speed_kmh=speed_kmh, yaw_deg=yaw_deg, columns=mapping)
-    _show(_metrics_table(f"{drive} on {crs.name}: {res.trace.meta['reason']}", res.metrics))
+    show(metrics_table(f"{drive} on {crs.name}: {res.trace.meta['reason']}", res.metrics))
     if plot is not None:
         from pathbench.report.plots import job_figure, save
 
@@ -299,118 +172,6 @@ def score(
 
 
 # ------------------------------------------------------------------ campaigns
-class _RichProgress:
-    """Progress of a campaign: a live bar on a terminal; otherwise (a log file, CI) a plain,
-    complete line every few seconds and at every tenth of the jobs."""
-
-    #: seconds between plain progress lines
-    EVERY_S = 5.0
-
-    def __init__(self, quiet: bool) -> None:
-        self.quiet = quiet
-        self._bar: Any = None
-        self._task: Any = None
-        self._n = 0
-        self._t0 = 0.0
-        self._last = 0.0
-        self._done = 0
-        self._tenth = 0
-        self.total = 0
-
-    def start(self, total: int, skipped: int) -> None:
-        import time
-
-        self._t0 = self._last = time.perf_counter()
-        self.total = total
-        self._done = skipped
-        self._tenth = 10 * skipped // max(total, 1)
-        if skipped:
-            console.print(f"{skipped} of {total} jobs already done: resuming")
-        if self.quiet or not console.is_terminal:
-            return
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            TextColumn,
-            TimeElapsedColumn,
-            TimeRemainingColumn,
-        )
-
-        self._bar = Progress(
-            TextColumn("[bold]running"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("{task.fields[counts]}"),
-            TextColumn("{task.fields[rate]}"),
-            TimeElapsedColumn(),
-            TextColumn("eta"),
-            TimeRemainingColumn(),
-            console=console,
-            transient=False,
-        )
-        self._bar.start()
-        self._task = self._bar.add_task("jobs", total=total, completed=skipped, counts="", rate="")
-
-    @staticmethod
-    def _counts(counts: Any) -> str:
-        return (
-            f"ok {counts.get('ok', 0)} · diverged {counts.get('diverged', 0)} · "
-            f"timeout {counts.get('timeout', 0)} · failed {counts.get('failed', 0)}"
-        )
-
-    def update(self, record: dict[str, Any], counts: Any) -> None:
-        import time
-
-        self._n += 1
-        self._done += 1
-        now = time.perf_counter()
-        el = max(now - self._t0, 1e-9)
-        rate = self._n / el
-        if self._bar is not None:
-            self._bar.update(
-                self._task, advance=1, counts=self._counts(counts), rate=f"{rate:.1f} jobs/s"
-            )
-            return
-        if self.quiet:
-            return
-        tenth = 10 * self._done // max(self.total, 1)
-        if now - self._last < self.EVERY_S and tenth == self._tenth:
-            return
-        self._last, self._tenth = now, tenth
-        left = self.total - self._done
-        eta = f"eta {left / rate:.0f} s" if left else "done"
-        pct = 100 * self._done / max(self.total, 1)
-        console.print(
-            f"running: {self._done}/{self.total} jobs ({pct:.0f} %) · {self._counts(counts)} · "
-            f"{rate:.1f} jobs/s · {el:.0f} s elapsed · {eta}",
-            markup=False,
-            highlight=False,
-            soft_wrap=True,
-        )
-
-    def finish(self) -> None:
-        if self._bar is not None:
-            self._bar.stop()
-
-
-def _print_summary(summary: Any, quiet: bool) -> None:
-    tbl = Table(title=f"{summary.out}: {summary.ran} run, {summary.skipped} already done")
-    for col in ("status", "jobs (this run)"):
-        tbl.add_column(col)
-    for status in ("ok", "diverged", "timeout", "failed"):
-        tbl.add_row(status, str(summary.counts.get(status, 0)))
-    rate = summary.ran / summary.wall_s if summary.wall_s > 0 else 0.0
-    tbl.caption = f"wall time {summary.wall_s:.2f} s ({rate:.1f} jobs/s)"
-    _show(tbl)
-    for jid, reason in summary.failures[:10]:
-        console.print(f"  {jid}: {reason}", markup=False, highlight=False)
-    if len(summary.failures) > 10:
-        console.print(f"  … and {len(summary.failures) - 10} more (see jobs/*.json)")
-    if summary.stale:
-        console.print(f"{summary.stale} records of jobs not in this campaign were left out")
-
-
 @app.command()
 def run(
     campaign: FsPath = typer.Argument(..., help="Campaign YAML file."),
@@ -447,12 +208,12 @@ def run(
             rerun_failed=rerun_failed,
             force=force,
             job_timeout_s=job_timeout,
-            progress=_RichProgress(quiet),
+            progress=RichProgress(quiet),
         )
     except KeyboardInterrupt:
         sys.stderr.write("pathbench: interrupted; finished jobs are saved, rerun to resume\n")
         raise typer.Exit(130) from None
-    _print_summary(summary, quiet)
+    print_summary(summary, quiet)
     raise typer.Exit(summary.exit_code)
 
 
@@ -468,11 +229,11 @@ def validate(campaign: FsPath = typer.Argument(..., help="Campaign YAML file."))
     tbl.add_column("values")
     tbl.add_column("unit")
     for axis, values in camp.axes.items():
-        shown = ", ".join(_fmt(v) for v in values[:12]) + (" …" if len(values) > 12 else "")
+        shown = ", ".join(fmt(v) for v in values[:12]) + (" …" if len(values) > 12 else "")
         tbl.add_row(axis, str(len(values)), shown, camp.units.get(axis, ""))
     if camp.description:
         tbl.caption = camp.description
-    _show(tbl)
+    show(tbl)
     if camp.duplicates:
         console.print(f"{camp.duplicates} duplicate jobs collapsed")
     console.print(f"{len(camp)} jobs")
@@ -521,7 +282,7 @@ def tune(
     groups = [b.strip() for b in by.split(",") if b.strip()]
     sel, _dest = run_tune(base, tracker, sweeps, objective=objective, by=groups, out=out,
                          refine=refine, executor=executor, workers=jobs, address=address,
-                         progress=_RichProgress(quiet))  # fmt: skip
+                         progress=RichProgress(quiet))  # fmt: skip
     tbl = Table(title=f"best {', '.join(sel.gains)} of {tracker} per {' × '.join(groups)} "
                       f"(objective {objective})")  # fmt: skip
     multi = bool(len(sel.best)) and bool((sel.best["cells"] > 1).any())
@@ -529,10 +290,10 @@ def tune(
     for col in [*groups, *sel.gains, shown, *(["worst / cell best", "cells"] if multi else [])]:
         tbl.add_column(col)
     for _, row in sel.best.iterrows():
-        cells = [_fmt(row[c]) for c in groups] + [_fmt(row[f"tracker.{g}"]) for g in sel.gains]
-        extra = [_fmt(row["worst_normalised"]), str(int(row["cells"]))] if multi else []
-        tbl.add_row(*cells, _fmt(row["objective"]), *extra)
-    _show(tbl)
+        cells = [fmt(row[c]) for c in groups] + [fmt(row[f"tracker.{g}"]) for g in sel.gains]
+        extra = [fmt(row["worst_normalised"]), str(int(row["cells"]))] if multi else []
+        tbl.add_row(*cells, fmt(row["objective"]), *extra)
+    show(tbl)
     if sel.robust is None:
         console.print(f"[bold red]No robust choice:[/] {sel.message}")
     else:
@@ -592,7 +353,7 @@ def identify(
         tbl.add_column(col)
     for row in res.model_rows():
         tbl.add_row(*row)
-    _show(tbl)
+    show(tbl)
     for line in res.summary_lines():
         console.print(line, markup=False, highlight=False)
     console.print(res.snippet(), markup=False, highlight=False)
@@ -617,15 +378,15 @@ def vehicle_show(spec: str = typer.Argument(..., help="Preset name or vehicle YA
     for f in dataclasses.fields(VehicleParams):
         tbl.add_row(
             f.name,
-            _fmt(getattr(veh, f.name)),
+            fmt(getattr(veh, f.name)),
             f.metadata.get("unit", ""),
             f.metadata.get("doc", ""),
         )
     tbl.add_section()
     for name, (value, unit, meaning) in veh.derived().items():
-        tbl.add_row(name, "-" if value is None else _fmt(value), unit, f"derived: {meaning}")
-    tbl.add_row("max_steer", _fmt(math.degrees(veh.max_steer)), "deg", "max_steer in degrees")
-    _show(tbl)
+        tbl.add_row(name, "-" if value is None else fmt(value), unit, f"derived: {meaning}")
+    tbl.add_row("max_steer", fmt(math.degrees(veh.max_steer)), "deg", "max_steer in degrees")
+    show(tbl)
 
 
 @vehicle_app.command("step-steer")
@@ -703,7 +464,7 @@ def list_(
         for col in ("name", "parameters (default)", "description"):
             tbl.add_column(col)
         for name, cls in reg.items():
-            params = ", ".join(f"{n}={_fmt(d)}" for n, _, d, _ in describe(cls.Params))
+            params = ", ".join(f"{n}={fmt(d)}" for n, _, d, _ in describe(cls.Params))
             doc = (cls.__doc__ or "").strip().splitlines()[0]
             tbl.add_row(name, params, doc)
     elif what == "courses":
@@ -717,15 +478,13 @@ def list_(
         for col in ("name", "mass [kg]", "wheelbase [m]", "K_us [rad/(m/s^2)]", "tire"):
             tbl.add_column(col)
         for name, v in VEHICLES.items():
-            tbl.add_row(
-                name, _fmt(v.mass), _fmt(v.wheelbase), f"{v.understeer_gradient:.3g}", v.tire
-            )
+            tbl.add_row(name, fmt(v.mass), fmt(v.wheelbase), f"{v.understeer_gradient:.3g}", v.tire)
     else:
         for col in ("name", "unit", "description"):
             tbl.add_column(col)
         for name, m in METRICS.items():
             tbl.add_row(name, m.unit, m.description)
-    _show(tbl)
+    show(tbl)
 
 
 # ------------------------------------------------------------------ demo
@@ -748,7 +507,3 @@ def demo(
     names = [c.strip() for c in courses.split(",") if c.strip()] if courses else None
     summary = run_demo(out, vehicle, kmh, courses=names)
     console.print(summary)
-
-
-def main() -> None:  # pragma: no cover - console entry point alias
-    app()

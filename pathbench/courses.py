@@ -37,7 +37,19 @@ from pathbench.registry import Registry, suggest
 
 COURSES: Registry[Any] = Registry("course")
 
-PACKAGE_COURSES = FsPath(__file__).resolve().parent.parent / "courses"
+
+def _package_courses() -> FsPath:
+    """The built-in course files: package data ``pathbench.course_files`` when installed
+    (a wheel or an editable install), else the checkout's ``courses/`` folder."""
+    try:
+        from importlib.resources import files
+
+        return FsPath(str(files("pathbench.course_files")))
+    except ModuleNotFoundError:  # a source checkout on PYTHONPATH, not installed
+        return FsPath(__file__).resolve().parent.parent / "courses"
+
+
+PACKAGE_COURSES = _package_courses()
 
 
 @dataclass(frozen=True, eq=False)

@@ -111,6 +111,8 @@ def simulate(spec: RunSpec) -> SimResult:
     )
 
 
+# closed_loop is long on purpose: the hot loop is one flat loop of scalar math on local
+# names; splitting it into functions would add Python calls to every step.
 def closed_loop(
     path: Path | Course,
     vehicle: VehicleParams,

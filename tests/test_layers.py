@@ -25,10 +25,10 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("figures", ("pathbench.report.plots",)),
     ("records", ("pathbench.job", "pathbench.store", "pathbench.campaign",
                  "pathbench.campaign_files", "pathbench.campaign_vehicles")),
-    ("orchestration", ("pathbench.runner", "pathbench.tune", "pathbench.score",
-                       "pathbench.identify", "pathbench.demo")),
+    ("orchestration", ("pathbench.runner", "pathbench.executors", "pathbench.tune",
+                       "pathbench.score", "pathbench.identify", "pathbench.demo")),
     ("report", ("pathbench.report",)),
-    ("cli", ("pathbench.cli", "pathbench.__main__")),
+    ("cli", ("pathbench.cli", "pathbench.cli_render", "pathbench.cli_args", "pathbench.__main__")),
 ]  # fmt: skip
 
 
@@ -114,3 +114,30 @@ def test_import_pathbench_loads_nothing_heavy():
     import pathbench
 
     assert pathbench.RunSpec.__name__ == "RunSpec" and callable(pathbench.simulate)
+
+
+#: functions allowed to be long, and why (each also says so in a comment at its head)
+LONG_FUNCTIONS = {
+    "closed_loop": "the simulation hot loop: one flat loop of scalar math, no calls to split",
+    "_make_deriv": "the model right-hand side, unrolled for speed",
+}
+
+
+def test_modules_and_functions_stay_small():
+    """No module over 600 lines; no function over 80 lines of code (its docstring not
+    counted), but for the hot loop and the model right-hand side."""
+    big, long = [], []
+    for path in sorted(PKG.rglob("*.py")):
+        text = path.read_text(encoding="utf-8")
+        if len(text.splitlines()) > 600:
+            big.append(f"{path.name}: {len(text.splitlines())} lines")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                n = node.end_lineno - node.lineno + 1
+                doc = node.body[0] if node.body else None
+                if isinstance(doc, ast.Expr) and isinstance(getattr(doc, "value", None),
+                                                            ast.Constant):  # fmt: skip
+                    n -= doc.end_lineno - doc.lineno + 1
+                if n > 80 and node.name not in LONG_FUNCTIONS:
+                    long.append(f"{path.name}:{node.lineno} {node.name}: {n} lines")
+    assert not big and not long, big + long

@@ -6,6 +6,7 @@
 * ``text`` blocks of ``pathbench …`` lines are synopses: each command exists and every
   option they name is an option of that command (its ``--help``);
 * ``yaml`` blocks are a campaign (must ``validate``) or a vehicle file (must load);
+* ``python`` blocks run, each in a fresh interpreter;
 * ``bash`` blocks hold ``make`` targets: each is listed below with the reason this test
   does not run it (CI runs them), so a new one cannot be added without a decision.
 """
@@ -168,6 +169,15 @@ def test_readme_yaml_examples_are_valid(tmp_path):
             assert "jobs" in proc.stdout
         else:
             load_vehicle(str(f))
+
+
+def test_readme_python_examples_run(tmp_path):
+    blocks = [body for lang, body in BLOCKS if lang == "python"]
+    assert blocks
+    for body in blocks:
+        proc = subprocess.run([sys.executable, "-c", body], capture_output=True, text=True,
+                              timeout=120, cwd=tmp_path)  # fmt: skip
+        assert proc.returncode == 0, body + proc.stderr
 
 
 def test_commands_not_run_are_listed_with_a_reason():

@@ -137,6 +137,8 @@ def fiala_force(alpha: float, c: float, fz: float, mu: float) -> float:
     return c * z - c * c * abs(z) * z / (3.0 * fmax) + c**3 * z**3 / (27.0 * fmax * fmax)
 
 
+# _make_deriv is long on purpose: the right-hand side is unrolled scalar math, written
+# once per model variant, because it runs four times per RK4 step.
 def _make_deriv(p: VehicleParams, kind: str) -> Deriv:
     m = p.mass
     inv_m = 1.0 / m

@@ -1,0 +1,161 @@
+"""What the command line prints: tables, numbers, and campaign progress (a live bar on
+a terminal, plain complete lines in a log)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+console = Console(soft_wrap=True)  # long lines stay whole in logs (no hard wrapping)
+
+
+def fmt(value: Any) -> str:
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "-"
+        if value != 0 and (abs(value) >= 1e5 or abs(value) < 1e-3):
+            return f"{value:.4g}"
+        return f"{value:.4f}".rstrip("0").rstrip(".") if abs(value) < 1e4 else f"{value:.1f}"
+    return str(value)
+
+
+def show(tbl: Table) -> None:
+    """Print a table with its title and caption as plain lines of their own.
+
+    (rich wraps a title to the table's width, which cuts long titles mid-phrase.)
+    """
+    if tbl.title:
+        console.print(str(tbl.title), markup=False, highlight=False, soft_wrap=True)
+        tbl.title = None
+    caption, tbl.caption = tbl.caption, None
+    console.print(tbl)
+    if caption:
+        console.print(str(caption), markup=False, highlight=False, soft_wrap=True)
+
+
+def metrics_table(title: str, metrics: dict[str, float]) -> Table:
+    """One row per metric: name, value, unit (tracker statistics have none)."""
+    from pathbench.metrics import METRICS
+
+    tbl = Table(title=title)
+    tbl.add_column("metric")
+    tbl.add_column("value", justify="right")
+    tbl.add_column("unit")
+    for name, value in metrics.items():
+        tbl.add_row(name, fmt(value), METRICS.get(name).unit if name in METRICS else "")
+    return tbl
+
+
+class RichProgress:
+    """Progress of a campaign: a live bar on a terminal; otherwise (a log file, CI) a plain,
+    complete line every few seconds and at every tenth of the jobs."""
+
+    #: seconds between plain progress lines
+    EVERY_S = 5.0
+
+    def __init__(self, quiet: bool) -> None:
+        self.quiet = quiet
+        self._bar: Any = None
+        self._task: Any = None
+        self._n = 0
+        self._t0 = 0.0
+        self._last = 0.0
+        self._done = 0
+        self._tenth = 0
+        self.total = 0
+
+    def start(self, total: int, skipped: int) -> None:
+        import time
+
+        self._t0 = self._last = time.perf_counter()
+        self.total = total
+        self._done = skipped
+        self._tenth = 10 * skipped // max(total, 1)
+        if skipped:
+            console.print(f"{skipped} of {total} jobs already done: resuming")
+        if self.quiet or not console.is_terminal:
+            return
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
+        self._bar = Progress(
+            TextColumn("[bold]running"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[counts]}"),
+            TextColumn("{task.fields[rate]}"),
+            TimeElapsedColumn(),
+            TextColumn("eta"),
+            TimeRemainingColumn(),
+            console=console,
+            transient=False,
+        )
+        self._bar.start()
+        self._task = self._bar.add_task("jobs", total=total, completed=skipped, counts="", rate="")
+
+    @staticmethod
+    def _counts(counts: Any) -> str:
+        return (
+            f"ok {counts.get('ok', 0)} · diverged {counts.get('diverged', 0)} · "
+            f"timeout {counts.get('timeout', 0)} · failed {counts.get('failed', 0)}"
+        )
+
+    def update(self, record: dict[str, Any], counts: Any) -> None:
+        import time
+
+        self._n += 1
+        self._done += 1
+        now = time.perf_counter()
+        el = max(now - self._t0, 1e-9)
+        rate = self._n / el
+        if self._bar is not None:
+            self._bar.update(
+                self._task, advance=1, counts=self._counts(counts), rate=f"{rate:.1f} jobs/s"
+            )
+            return
+        if self.quiet:
+            return
+        tenth = 10 * self._done // max(self.total, 1)
+        if now - self._last < self.EVERY_S and tenth == self._tenth:
+            return
+        self._last, self._tenth = now, tenth
+        left = self.total - self._done
+        eta = f"eta {left / rate:.0f} s" if left else "done"
+        pct = 100 * self._done / max(self.total, 1)
+        console.print(
+            f"running: {self._done}/{self.total} jobs ({pct:.0f} %) · {self._counts(counts)} · "
+            f"{rate:.1f} jobs/s · {el:.0f} s elapsed · {eta}",
+            markup=False,
+            highlight=False,
+            soft_wrap=True,
+        )
+
+    def finish(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+
+
+def print_summary(summary: Any, quiet: bool) -> None:
+    tbl = Table(title=f"{summary.out}: {summary.ran} run, {summary.skipped} already done")
+    for col in ("status", "jobs (this run)"):
+        tbl.add_column(col)
+    for status in ("ok", "diverged", "timeout", "failed"):
+        tbl.add_row(status, str(summary.counts.get(status, 0)))
+    rate = summary.ran / summary.wall_s if summary.wall_s > 0 else 0.0
+    tbl.caption = f"wall time {summary.wall_s:.2f} s ({rate:.1f} jobs/s)"
+    show(tbl)
+    for jid, reason in summary.failures[:10]:
+        console.print(f"  {jid}: {reason}", markup=False, highlight=False)
+    if len(summary.failures) > 10:
+        console.print(f"  … and {len(summary.failures) - 10} more (see jobs/*.json)")
+    if summary.stale:
+        console.print(f"{summary.stale} records of jobs not in this campaign were left out")

@@ -1,0 +1,416 @@
+"""Executors: where and how jobs run, each isolated, with wall-clock limits.
+
+Three executors run the same job function (:func:`pathbench.job.execute`):
+
+``serial``
+    In this process, one job after the other (for debugging). A wall-clock
+    limit is enforced with ``SIGALRM`` where available; a job that kills the
+    process kills the run.
+``process`` (default)
+    A pool of worker processes, created once and reused (forked on Linux, so
+    they start at once; spawned elsewhere). Each worker runs one
+    job at a time, so the parent always knows which job a worker holds: a job
+    that raises becomes ``failed`` (inside the worker); a worker that dies
+    (segfault, ``os._exit``, OOM kill) fails its job and is replaced; a job
+    past its wall-clock limit has its worker killed, is recorded ``timeout``
+    and the worker is replaced.
+``dask``
+    Jobs are submitted to a ``dask.distributed`` cluster (``address``, or a
+    local cluster of ``workers`` processes). Results come back to the client,
+    which alone writes files, so workers need no shared disk. A dead worker's
+    job is retried by Dask and recorded ``failed`` if it keeps killing workers;
+    a job past its limit is recorded ``timeout`` and its worker restarted.
+
+Results are handed to a callback the moment they arrive (the runner writes them).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import multiprocessing as mp
+import os
+import signal
+import time
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+from pathbench.errors import ConfigError, PathbenchError
+from pathbench.job import Job, execute, failed
+from pathbench.plugins import PluginSource, load_plugin
+
+OnResult = Callable[[Job, dict[str, Any]], None]
+EXECUTORS = ("serial", "process", "dask")
+
+
+class JobTimeout(BaseException):
+    """Raised in a serial job that exceeds its wall-clock limit (a BaseException, so that
+    the job's own error isolation does not turn it into a failure)."""
+
+
+def timeout_outcome(job: Job, limit: float) -> dict[str, Any]:
+    return failed(
+        job,
+        f"wall-clock limit of {limit:g} s exceeded",
+        f"job exceeded the wall-clock limit of {limit:g} s",
+        limit,
+        status="timeout",
+    )
+
+
+# --------------------------------------------------------------------------- serial
+def run_serial(
+    jobs: Sequence[Job],
+    on_result: OnResult,
+    *,
+    timeout: float,
+    plugins: Sequence[PluginSource] = (),
+) -> None:
+    """Run jobs in this process."""
+    for p in plugins:
+        load_plugin(p)
+    use_alarm = hasattr(signal, "setitimer") and _main_thread()
+
+    def _alarm(signum: int, frame: Any) -> None:
+        raise JobTimeout
+
+    old = signal.signal(signal.SIGALRM, _alarm) if use_alarm else None
+    try:
+        for job in jobs:
+            try:
+                if use_alarm:
+                    signal.setitimer(signal.ITIMER_REAL, timeout)
+                out = execute(job)
+            except JobTimeout:
+                out = timeout_outcome(job, timeout)
+            finally:
+                if use_alarm:
+                    signal.setitimer(signal.ITIMER_REAL, 0)
+            on_result(job, out)
+    finally:
+        if use_alarm:
+            signal.signal(signal.SIGALRM, old)
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+# --------------------------------------------------------------------------- process pool
+READY = "ready"
+
+
+def _worker_main(conn: Connection, plugins: Sequence[PluginSource]) -> None:
+    """A pool worker: say ready, then receive job specs and send outcomes until told to stop."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    for p in plugins:
+        load_plugin(p)
+    import pathbench.sim  # noqa: F401  (import before the first job, not during it)
+
+    try:
+        conn.send(READY)
+    except (BrokenPipeError, OSError):
+        return
+    parent = os.getppid()
+    while True:
+        try:
+            # a forked worker holds copies of the parent's pipe ends, so a killed parent
+            # gives no EOF: look for being orphaned while waiting
+            while not conn.poll(1.0):
+                if os.getppid() != parent:
+                    return
+            msg = conn.recv()
+        except (EOFError, OSError):
+            return
+        if msg is None:
+            return
+        out = execute(Job(spec=msg))
+        try:
+            conn.send(out)
+        except (BrokenPipeError, EOFError, OSError):
+            return
+
+
+@dataclass
+class _Worker:
+    proc: Any
+    conn: Connection
+    ready: bool = False
+    job: Job | None = None
+    started: float = 0.0
+
+
+def default_start_method() -> str:
+    """``fork`` on Linux from a single-threaded parent (no start-up cost), else ``spawn``."""
+    import sys
+    import threading
+
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
+
+
+class ProcessPool:
+    """A pool of ``n`` worker processes that survives crashing and hanging jobs.
+
+    Parameters
+    ----------
+    n
+        Number of workers.
+    plugins
+        Plugins every worker loads.
+    start_method
+        ``fork``, ``spawn`` or ``forkserver``; default :func:`default_start_method`.
+
+    Raises
+    ------
+    PathbenchError
+        From :meth:`run`, if workers die before they are ready (they cannot start).
+    """
+
+    def __init__(self, n: int, plugins: Sequence[PluginSource] = (),
+                 start_method: str | None = None) -> None:  # fmt: skip
+        self.n = max(1, int(n))
+        self.plugins = list(plugins)
+        self.ctx = mp.get_context(start_method or default_start_method())
+        self.workers: list[_Worker] = [self._spawn() for _ in range(self.n)]
+        self.replaced = 0
+        self.start_failures = 0
+
+    def _spawn(self) -> _Worker:
+        parent, child = self.ctx.Pipe(duplex=True)
+        proc = self.ctx.Process(target=_worker_main, args=(child, self.plugins), daemon=True)
+        proc.start()
+        child.close()
+        return _Worker(proc, parent)
+
+    def _replace(self, w: _Worker) -> _Worker:
+        with contextlib.suppress(Exception):
+            w.conn.close()
+        if w.proc.is_alive():
+            w.proc.kill()
+        w.proc.join(timeout=5)
+        self.replaced += 1
+        nw = self._spawn()
+        self.workers[self.workers.index(w)] = nw
+        return nw
+
+    def _starting(self, w: _Worker, ready: set[Any]) -> None:
+        """Handle a worker that has not said it is ready yet."""
+        if w.conn in ready:
+            try:
+                msg = w.conn.recv()
+            except (EOFError, OSError):
+                msg = None
+            if msg == READY:
+                w.ready = True
+                return
+        if w.conn in ready or w.proc.sentinel in ready:
+            w.proc.join(timeout=5)
+            code = w.proc.exitcode
+            self.start_failures += 1
+            if self.start_failures >= 3:
+                raise PathbenchError(
+                    f"worker processes cannot start ({_exit_text(code)}); run with "
+                    "--executor serial to see the error"
+                )
+            self._replace(w)
+
+    def run(self, jobs: Sequence[Job], on_result: OnResult, *, timeout: float) -> None:
+        """Run ``jobs``; ``on_result`` is called in this process as each finishes."""
+        pending = deque(jobs)
+        while pending or any(w.job is not None for w in self.workers):
+            for w in self.workers:
+                if w.ready and w.job is None and pending:
+                    job = pending.popleft()
+                    try:
+                        w.conn.send(job.spec)
+                    except (BrokenPipeError, OSError):
+                        pending.appendleft(job)
+                        self._replace(w)
+                        continue
+                    w.job = job
+                    w.started = time.monotonic()
+            busy = [w for w in self.workers if w.job is not None]
+            starting = [w for w in self.workers if not w.ready]
+            watched = busy + starting
+            if not watched:
+                continue
+            now = time.monotonic()
+            wait_s = min((w.started + timeout - now for w in busy), default=1.0)
+            handles = [h for w in watched for h in (w.conn, w.proc.sentinel)]
+            ready = set(wait(handles, timeout=max(0.0, wait_s) + 0.01))
+            now = time.monotonic()
+            for w in starting:
+                self._starting(w, ready)
+            for w in busy:
+                job = w.job
+                assert job is not None
+                if w.conn in ready or w.proc.sentinel in ready:
+                    out = None
+                    if w.conn in ready:
+                        try:
+                            out = w.conn.recv()
+                        except (EOFError, OSError):
+                            out = None
+                    if out is not None:
+                        w.job = None
+                        on_result(job, out)
+                        continue
+                    w.proc.join(timeout=5)
+                    why = _exit_text(w.proc.exitcode)
+                    self._replace(w)
+                    on_result(job, failed(job, f"worker process died ({why})",
+                                          f"the worker running this job died: {why}",
+                                          now - w.started))  # fmt: skip
+                elif now - w.started > timeout:
+                    self._replace(w)
+                    on_result(job, timeout_outcome(job, timeout))
+
+    def close(self) -> None:
+        """Stop every worker."""
+        for w in self.workers:
+            with contextlib.suppress(Exception):
+                w.conn.send(None)
+        deadline = time.monotonic() + 5
+        for w in self.workers:
+            w.proc.join(timeout=max(0.0, deadline - time.monotonic()))
+            if w.proc.is_alive():
+                w.proc.kill()
+                w.proc.join(timeout=5)
+            with contextlib.suppress(Exception):
+                w.conn.close()
+
+    def __enter__(self) -> ProcessPool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _exit_text(code: int | None) -> str:
+    if code is None:
+        return "unknown exit"
+    if code < 0:
+        try:
+            return f"killed by signal {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit code {code}"
+
+
+# --------------------------------------------------------------------------- dask
+def _dask_job(spec: dict[str, Any], plugins: list[PluginSource]) -> dict[str, Any]:
+    for p in plugins:
+        load_plugin(p)
+    return execute(Job(spec=spec))
+
+
+@contextlib.contextmanager
+def dask_client(address: str | None, workers: int) -> Iterator[Any]:
+    """A ``distributed.Client``: to ``address``, or to a new local cluster."""
+    try:
+        import logging
+
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ConfigError(
+            "the dask executor needs dask.distributed: pip install 'pathbench[dask]'"
+        ) from None
+    if address:
+        try:
+            client = Client(address, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise ConfigError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    import dask
+
+    # a job that kills its worker fails at once (as in the process pool), not after retries;
+    # a worker holds only the task it runs (saturation 1.0), so no other job dies with it
+    cfg = {
+        "distributed.scheduler.allowed-failures": 0,
+        "distributed.scheduler.worker-saturation": 1.0,
+    }
+    with dask.config.set(cfg):
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,
+        )
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+def run_dask(
+    jobs: Sequence[Job],
+    on_result: OnResult,
+    *,
+    timeout: float,
+    client: Any,
+    plugins: Sequence[PluginSource] = (),
+) -> None:
+    """Run jobs on a Dask cluster through ``client``."""
+    from distributed import wait as dwait
+
+    plugs = list(plugins)
+    futures: dict[Any, tuple[Job, float]] = {}
+    for job in jobs:
+        fut = client.submit(
+            _dask_job, job.spec, plugs, key=f"pathbench-{job.job_id}", pure=False, retries=0
+        )
+        futures[fut] = (job, math.nan)
+    running_since: dict[Any, float] = {}
+    running_on: dict[Any, str] = {}
+    while futures:
+        try:
+            done, _ = dwait(list(futures), timeout=0.5, return_when="FIRST_COMPLETED")
+        except TimeoutError:  # nothing finished within the poll interval
+            done = set()
+        now = time.monotonic()
+        for fut in done:
+            job, _ = futures.pop(fut)
+            running_since.pop(fut, None)
+            try:
+                out = fut.result()
+            except Exception as exc:
+                name = type(exc).__name__
+                why = "worker process died (KilledWorker)" if name == "KilledWorker" else (
+                    f"{name}: {exc}")  # fmt: skip
+                out = failed(job, why, f"the Dask task failed: {name}: {exc}")
+            on_result(job, out)
+            fut.release()
+        if not futures:
+            break
+        # wall-clock limits, counted from when a task started processing
+        processing = client.processing()
+        keys_running = {k: w for w, ks in processing.items() for k in ks}
+        for fut, (job, _) in list(futures.items()):
+            if fut.key in keys_running:
+                where = running_on.get(fut)
+                if where != keys_running[fut.key]:  # (re)started on this worker: clock restarts
+                    running_on[fut] = keys_running[fut.key]
+                    running_since[fut] = now
+                started = running_since[fut]
+                if now - started > timeout:
+                    worker = keys_running[fut.key]
+                    futures.pop(fut)
+                    running_since.pop(fut, None)
+                    fut.cancel()
+                    with contextlib.suppress(Exception):
+                        client.restart_workers([worker], timeout=30)
+                    on_result(job, timeout_outcome(job, timeout))
