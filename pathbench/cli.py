@@ -17,7 +17,15 @@ from rich.table import Table
 
 from pathbench import __version__
 from pathbench.cli_args import parse_assignments, simulate_spec
-from pathbench.cli_render import RichProgress, console, fmt, metrics_table, print_summary, show
+from pathbench.cli_render import (
+    RichProgress,
+    console,
+    fmt,
+    metrics_table,
+    new_table,
+    print_summary,
+    show,
+)
 from pathbench.errors import ConfigError, PathbenchError
 
 _STATE = {"debug": False}
@@ -223,11 +231,7 @@ def validate(campaign: FsPath = typer.Argument(..., help="Campaign YAML file."))
     from pathbench.campaign import load_campaign
 
     camp = load_campaign(campaign)
-    tbl = Table(title=f"campaign {camp.name}: {len(camp)} jobs")
-    tbl.add_column("axis")
-    tbl.add_column("n", justify="right")
-    tbl.add_column("values")
-    tbl.add_column("unit")
+    tbl = new_table(f"campaign {camp.name}: {len(camp)} jobs", "axis", "n", "values", "unit")
     for axis, values in camp.axes.items():
         shown = ", ".join(fmt(v) for v in values[:12]) + (" …" if len(values) > 12 else "")
         tbl.add_row(axis, str(len(values)), shown, camp.units.get(axis, ""))
@@ -370,11 +374,7 @@ def vehicle_show(spec: str = typer.Argument(..., help="Preset name or vehicle YA
     from pathbench.vehicle_files import load_vehicle
 
     veh = load_vehicle(spec)
-    tbl = Table(title=f"vehicle {veh.name}")
-    tbl.add_column("parameter")
-    tbl.add_column("value", justify="right")
-    tbl.add_column("unit")
-    tbl.add_column("meaning")
+    tbl = new_table(f"vehicle {veh.name}", "parameter", "value", "unit", "meaning")
     for f in dataclasses.fields(VehicleParams):
         tbl.add_row(
             f.name,

@@ -12,6 +12,14 @@ from rich.table import Table
 console = Console(soft_wrap=True)  # long lines stay whole in logs (no hard wrapping)
 
 
+def new_table(title: str, *columns: str) -> Table:
+    """A table with these columns; numeric ones (``n``, ``value``) are right-aligned."""
+    tbl = Table(title=title)
+    for col in columns:
+        tbl.add_column(col, justify="right" if col in ("n", "value") else "left")
+    return tbl
+
+
 def fmt(value: Any) -> str:
     if isinstance(value, float):
         if math.isnan(value):
@@ -40,10 +48,7 @@ def metrics_table(title: str, metrics: dict[str, float]) -> Table:
     """One row per metric: name, value, unit (tracker statistics have none)."""
     from pathbench.metrics import METRICS
 
-    tbl = Table(title=title)
-    tbl.add_column("metric")
-    tbl.add_column("value", justify="right")
-    tbl.add_column("unit")
+    tbl = new_table(title, "metric", "value", "unit")
     for name, value in metrics.items():
         tbl.add_row(name, fmt(value), METRICS.get(name).unit if name in METRICS else "")
     return tbl
