@@ -153,6 +153,21 @@ def test_single_axes_figures_draw_into_a_given_axes():
     assert plots.compute_time(stats) is not fig
 
 
+def test_multi_panel_figures_draw_into_given_axes():
+    import pandas as pd
+    import pytest
+
+    from pathbench.report import plots
+
+    fig, axes = plots.new_figure(2, 2)
+    curves = {"plant.x": pd.DataFrame({"a": [1.0, 2.0]}, index=[0.0, 1.0]),
+              "plant.y": pd.DataFrame({"a": [1.0, np.inf]}, index=[0.0, 1.0])}  # fmt: skip
+    out = plots.degradation(curves, axes=[axes[1][0], axes[1][1]])
+    assert out is fig and axes[1][0].lines and not axes[0][0].lines
+    with pytest.raises(ValueError, match="expected 1 × 2 axes, got 1"):
+        plots.degradation(curves, axes=[axes[0][0]])
+
+
 def test_a_section_is_one_registration():
     """A section registered from outside the package appears in the report, in order."""
     from pathbench.report.section import SECTIONS, ordered, section

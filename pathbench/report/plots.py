@@ -36,9 +36,22 @@ PATH_STYLE = {"color": "0.55", "lw": 3.0, "alpha": 0.45, "label": "reference pat
 
 
 def new_figure(
-    nrows: int = 1, ncols: int = 1, *, size: tuple[float, float] | None = None, **kwargs: Any
+    nrows: int = 1,
+    ncols: int = 1,
+    *,
+    size: tuple[float, float] | None = None,
+    axes: Any = None,
+    **kwargs: Any,
 ) -> tuple[Figure, Any]:
-    """A figure with pathbench's style (does not touch global pyplot state)."""
+    """A figure with pathbench's style (does not touch global pyplot state), or — when
+    ``axes`` (``nrows × ncols`` of them, nested or flat) are given — those axes and their
+    figure, so that a caller can place a pathbench figure inside its own."""
+    if axes is not None:
+        grid = np.asarray(axes, dtype=object)
+        if grid.size != nrows * ncols:
+            raise ValueError(f"expected {nrows} × {ncols} axes, got {grid.size}")
+        grid = grid.reshape(nrows, ncols)
+        return grid.flat[0].figure, grid
     with plt.rc_context(STYLE):
         fig = Figure(figsize=size or (3.4 * ncols, 2.6 * nrows), layout="constrained")
         axes = fig.subplots(nrows, ncols, squeeze=False, **kwargs)
@@ -107,6 +120,7 @@ def cte_grid(
     speeds_kmh: Sequence[float],
     *,
     title: str = "",
+    axes: Any = None,
 ) -> Figure:
     """The paper's figure: courses (rows) × speeds (columns), cte vs distance.
 
@@ -117,9 +131,8 @@ def cte_grid(
     courses, speeds_kmh
         Row and column order.
     """
-    fig, axes = new_figure(
-        len(courses), len(speeds_kmh), size=(3.3 * len(speeds_kmh), 2.1 * len(courses))
-    )
+    size = (3.3 * len(speeds_kmh), 2.1 * len(courses))
+    fig, axes = new_figure(len(courses), len(speeds_kmh), size=size, axes=axes)
     labels: list[str] = []
     for i, course in enumerate(courses):
         for j, kmh in enumerate(speeds_kmh):
@@ -205,9 +218,11 @@ def summary_heatmap(table: Any, *, title: str = "", ax: Any = None) -> Figure:
     return fig
 
 
-def driven_paths(path: Path, traces: Mapping[str, Trace], *, title: str = "") -> Figure:
+def driven_paths(
+    path: Path, traces: Mapping[str, Trace], *, title: str = "", axes: Any = None
+) -> Figure:
     """Driven CG paths over a course, one per label, with a zoom where the error is largest."""
-    fig, axes = new_figure(1, 2, size=(9.5, 4.0))
+    fig, axes = new_figure(1, 2, size=(9.5, 4.0), axes=axes)
     ax, zoom = axes[0][0], axes[0][1]
     smp = path.sample(0.25)
     worst = (0.0, 0.0, 0.0)
@@ -257,7 +272,9 @@ def _unit(metric: str) -> str:
     return METRICS.get(metric).unit if metric in METRICS else "-"
 
 
-def sensitivity(table: Any, gains: Sequence[str], by: Sequence[str], objective: str) -> Figure:
+def sensitivity(
+    table: Any, gains: Sequence[str], by: Sequence[str], objective: str, axes: Any = None
+) -> Figure:
     """Objective vs the first swept gain, one panel per group, ✕ where a run did not finish.
 
     Other swept gains give one line per value combination.
@@ -266,7 +283,7 @@ def sensitivity(table: Any, gains: Sequence[str], by: Sequence[str], objective: 
     n = len(groups)
     ncols = min(n, 3)
     nrows = int(np.ceil(n / ncols))
-    fig, axes = new_figure(nrows, ncols, size=(3.4 * ncols, 2.5 * nrows))
+    fig, axes = new_figure(nrows, ncols, size=(3.4 * ncols, 2.5 * nrows), axes=axes)
     g0 = f"tracker.{gains[0]}"
     others = [f"tracker.{g}" for g in gains[1:]]
     for idx, key in enumerate(groups):
@@ -358,6 +375,7 @@ def degradation(
     units: Mapping[str, str] | None = None,
     metric: str = "rms_cte",
     title: str = "",
+    axes: Any = None,
 ) -> Figure:
     """Median degradation (metric / nominal twin's) against each perturbation axis.
 
@@ -366,7 +384,7 @@ def degradation(
     edge.
     """
     n = len(curves)
-    fig, axes = new_figure(1, n, size=(3.6 * n, 3.0))
+    fig, axes = new_figure(1, n, size=(3.6 * n, 3.0), axes=axes)
     with plt.rc_context(STYLE):
         for ax, (axis, table) in zip(axes[0], curves.items(), strict=True):
             vals = np.asarray(table.to_numpy(dtype=float))
