@@ -128,6 +128,9 @@ def test_readme_examples_run_as_written(tmp_path):
                 problems.append(f"$ {command}\n  exit {proc.returncode}, printed {first!r}")
         elif proc.returncode != 0 or "Traceback" in proc.stderr:
             problems.append(f"$ {command}\n  exit {proc.returncode}: {proc.stderr[-500:]}")
+        elif args[1] == "simulate" and ": ok — " not in proc.stdout:
+            # the README says its simulate examples finish their course
+            problems.append(f"$ {command}\n  did not finish: {proc.stdout[:300]}")
     assert not problems, "\n".join(problems)
 
 
