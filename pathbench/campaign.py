@@ -62,7 +62,7 @@ from typing import Any, NamedTuple
 from pathbench import yamlio
 from pathbench.campaign_files import load_with_includes, located, plain
 from pathbench.campaign_vehicles import vehicle_group
-from pathbench.config import ParamError, build
+from pathbench.config import ParamError, build, radians_from_degrees
 from pathbench.errors import ConfigError
 from pathbench.job import Job
 from pathbench.noise import NoiseSpec
@@ -403,14 +403,10 @@ def _settings(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
             raise error(sec.unknown, node, k, key=f"{key}.{k}", hint=suggest(str(k), valid))
     out: Group = []
     for combo in combos(axes_of(node, key)):
-        vals = dict(combo)
-        for deg_key, rad_key in deg.items():
-            if deg_key in vals:
-                v = vals.pop(deg_key)
-                if isinstance(v, bool) or not isinstance(v, int | float):
-                    raise error(f"expected a number, got {v!r}", node, deg_key,
-                                key=f"{key}.{deg_key}")  # fmt: skip
-                vals[rad_key] = math.radians(v)
+        try:
+            vals = radians_from_degrees(combo, deg)
+        except ParamError as exc:
+            raise error(exc.message, node, exc.field, key=f"{key}.{exc.field}") from None
         obj = build(cls, located(node, vals), prefix=key)
         keep = sec.keep is None or getattr(obj, sec.keep)
         ax = {f"{key}.{k}": v for k, v in combo.items()}

@@ -3,7 +3,6 @@ campaign), angles in degrees, and ``simulate``'s options as a run spec."""
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from pathbench.errors import ConfigError
@@ -29,20 +28,19 @@ def parse_assignments(items: list[str] | None, option: str) -> dict[str, Any]:
 def degrees_in(values: dict[str, Any], deg_keys: dict[str, str], option: str) -> dict[str, Any]:
     """Angles on the command line have the campaign's names and unit: ``bank_deg=2``
     [deg] becomes the radian field ``bank``; the radian name itself is refused."""
-    out = dict(values)
+    from pathbench.config import ParamError, radians_from_degrees
+
     for deg_key, rad_key in deg_keys.items():
-        if rad_key in out:
+        if rad_key in values:
             raise ConfigError(
                 f"unknown key '{rad_key}'",
                 key=option,
                 hint=f"give {deg_key}=… in degrees, as in a campaign",
             )
-        if deg_key in out:
-            v = out.pop(deg_key)
-            if isinstance(v, bool) or not isinstance(v, int | float):
-                raise ConfigError(f"expected a number, got {v!r}", key=f"{option}.{deg_key}")
-            out[rad_key] = math.radians(v)
-    return out
+    try:
+        return radians_from_degrees(values, deg_keys)
+    except ParamError as exc:
+        raise ConfigError(exc.message, key=f"{option}.{exc.field}") from None
 
 
 #: the rule keys of a run spec, as the options of ``simulate`` that set them
@@ -50,9 +48,6 @@ _OPTION_OF = {
     "speed_kmh": "--speed-kmh",
     "sensors": "--sensor",
     "estimator": "--estimator",
-    "noise": "--noise",
-    "sim": "--sim",
-    "road": "--road",
 }
 
 

@@ -49,6 +49,25 @@ def whole_steps(field: str, hz: float, dt: float) -> int:
     return int(round(ratio))
 
 
+def radians_from_degrees(values: Mapping[str, Any], deg_keys: Mapping[str, str]) -> dict[str, Any]:
+    """``values`` with each degree-valued key of ``deg_keys`` (``bank_deg``) replaced by its
+    radian field (``bank``): how campaigns and the command line take angles at the edge.
+
+    Raises
+    ------
+    ParamError
+        The degree key whose value is not a number.
+    """
+    out = dict(values)
+    for deg_key, rad_key in deg_keys.items():
+        if deg_key in out:
+            v = out.pop(deg_key)
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                raise ParamError(deg_key, f"expected a number, got {v!r}")
+            out[rad_key] = math.radians(v)
+    return out
+
+
 def require(
     obj: Any, *, positive: tuple[str, ...] = (), non_negative: tuple[str, ...] = ()
 ) -> None:

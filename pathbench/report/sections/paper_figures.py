@@ -14,13 +14,13 @@ def paper_figures(ctx, doc) -> None:
         sub = ctx.lateral[ctx.lateral["tracker"] == trk]
         gains = swept_gains(sub)
         runs: dict = {}
-        for _, row in sub.iterrows():
-            tr = ctx.trace(row["id"])
-            if tr is not None:
-                tr.meta["status"] = row["status"]
-                runs.setdefault((row["course"], row["speed_kmh"]), {})[
-                    plots.gain_label(row, gains)
-                ] = tr
+
+        def key(r, g=gains):
+            return r["course"], r["speed_kmh"], plots.gain_label(r, g)
+
+        keyed = ctx.traces(sub, key)
+        for (course, kmh, label), tr in keyed.items():
+            runs.setdefault((course, kmh), {})[label] = tr
         if runs:
             title = (
                 f"{trk}: cross-track error vs distance, one line per gain (dotted: did not finish)"
