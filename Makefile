@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 PB     := $(VENV)/bin/pathbench
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run demo smoke test lint bench clean
+.PHONY: install run readme demo smoke test lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,7 +15,8 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-## the main job: the paper's campaigns (lateral, longitudinal, robustness; resumable), reports
+## the main job: the paper's campaigns (lateral, longitudinal, robustness), the fair
+## comparison study (equal-budget tuning, held-out test), their reports; all resumable
 run: install
 	$(PB) run campaigns/paper.yaml --out results/paper
 	$(PB) report results/paper
@@ -23,6 +24,12 @@ run: install
 	$(PB) report results/longitudinal
 	$(PB) run campaigns/robustness.yaml --out results/robustness
 	$(PB) report results/robustness
+	$(PB) study campaigns/compare.yaml --out results/compare
+	$(PB) report results/compare
+
+## README's "What the benchmark finds", cut from the reports of make run
+readme: install
+	$(PY) tools/update_readme.py
 
 ## every tracker on every course with default gains, one figure
 demo: install

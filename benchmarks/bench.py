@@ -134,6 +134,24 @@ def campaign_runs(repeats: int) -> dict[str, float]:
     return out
 
 
+def study_run() -> dict[str, float]:
+    """Wall time [s] of the whole compare study (tuning included), from scratch, -j 2."""
+    from pathlib import Path
+
+    from pathbench.study import load_study, run_study
+
+    root = Path(__file__).resolve().parent.parent
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        res = run_study(load_study(root / "campaigns" / "compare.yaml"), Path(tmp) / "c",
+                        workers=2)  # fmt: skip
+        out = {"total": time.perf_counter() - t0}
+        out.update(res.stages)
+        out["evaluations"] = float(sum(len(r.evaluations) for r in res.tuned.values()))
+        out["jobs"] = float(res.evaluation.total)
+    return out
+
+
 def _run_on_client(camp, dest, client, run_dask) -> None:
     """The run_campaign loop on an existing Dask client (so start-up is not counted)."""
     from pathbench.store import ResultsDir
@@ -154,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--json", help="also write the figures to this JSON file")
     ap.add_argument("--no-campaign", action="store_true", help="skip the campaign timing")
+    ap.add_argument("--no-study", action="store_true", help="skip the compare study timing")
     args = ap.parse_args(argv)
     veh = pb.load_vehicle("e2o")
     out: dict[str, float] = {}
@@ -200,6 +219,14 @@ def main(argv: list[str] | None = None) -> int:
             f" cluster start-up {c['dask cluster start']:.2f} s not included)"
         )
         out.update({f"campaign.{k}": v for k, v in c.items()})
+    if not args.no_study:
+        s = study_run()
+        tune = sum(v for k, v in s.items() if k.startswith("tune "))
+        print(f"compare study (campaigns/compare.yaml, from scratch, -j 2): {s['total']:6.1f} s")
+        print(f"  tuning {tune:6.1f} s ({s['evaluations']:.0f} evaluations: "
+              + ", ".join(f"{k[5:]} {v:.1f} s" for k, v in s.items() if k.startswith("tune "))
+              + f"); evaluation {s['evaluate']:6.1f} s ({s['jobs']:.0f} runs)")  # fmt: skip
+        out.update({f"study.{k}": v for k, v in s.items()})
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     out["peak_rss_mb"] = rss
     print(f"peak resident memory: {rss:.0f} MB")

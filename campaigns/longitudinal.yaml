@@ -13,3 +13,4 @@ trackers: {stanley: {}}
 speed_controller:
   pid: {kp: 0.5, ki: 0.1, kd: 0.0}
   adaptive_pid: {kp: 0.5, ki: 0.1, kd: 0.0, gamma_p: 0.1, gamma_i: 0.1, gamma_d: 0.0}
+claims: claims/paper.yaml

@@ -1,5 +1,6 @@
 # The paper's simulation study: four courses at 10, 20 and 35 km/h, each of the five
-# trackers at three values of its main gain (4 x 3 x 5 x 3 = 180 jobs).
+# trackers at three values of its main gain, each started on the path and 0.5 m off it
+# (4 x 3 x 5 x 3 x 2 = 360 jobs).
 name: paper
 description: >-
   Simulation study of "Design and Implementation of Path Trackers for Ackermann Drive
@@ -9,7 +10,8 @@ vehicle: e2o
 sim:
   dt: 0.01
   control_hz: 50
-  initial_offset: 0.5        # m, start left of the path so every course shows convergence
+  # every run twice: on the path (scenario tracking) and 0.5 m left of it (recovery)
+  initial_offset: [0.0, 0.5]  # m
 courses: [straight, lane_change, circle, sinusoid]
 speeds_kmh: [10, 20, 35]
 trackers:
@@ -20,3 +22,4 @@ trackers:
   mpc: {w_cte: [1.0, 10.0, 100.0], horizon: 20}
 speed_controller: {pid: {kp: 0.5, ki: 0.1}}
 job_timeout_s: 120
+claims: claims/paper.yaml

@@ -20,6 +20,10 @@ Schema (``pathbench validate FILE`` shows the result)::
                                     # iz_scale, extra_steer_delay (s, added latency)
     sim: {dt: 0.01, control_hz: 50, max_time_s: 300, divergence_cte: 5.0,
           initial_offset: 0.0, initial_heading_deg: 0.0, start: rolling, model: dynamic}
+                                    # a run that starts on the path (offset and heading 0)
+                                    # is a *tracking* run, any other a *recovery* run: the
+                                    # column ``scenario``; sweep both, e.g.
+                                    # initial_offset: [0, 0.5], to get both scenarios
     courses: [straight, circle, courses/my.csv, {kind: circle, radius: [15, 25]}]
     speeds_kmh: [10, 20, 35]
     trackers:
@@ -70,14 +74,14 @@ from pathbench.plugins import PluginSource, load_plugin, read_plugin
 from pathbench.registry import suggest
 from pathbench.road import RoadSpec
 from pathbench.runspec import canonical_json, uses_random_numbers
-from pathbench.settings import SimSettings
+from pathbench.settings import SimSettings, scenario_of
 from pathbench.sweeps import axes_of, combos, sweep_values
 from pathbench.yamlio import LocatedDict, LocatedList, error
 
 TOP_KEYS = (
     "name", "description", "include", "plugins", "vehicle", "plant", "sim", "courses",
     "speeds_kmh", "trackers", "speed_controller", "speed_profile", "noise", "estimator",
-    "sensors", "road", "seeds", "job_timeout_s",
+    "sensors", "road", "seeds", "job_timeout_s", "claims",
 )  # fmt: skip
 SIM_DEG_KEYS = {"initial_heading_deg": "initial_heading"}
 ROAD_DEG_KEYS = {"bank_deg": "bank"}
@@ -176,7 +180,16 @@ def loads_campaign(text: str, file: str = "<string>") -> Campaign:
     return _build(raw, file)
 
 
+def build_campaign(raw: LocatedDict, file: str) -> Campaign:
+    """Validate and expand a loaded campaign mapping (what :func:`load_campaign` does
+    after reading the file; a study builds its train and test campaigns with it)."""
+    return _build(raw, file)
+
+
 def _build(raw: LocatedDict, file: str) -> Campaign:
+    if "study" in raw:
+        raise error("this is a study file (it has a study section): run it with "
+                    "`pathbench study FILE`", raw, "study", key="study")  # fmt: skip
     for key in raw:
         if key not in TOP_KEYS:
             raise error("unknown key", raw, key, key=str(key), hint=suggest(str(key), TOP_KEYS))
@@ -202,14 +215,19 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
     groups += [_settings(raw, key, units) for key in ("sim", "noise")]
     groups += [_estimators(raw, units), _settings(raw, "road", units), _seeds(raw)]
     jobs, dup = _expand(groups, raw)
-    axis_values: dict[str, tuple[Any, ...]] = {}
+    return Campaign(name, description, file, tuple(jobs), axis_values(jobs), units,
+                    float(timeout), tuple(plugins), plain(raw), dup)  # fmt: skip
+
+
+def axis_values(jobs: list[Job] | tuple[Job, ...]) -> dict[str, tuple[Any, ...]]:
+    """The distinct values of every axis of ``jobs``, in order of appearance."""
+    out: dict[str, tuple[Any, ...]] = {}
     for j in jobs:
         for k, v in j.axes.items():
-            vals = axis_values.setdefault(k, ())
+            vals = out.setdefault(k, ())
             if v not in vals:
-                axis_values[k] = (*vals, v)
-    return Campaign(name, description, file, tuple(jobs), axis_values, units, float(timeout),
-                    tuple(plugins), plain(raw), dup)  # fmt: skip
+                out[k] = (*vals, v)
+    return out
 
 
 def _expand(groups: list[Group], raw: LocatedDict) -> tuple[list[Job], int]:
@@ -232,6 +250,8 @@ def _expand(groups: list[Group], raw: LocatedDict) -> tuple[list[Job], int]:
             # the seed cannot change this job: seed sweeps collapse onto seed 0
             spec["seed"] = 0
             axes["seed"] = 0
+        sim = spec["sim"]
+        axes["scenario"] = scenario_of(sim["initial_offset"], sim["initial_heading"])
         job = Job(spec=spec, axes=axes)
         if job.job_id in seen:
             dup += 1

@@ -20,11 +20,13 @@ from pathbench.cli_args import parse_assignments, simulate_spec
 from pathbench.cli_render import (
     RichProgress,
     console,
+    evaluations_table,
     fmt,
     metrics_table,
     new_table,
     print_summary,
     show,
+    tuned_table,
 )
 from pathbench.errors import ConfigError, PathbenchError
 
@@ -250,11 +252,14 @@ def report(
     out: FsPath | None = typer.Option(
         None, "--out", help="Output folder (default RESULTS/report)."
     ),
+    claims: list[FsPath] = typer.Option(
+        None, "--claims", help="Claims file to check (default: the campaign's claims:)."
+    ),
 ) -> None:
-    """Build the report (figures, tables, findings) of a results folder."""
+    """Build the report (figures, tables, findings, claims) of a results folder."""
     from pathbench.report.build import build_report
 
-    rep = build_report(results, out, fmt)
+    rep = build_report(results, out, fmt, claims=list(claims or []))
     for f in rep.files:
         console.print(f"wrote {f}")
     console.print(f"{len(rep.figures)} figures in {rep.out}")
@@ -266,7 +271,15 @@ def report(
 def tune(
     campaign: FsPath = typer.Argument(..., help="Base campaign (courses, speeds, settings)."),
     tracker: str = typer.Option(..., "--tracker", "-t", help="Tracker to tune."),
-    sweep: list[str] = typer.Option(..., "--sweep", help="GAIN=lo:hi:n | a,b,c | lo:hi:n:log."),
+    sweep: list[str] = typer.Option(None, "--sweep", help="GAIN=lo:hi:n | a,b,c | lo:hi:n:log."),
+    budget: int | None = typer.Option(
+        None,
+        "--budget",
+        help="Instead of a grid: this many evaluations of the equal-budget "
+        "optimiser over the tracker's declared gain ranges.",
+    ),
+    population: int = typer.Option(5, "--population", help="Optimiser points per generation."),
+    seed: int = typer.Option(0, "--seed", help="Optimiser seed."),
     objective: str = typer.Option("rms_cte", "--objective", help="Metric to minimise."),
     by: str = typer.Option("course,speed_kmh", "--by", help="Group best gains by these axes."),
     out: FsPath | None = typer.Option(None, "--out", "-o", help="Results folder."),
@@ -276,12 +289,22 @@ def tune(
     refine: bool = typer.Option(False, "--refine", help="Bounded optimisation after the grid."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
-    """Sweep a tracker's gains over a campaign's courses and speeds and pick the best."""
+    """Sweep a tracker's gains over a campaign's courses and speeds and pick the best (or
+    spend --budget evaluations of the optimiser every tracker gets in a study)."""
     from pathbench.campaign import load_campaign
     from pathbench.tune import parse_sweep
     from pathbench.tune import tune as run_tune
 
     base = load_campaign(campaign)
+    if budget is not None:
+        if sweep:
+            raise ConfigError("give --sweep (a grid) or --budget (the optimiser), not both",
+                              key="--budget")  # fmt: skip
+        _tune_budget(base, tracker, budget, population, seed, out,
+                     executor=executor, workers=jobs, address=address)  # fmt: skip
+        return
+    if not sweep:
+        raise ConfigError("give at least one --sweep GAIN=SPEC, or --budget N", key="--sweep")
     sweeps = dict(parse_sweep(s) for s in sweep)
     groups = [b.strip() for b in by.split(",") if b.strip()]
     sel, _dest = run_tune(base, tracker, sweeps, objective=objective, by=groups, out=out,
@@ -318,6 +341,60 @@ def tune(
             console.print(f"refine: {r.get('note')}")
     console.print(sel.snippet(tracker), markup=False, highlight=False)
     console.print("wrote " + ", ".join(str(f) for f in sel.files))
+
+
+def _tune_budget(base: Any, tracker: str, budget: int, population: int, seed: int,
+                 out: FsPath | None, **run_kwargs: Any) -> None:  # fmt: skip
+    from pathbench.config import build
+    from pathbench.optimise import TuneSettings, tune_budget
+
+    settings = build(TuneSettings, {"budget": budget, "population": population, "seed": seed},
+                     prefix="-")  # fmt: skip
+    res, dest = tune_budget(base, tracker, settings, out=out, **run_kwargs)
+    show(evaluations_table(res))
+    best = res.best
+    bound = ", ".join(f"{k} at its {v} bound" for k, v in res.at_bound.items())
+    console.print(f"best: {', '.join(f'{k}={v:g}' for k, v in best.gains.items())}"
+                  + (f" ({bound})" if bound else ""), markup=False)  # fmt: skip
+    console.print(f"trackers:\n  {tracker}: {{" + ", ".join(f"{k}: {v:g}" for k, v in
+                  best.gains.items()) + "}", markup=False, highlight=False)  # fmt: skip
+    console.print(f"wrote {dest / 'tune.parquet'}", markup=False)
+
+
+@app.command()
+def study(
+    file: FsPath = typer.Argument(..., help="Study YAML file (a campaign with a study section)."),
+    out: FsPath | None = typer.Option(None, "--out", "-o", help="Results folder."),
+    jobs: int | None = typer.Option(None, "-j", "--jobs", help="Workers (default: all cores)."),
+    executor: str = typer.Option("process", "--executor", help="serial, process or dask."),
+    address: str | None = typer.Option(None, "--address", help="Dask scheduler address."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Tune every tracker the same way on a training set, then run the tuned gains on
+    held-out courses and speeds, nominal and perturbed (resumable)."""
+    from pathbench.study import load_study, run_study
+
+    st = load_study(file)
+    if jobs is not None and jobs < 1:
+        raise ConfigError(f"must be >= 1, got {jobs}", key="-j")
+    target = out or FsPath("results") / st.name
+    say = (lambda _m: None) if quiet else (lambda m: console.print(m, markup=False))
+    say(f"study {st.name}: {len(st.trackers)} trackers, each tuned with "
+        f"{st.tuning.budget} evaluations → {target}")  # fmt: skip
+
+    def gen(t: str, g: int, n: int) -> None:
+        say(f"  {t}: generation {g} of {n} evaluated")
+
+    try:
+        res = run_study(st, target, executor=executor, workers=jobs, address=address,
+                        progress=RichProgress(quiet), on_stage=say, on_generation=gen)  # fmt: skip
+    except KeyboardInterrupt:
+        sys.stderr.write("pathbench: interrupted; finished runs are saved, rerun to resume\n")
+        raise typer.Exit(130) from None
+    show(tuned_table(res.tuned, st.tuning.budget))
+    console.print(f"study took {res.wall_s:.1f} s; wrote {target}/study.json, "
+                  f"{target}/tune.parquet, {target}/metrics.parquet", markup=False)  # fmt: skip
+    raise typer.Exit(res.evaluation.exit_code if res.evaluation else 0)
 
 
 @app.command()

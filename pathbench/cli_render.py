@@ -164,3 +164,24 @@ def print_summary(summary: Any, quiet: bool) -> None:
         console.print(f"  … and {len(summary.failures) - 10} more (see jobs/*.json)")
     if summary.stale:
         console.print(f"{summary.stale} records of jobs not in this campaign were left out")
+
+
+def tuned_table(tuned: dict[str, Any], budget: int) -> Table:
+    """Each tracker's tuned gains, J and the gains at a bound."""
+    tbl = new_table(f"tuned gains (budget {budget} evaluations each, objective J)",
+                    "tracker", "evaluations", "gains", "J", "at a bound")  # fmt: skip
+    for trk, r in tuned.items():
+        gains = ", ".join(f"{k}={v:g}" for k, v in r.best.gains.items())
+        bound = ", ".join(f"{k} ({v})" for k, v in r.at_bound.items()) or "-"
+        tbl.add_row(trk, str(len(r.evaluations)), gains, f"{r.best.objective:.3f}", bound)
+    return tbl
+
+
+def evaluations_table(res: Any, n: int = 5) -> Table:
+    """The ``n`` best evaluations of one tuning."""
+    tbl = new_table(f"{res.tracker}: {len(res.evaluations)} evaluations (objective J)",
+                    "evaluation", *[b.name for b in res.bounds], "J", "runs lost")  # fmt: skip
+    for e in sorted(res.evaluations, key=lambda e: (e.objective, e.index))[:n]:
+        tbl.add_row(str(e.index), *[f"{e.gains[b.name]:g}" for b in res.bounds],
+                    f"{e.objective:.3f}", str(e.failed))  # fmt: skip
+    return tbl

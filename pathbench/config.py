@@ -234,3 +234,64 @@ def describe(cls: type) -> list[tuple[str, str, Any, str]]:
         tname = tp.__name__ if isinstance(tp, type) else str(tp).replace("typing.", "")
         out.append((f.name, tname, default, f.metadata.get("doc", "")))
     return out
+
+
+@dataclasses.dataclass(frozen=True)
+class Bound:
+    """A tunable parameter's search range, declared once in its ``Params`` field metadata::
+
+        k: float = field(default=2.5, metadata={"doc": "gain [1/s]", "tune": (0.1, 20, "log")})
+
+    ``scale`` is ``log`` (searched uniformly in log10, for positive scale factors) or
+    ``linear``."""
+
+    name: str
+    low: float
+    high: float
+    scale: str = "linear"
+
+    def __post_init__(self) -> None:
+        if self.scale not in ("log", "linear"):
+            raise ValueError(f"{self.name}: tune scale must be log or linear, got {self.scale!r}")
+        if not self.low < self.high:
+            raise ValueError(f"{self.name}: tune bounds need low < high, got {self.low, self.high}")
+        if self.scale == "log" and not self.low > 0:
+            raise ValueError(f"{self.name}: a log-scale bound needs low > 0, got {self.low}")
+
+    def to_unit(self, x: float) -> float:
+        """The search coordinate of value ``x`` (log10 of it on a log scale)."""
+        return math.log10(x) if self.scale == "log" else float(x)
+
+    def from_unit(self, u: float) -> float:
+        """The value at search coordinate ``u``, rounded to 4 significant digits (so a
+        tuned gain reads back exactly from YAML and its job id is stable)."""
+        x = 10.0**u if self.scale == "log" else float(u)
+        x = min(max(x, self.low), self.high)
+        return float(f"{x:.4g}")
+
+    @property
+    def unit_bounds(self) -> tuple[float, float]:
+        return self.to_unit(self.low), self.to_unit(self.high)
+
+    def at_bound(self, x: float, tol: float = 0.02) -> str | None:
+        """``low``/``high`` if ``x`` lies within ``tol`` of the search range's width of that
+        end (a tuned gain there may be held back by the bound), else None."""
+        lo, hi = self.unit_bounds
+        u = self.to_unit(x)
+        if u <= lo + tol * (hi - lo):
+            return "low"
+        if u >= hi - tol * (hi - lo):
+            return "high"
+        return None
+
+
+def tunable(cls: type) -> list[Bound]:
+    """The tunable fields of dataclass ``cls`` (those whose metadata has ``tune``)."""
+    out = []
+    for f in dataclasses.fields(cls):
+        spec = f.metadata.get("tune")
+        if spec is None:
+            continue
+        lo, hi, *scale = spec
+        out.append(Bound(f.name, float(lo), float(hi), scale[0] if scale else "linear"))
+    return out

@@ -43,6 +43,8 @@ class MetricContext:
     reversal_gap : float
         Smallest road-wheel angle change [rad] that counts as a steering reversal
         (0.125° ≈ 2° at the steering wheel with a 16:1 ratio).
+    recovery_hold : float
+        Time [s] |cte| must stay within the settle band for a recovery to count.
     """
 
     path: Path
@@ -51,6 +53,7 @@ class MetricContext:
     ss_end_margin: float = 10.0
     lane_half_width: float = 0.5
     reversal_gap: float = math.radians(0.125)
+    recovery_hold: float = 2.0
 
 
 @dataclass(frozen=True)
@@ -67,7 +70,7 @@ class Metric:
 METRICS: Registry[Metric] = Registry("metric")
 
 #: what a metric measures; report tables select metrics by group, not by name
-GROUPS = ("accuracy", "comfort", "effort", "localisation", "longitudinal", "timing")
+GROUPS = ("accuracy", "recovery", "comfort", "effort", "localisation", "longitudinal", "timing")
 
 
 def metric(
@@ -179,6 +182,91 @@ def _rms_heading(tr: Trace, ctx: MetricContext) -> float:
 )
 def _settle_distance(tr: Trace, ctx: MetricContext) -> float:
     return settled_after(tr["dist"], np.abs(tr["cte"]) > ctx.settle_band)
+
+
+#: |cte| [m] and |heading error| [rad] at the start below which a run is a tracking run
+ON_PATH = 1e-3
+
+
+@dataclass(frozen=True)
+class Recovery:
+    """How a recovery run (one that starts off the path) came back.
+
+    Attributes
+    ----------
+    index : int | None
+        Sample from which |cte| is within the settle band and stays there for
+        ``recovery_hold`` (or to the end of the run); None if it never does.
+    end : int
+        End (exclusive) of the recovery window: ``recovery_hold`` after ``index``, or the
+        end of the run.
+    side : float
+        +1 if the start displaces the car to the left of the path (offset, or heading
+        error when there is no offset), −1 to the right.
+    """
+
+    index: int | None
+    end: int
+    side: float
+
+
+def recovery_of(tr: Trace, ctx: MetricContext) -> Recovery | None:
+    """The recovery of a run that starts off the path; None for a tracking run."""
+    if len(tr) < 2:
+        return None
+    cte, t = tr["cte"], tr["t"]
+    c0, h0 = float(cte[0]), float(tr["heading_err"][0])
+    if abs(c0) <= ON_PATH and abs(h0) <= ON_PATH:
+        return None
+    side = math.copysign(1.0, c0 if abs(c0) > ON_PATH else h0)
+    inside = np.abs(cte) <= ctx.settle_band
+    # runs of consecutive samples inside the band: [starts[k], stops[k])
+    edges = np.diff(np.concatenate([[0], inside.astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    for a, b in zip(starts, stops, strict=True):
+        if b == len(t) or t[b - 1] - t[a] >= ctx.recovery_hold:
+            end = int(np.searchsorted(t, t[a] + ctx.recovery_hold, side="right"))
+            return Recovery(int(a), min(end, len(t)), side)
+    return Recovery(None, len(t), side)
+
+
+def _recovery_metric(tr: Trace, ctx: MetricContext, fn: Callable[[Recovery], float]) -> float:
+    rec = recovery_of(tr, ctx)
+    return math.nan if rec is None else fn(rec)
+
+
+@metric("recovery_time", "s", "recovery runs: time until |cte| enters the settle band (0.1 m) "
+        "and stays in it for 2 s; NaN for tracking runs and if it never does",
+        group="recovery")  # fmt: skip
+def _recovery_time(tr: Trace, ctx: MetricContext) -> float:
+    t = tr["t"]
+    return _recovery_metric(
+        tr, ctx, lambda r: math.nan if r.index is None else float(t[r.index] - t[0])
+    )
+
+
+@metric("recovery_distance", "m", "recovery runs: distance travelled until |cte| enters the "
+        "settle band and stays in it for 2 s", group="recovery")  # fmt: skip
+def _recovery_distance(tr: Trace, ctx: MetricContext) -> float:
+    d = tr["dist"]
+    return _recovery_metric(
+        tr, ctx, lambda r: math.nan if r.index is None else float(d[r.index] - d[0])
+    )
+
+
+@metric("recovery_overshoot", "m", "recovery runs: largest excursion past the path, to the side "
+        "opposite the start, until 2 s after the recovery (0 if it never crosses)",
+        group="recovery")  # fmt: skip
+def _recovery_overshoot(tr: Trace, ctx: MetricContext) -> float:
+    cte = tr["cte"]
+    return _recovery_metric(tr, ctx, lambda r: float(max(0.0, np.max(-r.side * cte[: r.end]))))
+
+
+@metric("recovery_peak_steer_rate", "rad/s", "recovery runs: largest |rate| of the actual "
+        "road-wheel angle until 2 s after the recovery", group="recovery")  # fmt: skip
+def _recovery_peak_steer_rate(tr: Trace, ctx: MetricContext) -> float:
+    rate = _rate(tr, "steer")
+    return _recovery_metric(tr, ctx, lambda r: float(np.max(np.abs(rate[: max(r.end - 1, 1)]))))
 
 
 @metric("rms_steer_rate", "rad/s", "RMS rate of the actual road-wheel angle", group="effort")

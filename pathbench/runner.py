@@ -122,6 +122,7 @@ def run_campaign(
     force: bool = False,
     job_timeout_s: float | None = None,
     progress: Progress | None = None,
+    keep_traces: bool = True,
 ) -> RunSummary:
     """Run a campaign into a results folder, resuming what is already there.
 
@@ -148,6 +149,9 @@ def run_campaign(
         Wall-clock limit of one job (default: the campaign's ``job_timeout_s``).
     progress
         Progress reporter.
+    keep_traces
+        Write each job's trace (False: records only, e.g. for tuning evaluations; the
+        metrics do not depend on it).
 
     Raises
     ------
@@ -180,7 +184,7 @@ def run_campaign(
     res.write_manifest({**info, "finished": None, "state": "running"})
     todo_ids = {t.job_id for t in todo}
     done = _status_counts(res, [j for j in selected if j.job_id not in todo_ids])
-    on_result = _Recorder(res, summary, done, progress)
+    on_result = _Recorder(res, summary, done, progress, keep_traces)
     if progress:
         progress.start(len(selected), summary.skipped)
     t0 = time.perf_counter()
@@ -214,8 +218,11 @@ class _Recorder:
     summary: RunSummary
     counts: Counter[str]
     progress: Progress | None
+    keep_traces: bool = True
 
     def __call__(self, job: Job, outcome: dict[str, Any]) -> None:
+        if not self.keep_traces:
+            outcome = {**outcome, "trace": None}
         rec = self.res.write_outcome(job, outcome)
         self.counts[rec["status"]] += 1
         self.summary.counts[rec["status"]] += 1

@@ -351,5 +351,10 @@ def external_job(result: ScoreResult, label: str, speed_kmh: float | None) -> An
         "course": {"name": c.name, "kind": c.kind, "params": dataclasses.asdict(c.params)},
         "speed_kmh": float(v),
     }
-    axes = {"course": c.name, "speed_kmh": float(v), "tracker": label, "source": "external"}
+    # a drive that starts off the path is a recovery run (it has recovery metrics)
+    from pathbench.metrics import MetricContext, recovery_of
+
+    start = "tracking" if recovery_of(result.trace, MetricContext(c.path)) is None else "recovery"
+    axes = {"course": c.name, "speed_kmh": float(v), "tracker": label, "source": "external",
+            "scenario": start}  # fmt: skip
     return Job(spec=spec, axes=axes)

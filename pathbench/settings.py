@@ -7,6 +7,15 @@ from typing import Literal
 
 from pathbench.config import ParamError, whole_steps
 
+#: the two kinds of run: start on the path, or start off it
+SCENARIOS = ("tracking", "recovery")
+
+
+def scenario_of(initial_offset: float, initial_heading: float) -> str:
+    """The scenario of a start ``initial_offset`` [m] and ``initial_heading`` [rad] off the
+    path: ``tracking`` when both are zero, else ``recovery``."""
+    return "recovery" if initial_offset != 0.0 or initial_heading != 0.0 else "tracking"
+
 
 @dataclass(frozen=True)
 class SimSettings:
@@ -49,6 +58,12 @@ class SimSettings:
             raise ParamError("max_time_s", f"must be > 0, got {self.max_time_s}")
         if not self.divergence_cte > 0:
             raise ParamError("divergence_cte", f"must be > 0, got {self.divergence_cte}")
+
+    @property
+    def scenario(self) -> str:
+        """``tracking`` (the run starts on the path, on its heading) or ``recovery``
+        (it starts off the path: an initial offset or heading error)."""
+        return scenario_of(self.initial_offset, self.initial_heading)
 
     @property
     def steps_per_control(self) -> int:

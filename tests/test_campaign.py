@@ -59,12 +59,15 @@ def test_paper_expansion_count_and_order():
     assert len(camp) == expected_jobs(
         yaml.safe_load((ROOT / "campaigns" / "paper.yaml").read_text())
     )
-    head = [(j.axes["course"], j.axes["speed_kmh"], j.axes["tracker"]) for j in camp.jobs[:15]]
+    head = [(j.axes["course"], j.axes["speed_kmh"], j.axes["tracker"]) for j in camp.jobs[:30]]
     trackers = ["pure_pursuit", "stanley", "pid", "lqr", "mpc"]
-    assert head == [("straight", 10.0, t) for t in trackers for _ in range(3)]
-    assert [j.axes["tracker.k"] for j in camp.jobs[:3]] == [0.2, 0.5, 1.0]
-    assert [j.axes["tracker.q1"] for j in camp.jobs[9:12]] == [0.3, 1.0, 3.0]
-    assert camp.jobs[15].axes["speed_kmh"] == 20.0
+    assert head == [("straight", 10.0, t) for t in trackers for _ in range(6)]
+    # the start (sim variants) is inside the gains: each gain on the path, then 0.5 m off
+    assert [j.axes["tracker.k"] for j in camp.jobs[:6]] == [0.2, 0.2, 0.5, 0.5, 1.0, 1.0]
+    assert [j.axes["scenario"] for j in camp.jobs[:2]] == ["tracking", "recovery"]
+    assert [j.axes["sim.initial_offset"] for j in camp.jobs[:2]] == [0.0, 0.5]
+    assert [j.axes["tracker.q1"] for j in camp.jobs[18:24:2]] == [0.3, 1.0, 3.0]
+    assert camp.jobs[30].axes["speed_kmh"] == 20.0
     assert camp.jobs[-1].axes["course"] == "sinusoid" and camp.jobs[-1].axes["speed_kmh"] == 35.0
     assert len({j.job_id for j in camp.jobs}) == len(camp)
 
@@ -192,7 +195,7 @@ def test_smoke_campaign_covers_every_registered_tracker():
 def expected_jobs(raw: dict) -> int:
     """Jobs of a campaign, counted from its YAML independently of the expansion code:
     courses × speeds × Σ over trackers of the product of their list-valued gains × the
-    plant's list-valued keys × (truth + EKF runs × seeds)."""
+    plant's and sim's list-valued keys × (truth + EKF runs × seeds)."""
     n_gains = 0
     for params in raw["trackers"].values():
         prod = 1
@@ -200,7 +203,7 @@ def expected_jobs(raw: dict) -> int:
             prod *= len(v) if isinstance(v, list) else 1
         n_gains += prod
     plant = 1
-    for v in (raw.get("plant") or {}).values():
+    for v in [*(raw.get("plant") or {}).values(), *(raw.get("sim") or {}).values()]:
         plant *= len(v) if isinstance(v, list) else 1
     est = raw.get("estimator", "truth")
     est = est if isinstance(est, list) else [est]

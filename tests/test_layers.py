@@ -24,9 +24,11 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("run", ("pathbench.runspec", "pathbench.sim")),
     ("figures", ("pathbench.report.plots",)),
     ("records", ("pathbench.job", "pathbench.store", "pathbench.campaign",
-                 "pathbench.campaign_files", "pathbench.campaign_vehicles")),
+                 "pathbench.campaign_files", "pathbench.campaign_vehicles", "pathbench.verdicts",
+                 "pathbench.claims")),
     ("orchestration", ("pathbench.runner", "pathbench.executors", "pathbench.tune",
-                       "pathbench.score", "pathbench.identify", "pathbench.demo")),
+                       "pathbench.score", "pathbench.identify", "pathbench.demo",
+                       "pathbench.optimise", "pathbench.study")),
     ("report", ("pathbench.report",)),
     ("cli", ("pathbench.cli", "pathbench.cli_render", "pathbench.cli_args", "pathbench.__main__")),
 ]  # fmt: skip

@@ -161,3 +161,61 @@ def test_localisation_metrics_need_the_column():
     assert m["rms_loc_error"] == pytest.approx(math.sqrt(np.mean(np.linspace(0, 1, n) ** 2)))
     del tr.columns["loc_err"]
     assert math.isnan(metrics.compute(tr, path)["rms_loc_error"])
+
+
+def test_recovery_metrics_of_a_damped_return():
+    """cte = 0.5 e^{-at} cos(bt): its first extremum past the path is at
+    t* = (π − atan(a/b)) / b (where d/dt = 0), and it enters the 0.1 m band for good after
+    its last exit, found here on a grid 100x finer than the trace."""
+    path = build_course("straight").path
+    n = 4001
+    t = np.linspace(0.0, 40.0, n)
+    zeta, w = 0.5, 1.0
+    wd = w * math.sqrt(1 - zeta**2)
+    cte = 0.5 * np.exp(-zeta * w * t) * np.cos(wd * t)
+    steer = 0.1 * np.sin(2.0 * t) * np.exp(-t)  # peak rate 0.2 rad/s at t = 0
+    m = metrics.compute(synthetic(n, cte=cte, steer=steer), path)
+    a, b = zeta * w, wd
+    t_star = (math.pi - math.atan(a / b)) / b
+    over = -0.5 * math.exp(-a * t_star) * math.cos(b * t_star)
+    assert m["recovery_overshoot"] == pytest.approx(over, rel=1e-3)
+    # the last exit from the band: where |cte| last exceeds 0.1 (found on a fine grid)
+    fine = np.linspace(0, 40, 400001)
+    c = 0.5 * np.exp(-zeta * w * fine) * np.cos(wd * fine)
+    t_in = fine[np.flatnonzero(np.abs(c) > 0.1)[-1]]
+    assert m["recovery_time"] == pytest.approx(t_in, abs=0.011)
+    assert m["recovery_distance"] == pytest.approx(np.interp(t_in, t, synthetic(n)["dist"]),
+                                                   abs=0.03)  # fmt: skip
+    assert m["recovery_peak_steer_rate"] == pytest.approx(0.2, rel=0.02)  # a first difference
+    # started on the path: a tracking run has no recovery metrics
+    on_path = metrics.compute(synthetic(n, cte=0.05 * np.sin(t)), path)
+    assert all(math.isnan(on_path[k]) for k in metrics.names_in("recovery"))
+    # a heading error alone is a recovery too; this one never leaves the band (its peak is
+    # 0.3 sin(π/4) e^{-π/4} = 0.097 m), so it is back at once and the window (2 s) ends
+    # before it crosses the path at t = π
+    he = np.where(t < 1.0, 0.1, 0.0)
+    m2 = metrics.compute(synthetic(n, cte=0.3 * np.sin(t) * np.exp(-t), heading_err=he), path)
+    assert m2["recovery_time"] == 0.0 and m2["recovery_overshoot"] == 0.0
+
+
+def test_recovery_that_never_settles_is_nan_and_scenarios_are_columns():
+    from pathbench.campaign import loads_campaign
+
+    path = build_course("straight").path
+    t = np.linspace(0.0, 40.0, 2001)
+    m = metrics.compute(synthetic(2001, cte=0.5 * np.cos(t)), path)  # never settles
+    assert math.isnan(m["recovery_time"]) and m["recovery_overshoot"] == pytest.approx(0.5, 1e-3)
+    camp = loads_campaign("""
+courses: [straight]
+speeds_kmh: [20]
+trackers: {stanley: {}}
+sim: {initial_offset: [0, 0.5], initial_heading_deg: [0, 5]}
+""")
+    got = [(j.axes["sim.initial_offset"], j.axes["sim.initial_heading_deg"], j.axes["scenario"])
+           for j in camp.jobs]  # fmt: skip
+    assert got == [(0, 0, "tracking"), (0, 5, "recovery"), (0.5, 0, "recovery"),
+                   (0.5, 5, "recovery")]  # fmt: skip
+    # the scenario is a column, not part of the job: ids are those of the same job alone
+    one = loads_campaign("courses: [straight]\nspeeds_kmh: [20]\ntrackers: {stanley: {}}\n"
+                         "sim: {initial_offset: 0.5}\n")  # fmt: skip
+    assert one.jobs[0].job_id == camp.jobs[2].job_id

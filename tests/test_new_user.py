@@ -224,20 +224,26 @@ def test_report_failures_show_gains_and_partial_drives_rank_on_shared_cells(tmp_
     # a drive scored on one of the two cells
     drive = tmp_path / "d.parquet"
     pb("simulate", "-c", str(_course_file(tmp_path)), "-v", "20", "-t", "lqr",
-       "--out", str(drive), check=0)  # fmt: skip
+       "--sim", "initial_offset=0.3", "--out", str(drive), check=0)  # fmt: skip
     pb("score", str(drive), "--course", str(_course_file(tmp_path)), "--speed-kmh", "20",
        "--results", str(res), "--label", "car", check=0)  # fmt: skip
     rep = build_report(res, fmt="md")
     md = (rep.out / "report.md").read_text()
     fails = md.split("## Runs that did not finish")[1]
     assert "| gains |" in fails.splitlines()[2] and "k=60" in fails
-    ranking = md.split("## Ranking")[1].split("## ")[0]
-    assert "Over the 2 course/speed cells that pure_pursuit, stanley all finished" in ranking
-    assert "**car** has results on 1 of the 2 cells only (short 20 km/h)" in ranking
+    # the drive started 0.3 m off the path too: it is a recovery run, ranked per cell with
+    # the campaign's on the one cell it has, never averaged over cells it lacks
+    ranking = md.split("## Ranking, recovery: recovery_distance")[1].split("## Findings")[0]
+    table = ranking.split("| course |")[1]
+    row10 = next(r for r in table.splitlines() if r.startswith("| short | 10 |"))
+    row20 = next(r for r in table.splitlines() if r.startswith("| short | 20 |"))
+    assert row10.count("| - |") == 1 and "| - |" not in row20  # car: 20 km/h only
+    tally = ranking.split("wins and ties")[1]
+    car = next(r for r in tally.splitlines() if r.startswith("| car |"))
+    assert car.endswith("| 1 |")  # one cell
     assert rep.missing == 0
     findings = md.split("## Findings")[1]
-    assert "short, mid speed (15–25 km/h) at 20 km/h: best" in findings
-    assert "short, low speed (≤ 15 km/h) at 10 km/h: best" in findings
+    assert "short 20 km/h (recovery)" in findings and "short 10 km/h (recovery)" in findings
 
 
 def _course_file(tmp_path: Path) -> Path:

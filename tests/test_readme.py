@@ -157,16 +157,22 @@ def test_readme_synopsis_names_real_options(line):
 
 
 def test_readme_yaml_examples_are_valid(tmp_path):
+    from pathbench.claims import load_claims
+    from pathbench.study import load_study
     from pathbench.vehicle_files import load_vehicle
 
     yamls = [body for lang, body in BLOCKS if lang == "yaml"]
-    assert len(yamls) >= 2
+    assert len(yamls) >= 4
     for name, text in CAMPAIGN_FIXTURES.items():
         (tmp_path / name).write_text(text)
     for i, body in enumerate(yamls):
         f = tmp_path / f"example_{i}.yaml"
         f.write_text(body)
-        if "courses:" in body:
+        if "\nstudy:" in body:
+            assert load_study(f).trackers
+        elif body.startswith("claims:"):
+            assert load_claims(f)
+        elif "courses:" in body:
             proc = _pb(["validate", str(f)], tmp_path)
             assert proc.returncode == 0, proc.stdout + proc.stderr
             assert "jobs" in proc.stdout
@@ -192,3 +198,18 @@ def test_commands_not_run_are_listed_with_a_reason():
     for cmd in shell:
         assert cmd in NOT_RUN, f"README command {cmd!r}: run it in this test or list it in NOT_RUN"
     assert "make run" in shell and "make test" in shell
+
+
+def test_the_findings_block_is_cut_from_make_runs_reports():
+    """The README's "What the benchmark finds" is generated (``make readme``): where make run
+    has produced the reports (not in CI's fresh clone, which does not run the 5-minute main
+    job), the block must equal what they give; the cutting itself is tested on a small study
+    in tests/test_study.py."""
+    from pathbench.report.readme import END, START, findings_block
+
+    assert README.count(START) == 1 and README.count(END) == 1
+    block = README[README.index(START) : README.index(END) + len(END)]
+    compare, paper = ROOT / "results/compare/report", ROOT / "results/paper/report"
+    if not (compare / "report.md").is_file() or not (paper / "report.md").is_file():
+        pytest.skip("no make run reports in this checkout: run make run, then make readme")
+    assert block == findings_block(compare, paper), "run make readme after make run"

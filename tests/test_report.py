@@ -50,7 +50,9 @@ def test_report_on_smoke_results(smoke):
     md = (smoke / "report" / "report.md").read_text()
     for p in rep.figures:
         assert f"]({p.name})" in md and (smoke / "report" / p.name).is_file()
-    assert "best **" in md  # findings name a best tracker, computed
+    # findings name each cell's winner or tie, by the ranking's rule (the smoke runs start
+    # 0.3 m off the path: recovery runs)
+    assert re.search(r"- \S+ 20 km/h \(recovery\): (\*\*\w+\*\* leads by \d+ %|tie: )", md)
 
 
 def test_report_with_failed_and_missing_jobs(tmp_path):

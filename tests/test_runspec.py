@@ -16,7 +16,11 @@ from pathbench.runspec import RunSpec
 ROOT = Path(__file__).parent.parent
 
 
-@pytest.mark.parametrize("campaign", sorted((ROOT / "campaigns").glob("*.yaml")), ids=str)
+CAMPAIGNS = [f for f in sorted((ROOT / "campaigns").glob("*.yaml"))
+             if "study:" not in f.read_text()]  # fmt: skip
+
+
+@pytest.mark.parametrize("campaign", CAMPAIGNS, ids=str)
 def test_a_jobs_spec_survives_the_round_trip(campaign):
     jobs = load_campaign(campaign).expand()
     for job in jobs[:: max(1, len(jobs) // 60)]:

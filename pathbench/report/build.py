@@ -18,7 +18,10 @@ from pathbench.store import ResultsDir
 
 
 def build_report(
-    results: str | FsPath, out: str | FsPath | None = None, fmt: str = "both"
+    results: str | FsPath,
+    out: str | FsPath | None = None,
+    fmt: str = "both",
+    claims: list[str | FsPath] | None = None,
 ) -> Report:
     """Build the report of a results folder.
 
@@ -30,6 +33,8 @@ def build_report(
         Output folder (default ``<results>/report``).
     fmt
         ``html``, ``md`` or ``both``.
+    claims
+        Claims files to check (default: the campaign's ``claims:``).
     """
     if fmt not in FORMATS:
         from pathbench.registry import suggest
@@ -45,7 +50,13 @@ def build_report(
     _load_plugins(res)
     dest = FsPath(out) if out else res.root / "report"
     dest.mkdir(parents=True, exist_ok=True)
-    ctx = Context(pd.read_parquet(res.metrics_path), res, res.manifest() or {})
+    if claims:
+        from pathbench.claims import load_claims
+
+        for f in claims:
+            load_claims(f)  # a bad claims file is refused before any figure is drawn
+    ctx = Context(pd.read_parquet(res.metrics_path), res, res.manifest() or {},
+                  claims=[str(c) for c in claims or []])  # fmt: skip
     doc = Document(dest)
     for sec in ordered():
         sec.fn(ctx, doc)

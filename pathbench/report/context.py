@@ -11,6 +11,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 
 from pathbench.report import robustness
+from pathbench.settings import SCENARIOS
 from pathbench.store import ResultsDir
 from pathbench.trace import Trace
 
@@ -22,6 +23,25 @@ def swept_gains(df: pd.DataFrame) -> list[str]:
         if col.startswith("tracker.") and df[col].dropna().nunique() > 1:
             out.append(col.removeprefix("tracker."))
     return out
+
+
+def scenario_column(df: pd.DataFrame) -> pd.Series:
+    """``tracking``/``recovery`` of each row of a folder written before the ``scenario``
+    column existed, from its start settings (absent = on the path)."""
+    off = df["sim.initial_offset"].fillna(0.0) if "sim.initial_offset" in df else 0.0
+    head = df["sim.initial_heading_deg"].fillna(0.0) if "sim.initial_heading_deg" in df else 0.0
+    moved = (pd.Series(off, index=df.index) != 0) | (pd.Series(head, index=df.index) != 0)
+    return moved.map({True: "recovery", False: "tracking"})
+
+
+def best_runs(runs: pd.DataFrame, metric: str = "rms_cte") -> pd.DataFrame:
+    """Each tracker's best finished run (lowest ``metric``) per cell: course, speed, and
+    the scenario and split where the folder has them."""
+    ok = runs[(runs["status"] == "ok") & runs[metric].notna()] if len(runs) else runs
+    if not len(ok):
+        return pd.DataFrame()
+    keys = ["tracker", *[c for c in ("split", "scenario") if c in ok], "course", "speed_kmh"]
+    return ok.loc[ok.groupby(keys, dropna=False)[metric].idxmin()]
 
 
 @dataclass
@@ -45,6 +65,32 @@ class Context:
     res: ResultsDir
     manifest: dict[str, Any]
     findings: list[str] = field(default_factory=list)
+    claims: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if "course" in self.df:  # folders (or scored drives) from before the column
+            have = self.df.get("scenario")
+            derived = scenario_column(self.df)
+            self.df = self.df.assign(scenario=derived if have is None else have.fillna(derived))
+
+    @cached_property
+    def study(self) -> dict[str, Any] | None:
+        """The folder's ``study.json`` (tuned gains, budgets), None if not a study's."""
+        from pathbench.study import read_summary
+
+        return read_summary(self.res.root)
+
+    @cached_property
+    def scenarios(self) -> list[str]:
+        """The scenarios with lateral runs, tracking first."""
+        n = self.lateral_all
+        have = set(n["scenario"].dropna()) if len(n) and "scenario" in n else set()
+        return [s for s in SCENARIOS if s in have]
+
+    @cached_property
+    def primary(self) -> str | None:
+        """The scenario the figure and gain sections show (tracking if there is one)."""
+        return self.scenarios[0] if self.scenarios else None
 
     @cached_property
     def external(self) -> int:
@@ -67,19 +113,34 @@ class Context:
 
     @cached_property
     def perturbed(self) -> list[str]:
-        """Perturbation axes (see :mod:`pathbench.report.robustness`)."""
+        """Perturbation axes (see :mod:`pathbench.report.robustness`; a study's: its
+        ``variant`` column)."""
+        if "variant" in self.df:
+            return ["variant"] if self.df["variant"].nunique() > 1 else []
         return robustness.perturbation_axes(self.df)
 
     @cached_property
     def nominal(self) -> pd.DataFrame:
-        """Runs with every perturbation at its nominal value."""
+        """Runs with every perturbation at its nominal value (a study's: variant
+        ``nominal``)."""
+        if "variant" in self.df:
+            return self.df[self.df["variant"] == "nominal"]
         return self.df[robustness.nominal_mask(self.df)]
 
     @cached_property
-    def lateral(self) -> pd.DataFrame:
-        """Nominal runs on a course (the tracker and gain sections compare these)."""
+    def lateral_all(self) -> pd.DataFrame:
+        """Nominal runs on a course, every scenario."""
         n = self.nominal
         return n[n["course"].notna()] if "course" in n else self.df.iloc[0:0]
+
+    @cached_property
+    def lateral(self) -> pd.DataFrame:
+        """Nominal runs on a course in the :attr:`primary` scenario (the figure and gain
+        sections show these; the ranking shows every scenario, each on its own)."""
+        n = self.lateral_all
+        if self.primary is None or "scenario" not in n:
+            return n
+        return n[n["scenario"] == self.primary]
 
     @cached_property
     def courses(self) -> list[str]:
@@ -96,11 +157,9 @@ class Context:
 
     @cached_property
     def best(self) -> pd.DataFrame:
-        """Each tracker's best finished run (lowest RMS cte) per course and speed."""
-        ok = self.lateral[self.lateral["status"] == "ok"]
-        if not len(ok):
-            return pd.DataFrame()
-        return ok.loc[ok.groupby(["tracker", "course", "speed_kmh"])["rms_cte"].idxmin()]
+        """Each tracker's best finished run (lowest RMS cte) per course and speed, in the
+        :attr:`primary` scenario."""
+        return best_runs(self.lateral)
 
     def trace(self, job_id: str) -> Trace | None:
         """A job's trace from the folder (None if it kept none)."""

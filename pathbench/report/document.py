@@ -34,10 +34,9 @@ def md_table(df: pd.DataFrame, fmt: str = "{:.3f}") -> str:
     """A markdown table; floats with ``fmt``, integers and text as they are."""
     cols = [str(c) for c in df.columns]
     lines = ["| " + " | ".join([df.index.name or "", *cols]) + " |", "|" + "---|" * (len(cols) + 1)]
-    for idx in df.index:
+    for idx, row in zip(df.index, df.itertuples(index=False, name=None), strict=True):
         cells = []
-        for c in df.columns:
-            v = df.at[idx, c]
+        for v in row:  # by position: an index may repeat (one course at several speeds)
             if isinstance(v, float | np.floating):
                 cells.append("–" if math.isnan(v) else fmt.format(v))
             else:

@@ -414,3 +414,31 @@ def degradation(
         axes[0][0].legend(loc="upper left")
         fig.suptitle(title or f"degradation of {metric} (× = median run lost)")
     return fig
+
+
+def tuning_history(
+    histories: Mapping[str, Sequence[float]], *, title: str = "", ax: Any = None
+) -> Figure:
+    """Best objective found so far against the evaluations spent, one line per tracker
+    (× above the plot: an evaluation at which some training run did not finish)."""
+    with plt.rc_context(STYLE):
+        fig, ax = one_axes(ax, (7.5, 4.0))
+        lost = []
+        for name, hist in histories.items():
+            h = np.asarray(hist, dtype=float)
+            best = np.minimum.accumulate(np.where(np.isfinite(h), h, np.inf))
+            x = np.arange(1, len(h) + 1)
+            (line,) = ax.plot(x, np.where(np.isfinite(best), best, np.nan), lw=2, label=name,
+                              drawstyle="steps-post")  # fmt: skip
+            ax.plot(x, np.where(np.isfinite(h), h, np.nan), ".", color=line.get_color(), alpha=0.5)
+            lost.append((x[~np.isfinite(h)], line.get_color()))
+        top = ax.get_ylim()[1]
+        for i, (xs, color) in enumerate(lost):
+            ax.plot(xs, np.full(len(xs), top + 0.04 * (i + 1) * abs(top)), "x", color=color,
+                    clip_on=False)  # fmt: skip
+        ax.set_xlabel("evaluations spent")
+        ax.set_ylabel("objective J (lower is better)")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.set_title(title or "equal-budget tuning: best J so far (dots: every evaluation; "
+                     "× on top: a run did not finish)", pad=18)  # fmt: skip
+    return fig

@@ -98,9 +98,13 @@ class LQR(Tracker):
 
     @dataclass(frozen=True)
     class Params:
-        q1: float = field(default=1.0, metadata={"doc": "weight on e1 [1/m^2]"})
+        q1: float = field(
+            default=1.0, metadata={"doc": "weight on e1 [1/m^2]", "tune": (0.1, 10.0, "log")}
+        )
         q2: float = field(default=0.0, metadata={"doc": "weight on de1/dt [s^2/m^2]"})
-        q3: float = field(default=0.0, metadata={"doc": "weight on e2 [1/rad^2]"})
+        q3: float = field(
+            default=0.0, metadata={"doc": "weight on e2 [1/rad^2]", "tune": (0.001, 10.0, "log")}
+        )
         q4: float = field(default=0.0, metadata={"doc": "weight on de2/dt [s^2/rad^2]"})
         r: float = field(default=10.0, metadata={"doc": "weight on steering [1/rad^2]"})
         feedforward: bool = field(default=True, metadata={"doc": "curvature feed-forward"})

@@ -47,6 +47,13 @@ shifted by one control period. Two solvers:
   finite and feasible, else it counts as non-converged.
 * ``solver: ipopt`` — interior point (IPOPT), the paper's choice; the reference.
 
+Tuning ranges (``Params`` metadata, used by ``pathbench study``): w_cte and w_psi 1–100,
+w_ddelta 5–500 — a factor 10 around the defaults, except that w_cte and w_psi stop at 100
+and w_ddelta at 5: beyond them (e.g. w_cte 476, w_psi 183, w_ddelta 0.18) the full-step
+Gauss–Newton iteration oscillates (median last step 0.03 rad), nearly every step falls back
+to IPOPT, and a run costs 10× more for an RMS cte within 0.2 % (measured on the 20 m circle
+at 35 km/h).
+
 A failed or non-converged solve never stops the run: in ``sqp`` mode the step
 is solved again with IPOPT (counted in ``solver_fallbacks``); if that fails
 too, the previous plan shifted to the current time is applied (counted in
@@ -131,11 +138,21 @@ class MPC(Tracker):
 
     @dataclass(frozen=True)
     class Params:
-        w_cte: float = field(default=10.0, metadata={"doc": "weight on cross-track error [1/m^2]"})
-        w_psi: float = field(default=10.0, metadata={"doc": "weight on heading error [1/rad^2]"})
+        w_cte: float = field(
+            default=10.0,
+            metadata={"doc": "weight on cross-track error [1/m^2]", "tune": (1.0, 100.0, "log")},
+        )
+        w_psi: float = field(
+            default=10.0,
+            metadata={"doc": "weight on heading error [1/rad^2]", "tune": (1.0, 100.0, "log")},
+        )
         w_delta: float = field(default=0.1, metadata={"doc": "weight on steering [1/rad^2]"})
         w_ddelta: float = field(
-            default=50.0, metadata={"doc": "weight on steering change per step [1/rad^2]"}
+            default=50.0,
+            metadata={
+                "doc": "weight on steering change per step [1/rad^2]",
+                "tune": (5.0, 500.0, "log"),
+            },
         )
         horizon: int = field(default=20, metadata={"doc": "prediction steps N"})
         step: float = field(default=0.05, metadata={"doc": "prediction step h [s]"})

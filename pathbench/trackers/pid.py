@@ -29,9 +29,15 @@ class PIDSteer(Tracker):
 
     @dataclass(frozen=True)
     class Params:
-        kp: float = field(default=0.1, metadata={"doc": "proportional gain [rad/m]"})
-        ki: float = field(default=0.03, metadata={"doc": "integral gain [rad/(m s)]"})
-        kd: float = field(default=0.1, metadata={"doc": "derivative gain [rad s/m]"})
+        kp: float = field(
+            default=0.1, metadata={"doc": "proportional gain [rad/m]", "tune": (0.01, 1.0, "log")}
+        )
+        ki: float = field(
+            default=0.03, metadata={"doc": "integral gain [rad/(m s)]", "tune": (0.003, 0.3, "log")}
+        )
+        kd: float = field(
+            default=0.1, metadata={"doc": "derivative gain [rad s/m]", "tune": (0.01, 1.0, "log")}
+        )
         tf: float = field(default=0.05, metadata={"doc": "derivative filter time constant [s]"})
 
         def __post_init__(self) -> None:

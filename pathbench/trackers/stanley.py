@@ -28,9 +28,13 @@ class Stanley(Tracker):
 
     @dataclass(frozen=True)
     class Params:
-        k: float = field(default=2.5, metadata={"doc": "cross-track gain [1/s]"})
+        k: float = field(
+            default=2.5, metadata={"doc": "cross-track gain [1/s]", "tune": (0.25, 25.0, "log")}
+        )
         k_soft: float = field(default=1.0, metadata={"doc": "softening speed [m/s]"})
-        k_yaw: float = field(default=0.0, metadata={"doc": "yaw-rate damping gain [s]"})
+        k_yaw: float = field(
+            default=0.0, metadata={"doc": "yaw-rate damping gain [s]", "tune": (0.0, 1.0)}
+        )
 
         def __post_init__(self) -> None:
             require(self, positive=("k_soft",), non_negative=("k", "k_yaw"))

@@ -1,6 +1,7 @@
 """The built-in report sections (each module registers one; see :mod:`..section`)."""
 
 from pathbench.report.sections import (  # noqa: F401  (registration)
+    claims,
     compute_time,
     driven_paths,
     failures,
@@ -12,4 +13,5 @@ from pathbench.report.sections import (  # noqa: F401  (registration)
     paper_figures,
     ranking,
     robustness,
+    study,
 )

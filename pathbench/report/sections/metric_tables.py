@@ -19,6 +19,17 @@ def metric_tables(ctx, doc) -> None:
     best = ctx.best
     if not len(best):
         return
+    # means over the cells every tracker has (a scored drive of one cell is not averaged
+    # against the others' cells)
+    cover = {t: set(zip(g["course"], g["speed_kmh"], strict=True)) for t, g in
+             best.groupby("tracker")}  # fmt: skip
+    shared = set.intersection(*cover.values())
+    intro = ""
+    if shared and shared != set.union(*cover.values()):
+        best = best[[c in shared for c in zip(best["course"], best["speed_kmh"], strict=True)]]
+        intro = (f"Over the {len(shared)} course/speed cells every tracker has: "
+                 + ", ".join(f"{c} {v:g} km/h" for c, v in sorted(shared)) + ".")  # fmt: skip
+    where = f" ({ctx.primary} runs)" if len(ctx.scenarios) > 1 else ""
     for group, heading in TABLES:
         cols = [n for n in names_in(group) if n in best and best[n].notna().any()]
         if not cols:
@@ -26,4 +37,4 @@ def metric_tables(ctx, doc) -> None:
         tbl = best.groupby("tracker")[cols].mean()
         tbl.columns = [f"{n} [{METRICS.get(n).unit}]" for n in cols]
         tbl.index.name = "tracker"
-        doc.table(f"{heading} (means over courses and speeds, best gains)", tbl)
+        doc.table(f"{heading} (means over courses and speeds, best gains{where})", tbl, intro)

@@ -1,88 +1,95 @@
-"""The summary heatmap and the ranking of trackers, each at its best gain per cell."""
+"""Per scenario (tracking, recovery) and split (train, test): the heatmap and the ranking
+of the trackers, each at its best gain per cell, with ties called by :mod:`pathbench.verdicts`."""
 
 from __future__ import annotations
 
 import pandas as pd
 
 from pathbench.report import plots
-from pathbench.report.document import md_table
 from pathbench.report.section import section
+
+#: the metric each scenario is ranked by, unless a study says otherwise
+RANK_BY = {"tracking": "rms_cte", "recovery": "recovery_distance"}
 
 
 @section("ranking", order=30)
 def ranking(ctx, doc) -> None:
-    """Heatmap of RMS cte (tracker × course and speed, best gains) and the ranking."""
-    best = ctx.best
-    if not len(best):
+    """Per scenario (and split): heatmap and ranking, ties called by one rule."""
+    from pathbench.verdicts import MARGIN
+
+    study = ctx.study or {}
+    rank_by = {**RANK_BY, **study.get("rank_by", {})}
+    margin = float(study.get("margin", MARGIN))
+    splits = [s for s in ("train", "test") if "split" in ctx.df and s in set(ctx.df["split"])]
+    for scen in ctx.scenarios:
+        for split in splits or [None]:
+            _scenario_ranking(ctx, doc, scen, split, rank_by[scen], margin)
+
+
+def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margin: float) -> None:
+    from pathbench.metrics import METRICS
+    from pathbench.verdicts import best_gain, judge_cells, tally
+
+    runs = ctx.df[(ctx.df["scenario"] == scen) & ctx.df["course"].notna()]
+    if split is not None:
+        runs = runs[runs["split"] == split]
+    if len(set(runs["tracker"])) < 2:  # nothing to rank
         return
-    heat = best.pivot_table(index="tracker", columns=["course", "speed_kmh"], values="rms_cte")
-    heat = heat.reindex(
-        index=[t for t in ctx.trackers if t in heat.index],
-        columns=[(c, s) for c in ctx.courses for s in ctx.speeds if (c, s) in heat],
+    cells = ["course", "speed_kmh"]
+    rows = best_gain(runs, metric, cells)
+    verdicts = judge_cells(rows, metric, cells, margin=margin)
+    where = f"{scen}" + (f", {split} set" if split else "")
+    unit = METRICS.get(metric).unit
+    nominal = rows[rows["variant"] == "nominal"] if "variant" in rows else rows
+    ok = nominal[nominal["status"] == "ok"]
+    if len(ok):
+        heat = ok.pivot_table(index="tracker", columns=cells, values=metric, aggfunc="median")
+        order = [t for t in dict.fromkeys(runs["tracker"]) if t in heat.index]
+        heat = heat.reindex(index=order)
+        name = "summary_heatmap" if (scen, split) == (ctx.primary, None) else (
+            f"heatmap_{scen}" + (f"_{split}" if split else ""))  # fmt: skip
+        doc.figure(name, plots.summary_heatmap(
+            heat, title=f"{metric} [{unit}] ({where}), each tracker at its best gain"),
+            f"{metric} per tracker, course and speed ({where}; best gain of each)")  # fmt: skip
+    trackers = list(dict.fromkeys(rows["tracker"]))
+    shown = {(r["course"], r["speed_kmh"], r["tracker"]): _num(r["status"], r[metric])
+             for _, r in nominal.iterrows()}  # fmt: skip
+    lines = []
+    for key, v in verdicts.items():
+        vals = {t: shown.get((key[0], key[1], t), "-") for t in trackers}
+        lines.append({"course": key[0], "speed [km/h]": f"{key[1]:g}", **vals,
+                      "verdict": v.label, "margin": _pct(v.margin)})  # fmt: skip
+    tbl = pd.DataFrame(lines).set_index("course")
+    basis = next(iter(verdicts.values())).basis if verdicts else "margin"
+    doc.text(
+        f"## Ranking, {where}: {metric} [{unit}]\n\n"
+        f"Each tracker at its best gain per cell. A cell names a winner only when it leads the "
+        f"runner-up by more than {100 * margin:g} % and the order holds under the "
+        f"uncertainty measured here ({basis}); otherwise it is a tie. A run that did not "
+        f"finish, or never reached what the metric measures, ranks last.\n"
     )
-    doc.figure(
-        "summary_heatmap",
-        plots.summary_heatmap(heat, title="RMS cross-track error, each tracker at its best gain"),
-        "RMS cross-track error per tracker, course and speed (best gain of each)",
-    )
-    if len(ctx.trackers) > 1:
-        doc.text(ranking_text(best))
+    doc.table(f"{metric} per cell ({where})", tbl)
+    tl = tally(verdicts)
+    if len(tl):
+        doc.table(f"wins and ties ({where})", tl)
+    for key, v in verdicts.items():
+        label = f"{key[0]} {key[1]:g} km/h ({where})"
+        if v.winner:
+            ctx.findings.append(f"- {label}: **{v.winner}** leads by {100 * v.margin:.0f} %")
+        elif v.tied:
+            ctx.findings.append(f"- {label}: {v.label} (within {100 * margin:g} % or "
+                                "reordered by the uncertainty)")  # fmt: skip
 
 
-def ranking_text(best: pd.DataFrame) -> str:
-    """The ranking (mean RMS cte at the best gains, and wins), over the course/speed cells
-    the ranked trackers share.
+def _num(status: str, x: float) -> str:
+    if status != "ok":
+        return status
+    if x != x:
+        return "not reached"  # finished, but the metric's event never happened
+    return f"{x:.4g}"
 
-    A tracker (or a scored external drive) that has results on fewer cells than the others
-    is not averaged against them over different cells: the full ranking covers the
-    trackers that have every cell, and each partial one is ranked with the others on
-    the cells it has.
-    """
-    cover = {
-        t: frozenset(zip(g["course"], g["speed_kmh"], strict=True))
-        for t, g in best.groupby("tracker")
-    }
-    full = frozenset().union(*cover.values())
-    complete = [t for t, c in cover.items() if c == full]
-    partial = [t for t, c in cover.items() if c != full]
 
-    def table(trackers: list[str], cells: frozenset) -> str:
-        sub = best[best["tracker"].isin(trackers)]
-        sub = sub[[cell in cells for cell in zip(sub["course"], sub["speed_kmh"], strict=True)]]
-        rank = sub.groupby("tracker")["rms_cte"].mean().sort_values().to_frame("mean RMS cte [m]")
-        rank["wins"] = (
-            sub.loc[sub.groupby(["course", "speed_kmh"])["rms_cte"].idxmin(), "tracker"]
-            .value_counts()
-            .reindex(rank.index)
-            .fillna(0)
-            .astype(int)
-        )
-        rank.index.name = "tracker"
-        return md_table(rank)
-
-    def cells_text(cells: frozenset) -> str:
-        return ", ".join(f"{c} {v:g} km/h" for c, v in sorted(cells))
-
-    out = ["## Ranking (each tracker at its best gain per course and speed)\n"]
-    if not partial:
-        out.append(table(complete, full))
-        return "\n".join(out) + "\n"
-    if len(complete) > 1:
-        out.append(
-            f"Over the {len(full)} course/speed cells that {', '.join(complete)} all "
-            f"finished:\n\n{table(complete, full)}"
-        )
-    for t in partial:
-        others = [o for o in cover if o != t and cover[t] <= cover[o]]
-        if others:
-            out.append(
-                f"**{t}** has results on {len(cover[t])} of the {len(full)} cells only "
-                f"({cells_text(cover[t])}); it is ranked on those cells alone:\n\n"
-                + table([t, *others], cover[t])
-            )
-        else:
-            out.append(
-                f"**{t}** has results on {len(cover[t])} cells ({cells_text(cover[t])}) "
-                f"that no other tracker covers entirely: not ranked."
-            )
-    return "\n\n".join(out) + "\n"
+def _pct(m: float) -> str:
+    if m != m:
+        return "-"
+    return "∞" if m == float("inf") else f"{100 * m:.1f} %"

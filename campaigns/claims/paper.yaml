@@ -1,0 +1,115 @@
+# The paper's claims, each as a checkable statement over a results folder (grammar:
+# pathbench.claims). `pathbench report` evaluates them on the folder it reports: the
+# grid claims (gains swept) on results/paper, the fair comparison on results/compare;
+# a claim whose runs a folder lacks is "not testable here".
+# Speeds, as the paper uses them: low 10 km/h, medium 15-30 km/h, high 35-50 km/h.
+claims:
+  - id: mpc_best_medium_speed
+    quote: "MPC performs better than the other trackers at medium speed"
+    where: {scenario: tracking, speed_kmh: [15, 20, 30]}
+    best_in: {tracker: mpc, metric: rms_cte, per: [course, speed_kmh]}
+    reason: >-
+      pathbench's MPC predicts with the paper's kinematic bicycle, while LQR uses the
+      dynamic error model with an understeer feed-forward; on curves the kinematic
+      prediction leaves a steady-state error that LQR does not have (issue 14 adds a
+      dynamic-model MPC with the same model information).
+  - id: mpc_robust
+    quote: "MPC is robust: its performance varies little across paths and speeds"
+    where: {scenario: tracking}
+    less_change_than: {tracker: mpc, than: [pure_pursuit, stanley, pid, lqr], metric: rms_cte,
+                       across: [course, speed_kmh], floor: 0.001}
+  - id: mpc_most_expensive
+    quote: "MPC is the most expensive to compute (its only demerit)"
+    where: {scenario: tracking}
+    best_in: {tracker: mpc, metric: ctrl_ms_mean, order: highest, per: [course, speed_kmh]}
+  - id: pp_straight_offset
+    quote: "Pure pursuit, straight: a steady-state error of about 0.1 m whatever k"
+    where: {tracker: pure_pursuit, course: straight, scenario: recovery}
+    within_range: {metric: ss_cte, abs: true, range: [0.05, 0.15]}
+    reason: >-
+      a pure-pursuit law on a straight line has its only equilibrium on the line (the
+      look-ahead chord is along the line only when the rear axle is on it), and pathbench's
+      car converges to it; the paper's 0.1 m floor does not follow from the law.
+  - id: pp_circle_low_speed_similar
+    quote: "Pure pursuit, circle: results similar for all k at low speed"
+    where: {tracker: pure_pursuit, course: circle, speed_kmh: 10, scenario: tracking}
+    similar_across: {metric: ss_cte, abs: true, along: tracker.k, factor: 1.5}
+  - id: pp_circle_high_speed_k
+    quote: "Pure pursuit, circle: at high speed a larger k gives a much larger steady-state error"
+    where: {tracker: pure_pursuit, course: circle, speed_kmh: 35, scenario: tracking}
+    monotonic_in: {metric: ss_cte, abs: true, along: tracker.k, direction: increasing}
+  - id: pp_circle_high_speed_size
+    quote: "Pure pursuit, circle, high speed: steady-state errors of ~0.2 m to ~0.5 m"
+    where: {tracker: pure_pursuit, course: circle, speed_kmh: 35, scenario: tracking}
+    within_range: {metric: ss_cte, abs: true, range: [0.15, 0.6]}
+  - id: pp_sinusoid_peak
+    quote: "Pure pursuit, sinusoid, high speed: the error peaks near 0.5 m at the extrema"
+    where: {tracker: pure_pursuit, course: sinusoid, speed_kmh: 35, scenario: tracking}
+    within_range: {metric: max_abs_cte, range: [0.3, 0.7]}
+  - id: pp_lane_change_peaks
+    quote: "Pure pursuit, lane change, high speed: oscillatory, with peaks up to 0.5 m"
+    where: {tracker: pure_pursuit, course: lane_change, speed_kmh: 35, scenario: tracking}
+    within_range: {metric: max_abs_cte, range: [0.3, 0.7]}
+  - id: pp_lane_change_k_damps
+    quote: "Pure pursuit, lane change: a larger k damps the oscillation"
+    where: {tracker: pure_pursuit, course: lane_change, speed_kmh: 35, scenario: tracking}
+    monotonic_in: {metric: steer_reversal_rate, along: tracker.k, direction: decreasing}
+  - id: stanley_circle_offset
+    quote: "Stanley, circle: a steady-state error of 0.3-0.4 m"
+    where: {tracker: stanley, course: circle, scenario: tracking}
+    within_range: {metric: ss_cte, abs: true, range: [0.3, 0.4]}
+  - id: stanley_straight_zero
+    quote: "Stanley, straight: about zero error"
+    where: {tracker: stanley, course: straight}
+    within_range: {metric: ss_cte, abs: true, range: [0.0, 0.02]}
+  - id: stanley_sinusoid_below
+    quote: "Stanley, sinusoid: below 0.5 m"
+    where: {tracker: stanley, course: sinusoid, scenario: tracking}
+    within_range: {metric: max_abs_cte, range: [0.0, 0.5]}
+  - id: stanley_beats_pp_pid_high_speed
+    quote: "Stanley is better than pure pursuit and PID at higher speeds"
+    where: {scenario: tracking, speed_kmh: [35, 50]}
+    better_than: {tracker: stanley, than: [pure_pursuit, pid], metric: rms_cte,
+                  per: [course, speed_kmh]}
+  - id: pid_most_sensitive
+    quote: "PID steering is the most sensitive to its gains"
+    where: {scenario: tracking}
+    more_sensitive_than: {tracker: pid, than: [pure_pursuit, stanley, lqr, mpc],
+                          metric: rms_cte, per: [course, speed_kmh]}
+    reason: >-
+      a sensitivity measured over a hand-picked grid is set by the grid's span: the paper
+      campaign's MPC weights span 100x (w_cte 1-100), PID's kp 4x (0.05-0.2).
+  - id: pid_lane_change_fails
+    quote: "PID, lane change at high speed: fails to converge for every gain tried"
+    where: {tracker: pid, course: lane_change, speed_kmh: 35, scenario: recovery}
+    fails_in: {condition: not_settled}
+  - id: pid_circle_low_kp
+    quote: "PID, circle: a low Kp makes the error blow up at all speeds"
+    where: {tracker: pid, course: circle, tracker.kp: 0.05}
+    fails_in: {condition: {metric: max_abs_cte, above: 1.0}}
+  - id: lqr_constant_curvature
+    quote: "LQR handles constant-curvature paths at all speeds"
+    where: {tracker: lqr, course: circle, scenario: tracking}
+    within_range: {metric: ss_cte, abs: true, range: [0.0, 0.05]}
+  - id: lqr_changing_curvature
+    quote: "LQR struggles where curvature changes quickly at higher speed"
+    where: {tracker: lqr, course: [lane_change, sinusoid], scenario: tracking}
+    monotonic_in: {metric: rms_cte, along: speed_kmh, direction: increasing, per: [course]}
+    reason: >-
+      pathbench's LQR takes its curvature feed-forward ahead by the steering lag plus delay
+      (preview_s), which anticipates quick changes of curvature.
+  - id: lqr_haywire
+    quote: "LQR can go haywire (diverge) if not limited (pathbench's actuators are always limited)"
+    where: {tracker: lqr}
+    fails_in: {condition: diverged, quantifier: any}
+  - id: geometric_adequate
+    quote: "Geometric methods (pure pursuit, Stanley) are adequate up to medium speed on simple paths"
+    where: {tracker: [pure_pursuit, stanley], speed_kmh: [10, 15, 20], scenario: tracking}
+    within_range: {metric: max_abs_cte, range: [0.0, 0.5]}
+  - id: adaptive_pid_mass
+    quote: "Adaptive PID keeps its settling time under +180 kg better than PID"
+    less_change_than: {by: speed_controller, tracker: adaptive_pid, than: [pid],
+                       metric: settling_time, across: [plant.mass_delta_kg]}
+    caveat: >-
+      the adaptive controller's gains reach their bound within 0.04 s of the step; a fixed
+      PID with the bounded gains matches it (issue 15 adds a matched baseline).

@@ -1,0 +1,47 @@
+# The fair comparison: every registered tracker tuned by the same optimiser, budget and
+# objective on the paper's four courses at 10/20/35 km/h, then run with its tuned gains
+# on held-out courses and speeds (15-50 km/h), on the path (tracking) and 0.5 m off it
+# (recovery), on the nominal car and on three perturbed ones (the ties).
+name: compare
+description: >-
+  Equal-budget tuning of pure pursuit, Stanley, PID, LQR and MPC on the paper's courses,
+  then a held-out test on other courses and speeds, tracking and recovery, nominal and
+  perturbed plants.
+vehicle: e2o
+sim: {dt: 0.01, control_hz: 50}
+trackers:                 # fixed parameters; the tuned gains come from each Params' bounds
+  pure_pursuit: {}
+  stanley: {}
+  pid: {}
+  lqr: {}
+  mpc: {}
+speed_controller: {pid: {kp: 0.5, ki: 0.1}}
+job_timeout_s: 120
+claims: claims/paper.yaml
+study:
+  starts:
+    on_path: {}                               # scenario: tracking
+    offset: {initial_offset: 0.5}             # scenario: recovery
+  train:
+    - {courses: [straight, lane_change, circle, sinusoid], speeds_kmh: [10, 20, 35],
+       starts: [on_path]}
+    - {courses: [straight], speeds_kmh: [10, 20, 35], starts: [offset]}
+  test:
+    - courses: [figure_eight, u_turn, loop]
+      speeds_kmh: [15, 30]
+    - courses:
+        - {kind: circle, name: circle_r60, radius: 60, laps: 0.5}
+        - {kind: lane_change, name: lane_change_80m, shift: 3.5, transition: 80, lead: 30, tail: 60}
+        - {kind: sinusoid, name: sinusoid_100m, amplitude: 2.0, wavelength: 100, periods: 2}
+      speeds_kmh: [50]
+  tuning:
+    budget: 15
+    population: 5
+    seed: 0
+    objective: {accuracy: rms_cte, comfort: rms_steer_rate, comfort_weight: 0.5}
+  uncertainty:
+    - {name: "Cα x0.9", plant: {cornering_stiffness_scale: 0.9}}
+    - {name: "Cα x1.1", plant: {cornering_stiffness_scale: 1.1}}
+    - {name: "mass +10 %", plant: {mass_delta_kg: 90}}
+  margin: 0.05
+  rank_by: {tracking: rms_cte, recovery: recovery_distance}

@@ -1,0 +1,69 @@
+"""A study's tuning: the same budget for every tracker, the gains found, the evidence
+(best objective against evaluations), and train against test side by side."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from pathbench.report import plots
+from pathbench.report.section import section
+
+
+@section("study", order=15)
+def study(ctx, doc) -> None:
+    """Tuned gains, budgets, tuning history; train vs test of the tuned gains."""
+    st = ctx.study
+    if not st:
+        return
+    obj = st["objective"]
+    doc.text(
+        "## Equal-budget tuning\n\n"
+        f"Every tracker was tuned by the same optimiser (SciPy differential evolution, seed "
+        f"{st['tuning']['seed']}, population {st['tuning']['population']}) with the same "
+        f"budget of **{st['budget']} closed-loop evaluations of the training set**, on the "
+        f"same objective: J = mean over scenarios of the mean over runs of "
+        f"ln {obj['accuracy']} + {obj['comfort_weight']:g} · ln {obj['comfort']} (a run "
+        "that does not finish makes J infinite). Gains at an end of their search range are "
+        "flagged: there the bound, not the tracker, may set the result.\n"
+    )
+    rows = []
+    for trk, t in st["tuned"].items():
+        rows.append({
+            "tracker": trk,
+            "evaluations": t["evaluations"],
+            "tuned gains": ", ".join(f"{k} = {v:g}" for k, v in t["gains"].items()),
+            "J": f"{t['objective']:.3f}",
+            "at a bound": ", ".join(f"{k} ({v})" for k, v in t["at_bound"].items()) or "-",
+            "search ranges": "; ".join(f"{k} {lo:g}–{hi:g}{' log' if sc == 'log' else ''}"
+                                       for k, (lo, hi, sc) in t["bounds"].items()),
+        })  # fmt: skip
+    doc.table("Tuned gains", pd.DataFrame(rows).set_index("tracker"))
+    doc.figure("tuning_history", plots.tuning_history({t: v["history"] for t, v in
+                                                       st["tuned"].items()}),
+               "best objective so far against the evaluations spent (equal budgets)")  # fmt: skip
+    _train_vs_test(ctx, doc)
+
+
+def _train_vs_test(ctx, doc) -> None:
+    """Geometric mean of each scenario's ranking metric, train against test (nominal)."""
+    df = ctx.nominal
+    if "split" not in df or "scenario" not in df:
+        return
+    rank_by = (ctx.study or {}).get("rank_by", {})
+    out = {}
+    for (trk, scen, split), g in df.groupby(["tracker", "scenario", "split"], sort=False):
+        metric = rank_by.get(scen, "rms_cte")
+        v = np.where(g["status"] == "ok", g[metric].astype(float), np.inf)
+        lost = int((~np.isfinite(v) | np.isnan(v)).sum())
+        fin = v[np.isfinite(v)]
+        gm = float(np.exp(np.mean(np.log(np.maximum(fin, 1e-4))))) if len(fin) else np.nan
+        cell = f"{gm:.3g}" + (f" ({lost} of {len(v)} lost)" if lost else "")
+        out.setdefault(trk, {})[f"{scen} {metric}, {split}"] = cell
+    tbl = pd.DataFrame.from_dict(out, orient="index")
+    tbl = tbl[sorted(tbl.columns, key=lambda c: ("recovery" in c, "test" in c))]
+    tbl.index.name = "tracker"
+    doc.table("Train against test (tuned gains, nominal plant)", tbl,
+              "Geometric mean over the cells of each split; a tracker that is much worse on the "
+              "held-out courses and speeds than on the training ones is over-fitted to them. "
+              "A run that did not finish is counted as lost.")  # fmt: skip

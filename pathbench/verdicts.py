@@ -1,0 +1,205 @@
+"""Who wins a cell, and when it is a tie: the one rule every ranking, finding and claim uses.
+
+A *cell* is one run condition (course, speed, scenario, …); in it each tracker has a
+value of the ranking metric (lower is better; a run that did not finish is infinitely
+bad). The best tracker A *wins* the cell against the runner-up B only when
+
+1. the margin ``(B − A) / A`` exceeds ``margin`` (default 5 %), and
+2. the order holds under the study's uncertainty:
+
+   * **deterministic runs with perturbations** (plant variants such as cornering
+     stiffness ×0.9/×1.1, mass +10 %): A is ahead of B in the nominal run *and* in
+     every variant;
+   * **stochastic runs** (several seeds): the bootstrap 95 % intervals of the two
+     medians do not overlap (2,000 resamples, seeded, so the verdict is reproducible);
+   * deterministic runs without perturbations: the margin alone (and the verdict says
+     that no uncertainty was measured).
+
+Otherwise the cell is a **tie** between A and every tracker within the margin of A or
+ahead of A in some variant (or whose interval overlaps A's): ``tie: A ≈ B``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+#: relative margin below which two trackers tie
+MARGIN = 0.05
+BOOTSTRAP = 2000
+
+
+@dataclass(frozen=True)
+class CellVerdict:
+    """The verdict of one cell.
+
+    Attributes
+    ----------
+    winner : str | None
+        The tracker that wins, None for a tie (or if no tracker finished).
+    tied : list of str
+        The trackers that share the best place (just the winner if there is one).
+    values : dict
+        tracker → nominal value (the median over seeds for stochastic runs; ∞ if it
+        did not finish), best first.
+    margin : float
+        ``(runner-up − best) / best`` of the nominal values (∞ if only one finished).
+    basis : str
+        What the order was tested against: ``variants`` (n), ``seeds`` (n) or ``margin``.
+    """
+
+    winner: str | None
+    tied: list[str]
+    values: dict[str, float]
+    margin: float
+    basis: str
+    intervals: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        """``stanley`` or ``tie: lqr ≈ stanley`` or ``none finished``."""
+        if not self.tied:
+            return "none finished"
+        if self.winner is not None:
+            return self.winner
+        return "tie: " + " ≈ ".join(self.tied)
+
+
+def _value(status: pd.Series, v: pd.Series) -> np.ndarray:
+    a = np.where(status.to_numpy() == "ok", v.to_numpy(dtype=float), np.inf)
+    return np.where(np.isnan(a), np.inf, a)
+
+
+def best_gain(rows: pd.DataFrame, metric: str, per: list[str]) -> pd.DataFrame:
+    """Each tracker's runs at its best gain per cell (the ``per`` columns): the gain with
+    the lowest median nominal ``metric``, with every seed and plant variant of that gain."""
+    if not len(rows):
+        return rows
+    gains = [c for c in rows.columns if c.startswith("tracker.")]
+    gkey = pd.Series([repr(t) for t in rows[gains].itertuples(index=False, name=None)],
+                     index=rows.index, dtype=object)  # fmt: skip
+    rows = rows.assign(_gain=gkey)
+    nominal = rows[rows["variant"] == "nominal"] if "variant" in rows else rows
+    keep = set()
+    for key, g in nominal.groupby([*per, "tracker"], dropna=False, sort=False):
+        med = {k: float(np.median(_value(s["status"], s[metric]))) for k, s in g.groupby("_gain")}
+        best = min(med, key=lambda k: (med[k], k))
+        keep.add((*(key if isinstance(key, tuple) else (key,)), best))
+    cols = [*per, "tracker", "_gain"]
+    mask = [tuple(r) in keep for r in rows[cols].itertuples(index=False, name=None)]
+    return rows[mask].drop(columns="_gain")
+
+
+def median_interval(x: np.ndarray, seed: int = 0) -> tuple[float, float]:
+    """Bootstrap 95 % interval of the median of ``x`` (percentile method)."""
+    x = np.asarray(x, dtype=float)
+    if len(x) < 2 or not np.all(np.isfinite(x)):
+        m = float(np.median(x)) if len(x) else math.inf
+        return m, m
+    rng = np.random.default_rng(seed)
+    meds = np.median(rng.choice(x, size=(BOOTSTRAP, len(x)), replace=True), axis=1)
+    lo, hi = np.percentile(meds, [2.5, 97.5])
+    return float(lo), float(hi)
+
+
+def judge(
+    cell: pd.DataFrame,
+    metric: str,
+    *,
+    margin: float = MARGIN,
+    variant: str | None = "variant",
+    seed: str | None = "seed",
+    nominal: str = "nominal",
+) -> CellVerdict:
+    """The verdict of one cell (see the module docstring).
+
+    Parameters
+    ----------
+    cell
+        The runs of one cell: columns ``tracker``, ``status``, ``metric`` and, if the
+        study has them, ``variant`` (``nominal`` for the unperturbed plant) and ``seed``.
+    """
+    has_var = variant is not None and variant in cell and cell[variant].nunique() > 1
+    nom = cell[cell[variant] == nominal] if has_var else cell
+    n_seeds = int(nom[seed].nunique()) if seed is not None and seed in nom else 1
+    vals: dict[str, float] = {}
+    samples: dict[str, np.ndarray] = {}
+    for trk, g in nom.groupby("tracker", sort=False):
+        x = _value(g["status"], g[metric])
+        samples[str(trk)] = x
+        vals[str(trk)] = float(np.median(x)) if len(x) else math.inf
+    order = sorted(vals, key=lambda t: (vals[t], t))
+    values = {t: vals[t] for t in order}
+    finished = [t for t in order if math.isfinite(vals[t])]
+    if not finished:
+        return CellVerdict(None, [], values, math.nan, "none finished")
+    a = finished[0]
+    va = vals[a]
+
+    def rel(t: str) -> float:
+        if va > 0:
+            return (vals[t] - va) / va
+        return 0.0 if vals[t] == va else math.inf
+
+    m = rel(finished[1]) if len(finished) > 1 else math.inf
+    near = {t for t in finished[1:] if rel(t) <= margin}
+    intervals: dict[str, tuple[float, float]] = {}
+    if has_var:
+        basis = f"variants ({cell[variant].nunique() - 1})"
+        per = {
+            (str(t), v): float(np.median(_value(g["status"], g[metric])))
+            for (t, v), g in cell.groupby(["tracker", variant], sort=False)
+        }
+        kinds = [v for v in cell[variant].unique() if v != nominal]
+        for t in finished[1:]:
+            if any(per.get((t, k), math.inf) <= per.get((a, k), math.inf) for k in kinds):
+                near.add(t)
+    elif n_seeds > 1:
+        basis = f"seeds ({n_seeds})"
+        intervals = {t: median_interval(samples[t], seed=i) for i, t in enumerate(order)}
+        hi_a = intervals[a][1]
+        for t in finished[1:]:
+            if intervals[t][0] <= hi_a:
+                near.add(t)
+    else:
+        basis = "margin"
+    tied = [a, *[t for t in finished[1:] if t in near]]
+    winner = a if len(tied) == 1 else None
+    return CellVerdict(winner, tied, values, m, basis, intervals)
+
+
+def judge_cells(
+    df: pd.DataFrame,
+    metric: str,
+    cells: Sequence[str],
+    *,
+    margin: float = MARGIN,
+) -> dict[tuple, CellVerdict]:
+    """:func:`judge` over every cell of ``df`` (grouped by the ``cells`` columns)."""
+    out: dict[tuple, CellVerdict] = {}
+    for key, g in df.groupby(list(cells), sort=False, dropna=False):
+        k = key if isinstance(key, tuple) else (key,)
+        out[k] = judge(g, metric, margin=margin)
+    return out
+
+
+def tally(verdicts: dict[tuple, CellVerdict]) -> pd.DataFrame:
+    """Per tracker: cells won outright, cells shared in a tie, cells where it is not best."""
+    rows: dict[str, dict[str, int]] = {}
+    for v in verdicts.values():
+        for t in v.values:
+            r = rows.setdefault(t, {"wins": 0, "ties": 0, "cells": 0})
+            r["cells"] += 1
+            if v.winner == t:
+                r["wins"] += 1
+            elif t in v.tied:
+                r["ties"] += 1
+    out = pd.DataFrame.from_dict(rows, orient="index")
+    if not len(out):
+        return out
+    out.index.name = "tracker"
+    return out.sort_values(["wins", "ties"], ascending=False)

@@ -1,0 +1,292 @@
+"""Two-stage studies: equal-budget tuning on a training set, held-out evaluation, resume
+after a kill, Dask, a plugin tracker tuned with no package change, and the study report."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from pathbench.campaign import load_campaign
+from pathbench.config import Bound, tunable
+from pathbench.errors import ConfigError
+from pathbench.optimise import Objective, TuneSettings
+from pathbench.study import load_study, run_study
+from pathbench.trackers import TRACKERS
+
+ROOT = Path(__file__).parent.parent
+
+PLUGIN = '''
+import math
+from dataclasses import dataclass, field
+from pathbench.trackers.base import TRACKERS, Tracker
+
+@TRACKERS.register("heading_p")
+class HeadingP(Tracker):
+    """Steers against the heading and cross-track errors of the CG, with feed-forward."""
+
+    @dataclass(frozen=True)
+    class Params:
+        k: float = field(default=0.5, metadata={"doc": "cross-track gain [rad/m]",
+                                                "tune": (0.05, 5.0, "log")})
+
+    def steer(self, obs, path):
+        ref = self.project(obs.x, obs.y, path)
+        e_psi = math.remainder(obs.yaw - ref.heading, 2 * math.pi)
+        return -self.params.k * ref.cte - 1.5 * e_psi + math.atan(self.vehicle.wheelbase
+                                                                    * ref.curvature)
+'''
+
+STUDY = """
+name: tiny
+vehicle: e2o
+plugins: [my_plugin.py]
+trackers: {stanley: {}, heading_p: {}}
+speed_controller: {pid: {kp: 0.5, ki: 0.1}}
+job_timeout_s: 60
+study:
+  starts:
+    on_path: {}
+    offset: {initial_offset: 0.4}
+  train:
+    - courses: [{kind: straight, name: short, length: 40},
+                {kind: circle, name: arc, radius: 25, laps: 0.15}]
+      speeds_kmh: [20]
+  test:
+    - courses: [{kind: circle, name: arc_test, radius: 18, laps: 0.15}]
+      speeds_kmh: [15, 30]
+  tuning: {budget: 10, population: 5, seed: 3}
+  uncertainty:
+    - {name: soft, plant: {cornering_stiffness_scale: 0.9}}
+"""
+
+
+@pytest.fixture()
+def tiny(tmp_path: Path) -> Path:
+    (tmp_path / "my_plugin.py").write_text(PLUGIN)
+    f = tmp_path / "tiny.yaml"
+    f.write_text(STUDY)
+    return f
+
+
+def test_every_builtin_tracker_declares_bounds_once():
+    for name in TRACKERS.names():
+        bounds = tunable(TRACKERS.get(name).Params)
+        assert bounds, name
+        defaults = TRACKERS.get(name).Params()
+        for b in bounds:
+            # the declared rule: a factor 10 either side of a non-zero default (log scale)
+            d = getattr(defaults, b.name)
+            if d > 0 and b.scale == "log":
+                assert b.low == pytest.approx(d / 10, rel=0.3) and b.high == pytest.approx(
+                    d * 10, rel=0.3), (name, b)  # fmt: skip
+
+
+def test_bound_coordinates_and_flags():
+    b = Bound("k", 0.1, 10.0, "log")
+    assert b.unit_bounds == (-1.0, 1.0)
+    assert b.from_unit(0.0) == 1.0 and b.to_unit(10.0) == 1.0
+    assert b.from_unit(0.123456) == float(f"{10**0.123456:.4g}")  # 4 significant digits
+    assert b.at_bound(0.101) == "low" and b.at_bound(9.9) == "high" and b.at_bound(1.0) is None
+    with pytest.raises(ValueError, match="low > 0"):
+        Bound("k", 0.0, 1.0, "log")
+    with pytest.raises(ValueError, match="low < high"):
+        Bound("k", 2.0, 1.0)
+
+
+def test_objective_is_the_mean_log_score_per_scenario():
+    obj = Objective(comfort_weight=0.5)
+    recs = [
+        {"status": "ok", "axes": {"scenario": "tracking"},
+         "metrics": {"rms_cte": 0.01, "rms_steer_rate": 0.04}},
+        {"status": "ok", "axes": {"scenario": "tracking"},
+         "metrics": {"rms_cte": 0.0, "rms_steer_rate": 0.0}},  # floors: 1 mm, 1 mrad/s
+        {"status": "ok", "axes": {"scenario": "recovery"},
+         "metrics": {"rms_cte": 0.2, "rms_steer_rate": 0.1}},
+    ]  # fmt: skip
+    import math
+
+    track = ((math.log(0.01) + 0.5 * math.log(0.04)) + (math.log(1e-3) + 0.5 * math.log(1e-3))) / 2
+    rec = math.log(0.2) + 0.5 * math.log(0.1)
+    j, bad = obj.score(recs)
+    assert bad == 0 and j == pytest.approx((track + rec) / 2)
+    j, bad = obj.score([*recs, {"status": "diverged", "axes": {}, "metrics": {}}])
+    assert j == math.inf and bad == 1
+    with pytest.raises(Exception, match="unknown metric 'rms_ct'"):
+        Objective(accuracy="rms_ct")
+    with pytest.raises(Exception, match="budget"):
+        TuneSettings(budget=12, population=5)
+
+
+def _run(study_file: Path, out: Path, **kw):
+    return run_study(load_study(study_file), out, **kw)
+
+
+def test_equal_budget_tuning_is_reproducible_and_resumes(tiny, tmp_path):
+    a = _run(tiny, tmp_path / "a", workers=2)
+    # every tracker, the plugin's included, got exactly the budget
+    assert {t: len(r.evaluations) for t, r in a.tuned.items()} == {"stanley": 10, "heading_p": 10}
+    tune = pq.read_table(tmp_path / "a" / "tune.parquet").to_pandas()
+    assert tune.groupby("tracker").size().to_dict() == {"heading_p": 10, "stanley": 10}
+    assert pq.read_schema(tmp_path / "a" / "tune.parquet").field("objective").metadata
+    summary = json.loads((tmp_path / "a" / "study.json").read_text())
+    assert summary["budget"] == 10 and set(summary["tuned"]) == {"stanley", "heading_p"}
+    # the best evaluation is the tuned gain, and it is within its declared range
+    for t, r in a.tuned.items():
+        best = tune[tune["tracker"] == t].sort_values(["objective", "evaluation"]).iloc[0]
+        assert json.loads(best["gains"]) == r.best.gains
+    assert 0.05 <= a.tuned["heading_p"].best.gains["k"] <= 5.0
+    # the same seed gives bit-identical gains, in a fresh folder
+    b = _run(tiny, tmp_path / "b", workers=1)
+    assert {t: r.best.gains for t, r in a.tuned.items()} == {
+        t: r.best.gains for t, r in b.tuned.items()}  # fmt: skip
+    assert [e.objective for e in a.tuned["stanley"].evaluations] == [
+        e.objective for e in b.tuned["stanley"].evaluations]  # fmt: skip
+    # held-out evaluation: tuned gains on train and test, nominal and the variant
+    m = pd.read_parquet(tmp_path / "a" / "metrics.parquet")
+    assert set(m["split"]) == {"train", "test"} and set(m["variant"]) == {"nominal", "soft"}
+    assert set(m["scenario"]) == {"tracking", "recovery"}
+    assert len(m) == 2 * 2 * 2 * (2 + 2)  # trackers × variants × starts × (train + test cells)
+    st = m[m["tracker"] == "stanley"]
+    assert (st["tracker.k"] == a.tuned["stanley"].best.gains["k"]).all()
+    # a rerun runs nothing
+    before = {p: p.stat().st_mtime_ns for p in (tmp_path / "a").rglob("jobs/*.json")}
+    c = _run(tiny, tmp_path / "a", workers=2)
+    after = {p: p.stat().st_mtime_ns for p in (tmp_path / "a").rglob("jobs/*.json")}
+    assert before == after
+    assert c.evaluation.ran == 0
+
+
+def test_tuning_killed_with_sigkill_resumes_without_rerunning(tiny, tmp_path):
+    out = tmp_path / "k"
+    cmd = [sys.executable, "-m", "pathbench", "study", str(tiny), "--out", str(out), "-j", "1",
+           "--quiet"]  # fmt: skip
+    proc = subprocess.Popen(cmd, cwd=tmp_path, start_new_session=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and len(list(out.rglob("jobs/*.json"))) < 12:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = {str(p): p.stat().st_mtime_ns for p in out.rglob("jobs/*.json")}
+    assert len(done) >= 12
+    assert not (out / "study.json").exists()  # it was killed mid-tuning
+    res = _run(tiny, out, workers=2)
+    for p in out.rglob("jobs/*.json"):
+        if str(p) in done:
+            assert p.stat().st_mtime_ns == done[str(p)], f"{p} ran again"
+    ref = _run(tiny, tmp_path / "ref", workers=2)
+    assert {t: r.best.gains for t, r in res.tuned.items()} == {
+        t: r.best.gains for t, r in ref.tuned.items()}  # fmt: skip
+
+
+def test_study_on_dask_gives_the_same_gains(tiny, tmp_path):
+    proc = _run(tiny, tmp_path / "p", workers=2)
+    dask = _run(tiny, tmp_path / "d", executor="dask", workers=2)
+    assert {t: r.best.gains for t, r in dask.tuned.items()} == {
+        t: r.best.gains for t, r in proc.tuned.items()}  # fmt: skip
+
+
+def test_study_report_ranks_scenarios_apart_with_ties_and_claims(tiny, tmp_path):
+    from pathbench.report.build import build_report
+
+    _run(tiny, tmp_path / "r", workers=2)
+    claims = tmp_path / "claims.yaml"
+    claims.write_text("""
+claims:
+  - id: stanley_best
+    quote: "Stanley is best on the tracking runs"
+    where: {scenario: tracking}
+    best_in: {tracker: stanley, metric: rms_cte, per: [course, speed_kmh]}
+""")
+    rep = build_report(tmp_path / "r", fmt="md", claims=[claims])
+    md = (rep.out / "report.md").read_text()
+    assert "## Equal-budget tuning" in md and "budget of **10 closed-loop evaluations" in md
+    assert "## Ranking, tracking, train set: rms_cte" in md
+    assert "## Ranking, recovery, test set: recovery_distance" in md
+    assert "Train against test" in md
+    assert "Stanley is best on the tracking runs" in md
+    assert (rep.out / "tuning_history.png").is_file()
+    assert (rep.out / "claims.md").read_text().count("\n") == 3  # header, rule, one claim
+    # the README's findings block is cut from such reports
+    from pathbench.report.readme import END, START, findings_block, splice
+
+    block = findings_block(rep.out, rep.out)
+    assert block.startswith(START) and block.endswith(END)
+    assert "#### Tuned gains (equal budgets)" in block and "| heading_p | 10 |" in block
+    assert "Stanley is best on the tracking runs" in block
+    assert splice(f"a\n{START}\nold\n{END}\nb", block) == f"a\n{block}\nb"
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message", "line"),
+    [
+        ("  tuning: {", "  colour: red\n  tuning: {", "study.colour: unknown key", 19),
+        ("      speeds_kmh: [20]", "      speeds_kmh: [20]\n      starts: [of]",
+         "study.train[0].starts: unknown start 'of'", 16),
+        ("budget: 10,", "budget: 12,", "study.tuning.budget", 19),
+        ("seed: 3}", "seed: 3, objective: {comfort: jerk}}", "study.tuning.objective.comfort", 19),
+        ("    offset: {initial_offset: 0.4}", "    offset: {initial_ofset: 0.4}",
+         "study.starts.offset.initial_ofset: unknown start setting", 11),
+    ],
+)  # fmt: skip
+def test_study_mistakes_are_located(tmp_path, old, new, message, line):
+    (tmp_path / "my_plugin.py").write_text(PLUGIN)
+    assert old in STUDY
+    f = tmp_path / "s.yaml"
+    f.write_text(STUDY.replace(old, new))
+    with pytest.raises(ConfigError) as exc:
+        load_study(f)
+    assert message in str(exc.value)
+    assert exc.value.file == str(f) and exc.value.line == line, str(exc.value)
+
+
+def test_compare_study_and_claims_files_load():
+    from pathbench.claims import load_claims
+
+    st = load_study(ROOT / "campaigns" / "compare.yaml")
+    assert set(st.trackers) == set(TRACKERS.names())
+    train, test = st.campaign(st.train), st.campaign(st.test)
+    assert {j.axes["course"] for j in train.jobs} == {"straight", "lane_change", "circle",
+                                                      "sinusoid"}  # fmt: skip
+    assert not {j.axes["course"] for j in train.jobs} & {j.axes["course"] for j in test.jobs}
+    assert max(j.axes["speed_kmh"] for j in test.jobs) >= 45
+    assert {j.axes["scenario"] for j in test.jobs} == {"tracking", "recovery"}
+    claims = load_claims(ROOT / "campaigns" / "claims" / "paper.yaml")
+    assert len(claims) >= 20
+    assert load_campaign(ROOT / "campaigns" / "paper.yaml").axes["scenario"] == (
+        "tracking", "recovery")  # fmt: skip
+
+
+def test_a_study_file_given_to_run_says_how_to_run_it():
+    with pytest.raises(ConfigError, match=r"study: this is a study file .* `pathbench study FILE`"):
+        load_campaign(ROOT / "campaigns" / "compare.yaml")
+
+
+def test_tune_with_a_budget_uses_the_declared_ranges(tmp_path):
+    """``pathbench tune --budget``: the study's optimiser on one campaign, no grid."""
+    camp = tmp_path / "c.yaml"
+    camp.write_text("courses: [{kind: straight, name: s, length: 30}]\nspeeds_kmh: [20]\n"
+                    "sim: {initial_offset: 0.3}\ntrackers: {stanley: {}}\n")  # fmt: skip
+    out = tmp_path / "t"
+    res = subprocess.run([sys.executable, "-m", "pathbench", "tune", str(camp), "-t", "stanley",
+                          "--budget", "10", "--out", str(out), "-j", "2"], capture_output=True,
+                         text=True)  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    tune = pq.read_table(out / "tune.parquet").to_pandas()
+    assert len(tune) == 10 and set(tune["tracker"]) == {"stanley"}
+    k = tune["tracker.k"]
+    assert (k >= 0.25).all() and (k <= 25).all()  # Stanley's declared range
+    best = tune.sort_values(["objective", "evaluation"]).iloc[0]
+    assert f"stanley: {{k: {best['tracker.k']:g}" in res.stdout
+    bad = subprocess.run([sys.executable, "-m", "pathbench", "tune", str(camp), "-t", "stanley",
+                          "--budget", "12"], capture_output=True, text=True,
+                         cwd=tmp_path)  # fmt: skip
+    assert bad.returncode == 2 and "budget: must be a whole number of generations" in bad.stderr

@@ -1,0 +1,172 @@
+"""The tie rule and the claims grammar, on tables whose verdicts are known by construction."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pathbench.claims import HOLDS, NOT, PARTLY, UNTESTABLE, evaluate, load_claims
+from pathbench.errors import ConfigError
+from pathbench.verdicts import judge, judge_cells, median_interval, tally
+
+
+def cell(values: dict[str, float], variants: dict[str, dict[str, float]] | None = None):
+    rows = [{"tracker": t, "status": "ok", "m": v, "variant": "nominal"} for t, v in values.items()]
+    for name, vals in (variants or {}).items():
+        rows += [{"tracker": t, "status": "ok", "m": v, "variant": name} for t, v in vals.items()]
+    return pd.DataFrame(rows)
+
+
+def test_a_margin_below_the_threshold_is_a_tie():
+    v = judge(cell({"a": 1.00, "b": 1.03, "c": 2.0}), "m")
+    assert v.winner is None and v.tied == ["a", "b"] and v.label == "tie: a ≈ b"
+    assert v.margin == pytest.approx(0.03)
+    v = judge(cell({"a": 1.00, "b": 1.10}), "m")
+    assert v.winner == "a" and v.basis == "margin"
+
+
+def test_a_variant_that_reorders_the_two_makes_a_tie():
+    # a leads by 10 % nominally, but b is ahead on the softer plant
+    v = judge(cell({"a": 1.0, "b": 1.1}, {"soft": {"a": 1.3, "b": 1.2}}), "m")
+    assert v.winner is None and v.tied == ["a", "b"] and v.basis == "variants (1)"
+    v = judge(cell({"a": 1.0, "b": 1.1}, {"soft": {"a": 1.1, "b": 1.2}}), "m")
+    assert v.winner == "a"
+
+
+def test_seeds_give_bootstrap_intervals_of_the_median():
+    rng = np.random.default_rng(1)
+    rows = []
+    for t, mu in {"a": 1.0, "b": 1.5, "c": 1.02}.items():
+        rows += [{"tracker": t, "status": "ok", "m": x, "seed": i}
+                 for i, x in enumerate(mu + 0.05 * rng.standard_normal(20))]  # fmt: skip
+    v = judge(pd.DataFrame(rows), "m")
+    assert v.basis == "seeds (20)" and v.winner is None and set(v.tied) == {"a", "c"}
+    v = judge(pd.DataFrame([r for r in rows if r["tracker"] != "c"]), "m")
+    assert v.winner == "a"
+    lo, hi = median_interval(np.arange(11.0))
+    assert lo < 5.0 < hi and median_interval(np.arange(11.0)) == (lo, hi)  # seeded
+
+
+def test_a_run_that_did_not_finish_ranks_last_and_none_finished_is_said():
+    df = cell({"a": 1.0, "b": 0.5})
+    df.loc[df["tracker"] == "b", "status"] = "diverged"
+    v = judge(df, "m")
+    assert v.winner == "a" and v.values["b"] == math.inf and v.margin == math.inf
+    df["status"] = "diverged"
+    assert judge(df, "m").label == "none finished"
+
+
+def test_tally_counts_wins_and_ties():
+    df = pd.concat([cell({"a": 1, "b": 2}).assign(c=1), cell({"a": 1, "b": 1.01}).assign(c=2)])
+    t = tally(judge_cells(df, "m", ["c"]))
+    assert t.loc["a"].to_dict() == {"wins": 1, "ties": 1, "cells": 2}
+    assert t.loc["b"].to_dict() == {"wins": 0, "ties": 1, "cells": 2}
+
+
+def grid() -> pd.DataFrame:
+    """Three trackers on two courses at 10/20/30 km/h: p = 0.05 v (one gain), q = k (k = 1,
+    2, 4), r = 2 k (k = 1, 1.5; diverges at 30 km/h)."""
+    rows = []
+    i = 0
+    for course in ("s", "c"):
+        for v in (10.0, 20.0, 30.0):
+            for trk, gains, val in [("p", [1.0], 0.05 * v), ("q", [1.0, 2.0, 4.0], 1.0),
+                                    ("r", [1.0, 1.5], 2.0)]:  # fmt: skip
+                for g in gains:
+                    i += 1
+                    rows.append({"id": str(i), "course": course, "speed_kmh": v, "tracker": trk,
+                                 "tracker.k": g, "scenario": "tracking",
+                                 "status": "diverged" if (trk == "r" and v == 30.0) else "ok",
+                                 "x": val * g, "settle_distance": 1.0})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+CLAIMS = """
+claims:
+  - id: p_best_slow
+    quote: p is best at 10 km/h
+    where: {speed_kmh: 10}
+    best_in: {tracker: p, metric: rms_cte, per: [course]}
+  - id: q_best_everywhere
+    quote: q is best everywhere
+    best_in: {tracker: q, metric: rms_cte, per: [course, speed_kmh]}
+  - id: p_grows
+    quote: p's error grows with speed
+    where: {tracker: p}
+    monotonic_in: {metric: rms_cte, along: speed_kmh, direction: increasing, per: [course]}
+  - id: q_sensitive
+    quote: q is the most sensitive to its gains
+    more_sensitive_than: {tracker: q, than: [p, r], metric: rms_cte, per: [course, speed_kmh]}
+  - id: q_in_range
+    quote: q stays below 3
+    where: {tracker: q}
+    within_range: {metric: rms_cte, range: [0, 3]}
+  - id: r_fails_fast
+    quote: r diverges at 30 km/h
+    where: {tracker: r, speed_kmh: 30}
+    fails_in: {condition: diverged}
+  - id: r_similar
+    quote: q's error is similar for all k
+    where: {tracker: q}
+    similar_across: {metric: rms_cte, along: tracker.k, factor: 2}
+  - id: nothing_here
+    quote: about a course not run
+    where: {course: figure_eight}
+    within_range: {metric: rms_cte, range: [0, 1]}
+"""
+
+
+def test_each_grammar_word_on_a_known_table(tmp_path: Path):
+    f = tmp_path / "c.yaml"
+    f.write_text(CLAIMS)
+    df = grid().rename(columns={"x": "rms_cte"})
+    got = {v.claim.id: (v.verdict, v.numbers) for v in evaluate(load_claims(f), df)}
+    assert got["p_best_slow"][0] == HOLDS  # 0.5 against q's best 1.0
+    # q: beaten at 10, tied with p at 20 (1.0 each), wins at 30 (p 1.5, r diverged)
+    assert got["q_best_everywhere"][0] == PARTLY
+    assert got["q_best_everywhere"][1].startswith("q best in 2 of 6 cells, tied in 2")
+    assert got["p_grows"][0] == HOLDS
+    assert got["q_sensitive"][0] == HOLDS and "q 4×, r 1.5×" in got["q_sensitive"][1]
+    assert got["q_in_range"][0] == PARTLY  # k = 4 gives 4
+    assert got["r_fails_fast"] == (HOLDS, "4 of 4 runs")
+    assert got["r_similar"][0] == NOT  # 4x across k
+    assert got["nothing_here"][0] == UNTESTABLE
+
+
+@pytest.mark.parametrize(
+    ("text", "message", "line"),
+    [
+        ("claims:\n  - id: a\n    quote: x\n    best_on: {tracker: p, metric: rms_cte}\n",
+         "claims[0].best_on: unknown grammar word (did you mean 'best_in'?)", 4),
+        ("claims:\n  - id: a\n    quote: x\n    best_in: {tracker: p, metric: rms_ct}\n",
+         "claims[0].best_in.metric: unknown metric 'rms_ct'", 4),
+        ("claims:\n  - id: a\n    quote: x\n    best_in: {tracker: p, metric: rms_cte, pr: [c]}\n",
+         "claims[0].best_in.pr: unknown key", 4),
+        ("claims:\n  - id: a\n    quote: x\n    best_in: {metric: rms_cte}\n",
+         "missing required key 'tracker'", 4),
+    ],
+)  # fmt: skip
+def test_a_bad_claims_file_is_refused_with_file_line_key(tmp_path, text, message, line):
+    f = tmp_path / "bad.yaml"
+    f.write_text(text)
+    with pytest.raises(ConfigError) as exc:
+        load_claims(f)
+    assert message in str(exc.value) and exc.value.line == line and exc.value.file == str(f)
+
+
+def test_report_refuses_a_bad_claims_file_with_exit_2(tmp_path):
+    import subprocess
+    import sys
+
+    grid().rename(columns={"x": "rms_cte"}).to_parquet(tmp_path / "metrics.parquet")
+    f = tmp_path / "bad.yaml"
+    f.write_text("claims:\n  - id: a\n    quote: x\n    best_on: {}\n")
+    res = subprocess.run([sys.executable, "-m", "pathbench", "report", str(tmp_path), "--claims",
+                          str(f)], capture_output=True, text=True)  # fmt: skip
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert f"{f}:4: claims[0].best_on: unknown grammar word" in res.stderr
+    assert not (tmp_path / "report").exists() or not any((tmp_path / "report").iterdir())
