@@ -222,7 +222,8 @@ def _best_in(df: pd.DataFrame, a: dict[str, Any], margin: float) -> tuple[str, s
     if not n:
         raise _Untestable("every tracker ties in every cell")
     verdict = HOLDS if wins == n else (PARTLY if wins + ties else NOT)
-    text = f"{trk} best in {wins} of {n} cells" + (f", tied in {ties}" if ties else "")
+    word = "highest" if a.get("order", "lowest") == "highest" else "best"
+    text = f"{trk} {word} in {wins} of {n} cells" + (f", tied in {ties}" if ties else "")
     if blind:
         text += f" ({blind} cell{'s' if blind > 1 else ''} where all tie not counted)"
     return verdict, text + ("; " + "; ".join(parts[:6]) if parts else "")

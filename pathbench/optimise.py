@@ -19,7 +19,8 @@ region's). A tuned gain at
 an end of its range is flagged (:attr:`TuneResult.at_bound`).
 
 The budget is exact and the same for every tracker: a population of ``population``
-points (a Latin hypercube of the search box, seeded) and ``budget / population − 1``
+points (the tracker's own default gains and a seeded Latin hypercube of the search box,
+so that no tracker ends worse than its default whatever the budget) and ``budget / population − 1``
 generations, no early stop and no polishing, so each tracker gets exactly ``budget``
 closed-loop evaluations of the training set whatever its number of gains.
 
@@ -215,6 +216,28 @@ def as_campaign(base: Campaign, name: str, jobs: Sequence[Job]) -> Campaign:
     return dataclasses.replace(base, name=name, jobs=uniq, axes=axis_values(uniq), duplicates=0)
 
 
+def _defaults(job: Job, bounds: list[Bound]) -> dict[str, float]:
+    """The tracker's own parameters in a training job (its defaults, or the campaign's)."""
+    return {b.name: float(job.spec["tracker"]["params"][b.name]) for b in bounds}
+
+
+def initial_population(
+    bounds: list[Bound], settings: TuneSettings, start: dict[str, float]
+) -> np.ndarray:
+    """The first generation, in search coordinates: the tracker's starting gains ``start``
+    (its defaults) and a seeded Latin hypercube of ``population − 1`` points. Every tracker
+    starts from its own documented gains, so tuning never ends worse than the default;
+    where a default lies outside the declared range it is clipped to it."""
+    from scipy.stats import qmc
+
+    lo = np.array([b.unit_bounds[0] for b in bounds])
+    hi = np.array([b.unit_bounds[1] for b in bounds])
+    first = np.array([min(max(b.to_unit(max(start[b.name], b.low)), a), z)
+                      for b, a, z in zip(bounds, lo, hi, strict=True)])  # fmt: skip
+    rest = qmc.LatinHypercube(d=len(bounds), rng=settings.seed).random(settings.population - 1)
+    return np.vstack([first, lo + rest * (hi - lo)])
+
+
 def tune_tracker(
     base: Campaign,
     tracker: str,
@@ -230,7 +253,6 @@ def tune_tracker(
     folder, records without traces) and reused on a rerun.
     """
     from scipy.optimize import differential_evolution
-    from scipy.stats import qmc
 
     from pathbench.runner import run_campaign
 
@@ -242,9 +264,7 @@ def tune_tracker(
     t0 = time.perf_counter()
     lo = np.array([b.unit_bounds[0] for b in bounds])
     hi = np.array([b.unit_bounds[1] for b in bounds])
-    init = lo + qmc.LatinHypercube(d=len(bounds), rng=settings.seed).random(settings.population) * (
-        hi - lo
-    )
+    init = initial_population(bounds, settings, _defaults(train[0], bounds))
 
     def batch(_func: Any, xs: Any) -> list[float]:
         points = [{b.name: b.from_unit(u) for b, u in zip(bounds, x, strict=True)} for x in xs]

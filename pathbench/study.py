@@ -326,15 +326,40 @@ def run_study(
             result.stages[f"tune {trk}"] = time.perf_counter() - t1
         write_tuning(dest, result.tuned)
         evaluation = evaluation_campaign(study, {t: r.best.gains for t, r in result.tuned.items()})
+        reused = _reuse_tuning_runs(dest, evaluation)
         if on_stage:
             on_stage(f"evaluating the tuned gains: {len(evaluation)} runs (train and test, "
-                     f"{len(study.variants)} plant variants)")  # fmt: skip
+                     f"{len(study.variants)} plant variants; {reused} nominal training runs "
+                     "taken from the tuning)")  # fmt: skip
         t1 = time.perf_counter()
         result.evaluation = run_campaign(evaluation, dest, force=True, progress=progress, **kwargs)
         result.stages["evaluate"] = time.perf_counter() - t1
     result.wall_s = time.perf_counter() - t0
     _write_summary(dest, study, result)
     return result
+
+
+def _reuse_tuning_runs(dest: FsPath, evaluation: Campaign) -> int:
+    """Copy into ``dest`` the records of evaluation jobs the tuning already ran (the tuned
+    point on the nominal training set: same job ids), so no job runs twice. They have no
+    trace (tuning keeps none); the report's figures use the other runs."""
+    from pathbench.store import ResultsDir, write_text
+
+    res = ResultsDir(dest)
+    have = res.finished_ids()
+    tune_dirs = [ResultsDir(p) for p in sorted((dest / "tune").glob("*")) if p.is_dir()]
+    n = 0
+    for job in evaluation.jobs:
+        jid = job.job_id
+        if jid in have:
+            continue
+        for td in tune_dirs:
+            if td.job_path(jid).is_file():
+                res.prepare()
+                write_text(res.job_path(jid), td.job_path(jid).read_text(encoding="utf-8"))
+                n += 1
+                break
+    return n
 
 
 def evaluation_campaign(study: Study, gains: dict[str, dict[str, float]]) -> Campaign:

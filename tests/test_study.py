@@ -290,3 +290,24 @@ def test_tune_with_a_budget_uses_the_declared_ranges(tmp_path):
                           "--budget", "12"], capture_output=True, text=True,
                          cwd=tmp_path)  # fmt: skip
     assert bad.returncode == 2 and "budget: must be a whole number of generations" in bad.stderr
+
+
+def test_tracking_runs_show_the_spread_the_start_offset_hides(e2o):
+    """Lane change at 35 km/h, default gains: started on the path, the best and the worst
+    tracker differ by more than 5x in RMS cte; started 0.5 m off it, the recovery sets the
+    score and the spread shrinks below 2x (the issue's measurement, kept as a check)."""
+    import pathbench as pb
+
+    def rms(trk: str, offset: float) -> float:
+        spec = pb.RunSpec.create(course="lane_change", speed_kmh=35, tracker=trk, vehicle=e2o,
+                                 speed_controller="pid", speed_params={"kp": 0.5, "ki": 0.1},
+                                 sim={"initial_offset": offset})  # fmt: skip
+        res = pb.simulate(spec)
+        assert res.status == "ok"
+        return res.metrics["rms_cte"]
+
+    names = ["pure_pursuit", "stanley", "pid", "lqr", "mpc"]
+    on = {t: rms(t, 0.0) for t in names}
+    off = {t: rms(t, 0.5) for t in names}
+    assert max(on.values()) / min(on.values()) > 5.0, on
+    assert max(off.values()) / min(off.values()) < 2.0, off

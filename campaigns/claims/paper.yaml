@@ -58,6 +58,11 @@ claims:
     quote: "Stanley, circle: a steady-state error of 0.3-0.4 m"
     where: {tracker: stanley, course: circle, scenario: tracking}
     within_range: {metric: ss_cte, abs: true, range: [0.3, 0.4]}
+  - id: stanley_circle_low_k_oscillates
+    quote: "Stanley, circle: lowering k cannot remove that error without oscillation"
+    where: {tracker: stanley, course: circle, scenario: tracking}
+    monotonic_in: {metric: steer_reversal_rate, along: tracker.k, direction: decreasing,
+                   per: [speed_kmh]}
   - id: stanley_straight_zero
     quote: "Stanley, straight: about zero error"
     where: {tracker: stanley, course: straight}
@@ -113,3 +118,10 @@ claims:
     caveat: >-
       the adaptive controller's gains reach their bound within 0.04 s of the step; a fixed
       PID with the bounded gains matches it (issue 15 adds a matched baseline).
+  - id: loop_closure_drift
+    quote: "Dead reckoning drifts about 1.2 m over the 235 m loop"
+    where: {course: loop, estimator: ekf}
+    within_range: {metric: final_loc_error, range: [1.0, 1.4]}
+  - id: square_vs_sine_identification
+    quote: "Gains identified from a square wave and from a sine differ; the sine's make the throttle fluctuate"
+    not_testable: {why: "identification runs are not a campaign folder (pathbench identify writes its own); issue 15"}

@@ -29,7 +29,7 @@ def metric_tables(ctx, doc) -> None:
         best = best[[c in shared for c in zip(best["course"], best["speed_kmh"], strict=True)]]
         intro = (f"Over the {len(shared)} course/speed cells every tracker has: "
                  + ", ".join(f"{c} {v:g} km/h" for c, v in sorted(shared)) + ".")  # fmt: skip
-    where = f" ({ctx.primary} runs)" if len(ctx.scenarios) > 1 else ""
+    where = f", {ctx.primary} runs" if len(ctx.scenarios) > 1 else ""
     for group, heading in TABLES:
         cols = [n for n in names_in(group) if n in best and best[n].notna().any()]
         if not cols:

@@ -9,7 +9,10 @@ from pathbench.report.section import section
 
 @section("paper_figures", order=20)
 def paper_figures(ctx, doc) -> None:
-    """Cross-track error against distance, one line per gain, per tracker."""
+    """Cross-track error against distance, one line per gain, per tracker (not for a study:
+    its trackers have one gain each; its driven paths and rankings show them)."""
+    if ctx.study:
+        return
     for trk in ctx.trackers:
         sub = ctx.lateral[ctx.lateral["tracker"] == trk]
         gains = swept_gains(sub)

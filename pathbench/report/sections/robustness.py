@@ -14,8 +14,14 @@ from pathbench.report.section import section
 @section("robustness", order=70)
 def robustness(ctx, doc) -> None:
     """Degradation figure and tables, comfort and localisation under perturbations, and
-    which tracker degrades least."""
-    if not ctx.perturbed or "course" not in ctx.df or not ctx.df["course"].notna().any():
+    which tracker degrades least (a study's plant variants decide its ties instead: see the
+    ranking)."""
+    if (
+        ctx.study
+        or not ctx.perturbed
+        or "course" not in ctx.df
+        or not ctx.df["course"].notna().any()
+    ):
         return
     df = ctx.df[ctx.df["course"].notna()]
     from pathbench.store import field_units

@@ -33,14 +33,15 @@ def study(ctx, doc) -> None:
             "tracker": trk,
             "evaluations": t["evaluations"],
             "tuned gains": ", ".join(f"{k} = {v:g}" for k, v in t["gains"].items()),
-            "J": f"{t['objective']:.3f}",
+            "J": "∞" if t["objective"] is None else f"{t['objective']:.3f}",
             "at a bound": ", ".join(f"{k} ({v})" for k, v in t["at_bound"].items()) or "-",
             "search ranges": "; ".join(f"{k} {lo:g}–{hi:g}{' log' if sc == 'log' else ''}"
                                        for k, (lo, hi, sc) in t["bounds"].items()),
         })  # fmt: skip
     doc.table("Tuned gains", pd.DataFrame(rows).set_index("tracker"))
-    doc.figure("tuning_history", plots.tuning_history({t: v["history"] for t, v in
-                                                       st["tuned"].items()}),
+    hist = {t: [np.inf if x is None else x for x in v["history"]] for t, v in
+            st["tuned"].items()}  # fmt: skip
+    doc.figure("tuning_history", plots.tuning_history(hist),
                "best objective so far against the evaluations spent (equal budgets)")  # fmt: skip
     _train_vs_test(ctx, doc)
 
