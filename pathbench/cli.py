@@ -383,7 +383,7 @@ def study(
         f"{st.tuning.budget} evaluations → {target}")  # fmt: skip
 
     def gen(t: str, g: int, n: int) -> None:
-        say(f"  {t}: generation {g} of {n} evaluated")
+        say(f"  {t}: generation {g + 1} of {n + 1} evaluated")
 
     try:
         res = run_study(st, target, executor=executor, workers=jobs, address=address,

@@ -28,7 +28,8 @@ BLOCKS = re.findall(r"^```(\w*)\n(.*?)^```", README, re.S | re.M)
 
 #: commands in the README that this test does not run, and why
 NOT_RUN = {
-    "make run": "the main job (the paper campaigns, ~2 min): run by hand; its parts are tested",
+    "make run": "the main job (the paper campaigns and the compare study, ~5 min): run by "
+    "hand; its parts are tested",
     "make test": "this test suite itself",
     "make lint": "run by CI (.ci/run)",
     "make smoke": "run by CI (.ci/run); `pathbench run campaigns/smoke.yaml` is an example here",

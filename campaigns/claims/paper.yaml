@@ -18,6 +18,10 @@ claims:
     where: {scenario: tracking}
     less_change_than: {tracker: mpc, than: [pure_pursuit, stanley, pid, lqr], metric: rms_cte,
                        across: [course, speed_kmh], floor: 0.001}
+    reason: >-
+      across paths and speeds MPC's error varies more than LQR's: on the curves at 35 km/h the
+      kinematic prediction's steady-state error grows with the lateral acceleration, which the
+      dynamic model behind LQR accounts for.
   - id: mpc_most_expensive
     quote: "MPC is the most expensive to compute (its only demerit)"
     where: {scenario: tracking}
@@ -42,14 +46,26 @@ claims:
     quote: "Pure pursuit, circle, high speed: steady-state errors of ~0.2 m to ~0.5 m"
     where: {tracker: pure_pursuit, course: circle, speed_kmh: 35, scenario: tracking}
     within_range: {metric: ss_cte, abs: true, range: [0.15, 0.6]}
+    reason: >-
+      no established reason: the paper gives no vehicle parameters, and pathbench's e2o
+      (tyres, inertia, steering lag and delay) is estimated (README, Vehicles), so
+      magnitudes that depend on them may differ; the claim is kept as the paper states it.
   - id: pp_sinusoid_peak
     quote: "Pure pursuit, sinusoid, high speed: the error peaks near 0.5 m at the extrema"
     where: {tracker: pure_pursuit, course: sinusoid, speed_kmh: 35, scenario: tracking}
     within_range: {metric: max_abs_cte, range: [0.3, 0.7]}
+    reason: >-
+      no established reason: the paper gives no vehicle parameters, and pathbench's e2o
+      (tyres, inertia, steering lag and delay) is estimated (README, Vehicles), so
+      magnitudes that depend on them may differ; the claim is kept as the paper states it.
   - id: pp_lane_change_peaks
     quote: "Pure pursuit, lane change, high speed: oscillatory, with peaks up to 0.5 m"
     where: {tracker: pure_pursuit, course: lane_change, speed_kmh: 35, scenario: tracking}
     within_range: {metric: max_abs_cte, range: [0.3, 0.7]}
+    reason: >-
+      no established reason: the paper gives no vehicle parameters, and pathbench's e2o
+      (tyres, inertia, steering lag and delay) is estimated (README, Vehicles), so
+      magnitudes that depend on them may differ; the claim is kept as the paper states it.
   - id: pp_lane_change_k_damps
     quote: "Pure pursuit, lane change: a larger k damps the oscillation"
     where: {tracker: pure_pursuit, course: lane_change, speed_kmh: 35, scenario: tracking}
@@ -58,6 +74,10 @@ claims:
     quote: "Stanley, circle: a steady-state error of 0.3-0.4 m"
     where: {tracker: stanley, course: circle, scenario: tracking}
     within_range: {metric: ss_cte, abs: true, range: [0.3, 0.4]}
+    reason: >-
+      no established reason: the paper gives no vehicle parameters, and pathbench's e2o
+      (tyres, inertia, steering lag and delay) is estimated (README, Vehicles), so
+      magnitudes that depend on them may differ; the claim is kept as the paper states it.
   - id: stanley_circle_low_k_oscillates
     quote: "Stanley, circle: lowering k cannot remove that error without oscillation"
     where: {tracker: stanley, course: circle, scenario: tracking}
@@ -76,6 +96,10 @@ claims:
     where: {scenario: tracking, speed_kmh: [35, 50]}
     better_than: {tracker: stanley, than: [pure_pursuit, pid], metric: rms_cte,
                   per: [course, speed_kmh]}
+    reason: >-
+      Stanley's law has no curvature feed-forward: on sustained curvature (the arcs) its
+      steady-state error grows with speed, while pure pursuit's look-ahead chord on an arc
+      commands the arc's curvature by construction.
   - id: pid_most_sensitive
     quote: "PID steering is the most sensitive to its gains"
     where: {scenario: tracking}
@@ -88,6 +112,10 @@ claims:
     quote: "PID, lane change at high speed: fails to converge for every gain tried"
     where: {tracker: pid, course: lane_change, speed_kmh: 35, scenario: recovery}
     fails_in: {condition: not_settled}
+    reason: >-
+      no established reason: the paper gives no vehicle parameters, and pathbench's e2o
+      (tyres, inertia, steering lag and delay) is estimated (README, Vehicles), so
+      magnitudes that depend on them may differ; the claim is kept as the paper states it.
   - id: pid_circle_low_kp
     quote: "PID, circle: a low Kp makes the error blow up at all speeds"
     where: {tracker: pid, course: circle, tracker.kp: 0.05}
@@ -96,6 +124,10 @@ claims:
     quote: "LQR handles constant-curvature paths at all speeds"
     where: {tracker: lqr, course: circle, scenario: tracking}
     within_range: {metric: ss_cte, abs: true, range: [0.0, 0.05]}
+    reason: >-
+      no established reason: the paper gives no vehicle parameters, and pathbench's e2o
+      (tyres, inertia, steering lag and delay) is estimated (README, Vehicles), so
+      magnitudes that depend on them may differ; the claim is kept as the paper states it.
   - id: lqr_changing_curvature
     quote: "LQR struggles where curvature changes quickly at higher speed"
     where: {tracker: lqr, course: [lane_change, sinusoid], scenario: tracking}

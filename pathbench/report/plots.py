@@ -179,13 +179,21 @@ def gain_label(row: Mapping[str, Any], gains: Sequence[str]) -> str:
     return ", ".join(parts) if parts else "default"
 
 
-def summary_heatmap(table: Any, *, title: str = "", ax: Any = None) -> Figure:
-    """RMS cross-track error [cm], trackers (rows) × (course, speed) (columns).
+def summary_heatmap(
+    table: Any,
+    *,
+    title: str = "",
+    ax: Any = None,
+    label: str = "RMS cross-track error [cm]",
+    scale: float = 100.0,
+) -> Figure:
+    """A metric per tracker (rows) × (course, speed) (columns), by default the RMS
+    cross-track error in cm (``scale`` multiplies the table's SI values for ``label``).
 
     ``table`` is a DataFrame indexed by tracker with a (course, speed) column
     MultiIndex (each tracker at its best gain); NaN cells (no finished run) are grey.
     """
-    data = np.asarray(table.to_numpy(dtype=float)) * 100.0
+    data = np.asarray(table.to_numpy(dtype=float)) * scale
     fig, ax = one_axes(ax, (max(6.0, 0.55 * data.shape[1] + 2.5), 0.55 * data.shape[0] + 1.6))
     with plt.rc_context(STYLE):
         masked = np.ma.masked_invalid(data)
@@ -212,7 +220,7 @@ def summary_heatmap(table: Any, *, title: str = "", ax: Any = None) -> Figure:
                         fontsize=7,
                         color="white" if data[i, j] < np.nanmean(data) else "black",
                     )
-        fig.colorbar(im, ax=ax, label="RMS cross-track error [cm]")
+        fig.colorbar(im, ax=ax, label=label)
         if title:
             ax.set_title(title)
     return fig

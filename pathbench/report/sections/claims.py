@@ -30,7 +30,7 @@ def claims_files(ctx) -> list[FsPath]:
 @section("claims", order=88)
 def claims(ctx, doc) -> None:
     """Each claim: verdict (holds / partly / does not hold / not testable here), numbers."""
-    from pathbench.claims import HOLDS, evaluate, load_claims
+    from pathbench.claims import NOT, PARTLY, evaluate, load_claims
     from pathbench.verdicts import MARGIN
 
     files = claims_files(ctx)
@@ -40,7 +40,9 @@ def claims(ctx, doc) -> None:
     rows = []
     for f in files:
         for v in evaluate(load_claims(f), ctx.df, margin):
-            why = v.claim.reason if v.verdict != HOLDS else ""
+            why = ""
+            if v.verdict in (NOT, PARTLY):  # a claim that fails says why, or that no one knows
+                why = v.claim.reason or "no reason established yet"
             if v.claim.caveat:
                 why = (why + " " if why else "") + f"Caveat: {v.claim.caveat}"
             rows.append({"claim": v.claim.quote, "verdict": v.verdict, "numbers": v.numbers,

@@ -45,12 +45,17 @@ def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margi
     if len(ok):
         heat = ok.pivot_table(index="tracker", columns=cells, values=metric, aggfunc="median")
         order = [t for t in dict.fromkeys(runs["tracker"]) if t in heat.index]
-        heat = heat.reindex(index=order)
+        cols = [c for c in dict.fromkeys(zip(runs["course"], runs["speed_kmh"], strict=True))
+                if c in heat.columns]  # fmt: skip
+        heat = heat.reindex(index=order, columns=cols)
+        style = {} if metric == "rms_cte" else {"label": f"{metric} [{unit}]", "scale": 1.0}
         name = "summary_heatmap" if (scen, split) == (ctx.primary, None) else (
             f"heatmap_{scen}" + (f"_{split}" if split else ""))  # fmt: skip
+        what = "RMS cross-track error" if metric == "rms_cte" else metric
         doc.figure(name, plots.summary_heatmap(
-            heat, title=f"{metric} [{unit}] ({where}), each tracker at its best gain"),
-            f"{metric} per tracker, course and speed ({where}; best gain of each)")  # fmt: skip
+            heat, title=f"{what} ({where}), each tracker at its best gain", **style),
+            f"{metric} per tracker, course and speed ({where}; best gain of each; grey: did not "
+            "finish, or never reached what the metric measures)")  # fmt: skip
     trackers = list(dict.fromkeys(rows["tracker"]))
     shown = {(r["course"], r["speed_kmh"], r["tracker"]): _num(r["status"], r[metric])
              for _, r in nominal.iterrows()}  # fmt: skip
