@@ -11,11 +11,11 @@ resumed after a kill without running a finished job twice).
 
 The search ranges follow one rule for every built-in tracker: a factor 10 either side of the
 default on a log scale (a gain whose default is 0 starts at 0 on a linear scale, or at 1e-3
-on a log one). One exception, stated where it is declared: MPC's weights stop at
-w_cte, w_psi ≤ 100 and w_ddelta ≥ 5, beyond which its full-step Gauss–Newton SQP stops
-converging and most steps fall back to IPOPT (measured on the 20 m circle at 35 km/h: 684
-fall-backs in one run, 10× the run time, for an RMS cte within 0.2 % of the converged
-region's). A tuned gain at
+on a log one), MPC's weights included (w_cte, w_psi 1–100, w_ddelta 5–500). Beyond that
+box MPC's full-step Gauss–Newton SQP stops converging and most steps fall back to IPOPT
+(measured at w_cte 476, w_psi 183, w_ddelta 0.18 on the 20 m circle at 35 km/h: 684
+fall-backs in one run, 10× the run time, for an RMS cte within 0.2 % of a converged
+neighbour's), so wider MPC ranges would cost time, not change the verdicts. A tuned gain at
 an end of its range is flagged (:attr:`TuneResult.at_bound`).
 
 The budget is exact and the same for every tracker: a population of ``population``
