@@ -446,7 +446,7 @@ def tuning_history(
                     clip_on=False)  # fmt: skip
         ax.set_xlabel("evaluations spent")
         ax.set_ylabel("objective J (lower is better)")
-        ax.legend(loc="upper right", fontsize=8)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
         ax.set_title(title or "equal-budget tuning: best J so far (dots: every evaluation; "
                      "× on top: a run did not finish)", pad=18)  # fmt: skip
     return fig
