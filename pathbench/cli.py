@@ -22,10 +22,12 @@ from pathbench.cli_render import (
     console,
     evaluations_table,
     fmt,
+    is_study,
     metrics_table,
     new_table,
     print_summary,
     show,
+    show_study,
     tuned_table,
 )
 from pathbench.errors import ConfigError, PathbenchError
@@ -229,9 +231,12 @@ def run(
 
 @app.command()
 def validate(campaign: FsPath = typer.Argument(..., help="Campaign YAML file.")) -> None:
-    """Check a campaign and show its job count and axes, without running anything."""
+    """Check a campaign (or a study) and show its job count and axes, without running anything."""
     from pathbench.campaign import load_campaign
 
+    if is_study(campaign):
+        show_study(campaign)
+        return
     camp = load_campaign(campaign)
     tbl = new_table(f"campaign {camp.name}: {len(camp)} jobs", "axis", "n", "values", "unit")
     for axis, values in camp.axes.items():

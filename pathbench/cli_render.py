@@ -9,6 +9,8 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from pathbench.errors import ConfigError
+
 console = Console(soft_wrap=True)  # long lines stay whole in logs (no hard wrapping)
 
 
@@ -185,3 +187,36 @@ def evaluations_table(res: Any, n: int = 5) -> Table:
         tbl.add_row(str(e.index), *[f"{e.gains[b.name]:g}" for b in res.bounds],
                     f"{e.objective:.3f}", str(e.failed))  # fmt: skip
     return tbl
+
+
+def is_study(path: Any) -> bool:
+    """Whether the YAML file ``path`` is a study (has a ``study`` section)."""
+    from pathbench import yamlio
+
+    try:
+        raw = yamlio.load(path)
+    except ConfigError:
+        return False  # load_campaign reports the file's problem
+    return isinstance(raw, dict) and "study" in raw
+
+
+def show_study(path: Any) -> None:
+    """``pathbench validate`` of a study: trackers, ranges, runs per stage."""
+    from pathbench.study import evaluation_campaign, load_study
+
+    st = load_study(path)
+    train = st.campaign(st.train)
+    ev = evaluation_campaign(st, {t: {} for t in st.trackers})
+    tbl = new_table(f"study {st.name}: {len(st.trackers)} trackers, {st.tuning.budget} "
+                    "evaluations each", "tracker", "tuned gains (ranges)", "training runs",
+                    "tuning runs")  # fmt: skip
+    from pathbench.optimise import bounds_of
+
+    for t in st.trackers:
+        n = sum(1 for j in train.jobs if j.spec["tracker"]["name"] == t)
+        ranges = ", ".join(f"{b.name} {b.low:g}–{b.high:g}" for b in bounds_of(t))
+        tbl.add_row(t, ranges, str(n), str(n * st.tuning.budget))
+    show(tbl)
+    console.print(f"then {len(ev)} evaluation runs: train and test × starts "
+                  f"({', '.join(st.starts)}) × plant variants "
+                  f"({', '.join(n for n, _ in st.variants)})", markup=False)  # fmt: skip

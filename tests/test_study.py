@@ -311,3 +311,16 @@ def test_tracking_runs_show_the_spread_the_start_offset_hides(e2o):
     off = {t: rms(t, 0.5) for t in names}
     assert max(on.values()) / min(on.values()) > 5.0, on
     assert max(off.values()) / min(off.values()) < 2.0, off
+
+
+def test_validate_shows_a_studys_stages_without_running(tiny, tmp_path):
+    res = subprocess.run([sys.executable, "-m", "pathbench", "validate", str(tiny)],
+                         capture_output=True, text=True, cwd=tmp_path)  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    assert "study tiny: 2 trackers, 10 evaluations each" in res.stdout
+    # 2 training cells × 2 starts = 4 runs per evaluation; 4 × 10 tuning runs per tracker
+    import re
+
+    assert "then 32 evaluation runs" in res.stdout
+    assert re.search(r"heading_p\s*│\s*k 0\.05–5\s*│\s*4\s*│\s*40\s*│", res.stdout), res.stdout
+    assert not (tmp_path / "results").exists()
