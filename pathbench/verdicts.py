@@ -156,7 +156,9 @@ def judge(
         }
         kinds = [v for v in cell[variant].unique() if v != nominal]
         for t in finished[1:]:
-            if any(per.get((t, k), math.inf) <= per.get((a, k), math.inf) for k in kinds):
+            # a variant only one of the two ran says nothing about their order
+            both = [k for k in kinds if (t, k) in per and (a, k) in per]
+            if any(per[(t, k)] <= per[(a, k)] for k in both):
                 near.add(t)
     elif n_seeds > 1:
         basis = f"seeds ({n_seeds})"

@@ -35,6 +35,9 @@ def test_a_variant_that_reorders_the_two_makes_a_tie():
     assert v.winner is None and v.tied == ["a", "b"] and v.basis == "variants (1)"
     v = judge(cell({"a": 1.0, "b": 1.1}, {"soft": {"a": 1.1, "b": 1.2}}), "m")
     assert v.winner == "a"
+    # a tracker without the variant (a scored drive, say) is judged on what both ran
+    v = judge(cell({"a": 1.0, "b": 1.2, "c": 1.1}, {"soft": {"a": 1.1, "b": 1.3}}), "m")
+    assert v.winner == "a" and v.values["c"] == 1.1
 
 
 def test_seeds_give_bootstrap_intervals_of_the_median():
