@@ -275,6 +275,26 @@ class ResultsDir:
         write_json(self.job_path(jid), rec)
         return rec
 
+    def adopt(self, src: ResultsDir, job_ids: list[str]) -> int:
+        """Copy the finished records (and traces, where kept) of ``job_ids`` from ``src``
+        that this folder lacks, atomically, trace first; returns how many were copied."""
+        import shutil
+
+        if not src.jobs_dir.is_dir() or src.root.resolve() == self.root.resolve():
+            return 0
+        have = src.finished_ids()
+        n = 0
+        for jid in job_ids:
+            if jid in have and not self.job_path(jid).exists():
+                self.prepare()
+                if src.trace_path(jid).exists():
+                    with atomic_path(self.trace_path(jid)) as tmp:
+                        shutil.copyfile(src.trace_path(jid), tmp)
+                with atomic_path(self.job_path(jid)) as tmp:
+                    shutil.copyfile(src.job_path(jid), tmp)
+                n += 1
+        return n
+
     def external_records(self) -> list[dict[str, Any]]:
         """Records of scored external drives (``source: external``), oldest first."""
         if not self.jobs_dir.is_dir():

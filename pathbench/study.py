@@ -262,10 +262,14 @@ def _variants(node: LocatedDict) -> list[tuple[str, Any]]:
     return out
 
 
+#: the metric each scenario is ranked by, unless a study says otherwise
+RANK_BY = {"tracking": "rms_cte", "recovery": "recovery_distance"}
+
+
 def _rank_by(node: LocatedDict) -> dict[str, str]:
     from pathbench.metrics import METRICS
 
-    out = {"tracking": "rms_cte", "recovery": "recovery_distance"}
+    out = dict(RANK_BY)
     rb = node.get("rank_by")
     if rb is None:
         return out
@@ -343,23 +347,12 @@ def _reuse_tuning_runs(dest: FsPath, evaluation: Campaign) -> int:
     """Copy into ``dest`` the records of evaluation jobs the tuning already ran (the tuned
     point on the nominal training set: same job ids), so no job runs twice. They have no
     trace (tuning keeps none); the report's figures use the other runs."""
-    from pathbench.store import ResultsDir, write_text
+    from pathbench.store import ResultsDir
 
     res = ResultsDir(dest)
-    have = res.finished_ids()
-    tune_dirs = [ResultsDir(p) for p in sorted((dest / "tune").glob("*")) if p.is_dir()]
-    n = 0
-    for job in evaluation.jobs:
-        jid = job.job_id
-        if jid in have:
-            continue
-        for td in tune_dirs:
-            if td.job_path(jid).is_file():
-                res.prepare()
-                write_text(res.job_path(jid), td.job_path(jid).read_text(encoding="utf-8"))
-                n += 1
-                break
-    return n
+    ids = [j.job_id for j in evaluation.jobs]
+    return sum(res.adopt(ResultsDir(p), ids) for p in sorted((dest / "tune").glob("*"))
+               if p.is_dir())  # fmt: skip
 
 
 def evaluation_campaign(study: Study, gains: dict[str, dict[str, float]]) -> Campaign:

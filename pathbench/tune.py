@@ -298,24 +298,9 @@ def tune(
 
 def _reuse(camp: Campaign, source: FsPath, dest: FsPath) -> int:
     """Copy finished records (and traces) of ``camp``'s jobs from ``source`` to ``dest``."""
-    import shutil
-
     from pathbench.store import ResultsDir
 
-    src, dst = ResultsDir(source), ResultsDir(dest)
-    if not src.jobs_dir.is_dir() or src.root.resolve() == dst.root.resolve():
-        return 0
-    have = src.finished_ids()
-    n = 0
-    for job in camp.jobs:
-        jid = job.job_id
-        if jid in have and not dst.job_path(jid).exists():
-            dst.prepare()
-            if src.trace_path(jid).exists():
-                shutil.copyfile(src.trace_path(jid), dst.trace_path(jid))
-            shutil.copyfile(src.job_path(jid), dst.job_path(jid))
-            n += 1
-    return n
+    return ResultsDir(dest).adopt(ResultsDir(source), [j.job_id for j in camp.jobs])
 
 
 def _refine(

@@ -11,7 +11,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 
 from pathbench.report import robustness
-from pathbench.settings import SCENARIOS
+from pathbench.settings import SCENARIOS, scenario_of
 from pathbench.store import ResultsDir
 from pathbench.trace import Trace
 
@@ -28,10 +28,13 @@ def swept_gains(df: pd.DataFrame) -> list[str]:
 def scenario_column(df: pd.DataFrame) -> pd.Series:
     """``tracking``/``recovery`` of each row of a folder written before the ``scenario``
     column existed, from its start settings (absent = on the path)."""
-    off = df["sim.initial_offset"].fillna(0.0) if "sim.initial_offset" in df else 0.0
-    head = df["sim.initial_heading_deg"].fillna(0.0) if "sim.initial_heading_deg" in df else 0.0
-    moved = (pd.Series(off, index=df.index) != 0) | (pd.Series(head, index=df.index) != 0)
-    return moved.map({True: "recovery", False: "tracking"})
+    import math
+
+    zero = pd.Series(0.0, index=df.index)
+    off = df["sim.initial_offset"].fillna(0.0) if "sim.initial_offset" in df else zero
+    head = df["sim.initial_heading_deg"].fillna(0.0) if "sim.initial_heading_deg" in df else zero
+    return pd.Series([scenario_of(float(o), math.radians(float(h)))
+                      for o, h in zip(off, head, strict=True)], index=df.index)  # fmt: skip
 
 
 def best_runs(runs: pd.DataFrame, metric: str = "rms_cte") -> pd.DataFrame:

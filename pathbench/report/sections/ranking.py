@@ -8,13 +8,11 @@ import pandas as pd
 from pathbench.report import plots
 from pathbench.report.section import section
 
-#: the metric each scenario is ranked by, unless a study says otherwise
-RANK_BY = {"tracking": "rms_cte", "recovery": "recovery_distance"}
-
 
 @section("ranking", order=30)
 def ranking(ctx, doc) -> None:
     """Per scenario (and split): heatmap and ranking, ties called by one rule."""
+    from pathbench.study import RANK_BY
     from pathbench.verdicts import MARGIN
 
     study = ctx.study or {}

@@ -51,10 +51,12 @@ def _train_vs_test(ctx, doc) -> None:
     df = ctx.nominal
     if "split" not in df or "scenario" not in df:
         return
-    rank_by = (ctx.study or {}).get("rank_by", {})
+    from pathbench.study import RANK_BY
+
+    rank_by = {**RANK_BY, **(ctx.study or {}).get("rank_by", {})}
     out = {}
     for (trk, scen, split), g in df.groupby(["tracker", "scenario", "split"], sort=False):
-        metric = rank_by.get(scen, "rms_cte")
+        metric = rank_by[scen]
         v = np.where(g["status"] == "ok", g[metric].astype(float), np.inf)
         lost = int((~np.isfinite(v) | np.isnan(v)).sum())
         fin = v[np.isfinite(v)]
