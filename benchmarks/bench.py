@@ -12,7 +12,11 @@ Reports, on one core:
   workers (cluster start-up reported separately);
 * the same with the EKF on simulated sensors, and with road disturbances;
 * ``pathbench score`` throughput on a recorded 1 km drive;
-* the MPC's solve time in closed loop (sinusoid, 35 km/h, N = 20), fast and IPOPT;
+* the MPC's solve time in closed loop (sinusoid, 35 km/h, N = 20): kinematic and dynamic
+  prediction model, compiled and interpreted fast solver, and IPOPT; the time to compile
+  each solver into an empty cache;
+* the EKF's cost per simulation step, fused (compiled) and as the NumPy reference;
+* the robustness campaign (``campaigns/robustness.yaml``) at ``-j 2``;
 * peak resident memory of this (parent) process.
 
 A "step" is one integration step (dt = 0.01 s); control and recording run at
@@ -81,21 +85,93 @@ def score_rate(veh: pb.VehicleParams) -> float:
 
 
 def mpc_solve_times() -> dict[str, float]:
-    """Median and p99 MPC solve time [ms] in closed loop, sinusoid at 35 km/h, N = 20."""
+    """Median and p99 MPC solve time [ms] in closed loop, sinusoid at 35 km/h, N = 20, per
+    prediction model and solver (compiled, interpreted, IPOPT)."""
+    import os
+
     import numpy as np
+
+    from pathbench.trackers import mpc
 
     veh = pb.load_vehicle("e2o")
     course = build_course("sinusoid")
     out: dict[str, float] = {}
-    for solver in ("sqp", "ipopt"):
-        trk = TRACKERS.get("mpc")({"solver": solver, "horizon": 20}, veh)
+    cases = [("kinematic", "compiled"), ("kinematic", "interpreted"), ("kinematic", "ipopt"),
+             ("dynamic", "compiled"), ("dynamic", "interpreted")]  # fmt: skip
+    for model, how in cases:
+        params = {"model": model, "solver": "ipopt" if how == "ipopt" else "sqp"}
+        if how == "interpreted":  # build this shape again with compilation off
+            os.environ["PATHBENCH_COMPILE"] = "0"
+            saved = mpc._BUILT.pop((model, 20), None)
+            trk = TRACKERS.get("mpc")(params, veh)
+            del os.environ["PATHBENCH_COMPILE"]
+            if saved is not None:
+                mpc._BUILT[(model, 20)] = saved
+        else:
+            trk = TRACKERS.get("mpc")(params, veh)
+        if how == "compiled" and not trk.compiled:
+            out[f"{model}.{how}.median_ms"] = math.nan
+            continue
         spd = SPEED_CONTROLLERS.get("pid")({}, veh)
         res = pb.closed_loop(course, veh, trk, spd, 35 / 3.6)
         ms = res.trace["ctrl_ms"]
-        out[f"{solver}.median_ms"] = float(np.median(ms))
-        out[f"{solver}.p99_ms"] = float(np.percentile(ms, 99))
-        out[f"{solver}.rms_cte"] = res.metrics["rms_cte"]
-        out[f"{solver}.fallbacks"] = res.metrics["solver_fallbacks"]
+        key = f"{model}.{how}"
+        out[f"{key}.median_ms"] = float(np.median(ms))
+        out[f"{key}.p99_ms"] = float(np.percentile(ms, 99))
+        out[f"{key}.rms_cte"] = res.metrics["rms_cte"]
+        out[f"{key}.fallbacks"] = res.metrics["solver_fallbacks"]
+    return out
+
+
+def compile_times() -> dict[str, float]:
+    """Seconds to build and compile each MPC solver and the EKF step into an empty cache
+    (a fresh process each, so nothing is loaded already)."""
+    import os
+    import subprocess
+
+    code = {
+        "mpc kinematic": "from pathbench.trackers import mpc; mpc.built('kinematic', 20)",
+        "mpc dynamic": "from pathbench.trackers import mpc; mpc.built('dynamic', 20)",
+        "ekf step": "from pathbench.ekf_fused import filter_step; filter_step()",
+    }
+    out: dict[str, float] = {}
+    for label, c in code.items():
+        with tempfile.TemporaryDirectory() as tmp:
+            env = {**os.environ, "PATHBENCH_CACHE": tmp}
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-c", c], env=env, check=True)
+            cold = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-c", c], env=env, check=True)
+            out[label] = cold
+            out[label + " (cached)"] = time.perf_counter() - t0
+    return out
+
+
+def ekf_step_us(veh: pb.VehicleParams) -> dict[str, float]:
+    """Microseconds per simulation step of sensors + EKF + estimate (IMU 100 Hz, encoder
+    50 Hz, 1 Hz GNSS), fused and NumPy reference, replaying a recorded 20 km/h circle."""
+    from pathbench.sensors import SensorSpec, SensorSuite
+
+    course = build_course("circle")
+    trk = TRACKERS.get("stanley")({}, veh, 0.01)
+    spd = SPEED_CONTROLLERS.get("pid")({}, veh)
+    tr = pb.closed_loop(course, veh, trk, spd, 20 / 3.6, pb.SimSettings(control_hz=100.0)).trace
+    cols = [tr[c].tolist() for c in ("x", "y", "yaw", "v", "yaw_rate", "vx", "lat_accel")]
+    x, y, yaw, v, r, vx, ay = cols
+    out = {}
+    for label, fast in (("fused", True), ("numpy", False)):
+        best = math.inf
+        for _ in range(3):
+            s = SensorSuite(SensorSpec(gnss_hz=1.0), veh, 0.01, 1, (x[0], y[0], yaw[0], v[0],
+                                                                      r[0]), fast=fast)  # fmt: skip
+            t0 = time.perf_counter()
+            for k in range(len(x)):
+                s.step(k, x[k], y[k], vx[k], r[k], ay[k])
+                if k % 2 == 0:
+                    s.estimate()
+            best = min(best, (time.perf_counter() - t0) / len(x) * 1e6)
+        out[label] = best
     return out
 
 
@@ -119,6 +195,16 @@ def campaign_runs(repeats: int) -> dict[str, float]:
                 best = min(best, time.perf_counter() - t0)
             out[label] = best
         out["jobs"] = float(len(load_campaign(path)))
+        # the tracking half (the 180 jobs on the path: the campaign before recovery starts)
+        t0 = time.perf_counter()
+        run_campaign(load_campaign(path), Path(tmp) / "tracking", workers=2,
+                     only={"scenario": ["tracking"]})  # fmt: skip
+        out["tracking half -j 2"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        rob = load_campaign(root / "campaigns" / "robustness.yaml")
+        run_campaign(rob, Path(tmp) / "robustness", workers=2)
+        out["robustness -j 2"] = time.perf_counter() - t0
+        out["robustness jobs"] = float(len(rob))
         # dask: one local cluster, started once (reported apart), reused per repeat
         t0 = time.perf_counter()
         with dask_client(None, 2) as client:
@@ -200,14 +286,27 @@ def main(argv: list[str] | None = None) -> int:
     out["score_samples_per_s"] = score_rate(veh)
     print(f"score a recorded drive (1 km, 50 Hz samples): {out['score_samples_per_s']:,.0f} "
           "samples/s")  # fmt: skip
+    e = ekf_step_us(veh)
+    print(f"EKF + sensors per simulation step (IMU 100 Hz, encoder 50 Hz, GNSS 1 Hz): fused "
+          f"{e['fused']:.2f} us, NumPy reference {e['numpy']:.2f} us")  # fmt: skip
+    out.update({f"ekf_step_us.{k}": v for k, v in e.items()})
     m = mpc_solve_times()
     print("MPC in closed loop (sinusoid, 35 km/h, N = 20; tracker call incl. Python work):")
-    for s, label in (("sqp", "fast (Gauss-Newton SQP, qrqp)"), ("ipopt", "IPOPT")):
+    for key in ("kinematic.compiled", "kinematic.interpreted", "kinematic.ipopt",
+                "dynamic.compiled", "dynamic.interpreted"):  # fmt: skip
+        if not math.isfinite(m.get(key + ".median_ms", math.nan)):
+            print(f"  {key:22s} not compiled (no C compiler?)")
+            continue
         print(
-            f"  {label:31s} median {m[s + '.median_ms']:.3f} ms   p99 {m[s + '.p99_ms']:.3f} ms"
-            f"   RMS cte {m[s + '.rms_cte']:.5f} m   fall-backs {m[s + '.fallbacks']:.0f}"
+            f"  {key:22s} median {m[key + '.median_ms']:.3f} ms   p99 {m[key + '.p99_ms']:.3f} ms"
+            f"   RMS cte {m[key + '.rms_cte']:.5f} m   fall-backs {m[key + '.fallbacks']:.0f}"
         )
     out.update({f"mpc.{k}": v for k, v in m.items()})
+    ct = compile_times()
+    print("build + compile into an empty cache (fresh process; then from the cache): "
+          + ", ".join(f"{k} {ct[k]:.1f} s / {ct[k + ' (cached)']:.1f} s"
+                      for k in ("mpc kinematic", "mpc dynamic", "ekf step")))  # fmt: skip
+    out.update({f"compile_s.{k}": v for k, v in ct.items()})
     if not args.no_campaign:
         c = campaign_runs(max(1, args.repeats // 2))
         j1, j2, dk = c["process -j 1"], c["process -j 2"], c["dask -j 2"]
@@ -218,6 +317,9 @@ def main(argv: list[str] | None = None) -> int:
             f"  dask local -j 2     {dk:6.2f} s   ({100 * (dk / j2 - 1):+.0f} % vs process -j 2;"
             f" cluster start-up {c['dask cluster start']:.2f} s not included)"
         )
+        print(f"  tracking half (180 jobs on the path) -j 2   {c['tracking half -j 2']:6.2f} s")
+        print(f"robustness campaign ({c['robustness jobs']:.0f} jobs) -j 2   "
+              f"{c['robustness -j 2']:6.2f} s")  # fmt: skip
         out.update({f"campaign.{k}": v for k, v in c.items()})
     if not args.no_study:
         s = study_run()

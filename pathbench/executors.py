@@ -38,6 +38,7 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
+from pathbench import codegen
 from pathbench.errors import ConfigError, PathbenchError
 from pathbench.job import Job, execute, failed
 from pathbench.plugins import PluginSource, load_plugin
@@ -108,6 +109,7 @@ READY = "ready"
 def _worker_main(conn: Connection, plugins: Sequence[PluginSource]) -> None:
     """A pool worker: say ready, then receive job specs and send outcomes until told to stop."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    codegen.quiet()  # the parent reports a missing compiler, once
     for p in plugins:
         load_plugin(p)
     import pathbench.sim  # noqa: F401  (import before the first job, not during it)
@@ -306,6 +308,7 @@ def _exit_text(code: int | None) -> str:
 
 # --------------------------------------------------------------------------- dask
 def _dask_job(spec: dict[str, Any], plugins: list[PluginSource]) -> dict[str, Any]:
+    codegen.quiet()  # the client reports a missing compiler, once
     for p in plugins:
         load_plugin(p)
     return execute(Job(spec=spec))

@@ -112,6 +112,40 @@ def execute(job: Job) -> dict[str, Any]:
         )
 
 
+#: distinct controller settings built by :func:`prepare` (beyond, workers build their own)
+PREPARE_MAX = 64
+
+
+def prepare(jobs: list[Job]) -> None:
+    """Build, in this process and before dispatch, what the jobs' controllers share.
+
+    The first job of each distinct tracker setting (up to :data:`PREPARE_MAX`) builds its
+    tracker and, with the EKF, its filter: a solver that compiles to C is compiled here,
+    once, into the per-user cache (:mod:`pathbench.codegen`), so that workers load it
+    instead of compiling it side by side, and a missing compiler is reported once, by
+    this process (workers stay silent). Errors are left to the jobs themselves.
+    """
+    seen: set[str] = set()
+    ekf = False
+    for job in jobs:
+        key = canonical_json(job.spec.get("tracker"))
+        if key in seen or "course" not in job.spec:
+            continue
+        seen.add(key)
+        try:
+            spec = job.run_spec()
+            spec.controllers()
+            if spec.sensors is not None and not ekf:
+                from pathbench.ekf_fused import prepare_filter
+
+                prepare_filter()
+                ekf = True
+        except Exception:  # the job records its own error
+            continue
+        if len(seen) >= PREPARE_MAX:
+            break
+
+
 def failed(
     job: Job, reason: str, error: str | None, wall_s: float = math.nan, status: str = "failed"
 ) -> dict[str, Any]:

@@ -16,7 +16,7 @@ from typing import Any, Protocol
 from pathbench.campaign import Campaign
 from pathbench.errors import ConfigError
 from pathbench.executors import EXECUTORS, ProcessPool, dask_client, run_dask, run_serial
-from pathbench.job import Job
+from pathbench.job import Job, prepare
 from pathbench.store import ResultsDir, write_text
 
 __all__ = ["EXECUTORS", "ProcessPool", "RunSummary", "dask_client", "parse_only", "run_campaign",
@@ -299,6 +299,8 @@ def _dispatch(
     """Run ``todo`` on the executor, handing each outcome to ``on_result``."""
     if not todo:
         return
+    if executor != "serial":
+        prepare(todo)  # compile shared solvers once, here, before the workers start
     if executor == "serial":
         run_serial(todo, on_result, timeout=timeout, plugins=campaign.plugins)
     elif executor == "process":

@@ -53,6 +53,13 @@ the 235 m loop rises from 0.003 m to 2.1 m; with the default sensors (20 km/h, S
 5 seeds, no GNSS) from 0.72 to 3.1 m on the lane change, 0.38 to 2.4 m on the loop and
 0.93 to 5.3 m on the sinusoid. (Estimating ``v̇y`` would need a lateral dynamic model in the filter.)
 
+Speed: :class:`SensorSuite` runs each simulation step's predict and updates as **one**
+CasADi Function of the same equations (:func:`pathbench.ekf_fused.filter_step`, compiled to C by
+:mod:`pathbench.codegen` when a compiler is found), called through its buffer with the
+state and covariance held in two pairs of arrays used in turn, so a step converts no
+arguments and copies nothing. :class:`Ekf`'s methods are the NumPy reference it is
+tested against (the same estimate to 1e-9 over a run).
+
 The filter is not told the biases; they are what makes dead reckoning drift, as on
 the paper's car (1.2 m over a 235 m loop). The paper's filter has the five states
 ``x, y, ψ, v, r``; ``b`` and ``g`` are what lets GNSS correct heading and distance
@@ -67,7 +74,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pathbench import codegen
 from pathbench.config import ParamError, require, whole_steps
+from pathbench.ekf_fused import STEP_M, filter_step
 from pathbench.vehicle.params import VehicleParams
 
 ESTIMATORS = ("truth", "ekf")
@@ -366,6 +375,9 @@ class SensorSuite:
     state
         True initial state ``(x, y, yaw, v, r)``; the estimate starts from it plus
         ``init_pos_std`` / ``init_yaw_std`` errors.
+    fast
+        Fuse each step with :func:`~pathbench.ekf_fused.filter_step` (False: the NumPy
+        reference methods of :class:`Ekf`; the same numbers to rounding, 4x slower).
     """
 
     def __init__(
@@ -375,6 +387,7 @@ class SensorSuite:
         dt: float,
         seed: int,
         state: tuple[float, float, float, float, float],
+        fast: bool = True,
     ) -> None:
         self.spec = spec
         self.dt = dt
@@ -389,11 +402,31 @@ class SensorSuite:
             v,
             r,
         )
-        self.ekf = Ekf(spec, vehicle, start)
+        self.ekf = ekf = Ekf(spec, vehicle, start)
         self._enc = (1.0 + spec.encoder_scale_error, spec.encoder_std)
         self._gyro = (spec.gyro_bias, spec.gyro_std)
         self._acc = (spec.accel_bias, spec.accel_std)
         self.use_ay = spec.ekf_use_lat_accel
+        # the fused step: state and covariance in two pairs of arrays used in turn
+        # (A reads pair 0 and writes pair 1, B the reverse), the Ekf viewing the current
+        fn = filter_step() if fast else None
+        self._fast = fn is not None
+        if fn is not None:
+            pairs = [(np.array(ekf.x), np.array(ekf.P).ravel(order="F")),
+                     (np.zeros(7), np.zeros(49))]  # fmt: skip
+            self._m = np.zeros(len(STEP_M))
+            self._m[0] = self.n_imu * dt  # the prediction interval
+            consts = np.array([ekf.lr, ekf.c_beta, ekf._qa, ekf._qr, ekf.r_enc, ekf.r_gyro,
+                               ekf.r_acc, ekf.r_gnss])  # fmt: skip
+            self._pairs = pairs
+            self._bound = [
+                codegen.Bound(fn, [*pairs[i], self._m, consts], list(pairs[1 - i])) for i in (0, 1)
+            ]
+            # pure arithmetic cannot fail: call the buffers directly, without a status check
+            self._evals = [b.evaluate for b in self._bound]
+            self._views = [(xa, pa.reshape((7, 7), order="F")) for xa, pa in pairs]
+            self._cur = 0
+            ekf.x, ekf.P = self._views[0]
 
     def step(self, k: int, x: float, y: float, vx: float, r: float, lat_accel: float) -> None:
         """Sensors due at simulation step ``k`` measure the true state; the EKF fuses them.
@@ -401,6 +434,9 @@ class SensorSuite:
         The filter predicts at the IMU rate (to the time of each IMU sample), then
         applies the measurements taken at this step.
         """
+        if self._fast:
+            self._step_fast(k, x, y, vx, r, lat_accel)
+            return
         if k % self.n_imu == 0 and k > 0:
             self.ekf.predict(self.n_imu * self.dt)
         g = self.gauss
@@ -418,16 +454,42 @@ class SensorSuite:
                 x + sp.gnss_bias_x + g(0.0, sp.gnss_std), y + sp.gnss_bias_y + g(0.0, sp.gnss_std)
             )
 
+    def _step_fast(self, k: int, x: float, y: float, vx: float, r: float, lat_accel: float) -> None:
+        """:meth:`step` as one call of the fused filter step (the same random draws)."""
+        imu = k % self.n_imu == 0
+        enc = k % self.n_enc == 0
+        gnss = self.n_gnss != 0 and k % self.n_gnss == 0 and k > 0
+        if not (imu or enc or gnss):
+            return
+        g = self.gauss
+        m = self._m  # [dt, z_gyro, z_ay, z_enc, z_x, z_y, predict, gyro, ay, enc, gnss]
+        if imu:
+            m[1] = r + self._gyro[0] + g(0.0, self._gyro[1])
+            m[2] = lat_accel + self._acc[0] + g(0.0, self._acc[1])
+            m[6] = 1.0 if k > 0 else 0.0
+            m[7] = 1.0
+            m[8] = 1.0 if self.use_ay else 0.0
+        else:
+            m[6] = m[7] = m[8] = 0.0
+        if enc:
+            m[3] = vx * self._enc[0] + g(0.0, self._enc[1])
+            m[9] = 1.0
+        else:
+            m[9] = 0.0
+        if gnss:
+            sp = self.spec
+            m[4] = x + sp.gnss_bias_x + g(0.0, sp.gnss_std)
+            m[5] = y + sp.gnss_bias_y + g(0.0, sp.gnss_std)
+            m[10] = 1.0
+        else:
+            m[10] = 0.0
+        self._evals[self._cur]()
+        self._cur = cur = 1 - self._cur
+        self.ekf.x, self.ekf.P = self._views[cur]
+
     def estimate(self) -> tuple[float, float, float, float, float, float]:
         """(x, y, yaw, vx, vy, r) as a controller sees it (body velocities from v and β)."""
-        ex = self.ekf.x
-        v, r = self.ekf.speed, float(ex[4])
+        x, y, yaw, w, r, _, g = self.ekf.x.tolist()
+        v = g * w
         beta = self.ekf.sideslip(v, r)[0]
-        return (
-            float(ex[0]),
-            float(ex[1]),
-            float(ex[2]),
-            v * math.cos(beta),
-            v * math.sin(beta),
-            r,
-        )
+        return x, y, yaw, v * math.cos(beta), v * math.sin(beta), r

@@ -16,10 +16,12 @@ PKG = Path(__file__).parent.parent / "pathbench"
 #: lowest first; a module may import its own layer and those below
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("pathbench.errors", "pathbench.registry", "pathbench.config", "pathbench.yamlio",
-              "pathbench.csvio", "pathbench.plugins", "pathbench.observation", "pathbench.sweeps")),
+              "pathbench.csvio", "pathbench.plugins", "pathbench.observation", "pathbench.sweeps",
+              "pathbench.codegen")),
     ("model", ("pathbench.vehicle", "pathbench.path", "pathbench.courses", "pathbench.trace",
                "pathbench.vehicle_files", "pathbench.settings")),
-    ("control", ("pathbench.trackers", "pathbench.speed", "pathbench.sensors", "pathbench.road",
+    ("control", ("pathbench.trackers", "pathbench.speed", "pathbench.sensors",
+                 "pathbench.ekf_fused", "pathbench.road",
                  "pathbench.noise", "pathbench.metrics")),
     ("run", ("pathbench.runspec", "pathbench.sim")),
     ("figures", ("pathbench.report.plots",)),

@@ -1,12 +1,18 @@
-"""MPC: fast mode agrees with IPOPT, hard constraints hold, failures fall back."""
+"""MPC: fast mode agrees with IPOPT, hard constraints hold, failures fall back; the dynamic
+model removes the kinematic model's steady-state error and its first move is the dense
+least-squares solution of its own QP; compiled and interpreted solvers give one closed loop."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from pathbench import codegen
+from pathbench.courses import build_course
 from pathbench.errors import ConfigError
+from pathbench.observation import Observation
 from pathbench.trackers import TRACKERS
+from pathbench.trackers.mpc import dynamic_model
 from pathbench.vehicle.params import VEHICLES
 from tests.conftest import run
 
@@ -42,18 +48,19 @@ def test_failures_fall_back_and_are_counted(monkeypatch):
     veh = VEHICLES.get("e2o")
     cls = TRACKERS.get("mpc")
 
-    def broken(self, *args):
-        return (np.full(self.n, np.nan),) * 3 + (np.nan, np.nan)
+    def broken(self):  # the fast step returns NaN
+        for o in self.out:
+            o[:] = np.nan
+        return 0
 
-    monkeypatch.setattr(cls, "_build_gauss_newton", lambda self: setattr(
-        self, "_gn_step", broken.__get__(self)))  # fmt: skip
+    monkeypatch.setattr(codegen.Bound, "__call__", broken)
     res = run("lane_change", veh, "mpc", 20.0)
     assert res.status == "ok"
     n_ctrl = len(res.trace)
     assert res.metrics["solver_fallbacks"] == n_ctrl  # every step re-solved with IPOPT
     assert res.metrics["solver_failures"] == 0
 
-    def ipopt_fails(self, kind, *a):
+    def ipopt_fails(self, kind):
         return None
 
     monkeypatch.setattr(cls, "_solve", ipopt_fails)
@@ -66,6 +73,7 @@ def test_failures_fall_back_and_are_counted(monkeypatch):
     [({"horizon": 0}, "horizon: must be between 1 and 200"),
      ({"step": 0}, "step: must be > 0"),
      ({"solver": "osqp"}, "solver: expected one of sqp, ipopt"),
+     ({"model": "dynamc"}, "model: expected one of kinematic, dynamic"),
      ({"w_cte": 0, "w_psi": 0}, "cannot both be 0"),
      ({"horizn": 10}, "horizn: unknown parameter (did you mean 'horizon'?)")],
 )  # fmt: skip
@@ -73,3 +81,96 @@ def test_bad_parameters(params, needle):
     with pytest.raises(ConfigError) as exc:
         TRACKERS.get("mpc")(params, VEHICLES.get("e2o"))
     assert needle in str(exc.value)
+
+
+def test_dynamic_model_removes_the_steady_state_error():
+    """20 m circle at 35 km/h (0.48 g), linear tyres, default actuators: the dynamic model
+    (LQR's model information) leaves < 0.02 m, as LQR with feed-forward does; the
+    kinematic model, which cannot predict the understeer, leaves about -0.13 m."""
+    lin = VEHICLES.get("e2o").replace(tire="linear")
+    kin = run("circle", lin, "mpc", 35.0, {"model": "kinematic"})
+    dyn = run("circle", lin, "mpc", 35.0, {"model": "dynamic"})
+    assert kin.status == dyn.status == "ok"
+    assert abs(dyn.metrics["ss_cte"]) < 0.02
+    assert -0.16 < kin.metrics["ss_cte"] < -0.10
+    assert dyn.metrics["solver_fallbacks"] == dyn.metrics["solver_failures"] == 0
+
+
+def test_dynamic_model_is_the_exact_zero_order_hold():
+    """[A_d B_d E_d] against a fine Euler integration of the continuous model (κ held)."""
+    from pathbench.trackers.lqr import error_model
+
+    veh = VEHICLES.get("e2o")
+    v, h = 8.0, 0.05
+    ad_bd_ed = dynamic_model(veh, v, h)
+    a, b = error_model(veh, v)
+    m, iz, lf, lr, cf, cr = veh.mass, veh.iz, veh.lf, veh.lr, veh.cf, veh.cr
+    b2 = np.array([0, (cr * lr - cf * lf) / (m * v) - v, 0, -(cf * lf**2 + cr * lr**2) / (iz * v)])
+    tau = veh.steer_tau + veh.steer_delay
+    z0, u, kap = np.array([0.3, -0.1, 0.05, 0.02, 0.01]), 0.04, 0.02
+    z = z0.copy()
+    n = 200_000
+    for _ in range(n):  # explicit Euler, 2e5 sub-steps: O(h/n) error
+        dz = np.empty(5)
+        dz[:4] = a @ z[:4] + b[:, 0] * z[4] + b2 * v * kap
+        dz[4] = (u - z[4]) / tau
+        z = z + dz * (h / n)
+    pred = ad_bd_ed[:, :5] @ z0 + ad_bd_ed[:, 5] * u + ad_bd_ed[:, 6] * kap
+    np.testing.assert_allclose(pred, z, atol=2e-6)
+
+
+def test_dynamic_first_move_is_the_dense_least_squares_solution():
+    """Unconstrained (a small state), the first move of the dynamic MPC equals the first
+    element of the dense least-squares solution of the same horizon problem, built here
+    from [A_d B_d E_d]; and it is linear in the state (the LQR-like gain of the horizon)."""
+    veh = VEHICLES.get("e2o")
+    path = build_course("straight").path
+    trk = TRACKERS.get("mpc")({"model": "dynamic"}, veh, 0.02)
+    p = trk.params
+    n, v = p.horizon, 10.0
+
+    def first_move(e1: float, de1: float, e2: float, de2: float, delta: float) -> float:
+        trk.reset()
+        vy = (de1 - v * np.sin(e2)) / np.cos(e2)  # ė1 = v_y cos e2 + v sin e2
+        obs = Observation(x=5.0, y=e1, yaw=e2, vx=v, vy=vy, yaw_rate=de2, steer=delta)
+        return trk.steer(obs, path)
+
+    mat = dynamic_model(veh, round(v / 0.25) * 0.25, p.step)
+    ad, bd = mat[:, :5], mat[:, 5]
+    z0 = np.array([2e-3, 1e-3, -1e-3, 2e-4, 1e-4])
+    # residuals r = M U + c: weighted e1, e2 at steps 1..N, then u_k, then u_k - u_{k-1}
+    rows_m, rows_c = [], []
+    phi, gam = np.eye(5), np.zeros((5, n))
+    for k in range(n):
+        gam = ad @ gam
+        gam[:, k] += bd
+        phi = ad @ phi
+        for idx, w in ((0, p.w_cte), (2, p.w_psi)):
+            rows_m.append(np.sqrt(w) * gam[idx])
+            rows_c.append(np.sqrt(w) * (phi[idx] @ z0))
+    rows_m += list(np.sqrt(p.w_delta) * np.eye(n))
+    rows_c += [0.0] * n
+    diff = np.eye(n) - np.eye(n, k=-1)
+    rows_m += list(np.sqrt(p.w_ddelta) * diff)
+    rows_c += [0.0] * n  # u_{-1} = 0
+    u_star = np.linalg.lstsq(np.array(rows_m), -np.array(rows_c), rcond=None)[0]
+    got = first_move(*map(float, z0))
+    assert abs(got) < 0.5 * veh.max_steer_rate * 0.02  # the constraints are not active
+    assert got == pytest.approx(u_star[0], abs=1e-9)
+    assert first_move(*map(float, 2 * z0)) == pytest.approx(2 * got, abs=1e-9)
+
+
+@pytest.mark.parametrize("model", ["kinematic", "dynamic"])
+def test_compiled_and_interpreted_give_the_same_closed_loop(model, monkeypatch):
+    if codegen.compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    veh = VEHICLES.get("e2o")
+    fast = run("sinusoid", veh, "mpc", 35.0, {"model": model}, initial_offset=0.5)
+    monkeypatch.setenv("PATHBENCH_COMPILE", "0")
+    from pathbench.trackers import mpc
+
+    monkeypatch.setattr(mpc, "_BUILT", {})
+    slow = run("sinusoid", veh, "mpc", 35.0, {"model": model}, initial_offset=0.5)
+    assert TRACKERS.get("mpc")({"model": model}, veh).compiled is False
+    assert fast.status == slow.status == "ok"
+    assert np.abs(fast.trace["cte"] - slow.trace["cte"]).max() < 1e-9

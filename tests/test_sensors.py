@@ -168,3 +168,25 @@ def test_fusing_the_accelerometer_hurts() -> None:
     assert off < 0.02
     assert on.trace["loc_err"][-1] > 0.5
     assert real_on > 3.0 * real_off
+
+
+@pytest.mark.parametrize("spec", [SensorSpec(), SensorSpec(gnss_hz=1.0),
+                                  SensorSpec(gnss_hz=5.0, ekf_use_lat_accel=True)])  # fmt: skip
+def test_fused_step_equals_the_reference_filter(spec: SensorSpec) -> None:
+    """The fused (compiled or interpreted CasADi) step gives the NumPy reference's estimate
+    and covariance at every step of a run, to 1e-9."""
+    tr = _run("circle", 20.0, control_hz=100.0).trace
+    x, y, yaw, v, r, vx, ay = (tr[c] for c in ("x", "y", "yaw", "v", "yaw_rate", "vx",
+                                               "lat_accel"))  # fmt: skip
+    fast = SensorSuite(spec, VEH, 0.01, 3, (x[0], y[0], yaw[0], v[0], r[0]))
+    ref = SensorSuite(spec, VEH, 0.01, 3, (x[0], y[0], yaw[0], v[0], r[0]), fast=False)
+    assert fast._fast and not ref._fast
+    worst = 0.0
+    for k in range(len(x)):
+        for s in (fast, ref):
+            s.step(k, x[k], y[k], vx[k], r[k], ay[k])
+        worst = max(worst, float(np.abs(fast.ekf.x - ref.ekf.x).max()),
+                    float(np.abs(fast.ekf.P - ref.ekf.P).max()))  # fmt: skip
+        if k % 50 == 0:
+            assert fast.estimate() == pytest.approx(ref.estimate(), abs=1e-9)
+    assert worst < 1e-9
