@@ -1,12 +1,14 @@
 # The fair comparison: every registered tracker tuned by the same optimiser, budget and
 # objective on the paper's four courses at 10/20/35 km/h, then run with its tuned gains
 # on held-out courses and speeds (15-50 km/h), on the path (tracking) and 0.5 m off it
-# (recovery), on the nominal car and on three perturbed ones (the ties).
+# (recovery), on the nominal car and on three perturbed ones (the ties). MPC runs twice:
+# on the paper's kinematic model and on the dynamic model LQR uses (equal model
+# information), so the numbers say what the prediction model is worth.
 name: compare
 description: >-
-  Equal-budget tuning of pure pursuit, Stanley, PID, LQR and MPC on the paper's courses,
-  then a held-out test on other courses and speeds, tracking and recovery, nominal and
-  perturbed plants.
+  Equal-budget tuning of pure pursuit, Stanley, PID, LQR, MPC (kinematic and dynamic
+  prediction model) and rear-wheel feedback on the paper's courses, then a held-out test
+  on other courses and speeds, tracking and recovery, nominal and perturbed plants.
 vehicle: e2o
 sim: {dt: 0.01, control_hz: 50}
 trackers:                 # fixed parameters; the tuned gains come from each Params' bounds
@@ -14,7 +16,9 @@ trackers:                 # fixed parameters; the tuned gains come from each Par
   stanley: {}
   pid: {}
   lqr: {}
-  mpc: {}
+  mpc: {}                 # the paper's: kinematic prediction model
+  mpc_dynamic: {tracker: mpc, model: dynamic}   # LQR's model information
+  rear_wheel_feedback: {}
 speed_controller: {pid: {kp: 0.5, ki: 0.1}}
 job_timeout_s: 120
 claims: claims/paper.yaml

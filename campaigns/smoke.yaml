@@ -14,6 +14,8 @@ trackers:
   pid: {kp: [0.1]}
   lqr: {q1: [1.0]}
   mpc: {w_cte: [10.0]}
+  mpc_dynamic: {tracker: mpc, model: dynamic}
+  rear_wheel_feedback: {k_e: [0.1]}
 speed_controller: pid
 estimator: [truth, ekf]
 road: {wind_force_n: 100}

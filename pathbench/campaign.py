@@ -380,26 +380,44 @@ def _components(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
                     key=key)  # fmt: skip
     out: Group = []
     owners: dict[str, dict[str, str]] = {}  # column → {component name: unit}
-    for name, params in node.items():
+    for label, params in node.items():
+        # a tracker entry may be a named variant of a registered one:
+        # ``mpc_dynamic: {tracker: mpc, model: dynamic}`` (the label is the axis value)
+        name = label
+        if key == "trackers" and isinstance(params, dict) and "tracker" in params:
+            name = params["tracker"]
+            params = located(params, {k: v for k, v in params.items() if k != "tracker"})
+            if label in registry and name != label:
+                raise error(f"'{label}' is a registered tracker: a variant needs its own name",
+                            node, label, key=f"{key}.{label}")  # fmt: skip
         try:
             cls = registry.get(name)
         except ConfigError as exc:
-            f, ln = yamlio.where(node, name)
-            raise exc.located(file=f, line=ln, prefix=f"{key}.{name}") from None
-        prefix = f"{key}.{name}"
+            f, ln = yamlio.where(node, label)
+            if key == "trackers" and name == label and not exc.hint:
+                exc = ConfigError(exc.message, hint="a named variant says which tracker it "
+                                  "is: {tracker: NAME, …}")  # fmt: skip
+            raise exc.located(file=f, line=ln, prefix=f"{key}.{label}") from None
+        prefix = f"{key}.{label}"
         for pname, _, _, doc in describe(cls.Params):
             # one column may hold gains of several components (pure pursuit's k [s],
             # Stanley's k [1/s]): then its unit is given per component
             seen = owners.setdefault(f"{col}.{pname}", {})
-            seen[name] = _unit(doc)
+            seen[label] = _unit(doc)
             per = ", ".join(f"{u or '-'} ({n})" for n, u in seen.items())
             units[f"{col}.{pname}"] = per if len(set(seen.values())) > 1 else seen[name]
         params = located(node, {}) if params is None else params
         for combo in combos(axes_of(params, prefix)):
             full = dataclasses.asdict(build(cls.Params, located(params, combo), prefix=prefix))
-            ax = {axis: name, **{f"{col}.{k}": v for k, v in full.items()}}
+            ax = {axis: label, **{f"{col}.{k}": v for k, v in full.items()}}
             out.append((ax, {axis: {"name": name, "params": full}}))
     return out
+
+
+def contestant(job: Job) -> str:
+    """The tracker a job's results are reported under: its campaign label (a named variant
+    such as ``mpc_dynamic``) or, without one, its registered name."""
+    return str(job.axes.get("tracker") or job.spec["tracker"]["name"])
 
 
 def _section(raw: LocatedDict, key: str) -> LocatedDict:

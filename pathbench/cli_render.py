@@ -210,11 +210,14 @@ def show_study(path: Any) -> None:
     tbl = new_table(f"study {st.name}: {len(st.trackers)} trackers, {st.tuning.budget} "
                     "evaluations each", "tracker", "tuned gains (ranges)", "training runs",
                     "tuning runs")  # fmt: skip
+    from pathbench.campaign import contestant
     from pathbench.optimise import bounds_of
 
     for t in st.trackers:
-        n = sum(1 for j in train.jobs if j.spec["tracker"]["name"] == t)
-        ranges = ", ".join(f"{b.name} {b.low:g}–{b.high:g}" for b in bounds_of(t))
+        mine = [j for j in train.jobs if contestant(j) == t]
+        n = len(mine)
+        ranges = ", ".join(f"{b.name} {b.low:g}–{b.high:g}"
+                           for b in bounds_of(mine[0].spec["tracker"]["name"]))  # fmt: skip
         tbl.add_row(t, ranges, str(n), str(n * st.tuning.budget))
     show(tbl)
     console.print(f"then {len(ev)} evaluation runs: train and test × starts "

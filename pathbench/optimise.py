@@ -50,7 +50,7 @@ from typing import Any
 
 import numpy as np
 
-from pathbench.campaign import Campaign, axis_values
+from pathbench.campaign import Campaign, axis_values, contestant
 from pathbench.config import Bound, ParamError, build, tunable
 from pathbench.errors import ConfigError
 from pathbench.job import Job
@@ -191,16 +191,18 @@ def bounds_of(tracker: str) -> list[Bound]:
 
 
 def with_params(jobs: Sequence[Job], tracker: str, values: dict[str, Any]) -> list[Job]:
-    """``jobs`` (of ``tracker``) with the tracker parameters replaced by ``values`` on top
-    of each job's own (validated by the tracker's ``Params``)."""
+    """``jobs`` (of ``tracker``, a registered name or a campaign's variant label) with the
+    tracker parameters replaced by ``values`` on top of each job's own (validated by the
+    tracker's ``Params``)."""
     from pathbench.trackers import TRACKERS
 
-    cls = TRACKERS.get(tracker)
     out: dict[str, Job] = {}  # jobs that differed only in the replaced values collapse
     for j in jobs:
+        name = j.spec["tracker"]["name"]
         base = j.spec["tracker"]["params"]
+        cls = TRACKERS.get(name)
         full = dataclasses.asdict(build(cls.Params, {**base, **values}, prefix=tracker))
-        spec = {**j.spec, "tracker": {"name": tracker, "params": full}}
+        spec = {**j.spec, "tracker": {"name": name, "params": full}}
         axes = {**j.axes, **{f"tracker.{k}": v for k, v in full.items()}}
         job = Job(spec=spec, axes=axes)
         out.setdefault(job.job_id, job)
@@ -256,10 +258,10 @@ def tune_tracker(
 
     from pathbench.runner import run_campaign
 
-    bounds = bounds_of(tracker)
-    train = [j for j in base.jobs if j.spec["tracker"]["name"] == tracker]
+    train = [j for j in base.jobs if contestant(j) == tracker]
     if not train:
         raise ConfigError(f"no training job uses tracker '{tracker}'")
+    bounds = bounds_of(train[0].spec["tracker"]["name"])
     result = TuneResult(tracker, bounds, [])
     t0 = time.perf_counter()
     lo = np.array([b.unit_bounds[0] for b in bounds])

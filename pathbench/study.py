@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
-from pathbench.campaign import Campaign, build_campaign
+from pathbench.campaign import Campaign, build_campaign, contestant
 from pathbench.campaign_files import load_with_includes, located, merge, plain
 from pathbench.config import build
 from pathbench.errors import ConfigError
@@ -174,12 +174,13 @@ def load_study(path: str | FsPath) -> Study:
                   ((NOMINAL, None), *_variants(node)), float(margin), _rank_by(node))  # fmt: skip
     # build every campaign once now, so that any mistake in them shows before a run
     camp = study.campaign(study.train)
-    trackers = tuple(dict.fromkeys(j.spec["tracker"]["name"] for j in camp.jobs))
+    trackers = tuple(dict.fromkeys(contestant(j) for j in camp.jobs))
+    registered = {contestant(j): j.spec["tracker"]["name"] for j in camp.jobs}
     from pathbench.optimise import bounds_of
 
     for t in trackers:
         try:
-            bounds_of(t)
+            bounds_of(registered[t])
         except ConfigError as exc:
             raise error(exc.message, base["trackers"], t, key=f"trackers.{t}",
                         hint=exc.hint) from None  # fmt: skip
@@ -365,8 +366,7 @@ def evaluation_campaign(study: Study, gains: dict[str, dict[str, float]]) -> Cam
         camp = study.campaign(list(study.blocks), variant)
         first = first or camp
         for trk, g in gains.items():
-            jobs += with_params([j for j in camp.jobs if j.spec["tracker"]["name"] == trk],
-                                trk, g)  # fmt: skip
+            jobs += with_params([j for j in camp.jobs if contestant(j) == trk], trk, g)
     assert first is not None
     return as_campaign(first, study.name, jobs)
 

@@ -46,10 +46,11 @@ def tune_campaign(base: Campaign, tracker: str, sweeps: dict[str, list[float]]) 
     """The grid campaign: ``base`` with only ``tracker``, its ``sweeps`` applied."""
     from pathbench.trackers import TRACKERS
 
-    cls = TRACKERS.get(tracker)
     raw = dict(base.resolved)
     params: dict[str, Any] = {}
     base_trk = (raw.get("trackers") or {}).get(tracker) or {}
+    # a named variant (``mpc_dynamic: {tracker: mpc, …}``) keeps its label and its tracker
+    cls = TRACKERS.get(base_trk.get("tracker", tracker) if isinstance(base_trk, dict) else tracker)
     for k, v in base_trk.items():
         if not isinstance(v, list | dict):  # keep the campaign's fixed values
             params[k] = v

@@ -185,11 +185,13 @@ def test_validate_prints_count_and_axes(capsys):
 
 
 def test_smoke_campaign_covers_every_registered_tracker():
-    """CI's smoke campaign runs every built-in tracker (the only campaign that must)."""
+    """CI's smoke campaign runs every built-in tracker (the only campaign that must), and
+    MPC on both prediction models (the dynamic one as a named variant)."""
     from pathbench.trackers import TRACKERS
 
     camp = load_campaign(ROOT / "campaigns" / "smoke.yaml")
-    assert set(camp.axes["tracker"]) == set(TRACKERS.names())
+    assert {j.spec["tracker"]["name"] for j in camp.jobs} == set(TRACKERS.names())
+    assert set(camp.axes["tracker"]) == set(TRACKERS.names()) | {"mpc_dynamic"}
 
 
 def expected_jobs(raw: dict) -> int:

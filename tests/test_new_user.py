@@ -53,10 +53,11 @@ def test_demo_writes_every_trackers_statistics(tmp_path):
     """MPC adds solver_fallbacks/solver_failures: the demo crashed writing metrics.csv."""
     out = tmp_path / "demo"
     proc = pb("demo", "--out", str(out), "--courses", "straight", "--speeds-kmh", "35", check=0)
-    assert "5 runs" in proc.stdout
+    assert "6 runs" in proc.stdout
     with open(out / "metrics.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
-    assert {r["tracker"] for r in rows} == {"pure_pursuit", "stanley", "pid", "lqr", "mpc"}
+    assert {r["tracker"] for r in rows} == {"pure_pursuit", "stanley", "pid", "lqr", "mpc",
+                                            "rear_wheel_feedback"}  # fmt: skip
     from pathbench.metrics import METRICS
 
     assert set(METRICS.names()) | {"solver_fallbacks", "solver_failures"} <= set(rows[0])

@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -252,7 +253,12 @@ def test_compare_study_and_claims_files_load():
     from pathbench.claims import load_claims
 
     st = load_study(ROOT / "campaigns" / "compare.yaml")
-    assert set(st.trackers) == set(TRACKERS.names())
+    # every registered tracker, and MPC on both prediction models
+    train = st.campaign(st.train)
+    assert set(st.trackers) == set(TRACKERS.names()) | {"mpc_dynamic"}
+    models = {j.axes["tracker"]: j.spec["tracker"]["params"].get("model") for j in train.jobs}
+    assert models["mpc"] == "kinematic" and models["mpc_dynamic"] == "dynamic"
+    assert {j.spec["tracker"]["name"] for j in train.jobs} == set(TRACKERS.names())
     train, test = st.campaign(st.train), st.campaign(st.test)
     assert {j.axes["course"] for j in train.jobs} == {"straight", "lane_change", "circle",
                                                       "sinusoid"}  # fmt: skip
@@ -324,3 +330,35 @@ def test_validate_shows_a_studys_stages_without_running(tiny, tmp_path):
     assert "then 32 evaluation runs" in res.stdout
     assert re.search(r"heading_p\s*│\s*k 0\.05–5\s*│\s*4\s*│\s*40\s*│", res.stdout), res.stdout
     assert not (tmp_path / "results").exists()
+
+
+def test_a_named_variant_is_tuned_and_reported_as_its_own_tracker(tmp_path):
+    """``mpc_dynamic: {tracker: mpc, model: dynamic}``: its jobs run the registered tracker
+    with the fixed parameter, carry the label in the ``tracker`` column, and are tuned apart
+    from the plain entry (each on its own jobs only)."""
+    from pathbench.campaign import contestant, loads_campaign
+    from pathbench.optimise import with_params
+
+    camp = loads_campaign(
+        textwrap.dedent("""
+        name: variants
+        courses: [straight]
+        speeds_kmh: [20]
+        trackers:
+          mpc: {}
+          mpc_dynamic: {tracker: mpc, model: dynamic}
+    """)
+    )
+    by = {contestant(j): j for j in camp.jobs}
+    assert set(by) == {"mpc", "mpc_dynamic"}
+    assert by["mpc_dynamic"].spec["tracker"]["name"] == "mpc"
+    assert by["mpc_dynamic"].spec["tracker"]["params"]["model"] == "dynamic"
+    assert by["mpc_dynamic"].job_id != by["mpc"].job_id
+    tuned = with_params([by["mpc_dynamic"]], "mpc_dynamic", {"w_cte": 30.0})[0]
+    assert tuned.spec["tracker"] == {**tuned.spec["tracker"], "name": "mpc"}
+    assert tuned.spec["tracker"]["params"]["model"] == "dynamic"
+    assert tuned.spec["tracker"]["params"]["w_cte"] == 30.0
+    assert contestant(tuned) == "mpc_dynamic"
+    with pytest.raises(ConfigError, match="is a registered tracker: a variant needs its own"):
+        loads_campaign("name: x\ncourses: [straight]\nspeeds_kmh: [20]\n"
+                       "trackers:\n  stanley: {tracker: mpc}\n")  # fmt: skip

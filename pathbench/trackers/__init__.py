@@ -3,7 +3,14 @@
 Every tracker is imported here so that spawned worker processes see them all.
 """
 
-from pathbench.trackers import lqr, mpc, pid, pure_pursuit, stanley  # noqa: F401  (registration)
+from pathbench.trackers import (  # noqa: F401  (registration)
+    lqr,
+    mpc,
+    pid,
+    pure_pursuit,
+    rear_wheel_feedback,
+    stanley,
+)
 from pathbench.trackers.base import TRACKERS, Observation, Reference, Tracker
 
 __all__ = ["TRACKERS", "Observation", "Reference", "Tracker"]
