@@ -11,8 +11,27 @@ claims:
     reason: >-
       pathbench's MPC predicts with the paper's kinematic bicycle, while LQR uses the
       dynamic error model with an understeer feed-forward; on curves the kinematic
-      prediction leaves a steady-state error that LQR does not have (issue 14 adds a
-      dynamic-model MPC with the same model information).
+      prediction leaves a steady-state error that LQR does not have (-0.13 m on the 20 m
+      circle at 35 km/h with linear tyres, against < 0.001 m with the dynamic model: see
+      the next claim, the same statement with equal model information).
+  - id: mpc_best_medium_speed_equal_model
+    quote: "MPC performs better than the other trackers at medium speed"
+    caveat: >-
+      tested on MPC with the dynamic prediction model (mpc_dynamic: the model information
+      LQR has) instead of the paper's kinematic one; the kinematic MPC is left out of the
+      field so that the two MPCs do not split the cells between them.
+    where: {scenario: tracking, speed_kmh: [15, 20, 30],
+            tracker: [pure_pursuit, stanley, pid, lqr, mpc_dynamic, rear_wheel_feedback]}
+    best_in: {tracker: mpc_dynamic, metric: rms_cte, per: [course, speed_kmh]}
+  - id: mpc_preview_changing_curvature
+    quote: "MPC's preview of the path is what helps where the curvature changes"
+    caveat: >-
+      tested with equal model information: MPC on the dynamic model (mpc_dynamic) against
+      LQR, which has the same model but previews the curvature only by the steering lag,
+      on the courses whose curvature changes (lane changes, sinusoids, figure-eight, U-turn).
+    where: {scenario: tracking, course: [lane_change, sinusoid, figure_eight, u_turn,
+                                         lane_change_80m, sinusoid_100m]}
+    better_than: {tracker: mpc_dynamic, than: [lqr], metric: rms_cte, per: [course, speed_kmh]}
   - id: mpc_robust
     quote: "MPC is robust: its performance varies little across paths and speeds"
     where: {scenario: tracking}

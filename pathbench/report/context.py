@@ -84,6 +84,23 @@ class Context:
         return read_summary(self.res.root)
 
     @cached_property
+    def variants(self) -> dict[str, str]:
+        """Tracker label → registered tracker, for the campaign's named variants
+        (``mpc_dynamic: {tracker: mpc, …}``); empty without any."""
+        import yaml
+
+        f = self.res.root / "campaign.yaml"
+        try:
+            raw = yaml.safe_load(f.read_text(encoding="utf-8")) or {}
+        except (OSError, yaml.YAMLError):
+            return {}
+        trk = raw.get("trackers") or {}
+        if not isinstance(trk, dict):
+            return {}
+        return {str(k): str(v["tracker"]) for k, v in trk.items()
+                if isinstance(v, dict) and "tracker" in v}  # fmt: skip
+
+    @cached_property
     def scenarios(self) -> list[str]:
         """The scenarios with lateral runs, tracking first."""
         n = self.lateral_all

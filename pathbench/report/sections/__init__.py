@@ -14,4 +14,5 @@ from pathbench.report.sections import (  # noqa: F401  (registration)
     ranking,
     robustness,
     study,
+    variants,
 )
