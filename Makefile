@@ -16,13 +16,15 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 ## the main job: the paper's campaigns (lateral, longitudinal, robustness), the fair
-## comparison study (equal-budget tuning, held-out test), their reports; all resumable
+## comparison study (equal-budget tuning, held-out test), their reports; all resumable.
+## --force: after the campaigns or pathbench change, the folders are brought up to date
+## (results whose job ids still match are kept, the rest run)
 run: install
-	$(PB) run campaigns/paper.yaml --out results/paper
+	$(PB) run campaigns/paper.yaml --out results/paper --force
 	$(PB) report results/paper
-	$(PB) run campaigns/longitudinal.yaml --out results/longitudinal
+	$(PB) run campaigns/longitudinal.yaml --out results/longitudinal --force
 	$(PB) report results/longitudinal
-	$(PB) run campaigns/robustness.yaml --out results/robustness
+	$(PB) run campaigns/robustness.yaml --out results/robustness --force
 	$(PB) report results/robustness
 	$(PB) study campaigns/compare.yaml --out results/compare
 	$(PB) report results/compare

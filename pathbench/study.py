@@ -322,7 +322,7 @@ def run_study(
         for trk in study.trackers:
             if on_stage:
                 on_stage(f"tuning {trk}: {study.tuning.budget} evaluations of "
-                         f"{sum(1 for j in train.jobs if j.spec['tracker']['name'] == trk)} "
+                         f"{sum(1 for j in train.jobs if contestant(j) == trk)} "
                          "training runs")  # fmt: skip
             t1 = time.perf_counter()
             result.tuned[trk] = tune_tracker(train, trk, study.tuning, study.objective,

@@ -8,4 +8,7 @@ ROOT = Path(__file__).resolve().parent.parent
 readme = ROOT / "README.md"
 block = findings_block(ROOT / "results/compare/report", ROOT / "results/paper/report")
 readme.write_text(splice(readme.read_text(encoding="utf-8"), block), encoding="utf-8")
-print(f"updated {readme}")
+# the README's figure is the comparison's held-out heatmap, copied from the same report
+fig = ROOT / "results/compare/report/heatmap_tracking_test.png"
+(ROOT / "docs/compare_tracking_test.png").write_bytes(fig.read_bytes())
+print(f"updated {readme} and docs/compare_tracking_test.png")

@@ -6,7 +6,8 @@
 claims:
   - id: mpc_best_medium_speed
     quote: "MPC performs better than the other trackers at medium speed"
-    where: {scenario: tracking, speed_kmh: [15, 20, 30]}
+    where: {scenario: tracking, speed_kmh: [15, 20, 30],
+            tracker: [pure_pursuit, stanley, pid, lqr, mpc]}     # the paper's field
     best_in: {tracker: mpc, metric: rms_cte, per: [course, speed_kmh]}
     reason: >-
       pathbench's MPC predicts with the paper's kinematic bicycle, while LQR uses the
@@ -23,6 +24,9 @@ claims:
     where: {scenario: tracking, speed_kmh: [15, 20, 30],
             tracker: [pure_pursuit, stanley, pid, lqr, mpc_dynamic, rear_wheel_feedback]}
     best_in: {tracker: mpc_dynamic, metric: rms_cte, per: [course, speed_kmh]}
+    reason: >-
+      where it is not best it ties with LQR, which has the same model: on a circle at
+      constant curvature there is nothing ahead for MPC's preview to see.
   - id: mpc_preview_changing_curvature
     quote: "MPC's preview of the path is what helps where the curvature changes"
     caveat: >-
@@ -43,7 +47,7 @@ claims:
       dynamic model behind LQR accounts for.
   - id: mpc_most_expensive
     quote: "MPC is the most expensive to compute (its only demerit)"
-    where: {scenario: tracking}
+    where: {scenario: tracking, tracker: [pure_pursuit, stanley, pid, lqr, mpc]}
     best_in: {tracker: mpc, metric: ctrl_ms_mean, order: highest, per: [course, speed_kmh]}
   - id: pp_straight_offset
     quote: "Pure pursuit, straight: a steady-state error of about 0.1 m whatever k"
