@@ -54,10 +54,12 @@ lint: install
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 
-## speed benchmark (not part of the tests)
+## speed benchmark (not part of the tests); its figures go to results/, and `make readme`
+## puts them in the README's speed table
 bench: install
-	$(PY) benchmarks/bench.py
-	$(PY) benchmarks/memory.py
+	mkdir -p results
+	$(PY) benchmarks/bench.py --json results/bench.json
+	$(PY) benchmarks/memory.py --json results/memory.json
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache *.egg-info

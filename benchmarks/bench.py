@@ -84,9 +84,11 @@ def score_rate(veh: pb.VehicleParams) -> float:
         return len(res.trace) / (time.perf_counter() - t0)
 
 
-def mpc_solve_times() -> dict[str, float]:
+def mpc_solve_times(repeats: int = 3) -> dict[str, float]:
     """Median and p99 MPC solve time [ms] in closed loop, sinusoid at 35 km/h, N = 20, per
-    prediction model and solver (compiled, interpreted, IPOPT)."""
+    prediction model and solver (compiled, interpreted, IPOPT): the median over ``repeats``
+    closed loops of each run's median and p99, and the range of the run medians (this
+    shared machine changes speed by up to 50 % from one run to the next)."""
     import os
 
     import numpy as np
@@ -112,12 +114,18 @@ def mpc_solve_times() -> dict[str, float]:
         if how == "compiled" and not trk.compiled:
             out[f"{model}.{how}.median_ms"] = math.nan
             continue
-        spd = SPEED_CONTROLLERS.get("pid")({}, veh)
-        res = pb.closed_loop(course, veh, trk, spd, 35 / 3.6)
-        ms = res.trace["ctrl_ms"]
+        meds, p99s = [], []
+        for _ in range(repeats if how != "ipopt" else 1):
+            spd = SPEED_CONTROLLERS.get("pid")({}, veh)
+            res = pb.closed_loop(course, veh, trk, spd, 35 / 3.6)
+            ms = res.trace["ctrl_ms"]
+            meds.append(float(np.median(ms)))
+            p99s.append(float(np.percentile(ms, 99)))
         key = f"{model}.{how}"
-        out[f"{key}.median_ms"] = float(np.median(ms))
-        out[f"{key}.p99_ms"] = float(np.percentile(ms, 99))
+        out[f"{key}.median_ms"] = float(np.median(meds))
+        out[f"{key}.median_ms_min"], out[f"{key}.median_ms_max"] = min(meds), max(meds)
+        out[f"{key}.p99_ms"] = float(np.median(p99s))
+        out[f"{key}.runs"] = float(len(meds))
         out[f"{key}.rms_cte"] = res.metrics["rms_cte"]
         out[f"{key}.fallbacks"] = res.metrics["solver_fallbacks"]
     return out
@@ -298,7 +306,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {key:22s} not compiled (no C compiler?)")
             continue
         print(
-            f"  {key:22s} median {m[key + '.median_ms']:.3f} ms   p99 {m[key + '.p99_ms']:.3f} ms"
+            f"  {key:22s} median {m[key + '.median_ms']:.3f} ms "
+            f"({m[key + '.median_ms_min']:.3f}–{m[key + '.median_ms_max']:.3f} over "
+            f"{m[key + '.runs']:.0f} runs)   p99 {m[key + '.p99_ms']:.3f} ms"
             f"   RMS cte {m[key + '.rms_cte']:.5f} m   fall-backs {m[key + '.fallbacks']:.0f}"
         )
     out.update({f"mpc.{k}": v for k, v in m.items()})

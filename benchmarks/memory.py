@@ -7,6 +7,8 @@ parent's peak resident memory, for N = 100 and N = 2,000.
 
 from __future__ import annotations
 
+import argparse
+import json
 import subprocess
 import sys
 import tempfile
@@ -27,8 +29,12 @@ print(n, s.ran, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
 """
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--json", help="also write {jobs: MB} to this JSON file")
+    args = ap.parse_args(argv)
     print("parent peak resident memory vs campaign size (process pool, 2 workers):")
+    found: dict[str, float] = {}
     for n in (100, 2000):
         with tempfile.TemporaryDirectory() as tmp:
             code = SCRIPT.replace("{{", "{").replace("}}", "}")
@@ -36,6 +42,10 @@ def main() -> int:
             out = subprocess.run(cmd, capture_output=True, text=True, check=True)
             jobs, ran, rss = out.stdout.split()
             print(f"  {int(jobs):6d} jobs ({ran} run): {float(rss):6.0f} MB")
+            found[jobs] = float(rss)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(found, fh, indent=2)
     return 0
 
 

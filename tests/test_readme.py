@@ -214,3 +214,42 @@ def test_the_findings_block_is_cut_from_make_runs_reports():
     if not (compare / "report.md").is_file() or not (paper / "report.md").is_file():
         pytest.skip("no make run reports in this checkout: run make run, then make readme")
     assert block == findings_block(compare, paper), "run make readme after make run"
+
+
+def _speed_table():
+    import sys
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import speed_table
+
+    return speed_table
+
+
+def test_the_speed_table_is_generated_from_make_bench():
+    """The README's speed table is ``make bench``'s figures (``make readme``): where the
+    benchmark has run (results/bench.json; not in CI), the table must equal what they give."""
+    st = _speed_table()
+    assert README.count(st.START) == 1 and README.count(st.END) == 1
+    block = README[README.index(st.START) : README.index(st.END) + len(st.END)]
+    want = st.block_from(ROOT)
+    if want is None:
+        pytest.skip("no results/bench.json in this checkout: run make bench, then make readme")
+    assert block == want, "run make readme after make bench"
+
+
+def test_speed_table_rows_carry_the_measured_figures():
+    """The generator on made-up figures: every figure lands in its row, formatted."""
+    st = _speed_table()
+    bench = {"rk4_step_us": 5.0, "closed_loop_steps_per_s.stanley": 61234.0,
+             "closed_loop_steps_per_s.mpc": 16000.0, "ekf_step_us.fused": 2.5,
+             "ekf_step_us.numpy": 16.0, "score_samples_per_s": 80000.0,
+             "mpc.kinematic.compiled.median_ms": 0.0876, "mpc.kinematic.compiled.p99_ms": 0.2,
+             "mpc.dynamic.compiled.median_ms": float("nan"), "peak_rss_mb": 300.0}  # fmt: skip
+    base = {"measured": "2026-01-01", "figures": {"closed_loop_steps_per_s.stanley": 50000.0}}
+    block = st.speed_block(bench, {"100": 126.0, "2000": 158.0}, base)
+    assert block.startswith(st.START) and block.endswith(st.END)
+    assert "| 61,234 steps/s | 50,000 steps/s |" in block
+    assert "median 0.088 ms, p99 0.200 ms" in block
+    assert "not compiled (no C compiler)" in block
+    assert "2.50 µs / 16.00 µs" in block and "126 MB / 158 MB" in block
+    assert "before (2026-01-01)" in block

@@ -1,8 +1,12 @@
 """Put "What the benchmark finds" into README.md from make run's reports (make readme)."""
 
+import sys
 from pathlib import Path
 
 from pathbench.report.readme import findings_block, splice
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+import speed_table  # noqa: E402  (benchmarks/ is not a package)
 
 ROOT = Path(__file__).resolve().parent.parent
 readme = ROOT / "README.md"
@@ -11,4 +15,9 @@ readme.write_text(splice(readme.read_text(encoding="utf-8"), block), encoding="u
 # the README's figure is the comparison's held-out heatmap, copied from the same report
 fig = ROOT / "results/compare/report/heatmap_tracking_test.png"
 (ROOT / "docs/compare_tracking_test.png").write_bytes(fig.read_bytes())
-print(f"updated {readme} and docs/compare_tracking_test.png")
+speed = speed_table.block_from(ROOT)
+if speed is not None:  # the speed table, from make bench's results/bench.json
+    readme.write_text(speed_table.splice(readme.read_text(encoding="utf-8"), speed),
+                      encoding="utf-8")  # fmt: skip
+print(f"updated {readme} and docs/compare_tracking_test.png"
+      + ("" if speed is None else " (speed table from results/bench.json)"))

@@ -189,7 +189,8 @@ def _build_step(model: str, n: int, nlp: dict[str, Any]) -> Any:
     value held), the parameters and the bounds. Outputs ``(u, lam_x, lam_a, last, kkt,
     viol)``: the new solution and multipliers, the largest component of the last step,
     the stationarity residual ``max|H Δ + g + λx + Aᵀλa|`` of the last QP (a QP that
-    failed inside the step shows here) and the largest constraint violation.
+    failed inside the step shows here) and the largest constraint violation (NaN if any
+    command is not finite).
     """
     import casadi as ca
 
@@ -224,6 +225,7 @@ def _build_step(model: str, n: int, nlp: dict[str, Any]) -> Any:
         kkt = ca.mmax(ca.fabs(ca.mtimes(hh, step) + gg + lam_x + ca.mtimes(a.T, lam_a)))
     du = u - ca.vertcat(pm[2], u[:-1]) if n > 1 else u - pm[2]
     viol = ca.mmax(ca.vertcat(ca.fabs(u) - sym["ubx"], du - sym["ubg"], sym["lbg"] - du))
+    viol = viol + 0 * ca.sum1(u)  # a NaN or inf anywhere in u makes viol NaN
     names = ("w", "lam_x", "lam_a")
     ins = [sym[k] for k in names] + [pm] + [sym[k] for k in ("lbx", "ubx", "lbg", "ubg")]
     return ca.Function(f"mpc_{model}_sqp{n}", [*ins, shift],
@@ -386,10 +388,12 @@ class MPC(Tracker):
 
     def reset(self) -> None:
         super().reset()
-        n = self.n
-        self._w = np.zeros(n)
-        self._lam_x = np.zeros(n)
-        self._lam_g = np.zeros(n)
+        # the last accepted solution and multipliers live in the fast step's own input
+        # arrays: the next call warm-starts from them (shifted inside) without a copy
+        args = self._step.args
+        self._w, self._lam_x, self._lam_g = args[0], args[1], args[2]
+        for a in (self._w, self._lam_x, self._lam_g):
+            a[:] = 0.0
         self._d_prev = 0.0
         self._plan: np.ndarray | None = None
         self._plan_age = 0.0
@@ -453,7 +457,7 @@ class MPC(Tracker):
             self._plan_age += self.dt
             delta = self._from_plan()
         else:
-            self._w, self._lam_x, self._lam_g = sol
+            self._w[:], self._lam_x[:], self._lam_g[:] = sol
             self._plan = self._w
             self._plan_age = 0.0
             delta = float(self._w[0])
@@ -482,18 +486,20 @@ class MPC(Tracker):
         # when the last QP did not reach stationarity: measured once in a 1310-step run on
         # the 20 m circle, qrqp stopping with a zero step at a residual of 1.1)
         fn = self._step
-        args, out = fn.args, fn.out
-        args[0][:], args[1][:], args[2][:] = self._w, self._lam_x, self._lam_g
+        args, out = fn.args, fn.out  # args[0:3] hold the last accepted solution
         args[8][0] = self._shift
         linear = self.model == "dynamic"
+        saved = None
         for _ in range(GN_CALLS):
             if fn():
-                return None
+                return self._restore(saved)
             u_out, last, kkt, viol = out[0], out[3][0], out[4][0], out[5][0]
             if not (math.isfinite(last) and math.isfinite(kkt) and math.isfinite(viol)):
-                return None
+                return self._restore(saved)
             if (linear or last < GN_TOL) and kkt < KKT_TOL:
                 break
+            if saved is None:  # continuing overwrites the warm start: keep it for IPOPT
+                saved = (args[0].copy(), args[1].copy(), args[2].copy())
             args[0][:] = u_out
             if kkt < KKT_TOL:  # converging: continue with the active set reached
                 args[1][:], args[2][:] = out[1], out[2]
@@ -502,10 +508,16 @@ class MPC(Tracker):
                 args[2][:] = 0.0
             args[8][0] = 0.0
         else:
-            return None
-        if viol > FEAS_TOL or not np.all(np.isfinite(u_out)):
-            return None
-        return u_out.copy(), out[1].copy(), out[2].copy()
+            return self._restore(saved)
+        if viol > FEAS_TOL:
+            return self._restore(saved)
+        return u_out, out[1], out[2]
+
+    def _restore(self, saved: tuple[np.ndarray, ...] | None) -> None:
+        """Put back the last accepted solution (if continuing overwrote it); ``None``."""
+        if saved is not None:
+            self._w[:], self._lam_x[:], self._lam_g[:] = saved
+        return None
 
     def _from_plan(self) -> float:
         """The previous plan's steering at the current time (last value past its end)."""
