@@ -6,7 +6,7 @@ from pathlib import Path
 from pathbench.report.readme import findings_block, splice
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
-import speed_table  # noqa: E402  (benchmarks/ is not a package)
+import speed_table  # benchmarks/ is not a package: found through sys.path
 
 ROOT = Path(__file__).resolve().parent.parent
 readme = ROOT / "README.md"

@@ -105,7 +105,10 @@ from pathbench.vehicle.params import VehicleParams
 MODELS = ("kinematic", "dynamic")
 
 #: the parameter vector ``p``: a common head, then the model's figures, then κ_0 … κ_{N−1}
-HEAD = ("e_y", "e_psi", "u_prev", "v", "w_cte", "w_psi", "w_delta", "w_ddelta", "delta")
+#: (the weights enter as their square roots, the factors of the residuals: a weight of 0
+#: then has a finite derivative, which IPOPT's parameter sensitivities need)
+HEAD = ("e_y", "e_psi", "u_prev", "v", "sqrt_w_cte", "sqrt_w_psi", "sqrt_w_delta",
+        "sqrt_w_ddelta", "delta")  # fmt: skip
 MODEL_P = {
     "kinematic": ("lr", "wheelbase", "h", "decay", "half"),
     # ė_1, ė_2, then A_d (5×5, column-major), B_d (5), E_d (5)
@@ -137,7 +140,7 @@ def _build_problem(model: str, n: int) -> dict[str, Any]:
     u = ca.SX.sym("u", n)  # steering commands
     p = ca.SX.sym("p", n_params(model, n))
     ey, ep, u_prev, v = p[0], p[1], p[2], p[3]
-    w_cte, w_psi, w_d, w_dd = p[4], p[5], p[6], p[7]
+    s_cte, s_psi, s_d, s_dd = p[4], p[5], p[6], p[7]  # square roots of the weights
     da = p[8]
     m0 = len(HEAD)
     kap = p[m0 + len(MODEL_P[model]) :]
@@ -162,8 +165,7 @@ def _build_problem(model: str, n: int) -> dict[str, Any]:
             ep = ep + h * k2[1]
             da = d_end
             g.append(u[k] - c_prev)
-            res += [ca.sqrt(w_cte) * ey, ca.sqrt(w_psi) * ep, ca.sqrt(w_d) * u[k],
-                    ca.sqrt(w_dd) * (u[k] - c_prev)]  # fmt: skip
+            res += [s_cte * ey, s_psi * ep, s_d * u[k], s_dd * (u[k] - c_prev)]
             c_prev = u[k]
     else:
         dey, dep = p[m0], p[m0 + 1]
@@ -174,8 +176,7 @@ def _build_problem(model: str, n: int) -> dict[str, Any]:
         for k in range(n):
             z = ca.mtimes(ad, z) + bd * u[k] + ed * kap[k]
             g.append(u[k] - c_prev)
-            res += [ca.sqrt(w_cte) * z[0], ca.sqrt(w_psi) * z[2], ca.sqrt(w_d) * u[k],
-                    ca.sqrt(w_dd) * (u[k] - c_prev)]  # fmt: skip
+            res += [s_cte * z[0], s_psi * z[2], s_d * u[k], s_dd * (u[k] - c_prev)]
             c_prev = u[k]
     r = ca.vertcat(*res)
     return {"x": u, "p": p, "f": ca.sumsqr(r), "g": ca.vertcat(*g), "r": r}
@@ -344,7 +345,7 @@ class MPC(Tracker):
         for i, bound in zip((4, 5, 6, 7), bounds, strict=True):
             args[i][:] = bound
         self._pvec = args[3]  # written in place every step
-        self._pvec[4:8] = (p.w_cte, p.w_psi, p.w_delta, p.w_ddelta)
+        self._pvec[4:8] = np.sqrt((p.w_cte, p.w_psi, p.w_delta, p.w_ddelta))
         m0 = len(HEAD)
         self._k0 = m0 + len(MODEL_P[p.model])
         tau = vehicle.steer_tau + vehicle.steer_delay
