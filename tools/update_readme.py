@@ -19,5 +19,7 @@ speed = speed_table.block_from(ROOT)
 if speed is not None:  # the speed table, from make bench's results/bench.json
     readme.write_text(speed_table.splice(readme.read_text(encoding="utf-8"), speed),
                       encoding="utf-8")  # fmt: skip
-print(f"updated {readme} and docs/compare_tracking_test.png"
-      + ("" if speed is None else " (speed table from results/bench.json)"))
+print(
+    f"updated {readme} and docs/compare_tracking_test.png"
+    + ("" if speed is None else " (speed table from results/bench.json)")
+)
