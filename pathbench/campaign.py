@@ -405,7 +405,7 @@ def _components(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
             seen = owners.setdefault(f"{col}.{pname}", {})
             seen[label] = _unit(doc)
             per = ", ".join(f"{u or '-'} ({n})" for n, u in seen.items())
-            units[f"{col}.{pname}"] = per if len(set(seen.values())) > 1 else seen[name]
+            units[f"{col}.{pname}"] = per if len(set(seen.values())) > 1 else seen[label]
         params = located(node, {}) if params is None else params
         for combo in combos(axes_of(params, prefix)):
             full = dataclasses.asdict(build(cls.Params, located(params, combo), prefix=prefix))
@@ -418,6 +418,15 @@ def contestant(job: Job) -> str:
     """The tracker a job's results are reported under: its campaign label (a named variant
     such as ``mpc_dynamic``) or, without one, its registered name."""
     return str(job.axes.get("tracker") or job.spec["tracker"]["name"])
+
+
+def variant_fixed(campaign: Campaign, label: str) -> dict[str, Any]:
+    """A named variant's fixed entries (``{tracker: mpc, model: dynamic}``), so that a tuned
+    snippet stays a valid entry; ``{}`` for a plain registered tracker."""
+    entry = (campaign.resolved.get("trackers") or {}).get(label)
+    if not isinstance(entry, dict) or "tracker" not in entry:
+        return {}
+    return {k: v for k, v in entry.items() if not isinstance(v, list | dict)}
 
 
 def _section(raw: LocatedDict, key: str) -> LocatedDict:

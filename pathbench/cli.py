@@ -344,7 +344,10 @@ def tune(
             )
         else:
             console.print(f"refine: {r.get('note')}")
-    console.print(sel.snippet(tracker), markup=False, highlight=False)
+    from pathbench.campaign import variant_fixed
+
+    console.print(sel.snippet(tracker, variant_fixed(base, tracker)), markup=False,
+                  highlight=False)  # fmt: skip
     console.print("wrote " + ", ".join(str(f) for f in sel.files))
 
 
@@ -361,8 +364,12 @@ def _tune_budget(base: Any, tracker: str, budget: int, population: int, seed: in
     bound = ", ".join(f"{k} at its {v} bound" for k, v in res.at_bound.items())
     console.print(f"best: {', '.join(f'{k}={v:g}' for k, v in best.gains.items())}"
                   + (f" ({bound})" if bound else ""), markup=False)  # fmt: skip
-    console.print(f"trackers:\n  {tracker}: {{" + ", ".join(f"{k}: {v:g}" for k, v in
-                  best.gains.items()) + "}", markup=False, highlight=False)  # fmt: skip
+    from pathbench.campaign import variant_fixed
+
+    entry = [f"{k}: {v}" for k, v in variant_fixed(base, tracker).items()]
+    entry += [f"{k}: {v:g}" for k, v in best.gains.items()]
+    console.print(f"trackers:\n  {tracker}: {{" + ", ".join(entry) + "}", markup=False,
+                  highlight=False)  # fmt: skip
     console.print(f"wrote {dest / 'tune.parquet'}", markup=False)
 
 

@@ -100,12 +100,14 @@ class Selection:
     nearest_failure: dict[str, Any] | None = None
     files: list[FsPath] = field(default_factory=list)
 
-    def snippet(self, tracker: str) -> str:
-        """YAML to paste into a campaign (the robust choice)."""
+    def snippet(self, tracker: str, fixed: dict[str, Any] | None = None) -> str:
+        """YAML to paste into a campaign (the robust choice; ``fixed``: a named variant's
+        own entries, e.g. ``{tracker: mpc, model: dynamic}``)."""
         if self.robust is None:
             return f"# no robust choice for {tracker}: {self.message}"
-        vals = {**self.robust, **self.refined.get("gains", {})}
-        inner = ", ".join(f"{k}: {v:.6g}" for k, v in vals.items())
+        vals = {**(fixed or {}), **self.robust, **self.refined.get("gains", {})}
+        inner = ", ".join(f"{k}: {v:.6g}" if isinstance(v, float) else f"{k}: {v}"
+                          for k, v in vals.items())  # fmt: skip
         return f"trackers:\n  {tracker}: {{{inner}}}"
 
     def margin_text(self) -> str:

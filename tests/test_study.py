@@ -359,6 +359,22 @@ def test_a_named_variant_is_tuned_and_reported_as_its_own_tracker(tmp_path):
     assert tuned.spec["tracker"]["params"]["model"] == "dynamic"
     assert tuned.spec["tracker"]["params"]["w_cte"] == 30.0
     assert contestant(tuned) == "mpc_dynamic"
+    # a campaign of the variant alone (its units are its own), and the tuned snippet keeps
+    # the variant's entries so that it can be pasted back
+    from pathbench.campaign import variant_fixed
+    from pathbench.tune import Selection
+
+    alone = loads_campaign(
+        "name: x\ncourses: [straight]\nspeeds_kmh: [20]\n"
+        "trackers:\n  mpc_dynamic: {tracker: mpc, model: dynamic}\n"
+    )
+    assert alone.units["tracker.w_cte"] == "1/m^2"
+    fixed = variant_fixed(alone, "mpc_dynamic")
+    assert fixed == {"tracker": "mpc", "model": "dynamic"} and variant_fixed(alone, "mpc") == {}
+    sel = Selection(pd.DataFrame(), pd.DataFrame(), {"w_cte": 30.0}, 1.0, ["w_cte"])
+    assert sel.snippet("mpc_dynamic", fixed) == (
+        "trackers:\n  mpc_dynamic: {tracker: mpc, model: dynamic, w_cte: 30}"
+    )
     with pytest.raises(ConfigError, match="is a registered tracker: a variant needs its own"):
         loads_campaign("name: x\ncourses: [straight]\nspeeds_kmh: [20]\n"
                        "trackers:\n  stanley: {tracker: mpc}\n")  # fmt: skip
