@@ -115,7 +115,11 @@ def compiled(fn: Any, patch: Callable[[str], str] | None = None) -> Any:
         src_file = Path(tmp, f"{name}.c")
         source = src_file.read_text()
         if patch is not None:
-            source = patch(source)
+            try:
+                source = patch(source)
+            except ValueError as exc:  # generated code this version does not know
+                _notice(f"not compiling {name} ({exc})")
+                return fn
             src_file.write_text(source)
         key = hashlib.sha256(
             "\0".join((source, ca.__version__, os.path.basename(cc), *FLAGS)).encode()

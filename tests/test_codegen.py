@@ -159,3 +159,12 @@ def test_campaign_without_compiler_prints_one_notice(tmp_path):
     df = pd.read_parquet(tmp_path / "out" / "metrics.parquet")
     assert len(df) == 8 and set(df["status"]) == {"ok"}
     assert set(df["tracker.model"]) == {"kinematic", "dynamic"}
+
+
+@needs_cc
+def test_a_patch_that_does_not_apply_falls_back(fresh, capsys):
+    """Generated code the patch does not recognise (another CasADi): interpreted, one notice,
+    never a crash of the tracker."""
+    fn = _function()
+    assert codegen.compiled(fn, codegen.lenient_qp) is fn
+    assert "not compiling pb_test_fn (lenient_qp: no QP status block" in capsys.readouterr().err
