@@ -457,7 +457,10 @@ def _settings(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
         obj = build(cls, located(node, vals), prefix=key)
         keep = sec.keep is None or getattr(obj, sec.keep)
         ax = {f"{key}.{k}": v for k, v in combo.items()}
-        out.append((ax, {key: dataclasses.asdict(obj)} if keep else {}))
+        # a settings class may leave unused new fields out of the spec (RoadSpec.to_spec),
+        # so that the ids of jobs from before they existed do not change
+        fields = obj.to_spec() if hasattr(obj, "to_spec") else dataclasses.asdict(obj)
+        out.append((ax, {key: fields} if keep else {}))
     return out
 
 

@@ -19,6 +19,8 @@ from pathbench.yamlio import LocatedDict, error
 VEHICLE_EXTRA = {
     "mass_delta_kg": ("kg", "added mass at the CG; yaw inertia grows in proportion"),
     "cornering_stiffness_scale": ("-", "multiplies cf and cr"),
+    "drive_force_scale": ("-", "multiplies max_drive_force and max_drive_power (a weaker motor)"),
+    "rolling_resistance_scale": ("-", "multiplies c_rr"),
     "iz_scale": ("-", "multiplies the yaw inertia"),
     "extra_steer_delay": ("s", "added to the steering transport delay (latency)"),
 }
@@ -32,7 +34,9 @@ def _number(v: Any) -> bool:
 
 def apply_overrides(base: Any, overrides: dict[str, Any], node: Any, prefix: str) -> Any:
     """Vehicle overrides: field values, then ``mass_delta_kg`` (adds mass; Iz scales with
-    it), then ``cornering_stiffness_scale`` (cf and cr), ``iz_scale`` and ``extra_steer_delay``."""
+    it), then ``cornering_stiffness_scale`` (cf and cr), ``iz_scale``, ``drive_force_scale``
+    (max drive force and power), ``rolling_resistance_scale`` (c_rr) and
+    ``extra_steer_delay``."""
     from pathbench.vehicle.params import VehicleParams
 
     fields = {k: v for k, v in overrides.items() if k not in VEHICLE_EXTRA}
@@ -49,14 +53,22 @@ def apply_overrides(base: Any, overrides: dict[str, Any], node: Any, prefix: str
             raise bad("mass_delta_kg", f"the mass would be {veh.mass + dm:g} kg")
         # added load at the CG: mass grows, yaw inertia in proportion (same radius of gyration)
         veh = veh.replace(mass=veh.mass + dm, iz=veh.iz * (veh.mass + dm) / veh.mass)
-    for key in ("cornering_stiffness_scale", "iz_scale"):
+    for key in ("cornering_stiffness_scale", "iz_scale", "drive_force_scale",
+                "rolling_resistance_scale"):  # fmt: skip
         k = overrides.get(key, 1.0)
         if not (_number(k) and k > 0):
             raise bad(key, f"expected a factor > 0, got {k!r}")
-        if k != 1 and key == "iz_scale":
+        if k == 1:
+            continue
+        if key == "iz_scale":
             veh = veh.replace(iz=veh.iz * k)
-        elif k != 1:
+        elif key == "cornering_stiffness_scale":
             veh = veh.replace(cf=veh.cf * k, cr=veh.cr * k)
+        elif key == "drive_force_scale":
+            veh = veh.replace(max_drive_force=veh.max_drive_force * k,
+                              max_drive_power=veh.max_drive_power * k)  # fmt: skip
+        else:
+            veh = veh.replace(c_rr=veh.c_rr * k)
     d = overrides.get("extra_steer_delay", 0.0)
     if not (_number(d) and veh.steer_delay + d >= 0):
         raise bad("extra_steer_delay", f"expected a delay in s (total >= 0), got {d!r}")

@@ -18,6 +18,7 @@ the sensor noise.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import random
 from dataclasses import dataclass, field
@@ -40,6 +41,9 @@ class RoadSpec:
         default=0.0, metadata={"doc": "bump longitudinal force standard deviation [N]"}
     )
     bump_length_m: float = field(default=5.0, metadata={"doc": "bump correlation length [m]"})
+    grade_pct: float = field(
+        default=0.0, metadata={"doc": "road grade along the direction of travel, + = uphill [%]"}
+    )
 
     def __post_init__(self) -> None:
         require(
@@ -47,15 +51,26 @@ class RoadSpec:
             positive=("gust_tau_s", "bump_length_m"),
             non_negative=("gust_std_n", "bump_force_std_n"),
         )
-        if not abs(self.bank) < 0.5:
-            from pathbench.config import ParamError
+        from pathbench.config import ParamError
 
+        if not abs(self.bank) < 0.5:
             raise ParamError("bank", f"must be within ±0.5 rad (±28.6°), got {self.bank}")
+        if not abs(self.grade_pct) <= 30.0:
+            raise ParamError("grade_pct", f"must be within ±30 %, got {self.grade_pct}")
 
     @property
     def active(self) -> bool:
         """True if any disturbance is present."""
-        return any((self.bank, self.wind_force_n, self.gust_std_n, self.bump_force_std_n))
+        return any((self.bank, self.wind_force_n, self.gust_std_n, self.bump_force_std_n,
+                    self.grade_pct))  # fmt: skip
+
+    def to_spec(self) -> dict[str, float]:
+        """The fields for a job spec: ``grade_pct`` only when set, so that the ids of jobs
+        from before it existed do not change."""
+        out = dataclasses.asdict(self)
+        if not out["grade_pct"]:
+            del out["grade_pct"]
+        return out
 
 
 class RoadDisturbance:
@@ -66,15 +81,24 @@ class RoadDisturbance:
     spec
         The disturbances.
     mass
-        Mass of the simulated car [kg] (for the bank force).
+        Mass of the simulated car [kg] (for the bank and grade forces).
     seed
         Seed of the gust and bump generator.
+    c_rr
+        Rolling-resistance coefficient of the simulated car (on a grade the normal load,
+        and with it the rolling resistance, falls by ``cos θ``).
+
+    On a grade θ = atan(grade_pct / 100) the road adds the longitudinal force
+    ``−m g sin θ + c_rr m g (1 − cos θ)``: gravity along the road, and the rolling resistance
+    ``c_rr m g`` that the vehicle model charges on the level corrected to ``c_rr m g cos θ``.
     """
 
-    def __init__(self, spec: RoadSpec, mass: float, seed: int) -> None:
+    def __init__(self, spec: RoadSpec, mass: float, seed: int, c_rr: float = 0.0) -> None:
         self.spec = spec
         self.gauss = random.Random(seed).gauss
         self.f_bank = -mass * G * math.sin(spec.bank)
+        th = math.atan(spec.grade_pct / 100.0)
+        self.f_grade = -mass * G * math.sin(th) + c_rr * mass * G * (1.0 - math.cos(th))
         g = self.gauss
         self.gust = g(0.0, spec.gust_std_n) if spec.gust_std_n else 0.0
         self.bump = g(0.0, spec.bump_force_std_n) if spec.bump_force_std_n else 0.0
@@ -92,4 +116,4 @@ class RoadDisturbance:
         if sp.bump_force_std_n and ds > 0.0:
             a = math.exp(-ds / sp.bump_length_m)
             self.bump = a * self.bump + math.sqrt(1.0 - a * a) * g(0.0, sp.bump_force_std_n)
-        return self.bump, self.f_bank + sp.wind_force_n + self.gust
+        return self.bump + self.f_grade, self.f_bank + sp.wind_force_n + self.gust

@@ -271,7 +271,7 @@ class RunSpec:
         if self.sensors is not None:
             out["sensors"] = dataclasses.asdict(self.sensors)
         if self.road is not None and self.road.active:
-            out["road"] = dataclasses.asdict(self.road)
+            out["road"] = self.road.to_spec()
         out["seed"] = self.seed if uses_random_numbers(out) else 0
         return out
 

@@ -222,7 +222,7 @@ def closed_loop(
         need_ay = suite.use_ay  # the accelerometer's reading is only needed when fused
     dist_gen = None
     if road is not None and road.active:
-        dist_gen = RoadDisturbance(road, car.mass, seed ^ 0x20AD)
+        dist_gen = RoadDisturbance(road, car.mass, seed ^ 0x20AD, car.c_rr)
         set_external = model.set_external
         set_external(*dist_gen.forces(0.0, 0.0))
     tracker_steer = tracker.steer

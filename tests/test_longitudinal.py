@@ -104,3 +104,60 @@ def test_mass_change_hurts_adaptive_pid_less():
     assert d_pid > 0 and d_ada > 0
     assert d_ada < d_pid
     assert st[("adaptive_pid", 0)] < st[("pid", 0)]
+
+
+def _steady_throttle(plant: dict, road: dict) -> tuple[float, float, pb.VehicleParams]:
+    """(throttle, speed) at the end of 300 m at 20 km/h under the PID speed controller, and
+    the simulated car, for a plant change and a road."""
+    import json
+
+    from pathbench.campaign import loads_campaign
+
+    text = ("name: balance\ncourses: [{kind: straight, length: 300}]\nspeeds_kmh: [20]\n"
+            "trackers: {stanley: {}}\n"
+            f"plant: {json.dumps(plant)}\nroad: {json.dumps(road)}\n")  # fmt: skip
+    job = loads_campaign(text).expand()[0]
+    out = execute(job)
+    assert out["status"] == "ok", out["reason"]
+    car = job.run_spec().car
+    return float(out["trace"]["throttle"][-1]), float(out["trace"]["v"][-1]), car
+
+
+@pytest.mark.parametrize(
+    ("plant", "road"),
+    [({}, {}), ({}, {"grade_pct": 5.0}), ({}, {"grade_pct": -2.0}),
+     ({"drive_force_scale": 0.5}, {"grade_pct": 5.0}), ({"rolling_resistance_scale": 3.0}, {}),
+     ({"mass_delta_kg": 180}, {"grade_pct": 8.0})],
+)  # fmt: skip
+def test_plant_changes_obey_the_force_balance(plant, road):
+    """At steady speed the drive force equals rolling resistance on the normal load, drag and
+    the grade's gravity component: throttle · min(F_max, P/v) = c_rr m g cos θ + c_d v²
+    + m g sin θ, θ = atan(grade / 100) (a weaker motor scales F_max and P; a rolling scale,
+    c_rr; added mass, m), within 1 %; downhill the balance needs the brake (−u · F_brake)."""
+    from pathbench.vehicle.params import G as g
+
+    e2o = pb.load_vehicle("e2o")
+    u, v, car = _steady_throttle(plant, road)
+    th = math.atan(road.get("grade_pct", 0.0) / 100.0)
+    scale = plant.get("drive_force_scale", 1.0)
+    assert car.max_drive_force == pytest.approx(e2o.max_drive_force * scale)
+    assert car.max_drive_power == pytest.approx(e2o.max_drive_power * scale)
+    assert car.c_rr == pytest.approx(e2o.c_rr * plant.get("rolling_resistance_scale", 1.0))
+    assert car.mass == pytest.approx(e2o.mass + plant.get("mass_delta_kg", 0.0))
+    force = car.c_rr * car.mass * g * math.cos(th) + car.drag_coeff * v * v
+    force += car.mass * g * math.sin(th)
+    available = min(car.max_drive_force, car.max_drive_power / v) if u >= 0 else car.max_brake_force
+    assert v == pytest.approx(20 / 3.6, rel=2e-3)
+    assert u * available == pytest.approx(force, rel=0.01)
+
+
+def test_grade_enters_the_job_id_only_when_set():
+    """Jobs from before ``grade_pct`` existed keep their ids: a road without a grade writes
+    no grade into the spec; a grade does."""
+    from pathbench.campaign import loads_campaign
+
+    base = "name: g\ncourses: [straight]\nspeeds_kmh: [20]\ntrackers: {stanley: {}}\n"
+    flat = loads_campaign(base + "road: {wind_force_n: 100}\n").expand()[0]
+    hill = loads_campaign(base + "road: {wind_force_n: 100, grade_pct: 3}\n").expand()[0]
+    assert "grade_pct" not in flat.spec["road"] and hill.spec["road"]["grade_pct"] == 3.0
+    assert flat.job_id != hill.job_id
