@@ -381,22 +381,23 @@ def _components(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
     out: Group = []
     owners: dict[str, dict[str, str]] = {}  # column → {component name: unit}
     for label, params in node.items():
-        # a tracker entry may be a named variant of a registered one:
-        # ``mpc_dynamic: {tracker: mpc, model: dynamic}`` (the label is the axis value)
+        # an entry may be a named variant of a registered component:
+        # ``mpc_dynamic: {tracker: mpc, model: dynamic}`` (the label is the axis value;
+        # ``speed_controller: NAME`` in the speed_controller section)
         name = label
-        if key == "trackers" and isinstance(params, dict) and "tracker" in params:
-            name = params["tracker"]
-            params = located(params, {k: v for k, v in params.items() if k != "tracker"})
+        if isinstance(params, dict) and axis in params:
+            name = params[axis]
+            params = located(params, {k: v for k, v in params.items() if k != axis})
             if label in registry and name != label:
-                raise error(f"'{label}' is a registered tracker: a variant needs its own name",
-                            node, label, key=f"{key}.{label}")  # fmt: skip
+                raise error(f"'{label}' is a registered {registry.kind}: a variant needs its "
+                            "own name", node, label, key=f"{key}.{label}")  # fmt: skip
         try:
             cls = registry.get(name)
         except ConfigError as exc:
             f, ln = yamlio.where(node, label)
-            if key == "trackers" and name == label and not exc.hint:
-                exc = ConfigError(exc.message, hint="a named variant says which tracker it "
-                                  "is: {tracker: NAME, …}")  # fmt: skip
+            if name == label and not exc.hint:
+                exc = ConfigError(exc.message, hint=f"a named variant says which {registry.kind} "
+                                  f"it is: {{{axis}: NAME, …}}")  # fmt: skip
             raise exc.located(file=f, line=ln, prefix=f"{key}.{label}") from None
         prefix = f"{key}.{label}"
         for pname, _, _, doc in describe(cls.Params):

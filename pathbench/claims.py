@@ -22,7 +22,8 @@ grammar:
 ``more_sensitive_than: {tracker, than, metric, per, floor}``
     Sensitivity to the gains (max/min of the metric over the tracker's gain grid, the
     median over cells) is larger for ``tracker`` than for each of ``than``.
-``less_change_than: {tracker, than, metric, across: [cols], floor}``
+``less_change_than: {tracker, than, metric, across: [cols], floor}`` (the change, max/min − 1,
+must be smaller by more than the tie margin)
     The change of the metric (max/min of the best-gain values) across the ``across``
     cells is smaller for ``tracker`` than for each of ``than``. ``floor`` (default 0)
     is the smallest value counted (a perfect run would make any ratio infinite).
@@ -343,7 +344,9 @@ def _less_change(df: pd.DataFrame, a: dict[str, Any], margin: float) -> tuple[st
     others = [o for o in a["than"] if o in change]
     if trk not in change or not others:
         raise _Untestable(f"needs {trk} and at least one of {', '.join(a['than'])}")
-    hits = sum(change[trk] < change[o] for o in others)
+    # the change is max/min − 1; it must be smaller by more than the tie margin (a change
+    # of 0.16 against 0.20 counts, one of 0.195 against 0.20 is a tie)
+    hits = sum(change[trk] - 1.0 < (1.0 - margin) * (change[o] - 1.0) for o in others)
     text = ", ".join(f"{t} {_fmt(change[t])}×" for t in sorted(change, key=lambda t: change[t]))
     return _quantify(hits, len(others)), f"max/min across {' × '.join(across)}: {text}"
 

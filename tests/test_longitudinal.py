@@ -90,12 +90,26 @@ def _longitudinal_jobs():
     return {(j.axes["speed_controller"], j.axes["plant.mass_delta_kg"]): j for j in camp.jobs}
 
 
-def test_mass_change_hurts_adaptive_pid_less():
-    """The paper's finding: adding 180 kg changes the settling time of the adaptive PID less
-    than that of a fixed PID with the same initial gains. Measured here: PID 7.24 → 9.42 s,
-    adaptive PID 3.24 → 3.88 s."""
+def test_mass_change_hurts_adaptive_pid_less_but_the_bound_decides_it():
+    """The paper's finding, as measured: adding 180 kg changes the settling time of the
+    bounded adaptive PID less than that of a fixed PID with the same initial gains (PID
+    7.24 → 9.42 s, adaptive PID 3.24 → 3.88 s). But a fixed PID at the adaptive controller's
+    gain bounds (3 × the initial gains) gives the same responses to the hundredth: the bound,
+    reached within a fraction of a second of the step, not the adaptation, makes it fast.
+    The paper's own rule (no bound, no leak) winds its gains up (Kp from 0.5 to > 10) and
+    settles later than the bounded one."""
     jobs = _longitudinal_jobs()
-    st = {k: execute(j)["metrics"]["settling_time"] for k, j in jobs.items()}
+    out = {k: execute(j) for k, j in jobs.items()}
+    st = {k: o["metrics"]["settling_time"] for k, o in out.items()}
+    rt = {k: o["metrics"]["rise_time"] for k, o in out.items()}
+    for m in (0, 180):
+        assert st[("pid_at_bound", m)] == pytest.approx(st[("adaptive_pid", m)], abs=0.01)
+        assert rt[("pid_at_bound", m)] == pytest.approx(rt[("adaptive_pid", m)], abs=0.01)
+        paper = out[("adaptive_pid_paper", m)]["metrics"]
+        assert paper["kp_final"] > 20 * 0.5 and paper["ki_final"] > 20 * 0.1
+        assert st[("adaptive_pid_paper", m)] > st[("adaptive_pid", m)]
+    assert jobs[("adaptive_pid_paper", 0)].spec["speed_controller"]["name"] == "adaptive_pid"
+    assert jobs[("adaptive_pid_paper", 0)].spec["speed_controller"]["params"]["gain_max"] is None
     for k, j in jobs.items():
         assert j.spec["vehicle"]["mass"] == pytest.approx(905.0)  # controllers: nominal
         assert j.spec["plant"]["mass"] == pytest.approx(905.0 + k[1])

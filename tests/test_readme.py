@@ -213,7 +213,8 @@ def test_the_findings_block_is_cut_from_make_runs_reports():
     compare, paper = ROOT / "results/compare/report", ROOT / "results/paper/report"
     if not (compare / "report.md").is_file() or not (paper / "report.md").is_file():
         pytest.skip("no make run reports in this checkout: run make run, then make readme")
-    assert block == findings_block(compare, paper), "run make readme after make run"
+    longitudinal = ROOT / "results/longitudinal/report"
+    assert block == findings_block(compare, paper, longitudinal), "run make readme after make run"
 
 
 def _speed_table():

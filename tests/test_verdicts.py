@@ -173,3 +173,26 @@ def test_report_refuses_a_bad_claims_file_with_exit_2(tmp_path):
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert f"{f}:4: claims[0].best_on: unknown grammar word" in res.stderr
     assert not (tmp_path / "report").exists() or not any((tmp_path / "report").iterdir())
+
+
+def test_less_change_than_calls_a_change_within_the_margin_a_tie(tmp_path: Path):
+    """less_change_than compares the changes (max/min − 1): 0.16 against 0.20 is smaller by
+    20 % (holds); 0.196 against 0.20 by 2 %, inside the 5 % margin (a tie: does not hold)."""
+    rows = []
+    for trk, lo, hi in (("a", 1.0, 1.16), ("b", 1.0, 1.20), ("c", 1.0, 1.196)):
+        for m, val in ((0, lo), (180, hi)):
+            row = {"id": f"{trk}{m}", "course": "s", "speed_kmh": 20.0, "tracker": trk}
+            row.update({"plant.mass_delta_kg": m, "status": "ok", "settling_time": val})
+            rows.append(row)
+    f = tmp_path / "c.yaml"
+    f.write_text("""
+claims:
+  - id: a_less
+    quote: a changes less than b
+    less_change_than: {tracker: a, than: [b], metric: settling_time, across: [plant.mass_delta_kg]}
+  - id: c_less
+    quote: c changes less than b
+    less_change_than: {tracker: c, than: [b], metric: settling_time, across: [plant.mass_delta_kg]}
+""")
+    got = {v.claim.id: v.verdict for v in evaluate(load_claims(f), pd.DataFrame(rows))}
+    assert got == {"a_less": HOLDS, "c_less": NOT}

@@ -172,7 +172,27 @@ claims:
                        metric: settling_time, across: [plant.mass_delta_kg]}
     caveat: >-
       the adaptive controller's gains reach their bound within 0.04 s of the step; a fixed
-      PID with the bounded gains matches it (issue 15 adds a matched baseline).
+      PID at the bounded gains matches it to the hundredth (the next claim).
+  - id: adaptive_pid_mass_vs_bounded_gains
+    quote: "Adaptive PID keeps its settling time under +180 kg better than PID"
+    caveat: >-
+      tested against a fixed PID at the bounded adaptive controller's gain bounds
+      (pid_at_bound: 3 x the initial gains), instead of a PID at the initial gains; a PID
+      tuned to the adaptive controller's nominal settling time is still to come (issue 15).
+    less_change_than: {by: speed_controller, tracker: adaptive_pid, than: [pid_at_bound],
+                       metric: settling_time, across: [plant.mass_delta_kg]}
+    reason: >-
+      with the bound active the adaptive controller is a fixed PID at the bounded gains: the
+      two give the same responses, nominal and with +180 kg.
+  - id: adaptive_pid_paper_rule_mass
+    quote: "Adaptive PID keeps its settling time under +180 kg better than PID"
+    caveat: >-
+      the paper's own rule (adaptive_pid_paper: no gain bound, no leak; its gains wind up,
+      Kp from 0.5 to about 34) against the fixed PID at the bounded gains (pid_at_bound),
+      which settles faster nominally (3.24 s against 3.64 s).
+    less_change_than: {by: speed_controller, tracker: adaptive_pid_paper,
+                       than: [pid_at_bound], metric: settling_time,
+                       across: [plant.mass_delta_kg]}
   - id: loop_closure_drift
     quote: "Dead reckoning drifts about 1.2 m over the 235 m loop"
     where: {course: loop, estimator: ekf}

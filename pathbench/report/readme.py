@@ -32,6 +32,10 @@ PARTS = (
      "The paper's claims on the tuned comparison (results/compare)"),
     ("paper", "## The paper's claims, checked on these results",
      "The paper's claims on the paper's own gain grids (results/paper)"),
+    ("longitudinal?", "## Speed control: step response",
+     "Speed control: step 0 → 20 km/h, nominal and +180 kg (results/longitudinal)"),
+    ("longitudinal?", "## Speed control: effect of +180 kg",
+     "Speed control: the effect of +180 kg (results/longitudinal)"),
 )  # fmt: skip
 
 
@@ -50,12 +54,18 @@ def section_of(md: str, heading: str) -> str:
     return "\n".join(body).strip()
 
 
-def findings_block(compare: str | FsPath, paper: str | FsPath) -> str:
-    """The README block from the two report folders (``…/report``)."""
+def findings_block(
+    compare: str | FsPath, paper: str | FsPath, longitudinal: str | FsPath | None = None
+) -> str:
+    """The README block from the report folders (``…/report``; the longitudinal one
+    optional)."""
     md = {
         "compare": (FsPath(compare) / "report.md").read_text(encoding="utf-8"),
         "paper": (FsPath(paper) / "report.md").read_text(encoding="utf-8"),
+        "longitudinal": "",
     }
+    if longitudinal is not None and (FsPath(longitudinal) / "report.md").is_file():
+        md["longitudinal"] = (FsPath(longitudinal) / "report.md").read_text(encoding="utf-8")
     out = [START, ""]
     for src, heading, title in PARTS:
         try:

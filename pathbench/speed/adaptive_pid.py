@@ -14,6 +14,11 @@ Additions the paper leaves out, each needed for a controller that runs for long:
 
 * **gain bounds**: every gain is clipped to ``[0, gain_max × its initial value]``
   (and ``K_i`` cannot go negative), so a long transient cannot make it explode;
+  ``gain_max: null`` removes the upper bound (with ``leak: 0``: the paper's rule, gains
+  kept non-negative, as a negative gain would turn the loop's sign). The bound is a
+  confound for a comparison: with the defaults ``K_p`` reaches ``3 × 0.5`` within a
+  fraction of a second of a step and stays there through the transient, so the bounded
+  controller answers like a fixed PID at the bounded gains (tested);
 * **leak**: each step every gain relaxes toward its initial value,
   ``K ← K − leak Δt (K − K0)`` (σ-modification), so gains cannot drift without
   limit on a long run; ``leak = 0`` gives the paper's rule exactly;
@@ -44,14 +49,21 @@ class AdaptivePID(SpeedController):
         gamma_i: float = field(default=0.1, metadata={"doc": "learning rate of Ki (per sample)"})
         gamma_d: float = field(default=0.0, metadata={"doc": "learning rate of Kd (per sample)"})
         tau_m: float = field(default=1.0, metadata={"doc": "reference-model time constant [s]"})
-        gain_max: float = field(default=3.0, metadata={"doc": "gain bound, x initial gain [-]"})
+        gain_max: float | None = field(
+            default=3.0,
+            metadata={"doc": "gain bound, x initial gain [-]; null = no upper bound"},
+        )
         leak: float = field(
             default=0.05, metadata={"doc": "relaxation rate to the initial gains [1/s]"}
         )
 
         def __post_init__(self) -> None:
             gains = ("kp", "ki", "kd", "gamma_p", "gamma_i", "gamma_d", "leak")
-            require(self, positive=("tau_m", "gain_max"), non_negative=gains)
+            require(self, positive=("tau_m",), non_negative=gains)
+            if self.gain_max is not None and not self.gain_max > 0:
+                from pathbench.config import ParamError
+
+                raise ParamError("gain_max", f"must be > 0 or null, got {self.gain_max}")
 
     def reset(self, u0: float = 0.0) -> None:
         p = self.params
@@ -81,9 +93,12 @@ class AdaptivePID(SpeedController):
             ki -= p.leak * dt * (ki - p.ki)
             kd -= p.leak * dt * (kd - p.kd)
         g = p.gain_max
-        self.kp = min(max(kp, 0.0), g * p.kp) if p.kp > 0 else max(kp, 0.0)
-        self.ki = min(max(ki, 0.0), g * p.ki) if p.ki > 0 else max(ki, 0.0)
-        self.kd = min(max(kd, 0.0), g * p.kd) if p.kd > 0 else max(kd, 0.0)
+        if g is None:  # unbounded above (the paper's rule)
+            self.kp, self.ki, self.kd = max(kp, 0.0), max(ki, 0.0), max(kd, 0.0)
+        else:
+            self.kp = min(max(kp, 0.0), g * p.kp) if p.kp > 0 else max(kp, 0.0)
+            self.ki = min(max(ki, 0.0), g * p.ki) if p.ki > 0 else max(ki, 0.0)
+            self.kd = min(max(kd, 0.0), g * p.kd) if p.kd > 0 else max(kd, 0.0)
         self._e_prev, self._em_prev, self._em = e, em, em
         return d, dm
 
