@@ -330,6 +330,9 @@ def closed_loop(
         m = _metrics.compute(trace, path)
     else:
         m = {name: math.nan for name in _metrics.METRICS.names()}
+    extra = speed.trace_columns()
+    if extra and all(len(v) == len(trace) for v in extra.values()):
+        trace.columns.update({k: np.asarray(v, dtype=float) for k, v in extra.items()})
     m.update(tracker.stats())
     m.update(speed.stats())
     return SimResult(trace, status, reason, m, k, wall)

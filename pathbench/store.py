@@ -116,13 +116,14 @@ def write_trace(
     dest: str | os.PathLike[str], trace: Any, meta: Mapping[str, Any] | None = None
 ) -> None:
     """Write a :class:`~pathbench.trace.Trace` to Parquet with units and descriptions."""
-    from pathbench.trace import COLUMNS
+    from pathbench.trace import COLUMNS, EXTRA_COLUMNS
 
     info = {"pathbench": json.dumps(_jsonable({**trace.meta, **(meta or {})}), sort_keys=True)}
+    known = {**COLUMNS, **EXTRA_COLUMNS}
     tbl = table(
         trace.columns,
-        {k: COLUMNS.get(k, ("", ""))[0] for k in trace.columns},
-        {k: COLUMNS.get(k, ("", ""))[1] for k in trace.columns},
+        {k: known.get(k, ("", ""))[0] for k in trace.columns},
+        {k: known.get(k, ("", ""))[1] for k in trace.columns},
         metadata=info,
     )
     write_parquet(dest, tbl)

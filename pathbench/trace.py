@@ -42,6 +42,13 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "loc_yaw_err": ("rad", "yaw the controllers saw minus the true yaw"),
 }
 
+#: columns some runs add (a controller's internal state), with unit and description
+EXTRA_COLUMNS: dict[str, tuple[str, str]] = {
+    "speed_kp": ("1/(m/s)", "proportional gain of an adaptive speed controller"),
+    "speed_ki": ("1/m", "integral gain of an adaptive speed controller"),
+    "speed_kd": ("s/(m/s)", "derivative gain of an adaptive speed controller"),
+}
+
 
 class Trace:
     """Columns of one run, as NumPy arrays of equal length.

@@ -108,6 +108,17 @@ def test_mass_change_hurts_adaptive_pid_less_but_the_bound_decides_it():
         paper = out[("adaptive_pid_paper", m)]["metrics"]
         assert paper["kp_final"] > 20 * 0.5 and paper["ki_final"] > 20 * 0.1
         assert st[("adaptive_pid_paper", m)] > st[("adaptive_pid", m)]
+    # the gains are recorded at every sample: the bounded controller sits at Kp = 3 × 0.5
+    # from within 0.1 s of the step (t = 1 s) for seconds; the paper's rule has no bound
+    bounded = out[("adaptive_pid", 0)]
+    kp, ki, t = (bounded["trace"][c] for c in ("speed_kp", "speed_ki", "t"))
+    assert len(kp) == len(t)
+    assert t[kp >= 1.5 * (1 - 1e-6)][0] < 1.1
+    at = (kp >= 1.5 * (1 - 1e-9)) | (ki >= 0.3 * (1 - 1e-9))  # any gain at its bound
+    assert bounded["metrics"]["time_at_bound"] == pytest.approx(at.sum() * 0.02, abs=0.021)
+    assert bounded["metrics"]["time_at_bound"] > 5.0
+    assert math.isnan(out[("adaptive_pid_paper", 0)]["metrics"]["time_at_bound"])
+    assert "speed_kp" not in out[("pid", 0)]["trace"]
     assert jobs[("adaptive_pid_paper", 0)].spec["speed_controller"]["name"] == "adaptive_pid"
     assert jobs[("adaptive_pid_paper", 0)].spec["speed_controller"]["params"]["gain_max"] is None
     for k, j in jobs.items():

@@ -138,6 +138,10 @@ def test_report_longitudinal_section(tmp_path):
     _is_real_png(png)
     md = (tmp_path / "report" / "report.md").read_text()
     assert "## Speed control: step response" in md and "effect of +180 kg" in md
+    gains = tmp_path / "report" / "adaptive_gains.png"  # the adaptive gains against time
+    assert gains in rep.figures
+    _is_real_png(gains)
+    assert "## Adaptive gains: bounds and time at a bound" in md
     # the paper's unbounded rule changes least; the bounded one and the PID at its bounds alike
     assert "changes the settling time least with **adaptive_pid_paper**" in md
     assert "adaptive_pid: +0.64 s" in md and "pid_at_bound: +0.64 s" in md

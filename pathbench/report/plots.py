@@ -377,6 +377,36 @@ def speed_response(traces: Mapping[str, Trace], *, title: str = "", ax: Any = No
     return fig
 
 
+def gain_trajectories(
+    traces: Mapping[str, Trace],
+    bounds: Mapping[str, tuple[float, float] | None],
+    *,
+    title: str = "",
+    axes: Any = None,
+) -> Figure:
+    """An adaptive speed controller's Kp and Ki against time, one line per label, with its
+    upper bounds (``bounds[label]``: (Kp bound, Ki bound), None when unbounded) dashed; the
+    gains on a log scale (an unbounded rule winds up by orders of magnitude)."""
+    fig, grid = new_figure(1, 2, size=(9.0, 3.4), axes=axes)
+    for j, (col, name) in enumerate((("speed_kp", "Kp [1/(m/s)]"), ("speed_ki", "Ki [1/m]"))):
+        ax = grid[0][j]
+        for n, (label, tr) in enumerate(traces.items()):
+            if col not in tr.columns:
+                continue
+            c = f"C{n % 10}"
+            ax.plot(tr["t"], tr[col], color=c, label=label)
+            b = bounds.get(label)
+            if b is not None:
+                ax.axhline(b[j], color=c, lw=0.8, ls="--")
+        ax.set_yscale("log")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(name)
+    grid[0][0].legend(fontsize=7)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
 def degradation(
     curves: Mapping[str, Any],
     *,

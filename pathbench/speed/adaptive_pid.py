@@ -28,6 +28,7 @@ Additions the paper leaves out, each needed for a controller that runs for long:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from pathbench.config import require
@@ -106,10 +107,34 @@ class AdaptivePID(SpeedController):
         e = v_ref - obs.vx
         d, _ = self.adapt(e, dt)
         self.history.append((self.kp, self.ki, self.kd))
+        self._dt = dt
         u, self._integral = pid_output(
             self._u0, self.kp, self.ki, e, self._integral, dt, self.kd * d
         )
         return u
 
     def stats(self) -> dict[str, float]:
-        return {"kp_final": self.kp, "ki_final": self.ki, "kd_final": self.kd}
+        """Final gains, and ``time_at_bound`` [s]: control time with any gain at its upper
+        bound (NaN without a bound)."""
+        return {"kp_final": self.kp, "ki_final": self.ki, "kd_final": self.kd,
+                "time_at_bound": self.time_at_bound()}  # fmt: skip
+
+    def time_at_bound(self) -> float:
+        """Seconds of the run with any gain at its upper bound (NaN: no bound)."""
+        p = self.params
+        if p.gain_max is None:
+            return math.nan
+        init = (p.kp, p.ki, p.kd)
+        tops = [p.gain_max * g for g in init]
+
+        def at_bound(h: tuple[float, float, float]) -> bool:
+            return any(g0 > 0 and k >= top * (1 - 1e-12)
+                       for k, top, g0 in zip(h, tops, init, strict=True))  # fmt: skip
+
+        n = sum(1 for h in self.history if at_bound(h))
+        return n * getattr(self, "_dt", 0.0)
+
+    def trace_columns(self) -> dict[str, list[float]]:
+        """The gains at every control sample: ``speed_kp``, ``speed_ki``, ``speed_kd``."""
+        return {name: [h[i] for h in self.history]
+                for i, name in enumerate(("speed_kp", "speed_ki", "speed_kd"))}  # fmt: skip

@@ -49,3 +49,7 @@ class SpeedController:
     def stats(self) -> dict[str, float]:
         """Extra per-run figures for the metrics."""
         return {}
+
+    def trace_columns(self) -> dict[str, Any]:
+        """Extra trace columns, one value per control sample (e.g. adaptive gains)."""
+        return {}

@@ -27,6 +27,7 @@ def longitudinal(ctx, doc) -> None:
             plots.speed_response(traces, title="speed step response"),
             "speed against time with the reference, per speed controller and plant",
         )
+    _gains(ctx, doc, steps, traces)
     cols = [n for n in names_in("longitudinal") if n in steps]
     tbl = steps.groupby("variant")[cols].mean()
     tbl.columns = [f"{n} [{METRICS.get(n).unit}]" for n in cols]
@@ -54,3 +55,33 @@ def longitudinal(ctx, doc) -> None:
         + ", ".join(f"{c}: {v:+.2f} s" for c, v in ch["settling time change [s]"].items())
         + ")"
     )
+
+
+def _gains(ctx, doc, steps: pd.DataFrame, traces: dict) -> None:
+    """The adaptive controllers' gains against time, with their bounds and the time spent
+    at a bound (the bound, not the adaptation, may be what makes them fast)."""
+    adaptive = {lbl: tr for lbl, tr in traces.items() if "speed_kp" in tr.columns}
+    if not adaptive:
+        return
+    bounds: dict[str, tuple[float, float] | None] = {}
+    rows = []
+    for _, row in steps.iterrows():
+        lbl = row["variant"]
+        if lbl not in adaptive:
+            continue
+        g = row.get("speed.gain_max")
+        bounded = g is not None and not pd.isna(g)
+        bounds[lbl] = (g * row["speed.kp"], g * row["speed.ki"]) if bounded else None
+        rows.append({"speed controller": lbl,
+                     "gain bound [× initial]": f"{g:g}" if bounded else "none",
+                     "time at a bound [s]": row.get("time_at_bound"),
+                     "final Kp": row.get("kp_final"), "final Ki": row.get("ki_final")})  # fmt: skip
+    doc.figure(
+        "adaptive_gains",
+        plots.gain_trajectories(adaptive, bounds, title="adaptive speed-controller gains"),
+        "Kp and Ki of each adaptive speed controller against time (log scale), its upper "
+        "bounds dashed",
+    )
+    if rows:
+        doc.table("Adaptive gains: bounds and time at a bound",
+                  pd.DataFrame(rows).set_index("speed controller"))  # fmt: skip
