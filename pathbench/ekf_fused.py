@@ -117,8 +117,3 @@ def filter_step() -> Any:
     fn = _STEP["fn"] = codegen.compiled(interpreted)
     _STEP["interpreted"] = interpreted
     return fn
-
-
-def prepare_filter() -> None:
-    """Build (and compile) the EKF step before the workers start (see :func:`filter_step`)."""
-    filter_step()

@@ -136,9 +136,9 @@ def prepare(jobs: list[Job]) -> None:
             spec = job.run_spec()
             spec.controllers()
             if spec.sensors is not None and not ekf:
-                from pathbench.ekf_fused import prepare_filter
+                from pathbench.ekf_fused import filter_step
 
-                prepare_filter()
+                filter_step()  # built (and compiled) once, here
                 ekf = True
         except Exception:  # the job records its own error
             continue

@@ -12,9 +12,9 @@ claims:
     reason: >-
       pathbench's MPC predicts with the paper's kinematic bicycle, while LQR uses the
       dynamic error model with an understeer feed-forward; on curves the kinematic
-      prediction leaves a steady-state error that LQR does not have (-0.13 m on the 20 m
-      circle at 35 km/h with linear tyres, against < 0.001 m with the dynamic model: see
-      the next claim, the same statement with equal model information).
+      prediction leaves a steady-state error that LQR does not have (on the 20 m circle at
+      35 km/h, and removed by the dynamic model: tests/test_mpc.py; the next claim is the
+      same statement with equal model information).
   - id: mpc_best_medium_speed_equal_model
     quote: "MPC performs better than the other trackers at medium speed"
     caveat: >-
@@ -171,8 +171,9 @@ claims:
     less_change_than: {by: speed_controller, tracker: adaptive_pid, than: [pid],
                        metric: settling_time, across: [plant.mass_delta_kg]}
     caveat: >-
-      the adaptive controller's gains reach their bound within 0.04 s of the step; a fixed
-      PID at the bounded gains matches it to the hundredth (the next claim).
+      the adaptive controller's gains reach their bound within a fraction of a second of the
+      step (the longitudinal report's adaptive gains figure); a fixed PID at the bounded
+      gains matches it (the next claim).
   - id: adaptive_pid_mass_vs_bounded_gains
     quote: "Adaptive PID keeps its settling time under +180 kg better than PID"
     caveat: >-
@@ -187,9 +188,10 @@ claims:
   - id: adaptive_pid_paper_rule_mass
     quote: "Adaptive PID keeps its settling time under +180 kg better than PID"
     caveat: >-
-      the paper's own rule (adaptive_pid_paper: no gain bound, no leak; its gains wind up,
-      Kp from 0.5 to about 34) against the fixed PID at the bounded gains (pid_at_bound),
-      which settles faster nominally (3.24 s against 3.64 s).
+      the paper's own rule (adaptive_pid_paper: no gain bound, no leak; its gains wind up:
+      the report's adaptive gains table) against the fixed PID at the bounded gains
+      (pid_at_bound), which settles faster nominally (the step-response table): not a
+      matched comparison.
     less_change_than: {by: speed_controller, tracker: adaptive_pid_paper,
                        than: [pid_at_bound], metric: settling_time,
                        across: [plant.mass_delta_kg]}

@@ -75,6 +75,7 @@ class AdaptivePID(SpeedController):
         self._em = 0.0
         self._em_prev = 0.0
         self.history: list[tuple[float, float, float]] = []
+        self._dt = 0.0  # the control period, known from the first command
 
     def adapt(self, e: float, dt: float) -> tuple[float, float]:
         """One step of the modified MIT rule; returns ``(D, D_m)``."""
@@ -132,7 +133,7 @@ class AdaptivePID(SpeedController):
                        for k, top, g0 in zip(h, tops, init, strict=True))  # fmt: skip
 
         n = sum(1 for h in self.history if at_bound(h))
-        return n * getattr(self, "_dt", 0.0)
+        return n * self._dt
 
     def trace_columns(self) -> dict[str, list[float]]:
         """The gains at every control sample: ``speed_kp``, ``speed_ki``, ``speed_kd``."""
