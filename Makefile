@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 PB     := $(VENV)/bin/pathbench
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run readme demo smoke test lint bench clean
+.PHONY: install run matched readme demo smoke test lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,10 +24,18 @@ run: install
 	$(PB) report results/paper
 	$(PB) run campaigns/longitudinal.yaml --out results/longitudinal --force
 	$(PB) report results/longitudinal
+	$(PB) identify --input square,sine --claims campaigns/claims/paper.yaml --out results/identify
+	$(PB) report results/identify
 	$(PB) run campaigns/robustness.yaml --out results/robustness --force
 	$(PB) report results/robustness
 	$(PB) study campaigns/compare.yaml --out results/compare
 	$(PB) report results/compare
+
+## the matched baselines of the longitudinal campaign (PIDs tuned to the adaptive
+## controllers' nominal responses), written into campaigns/fragments/longitudinal_matched.yaml
+matched: install
+	$(PB) match campaigns/longitudinal.yaml --reference adaptive_pid --label pid_matched --write campaigns/fragments/longitudinal_matched.yaml
+	$(PB) match campaigns/longitudinal.yaml --reference adaptive_pid_paper --label pid_matched_paper --write campaigns/fragments/longitudinal_matched.yaml
 
 ## README's "What the benchmark finds", cut from the reports of make run
 readme: install

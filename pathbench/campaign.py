@@ -10,8 +10,9 @@ Schema (``pathbench validate FILE`` shows the result)::
 
     name: paper                     # default: the file name
     description: ...
-    include: base.yaml              # shared defaults (this file wins; sim, noise,
-                                    # plant and vehicle mappings merge key by key)
+    include: base.yaml              # shared defaults (this file wins; sim, noise, plant,
+                                    # sensors, road, speed_controller and vehicle
+                                    # mappings merge key by key)
     plugins: [my_trackers.py]       # extra components (see pathbench.plugins)
     vehicle: e2o                    # preset or file, or a mapping:
     # vehicle: {name: e2o, mass_delta_kg: 180, mu: 0.8}   (nominal = plant)

@@ -10,7 +10,7 @@ from pathbench import yamlio
 from pathbench.yamlio import LocatedDict, error
 
 #: sections an including file merges key by key into the included one's
-MERGED_KEYS = ("sim", "noise", "plant", "sensors", "road")
+MERGED_KEYS = ("sim", "noise", "plant", "sensors", "road", "speed_controller")
 
 
 def located(src: Any, values: dict[str, Any]) -> LocatedDict:

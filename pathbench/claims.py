@@ -259,6 +259,8 @@ def _better_than(df: pd.DataFrame, a: dict[str, Any], margin: float) -> tuple[st
             hits += ok
             if not ok:
                 parts.append(f"{_cell_name(key)} vs {o}: {_fmt(vals[trk])} vs {_fmt(vals[o])}")
+    if not total and blind:  # every cell a tie: not better anywhere
+        return NOT, f"all {blind} cell{'s' if blind > 1 else ''} tie within the tie margin"
     if not total:
         raise _Untestable(f"none of {', '.join(than)} in these runs")
     skip = f" ({blind} cell{'s' if blind > 1 else ''} where all tie not counted)" if blind else ""

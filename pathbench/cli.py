@@ -15,7 +15,7 @@ from typing import Any
 import typer
 from rich.table import Table
 
-from pathbench import __version__
+from pathbench import __version__, cli_speed
 from pathbench.cli_args import parse_assignments, simulate_spec
 from pathbench.cli_render import (
     RichProgress,
@@ -409,48 +409,8 @@ def study(
     raise typer.Exit(res.evaluation.exit_code if res.evaluation else 0)
 
 
-@app.command()
-def identify(
-    vehicle: str | None = typer.Option(
-        None,
-        "--vehicle",
-        help="Vehicle preset or file: excited on the simulator, and the plant the designed "
-        "gains are checked on (default e2o; with --csv the check runs only if given).",
-    ),
-    input_: str = typer.Option("square", "--input", help="square or sine throttle."),
-    amplitude: float = typer.Option(0.05, "--amplitude", help="Throttle amplitude [-]."),
-    period: float = typer.Option(10.0, "--period", help="Input period [s]."),
-    duration: float = typer.Option(60.0, "--duration", help="Experiment length [s]."),
-    v0_kmh: float = typer.Option(20.0, "--v0-kmh", help="Start speed [km/h]."),
-    csv: FsPath | None = typer.Option(None, "--csv", help="Measured log (t,throttle,speed)."),
-    target_kmh: float = typer.Option(20.0, "--target-kmh", help="Design step 0 → target."),
-    rise_time: float = typer.Option(4.0, "--rise-time", help="Wanted 10–90 % rise time [s]."),
-    out: FsPath = typer.Option(FsPath("results/identify"), "--out", help="Output folder."),
-) -> None:
-    """Identify the throttle → speed plant and design PID gains that meet the specs."""
-    from pathbench.identify import identify_plant
-
-    for name, val in (
-        ("--period", period),
-        ("--duration", duration),
-        ("--rise-time", rise_time),
-        ("--target-kmh", target_kmh),
-    ):
-        if not val > 0:
-            raise ConfigError(f"must be > 0, got {val:g}", key=name)
-    res = identify_plant(vehicle=vehicle, input_=input_, amplitude=amplitude, period=period,
-                         duration=duration, v0_kmh=v0_kmh, csv=csv, target_kmh=target_kmh,
-                         rise_time=rise_time, out=out)  # fmt: skip
-    tbl = Table(title=f"identified throttle → speed ({res.source})")
-    for col in ("model", "parameters", "R²"):
-        tbl.add_column(col)
-    for row in res.model_rows():
-        tbl.add_row(*row)
-    show(tbl)
-    for line in res.summary_lines():
-        console.print(line, markup=False, highlight=False)
-    console.print(res.snippet(), markup=False, highlight=False)
-    console.print("wrote " + ", ".join(str(f) for f in res.files))
+app.command()(cli_speed.identify)
+app.command()(cli_speed.match)
 
 
 # ------------------------------------------------------------------ vehicle

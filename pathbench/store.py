@@ -311,6 +311,11 @@ class ResultsDir:
         """Rebuild ``metrics.parquet`` from the records of ``jobs`` (in their order),
         followed by every scored external drive in the folder.
 
+        A job's coordinates are those of ``jobs`` (the campaign as it is now), not the ones
+        stored with its record: a record reused from an earlier campaign whose job had the
+        same spec (a plant axis added at its neutral value leaves the spec, and so the id,
+        unchanged) would otherwise lack the new axes.
+
         Returns the number of rows.
         """
         from pathbench.metrics import METRICS
@@ -320,7 +325,7 @@ class ResultsDir:
         for job in jobs:
             rec = self.record(job.job_id)
             if rec is not None:
-                rows.append(rec)
+                rows.append({**rec, "axes": job.axes} if getattr(job, "axes", None) else rec)
                 ids.add(rec["id"])
         external = [r for r in self.external_records() if r["id"] not in ids]
         rows.extend(external)

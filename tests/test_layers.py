@@ -29,10 +29,13 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
                  "pathbench.campaign_files", "pathbench.campaign_vehicles", "pathbench.verdicts",
                  "pathbench.claims")),
     ("orchestration", ("pathbench.runner", "pathbench.executors", "pathbench.tune",
-                       "pathbench.score", "pathbench.identify", "pathbench.demo",
+                       "pathbench.score", "pathbench.identify", "pathbench.plant_models",
+                       "pathbench.pid_design", "pathbench.identify_compare", "pathbench.matched",
+                       "pathbench.demo",
                        "pathbench.optimise", "pathbench.study")),
     ("report", ("pathbench.report",)),
-    ("cli", ("pathbench.cli", "pathbench.cli_render", "pathbench.cli_args", "pathbench.__main__")),
+    ("cli", ("pathbench.cli", "pathbench.cli_render", "pathbench.cli_args", "pathbench.cli_speed",
+             "pathbench.__main__")),
 ]  # fmt: skip
 
 

@@ -87,7 +87,11 @@ def _longitudinal_jobs():
     from pathbench.campaign import load_campaign
 
     camp = load_campaign(Path(__file__).parent.parent / "campaigns" / "longitudinal.yaml")
-    return {(j.axes["speed_controller"], j.axes["plant.mass_delta_kg"]): j for j in camp.jobs}
+    others = ("plant.drive_force_scale", "plant.rolling_resistance_scale", "road.grade_pct")
+    neutral = {"plant.drive_force_scale": 1.0, "plant.rolling_resistance_scale": 1.0,
+               "road.grade_pct": 0.0}  # fmt: skip
+    return {(j.axes["speed_controller"], j.axes["plant.mass_delta_kg"]): j for j in camp.jobs
+            if all(j.axes.get(k, neutral[k]) == neutral[k] for k in others)}  # fmt: skip
 
 
 def test_mass_change_hurts_adaptive_pid_less_but_the_bound_decides_it():

@@ -106,7 +106,7 @@ def _pb(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
 def test_the_readme_has_examples_of_every_command():
     ran = {shlex.split(cmd)[1] for cmd, _ in examples()}
     assert {"list", "vehicle", "simulate", "validate", "run", "report", "score", "tune",
-            "identify", "demo"} <= ran  # fmt: skip
+            "identify", "match", "demo"} <= ran  # fmt: skip
     assert len(synopses()) >= 12
 
 
@@ -214,7 +214,10 @@ def test_the_findings_block_is_cut_from_make_runs_reports():
     if not (compare / "report.md").is_file() or not (paper / "report.md").is_file():
         pytest.skip("no make run reports in this checkout: run make run, then make readme")
     longitudinal = ROOT / "results/longitudinal/report"
-    assert block == findings_block(compare, paper, longitudinal), "run make readme after make run"
+    identify = ROOT / "results/identify/report"
+    assert block == findings_block(compare, paper, longitudinal, identify), (
+        "run make readme after make run"
+    )
 
 
 def _speed_table():

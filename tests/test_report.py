@@ -137,14 +137,18 @@ def test_report_longitudinal_section(tmp_path):
     assert png in rep.figures
     _is_real_png(png)
     md = (tmp_path / "report" / "report.md").read_text()
-    assert "## Speed control: step response" in md and "effect of +180 kg" in md
+    assert "## Speed control: step response" in md
+    assert "## Speed control: settling time [s] under each plant change" in md
+    assert "| 5 % grade |" in md and "| drive force ×0.7 |" in md
     gains = tmp_path / "report" / "adaptive_gains.png"  # the adaptive gains against time
     assert gains in rep.figures
     _is_real_png(gains)
     assert "## Adaptive gains: bounds and time at a bound" in md
-    # the paper's unbounded rule changes least; the bounded one and the PID at its bounds alike
-    assert "changes the settling time least with **adaptive_pid_paper**" in md
+    # +180 kg: the PID matched to the paper's rule changes least; the bounded adaptive PID,
+    # the PID at its bounds and the PID matched to it alike
+    assert "+180 kg changes the settling time least with **pid_matched_paper**" in md
     assert "adaptive_pid: +0.64 s" in md and "pid_at_bound: +0.64 s" in md
+    assert "pid_matched: +0.66 s" in md
     assert "## Ranking" not in md  # one tracker: no tracker ranking
 
 

@@ -11,7 +11,8 @@ import speed_table  # benchmarks/ is not a package: found through sys.path
 ROOT = Path(__file__).resolve().parent.parent
 readme = ROOT / "README.md"
 block = findings_block(ROOT / "results/compare/report", ROOT / "results/paper/report",
-                       ROOT / "results/longitudinal/report")  # fmt: skip
+                       ROOT / "results/longitudinal/report",
+                       ROOT / "results/identify/report")  # fmt: skip
 readme.write_text(splice(readme.read_text(encoding="utf-8"), block), encoding="utf-8")
 # the README's figure is the comparison's held-out heatmap, copied from the same report
 fig = ROOT / "results/compare/report/heatmap_tracking_test.png"

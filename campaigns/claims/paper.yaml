@@ -164,41 +164,86 @@ claims:
     fails_in: {condition: diverged, quantifier: any}
   - id: geometric_adequate
     quote: "Geometric methods (pure pursuit, Stanley) are adequate up to medium speed on simple paths"
-    where: {tracker: [pure_pursuit, stanley], speed_kmh: [10, 15, 20], scenario: tracking}
+    where: {tracker: [pure_pursuit, stanley], speed_kmh: [10, 15, 20], scenario: tracking,
+            estimator: truth}
     within_range: {metric: max_abs_cte, range: [0.0, 0.5]}
   - id: adaptive_pid_mass
     quote: "Adaptive PID keeps its settling time under +180 kg better than PID"
+    where: &mass_only {plant.drive_force_scale: 1.0, plant.rolling_resistance_scale: 1.0,
+                       road.grade_pct: 0}
     less_change_than: {by: speed_controller, tracker: adaptive_pid, than: [pid],
                        metric: settling_time, across: [plant.mass_delta_kg]}
     caveat: >-
-      the adaptive controller's gains reach their bound within a fraction of a second of the
-      step (the longitudinal report's adaptive gains figure); a fixed PID at the bounded
-      gains matches it (the next claim).
+      against a PID at the adaptive controller's initial gains, which is slower nominally
+      (the longitudinal report's step-response table): not a matched comparison; the
+      adaptive controller's gains reach their bound within a fraction of a second of the
+      step (the adaptive gains figure).
   - id: adaptive_pid_mass_vs_bounded_gains
     quote: "Adaptive PID keeps its settling time under +180 kg better than PID"
+    where: *mass_only
     caveat: >-
       tested against a fixed PID at the bounded adaptive controller's gain bounds
-      (pid_at_bound: 3 x the initial gains), instead of a PID at the initial gains; a PID
-      tuned to the adaptive controller's nominal settling time is still to come (issue 15).
+      (pid_at_bound: 3 x the initial gains), instead of a PID at the initial gains.
     less_change_than: {by: speed_controller, tracker: adaptive_pid, than: [pid_at_bound],
                        metric: settling_time, across: [plant.mass_delta_kg]}
     reason: >-
       with the bound active the adaptive controller is a fixed PID at the bounded gains: the
       two give the same responses, nominal and with +180 kg.
+  - id: adaptive_pid_mass_matched
+    quote: "Adaptive PID keeps its settling time under +180 kg better than PID"
+    where: *mass_only
+    caveat: >-
+      tested against the matched baseline: a PID tuned by pathbench match to the bounded
+      adaptive controller's nominal step response (pid_matched, from
+      campaigns/fragments/longitudinal_matched.yaml; the same settling and rise time on the nominal
+      car within 5 %, tested).
+    less_change_than: {by: speed_controller, tracker: adaptive_pid, than: [pid_matched],
+                       metric: settling_time, across: [plant.mass_delta_kg]}
+    reason: >-
+      at equal nominal performance the fixed PID changes as little: the bounded adaptive
+      controller's gains sit at their bound through the transient, so it is a fixed PID
+      with those gains, and the matched PID's gains are close to them.
+  - id: adaptive_pid_mass_matched_rise
+    quote: "Adaptive PID keeps its rise time under +180 kg better than PID"
+    where: *mass_only
+    caveat: against the matched baseline (pid_matched), as the claim above.
+    less_change_than: {by: speed_controller, tracker: adaptive_pid, than: [pid_matched],
+                       metric: rise_time, across: [plant.mass_delta_kg]}
+    reason: >-
+      the rise from standstill is at full throttle for both: it is set by the drive force
+      and the mass, not by the controller.
   - id: adaptive_pid_paper_rule_mass
     quote: "Adaptive PID keeps its settling time under +180 kg better than PID"
+    where: *mass_only
     caveat: >-
       the paper's own rule (adaptive_pid_paper: no gain bound, no leak; its gains wind up:
-      the report's adaptive gains table) against the fixed PID at the bounded gains
-      (pid_at_bound), which settles faster nominally (the step-response table): not a
-      matched comparison.
+      the report's adaptive gains table) against a PID tuned by pathbench match to its own
+      nominal step response (pid_matched_paper; its kp ends at the top of its search range,
+      pathbench match says so, and its nominal settling time is within 5 % of the rule's).
     less_change_than: {by: speed_controller, tracker: adaptive_pid_paper,
-                       than: [pid_at_bound], metric: settling_time,
+                       than: [pid_matched_paper], metric: settling_time,
                        across: [plant.mass_delta_kg]}
+    reason: >-
+      the PID that matches the paper's rule has high fixed gains (about the gains the rule
+      winds up to during the step), and high fixed gains are what keeps the settling time
+      under the added mass; the rule's gains keep growing after the step.
   - id: loop_closure_drift
     quote: "Dead reckoning drifts about 1.2 m over the 235 m loop"
     where: {course: loop, estimator: ekf}
     within_range: {metric: final_loc_error, range: [1.0, 1.4]}
   - id: square_vs_sine_identification
     quote: "Gains identified from a square wave and from a sine differ; the sine's make the throttle fluctuate"
-    not_testable: {why: "identification runs are not a campaign folder (pathbench identify writes its own); issue 15"}
+    where: {scenario: tracking}
+    better_than: {by: speed_controller, tracker: pid_square, than: [pid_sine],
+                  metric: throttle_activity, per: [estimator]}
+    caveat: >-
+      tested on the designs of pathbench identify --input square,sine (results/identify):
+      each record's gains, run from standstill to 20 km/h with perfect sensing and with the
+      wheel encoder and EKF; the claim holds if the square-wave design's throttle activity
+      is lower than the sine's beyond the tie margin.
+    reason: >-
+      both records pin the same quantity, the initial slope K/τ of the throttle → speed
+      response (the identification table: τ itself is not identifiable from either 60 s
+      record), and the PI design for a 4 s rise depends on little else, so the two designs
+      nearly coincide; the paper's sine record may have seen a different part of its car's
+      response (its period and amplitude are not given).

@@ -360,18 +360,30 @@ def identification_fit(t: np.ndarray, u: np.ndarray, v: np.ndarray,
     return fig
 
 
-def speed_response(traces: Mapping[str, Trace], *, title: str = "", ax: Any = None) -> Figure:
-    """Speed against time with the reference, one line per label."""
+def speed_response(
+    traces: Mapping[str, Trace],
+    *,
+    title: str = "",
+    ax: Any = None,
+    style: Mapping[str, tuple[int, str]] | None = None,
+    t_max: float | None = None,
+) -> Figure:
+    """Speed against time with the reference, one line per label; ``style`` gives a label
+    its colour index and line style (e.g. one colour per controller, dashed for a changed
+    plant); ``t_max`` [s] ends the time axis."""
     fig, ax = one_axes(ax, (7.0, 3.4))
     first = True
     for n, (label, tr) in enumerate(traces.items()):
         if first:
             ax.plot(tr["t"], tr["v_ref"] * 3.6, color="0.3", lw=1.0, ls=":", label="reference")
             first = False
-        ax.plot(tr["t"], tr["v"] * 3.6, color=f"C{n % 10}", label=label)
+        c, ls = (style or {}).get(label, (n, "-"))
+        ax.plot(tr["t"], tr["v"] * 3.6, color=f"C{c % 10}", ls=ls, lw=1.2, label=label)
+    if t_max is not None:
+        ax.set_xlim(0.0, t_max)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("speed [km/h]")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, ncol=2 if len(traces) > 6 else 1)
     if title:
         ax.set_title(title)
     return fig

@@ -7,6 +7,7 @@ from pathbench.report.sections import (  # noqa: F401  (registration)
     failures,
     findings,
     gain_findings,
+    identification,
     longitudinal,
     metric_tables,
     overview,

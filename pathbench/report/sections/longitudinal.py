@@ -1,4 +1,4 @@
-"""Speed control: step responses, their metrics, and the effect of a mass change."""
+"""Speed control: step responses, their metrics, and the change under each plant change."""
 
 from __future__ import annotations
 
@@ -8,53 +8,109 @@ from pathbench.metrics import METRICS, names_in
 from pathbench.report import plots
 from pathbench.report.section import section
 
+#: plant and road axes, how a change of each reads in a column heading
+CHANGES = {
+    "plant.mass_delta_kg": lambda v: f"+{v:g} kg",
+    "plant.drive_force_scale": lambda v: f"drive force ×{v:g}",
+    "plant.rolling_resistance_scale": lambda v: f"rolling resistance ×{v:g}",
+    "road.grade_pct": lambda v: f"{v:g} % grade",
+}
+
+
+def _neutral(axis: str) -> float:
+    return 1.0 if axis.endswith("_scale") else 0.0
+
+
+def _conditions(steps: pd.DataFrame) -> list[str]:
+    """The plant and road axes that vary in these runs."""
+    return [c for c in steps.columns if c.startswith(("plant.", "road."))
+            and steps[c].nunique(dropna=True) > 1]  # fmt: skip
+
+
+def _only(steps: pd.DataFrame, axes: list[str], keep: str | None = None) -> pd.DataFrame:
+    """Runs with every axis of ``axes`` but ``keep`` at its neutral value."""
+    m = pd.Series(True, index=steps.index)
+    for c in axes:
+        if c != keep:
+            m &= steps[c].fillna(_neutral(c)) == _neutral(c)
+    return steps[m]
+
 
 @section("longitudinal", order=80)
 def longitudinal(ctx, doc) -> None:
-    """Speed vs time per speed controller and plant variant, step metrics, mass change."""
+    """Speed vs time per speed controller, step metrics on the nominal car, and the change of
+    each controller's settling and rise times under each plant change."""
     df = ctx.df
     if "rise_time" not in df or not df["rise_time"].notna().any():
         return
-    steps = df[df["rise_time"].notna()].copy()
-    mass = "plant.mass_delta_kg" if "plant.mass_delta_kg" in steps else None
+    steps = df[df["rise_time"].notna() | df["speed_controller"].notna()].copy()
+    steps = (
+        steps[steps["scenario"].fillna("tracking") == "tracking"] if "scenario" in steps else steps
+    )
+    axes = _conditions(steps)
     steps["variant"] = steps["speed_controller"].astype(str)
+    if "estimator" in steps and steps["estimator"].nunique() > 1:
+        steps["variant"] += ", " + steps["estimator"].astype(str)
+    mass = "plant.mass_delta_kg" if "plant.mass_delta_kg" in axes else None
+    shown = _only(steps, axes, mass).copy()
     if mass:
-        steps["variant"] += steps[mass].map(lambda m: f", +{m:g} kg")
-    traces = ctx.traces(steps, lambda row: row["variant"])
+        shown["variant"] += shown[mass].map(lambda m: f", +{m:g} kg")
+    traces = ctx.traces(shown, lambda row: row["variant"])
     if traces:
+        ctl = list(dict.fromkeys(shown["speed_controller"].astype(str)))
+        style = {r["variant"]: (ctl.index(str(r["speed_controller"])),
+                                "--" if mass and r[mass] != 0 else "-")
+                 for _, r in shown.iterrows()}  # fmt: skip
+        settle = shown["settling_time"].max()
+        t_max = float(settle) * 1.5 + 2.0 if pd.notna(settle) else None
         doc.figure(
             "speed_response",
-            plots.speed_response(traces, title="speed step response"),
-            "speed against time with the reference, per speed controller and plant",
+            plots.speed_response(traces, title="speed step response", style=style, t_max=t_max),
+            "speed against time with the reference, per speed controller"
+            + (" on the nominal car (solid) and with the added mass (dashed)" if mass else ""),
         )
-    _gains(ctx, doc, steps, traces)
-    cols = [n for n in names_in("longitudinal") if n in steps]
-    tbl = steps.groupby("variant")[cols].mean()
+    _gains(ctx, doc, shown, traces)
+    nominal = _only(steps, axes)
+    cols = [n for n in names_in("longitudinal") if n in nominal]
+    tbl = nominal.groupby("variant", sort=False)[cols].mean()
     tbl.columns = [f"{n} [{METRICS.get(n).unit}]" for n in cols]
     tbl.index.name = "speed controller"
-    doc.table("Speed control: step response", tbl)
-    if not mass or steps[mass].nunique() < 2:
-        return
-    lo, hi = steps[mass].min(), steps[mass].max()
-    rows = []
-    for ctl, part in steps.groupby("speed_controller"):
-        a = part[part[mass] == lo][["rise_time", "settling_time"]].mean()
-        b = part[part[mass] == hi][["rise_time", "settling_time"]].mean()
-        rows.append(
-            {
-                "speed controller": ctl,
-                "rise time change [s]": b["rise_time"] - a["rise_time"],
-                "settling time change [s]": b["settling_time"] - a["settling_time"],
-            }
-        )
-    ch = pd.DataFrame(rows).set_index("speed controller")
-    doc.table(f"Speed control: effect of +{hi - lo:g} kg", ch)
-    best = ch["settling time change [s]"].abs().idxmin()
-    ctx.findings.append(
-        f"- adding {hi - lo:g} kg changes the settling time least with **{best}** ("
-        + ", ".join(f"{c}: {v:+.2f} s" for c, v in ch["settling time change [s]"].items())
-        + ")"
-    )
+    doc.table("Speed control: step response", tbl,
+              "on the nominal car" if axes else "")  # fmt: skip
+    if axes:
+        _changes(ctx, doc, steps, axes)
+
+
+def _changes(ctx, doc, steps: pd.DataFrame, axes: list[str]) -> None:
+    """Settling and rise time per speed controller on the nominal car and under each single
+    plant change (the other axes neutral), with the change from nominal."""
+    nominal = _only(steps, axes).groupby("variant", sort=False)[["settling_time", "rise_time"]]
+    base = nominal.mean()
+    for metric, title in (("settling_time", "settling time [s]"), ("rise_time", "rise time [s]")):
+        table = pd.DataFrame({"nominal": base[metric].map(lambda v: f"{v:.2f}")})
+        deltas: dict[str, pd.Series] = {}
+        for axis in axes:
+            for val in sorted(v for v in steps[axis].dropna().unique() if v != _neutral(axis)):
+                part = _only(steps, axes, axis)
+                part = part[part[axis] == val].groupby("variant", sort=False)[metric].mean()
+                name = CHANGES.get(axis, lambda v, a=axis: f"{a} = {v:g}")(val)
+                d = part - base[metric]
+                deltas[name] = d
+                table[name] = [f"{part.get(i, float('nan')):.2f} ({d.get(i, float('nan')):+.2f})"
+                               for i in table.index]  # fmt: skip
+        table.index.name = "speed controller"
+        doc.table(f"Speed control: {title} under each plant change", table,
+                  "each plant change alone (the others at their nominal values); in brackets "
+                  "the change from the nominal car")  # fmt: skip
+        if metric == "settling_time":
+            for name, d in deltas.items():
+                d = d.dropna()
+                if len(d):
+                    ctx.findings.append(
+                        f"- {name} changes the settling time least with **{d.abs().idxmin()}** ("
+                        + ", ".join(f"{c}: {v:+.2f} s" for c, v in d.items())
+                        + ")"
+                    )
 
 
 def _gains(ctx, doc, steps: pd.DataFrame, traces: dict) -> None:
