@@ -170,7 +170,8 @@ class Identification:
             for p, val in f.values.items():
                 lo, hi = f.interval(p)
                 unit = {"theta": " s", "tau": " s", "tau1": " s", "tau2": " s"}.get(p, "")
-                parts.append(f"{SYMBOL[p]}={plain(val)} ± {plain((hi - lo) / 2, 2)}{unit}")
+                mark = " (not identifiable)" if p in f.unidentifiable() else ""
+                parts.append(f"{SYMBOL[p]}={plain(val)} ± {plain((hi - lo) / 2, 2)}{unit}{mark}")
             rows.append((TITLE[name], ", ".join(parts), f"{f.r2:.5f}", f"{f.bic:.1f}",
                          "chosen" if name == self.chosen else ""))  # fmt: skip
         return rows

@@ -224,9 +224,10 @@ claims:
                        than: [pid_matched_paper], metric: settling_time,
                        across: [plant.mass_delta_kg]}
     reason: >-
-      the PID that matches the paper's rule has high fixed gains (about the gains the rule
-      winds up to during the step), and high fixed gains are what keeps the settling time
-      under the added mass; the rule's gains keep growing after the step.
+      matching the paper's rule takes high fixed gains (the matched kp ends at the top of
+      its search range), and high gains are what keeps the settling time under the added
+      mass; the rule itself only gets there by winding its gains up during the transient,
+      where they stay without a leak (the adaptive gains figure).
   - id: loop_closure_drift
     quote: "Dead reckoning drifts about 1.2 m over the 235 m loop"
     where: {course: loop, estimator: ekf}
