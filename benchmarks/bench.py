@@ -34,6 +34,8 @@ import sys
 import tempfile
 import time
 
+import numpy as np
+
 import pathbench as pb
 from pathbench.courses import build_course
 from pathbench.speed import SPEED_CONTROLLERS
@@ -261,6 +263,29 @@ def _run_on_client(camp, dest, client, run_dask) -> None:
     res.write_metrics(camp.expand(), camp.units)
 
 
+def analysis_grid() -> dict[str, float]:
+    """``pathbench analyze`` of each tracker over 41 speeds × 21 gains (one core, best of
+    two): the issue's target is under 5 s for one tracker."""
+    from pathbench.stability import analyze
+
+    veh = pb.load_vehicle("e2o")
+    speeds = list(np.linspace(10, 50, 41))
+    sweeps = {"pure_pursuit": ("k", np.linspace(0.05, 1.05, 21)),
+              "stanley": ("k", np.linspace(0.5, 10.5, 21)),
+              "pid": ("kp", np.linspace(0.05, 1.05, 21)),
+              "lqr": ("r", np.geomspace(0.5, 50, 21)),
+              "mpc": ("w_cte", np.geomspace(1, 100, 21))}  # fmt: skip
+    out = {}
+    for name, (gain, vals) in sweeps.items():
+        best = math.inf
+        for _ in range(2):
+            t0 = time.perf_counter()
+            analyze(name, vehicle=veh, speeds_kmh=speeds, sweep=(gain, [float(v) for v in vals]))
+            best = min(best, time.perf_counter() - t0)
+        out[name] = best
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--repeats", type=int, default=5)
@@ -317,6 +342,10 @@ def main(argv: list[str] | None = None) -> int:
           + ", ".join(f"{k} {ct[k]:.1f} s / {ct[k + ' (cached)']:.1f} s"
                       for k in ("mpc kinematic", "mpc dynamic", "ekf step")))  # fmt: skip
     out.update({f"compile_s.{k}": v for k, v in ct.items()})
+    ag = analysis_grid()
+    print("linear analysis, 41 speeds x 21 gains, one core (target < 5 s): "
+          + ", ".join(f"{k} {v:.1f} s" for k, v in ag.items()))  # fmt: skip
+    out.update({f"analysis_grid_s.{k}": v for k, v in ag.items()})
     if not args.no_campaign:
         c = campaign_runs(max(1, args.repeats // 2))
         j1, j2, dk = c["process -j 1"], c["process -j 2"], c["dask -j 2"]

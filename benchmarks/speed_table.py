@@ -93,6 +93,17 @@ def speed_block(bench: dict, memory: dict, base: dict) -> str:
                     for k in ("mpc kinematic", "mpc dynamic", "ekf step")) if comp else "–",
          ""),
     ]  # fmt: skip
+    ag = {k.removeprefix("analysis_grid_s."): v for k, v in b.items()
+          if k.startswith("analysis_grid_s.")}  # fmt: skip
+    if ag:
+        rows.append(
+            (
+                "`pathbench analyze`, one tracker over 41 speeds × 21 gains, one core "
+                "(target < 5 s)",
+                ", ".join(f"{k} {v:.1f} s" for k, v in ag.items()),
+                "",
+            )
+        )
     if camp:
         n = int(camp["jobs"])
         rows += [

@@ -15,7 +15,7 @@ from typing import Any
 import typer
 from rich.table import Table
 
-from pathbench import __version__, cli_speed
+from pathbench import __version__, cli_analyze, cli_speed
 from pathbench.cli_args import parse_assignments, simulate_spec
 from pathbench.cli_render import (
     RichProgress,
@@ -411,6 +411,7 @@ def study(
 
 app.command()(cli_speed.identify)
 app.command()(cli_speed.match)
+app.command()(cli_analyze.analyze)
 
 
 # ------------------------------------------------------------------ vehicle

@@ -106,7 +106,7 @@ def _pb(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
 def test_the_readme_has_examples_of_every_command():
     ran = {shlex.split(cmd)[1] for cmd, _ in examples()}
     assert {"list", "vehicle", "simulate", "validate", "run", "report", "score", "tune",
-            "identify", "match", "demo"} <= ran  # fmt: skip
+            "identify", "match", "analyze", "demo"} <= ran  # fmt: skip
     assert len(synopses()) >= 12
 
 
@@ -215,7 +215,8 @@ def test_the_findings_block_is_cut_from_make_runs_reports():
         pytest.skip("no make run reports in this checkout: run make run, then make readme")
     longitudinal = ROOT / "results/longitudinal/report"
     identify = ROOT / "results/identify/report"
-    assert block == findings_block(compare, paper, longitudinal, identify), (
+    robustness = ROOT / "results/robustness/report"
+    assert block == findings_block(compare, paper, longitudinal, identify, robustness), (
         "run make readme after make run"
     )
 

@@ -3,6 +3,10 @@
 import sys
 from pathlib import Path
 
+import pandas as pd
+
+from pathbench.report.plots import save
+from pathbench.report.plots_analysis import delay_maps
 from pathbench.report.readme import findings_block, splice
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
@@ -12,11 +16,19 @@ ROOT = Path(__file__).resolve().parent.parent
 readme = ROOT / "README.md"
 block = findings_block(ROOT / "results/compare/report", ROOT / "results/paper/report",
                        ROOT / "results/longitudinal/report",
-                       ROOT / "results/identify/report")  # fmt: skip
+                       ROOT / "results/identify/report",
+                       ROOT / "results/robustness/report")  # fmt: skip
 readme.write_text(splice(readme.read_text(encoding="utf-8"), block), encoding="utf-8")
 # the README's figure is the comparison's held-out heatmap, copied from the same report
 fig = ROOT / "results/compare/report/heatmap_tracking_test.png"
 (ROOT / "docs/compare_tracking_test.png").write_bytes(fig.read_bytes())
+# the README's stability maps: the delay maps of make run's pathbench analyze runs
+maps = {
+    p.parent.name: pd.read_parquet(p)
+    for p in sorted((ROOT / "results/analyze").glob("*/analyze.parquet"))
+}
+if maps:
+    save(delay_maps(maps), ROOT / "docs/analysis_delay_maps.png")
 speed = speed_table.block_from(ROOT)
 if speed is not None:  # the speed table, from make bench's results/bench.json
     readme.write_text(speed_table.splice(readme.read_text(encoding="utf-8"), speed),

@@ -43,6 +43,10 @@ PARTS = (
      "Speed control: rise time under each plant change (results/longitudinal)"),
     ("longitudinal?", "## The paper's claims, checked on these results",
      "The paper's claims on the longitudinal runs (results/longitudinal)", UNTESTABLE),
+    ("robustness?", "## Linear analysis against the runs",
+     "Linear analysis against the robustness runs (results/robustness)"),
+    ("robustness?", "## Linear analysis: where prediction and runs disagree",
+     "Linear analysis: where prediction and runs disagree (results/robustness)"),
     ("identify?", "## Identification: fitted models",
      "Identification: fitted models, square and sine records (results/identify)"),
     ("identify?", "## Identification: designs", "Identification: designs (results/identify)"),
@@ -73,16 +77,19 @@ def findings_block(
     paper: str | FsPath,
     longitudinal: str | FsPath | None = None,
     identify: str | FsPath | None = None,
+    robustness: str | FsPath | None = None,
 ) -> str:
-    """The README block from the report folders (``…/report``; the longitudinal and the
-    identification ones optional)."""
+    """The README block from the report folders (``…/report``; the longitudinal,
+    identification and robustness ones optional)."""
     md = {
         "compare": (FsPath(compare) / "report.md").read_text(encoding="utf-8"),
         "paper": (FsPath(paper) / "report.md").read_text(encoding="utf-8"),
         "longitudinal": "",
         "identify": "",
+        "robustness": "",
     }
-    for name, folder in (("longitudinal", longitudinal), ("identify", identify)):
+    for name, folder in (("longitudinal", longitudinal), ("identify", identify),
+                         ("robustness", robustness)):  # fmt: skip
         if folder is not None and (FsPath(folder) / "report.md").is_file():
             md[name] = (FsPath(folder) / "report.md").read_text(encoding="utf-8")
     out = [START, ""]

@@ -8,6 +8,7 @@ from pathbench.report.sections import (  # noqa: F401  (registration)
     findings,
     gain_findings,
     identification,
+    linear_analysis,
     longitudinal,
     metric_tables,
     overview,

@@ -1,0 +1,132 @@
+"""``pathbench analyze``: the linear closed-loop analysis of a tracker (thin: parse, call
+:mod:`pathbench.stability`, render). Registered on the app in :mod:`pathbench.cli`."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path as FsPath
+from typing import Any
+
+import numpy as np
+import typer
+
+from pathbench.cli_render import console, fmt, new_table, show
+from pathbench.errors import ConfigError
+
+
+def _say(line: str) -> None:
+    console.print(line, markup=False, highlight=False)
+
+
+def analyze(
+    tracker: str = typer.Argument(..., help="Registered tracker name."),
+    set_: list[str] = typer.Option(None, "--set", help="Tracker parameter KEY=VALUE (repeatable)."),
+    vehicle: str = typer.Option("e2o", "--vehicle", help="Vehicle preset or file."),
+    speeds: str = typer.Option("10:50:9", "--speed-kmh", help="Speeds [km/h]: V, A,B,C or A:B:N."),
+    sweep: str | None = typer.Option(
+        None, "--sweep", help="One parameter GAIN=SPEC, or extra_steer_delay=0:0.2:21 [s]."
+    ),
+    model: str = typer.Option("dynamic", "--model", help="Plant model: dynamic or kinematic."),
+    curvature: float = typer.Option(0.0, "--curvature", help="Path curvature [1/m]."),
+    control_hz: float = typer.Option(50.0, "--control-hz", help="Control rate [Hz]."),
+    at: str | None = typer.Option(
+        None, "--at", help="Point of the printed details and Bode plot: SPEED or SPEED,VALUE."
+    ),
+    color: str = typer.Option("rho", "--color", help="Map colour: rho, zeta or delay_margin."),
+    check_: bool = typer.Option(False, "--check", help="Cross-check with the simulator."),
+    every: int = typer.Option(1, "--check-every", help="Simulate every N-th grid point."),
+    out: FsPath = typer.Option(FsPath("results/analyze"), "--out", help="Output folder."),
+) -> None:
+    """Linear closed-loop analysis of a tracker: poles, margins, stability maps."""
+    from pathbench.cli_args import parse_assignments
+    from pathbench.stability import agreement, check
+    from pathbench.stability import analyze as run_analysis
+    from pathbench.sweeps import parse_sweep
+    from pathbench.vehicle_files import load_vehicle
+
+    veh = load_vehicle(vehicle)
+    params = parse_assignments(set_, "--set")
+    vs = parse_sweep(f"speed={speeds}")[1] if any(c in speeds for c in ":,") else [float(speeds)]
+    if min(vs) <= 0:
+        raise ConfigError(f"speeds must be > 0 km/h, got {min(vs):g}", key="--speed-kmh")
+    if not control_hz > 0:
+        raise ConfigError(f"must be > 0, got {control_hz:g}", key="--control-hz")
+    if color not in ("rho", "zeta", "delay_margin"):
+        raise ConfigError(f"unknown colour '{color}'", key="--color",
+                          hint="rho, zeta or delay_margin")  # fmt: skip
+    sw = parse_sweep(sweep) if sweep else None
+    an = run_analysis(tracker, params=params, vehicle=veh, speeds_kmh=vs, sweep=sw,
+                      kappa=curvature, model=model, control_period=1.0 / control_hz)  # fmt: skip
+    if check_:
+        an = check(an, every=max(every, 1))
+    files = an.write(out, color=color)
+    _print_boundary(an)
+    files += _details(tracker, params, veh, vs, sw, at, curvature, model, control_hz, out)
+    if check_:
+        ok, n = agreement(an)
+        _say(f"simulator check: {ok} of {n} simulated points away from the boundary fall on "
+             "the predicted side" + (f" ({ok / n:.1%})" if n else ""))  # fmt: skip
+    _say(
+        "not modelled: the steering rate limit and angle limit, tyre saturation, MPC's "
+        "constraints (the linear model is about the equilibrium)"
+    )
+    _say("wrote " + ", ".join(str(f) for f in files))
+
+
+def _details(tracker: str, params: dict, veh: Any, vs: list[float], sw: Any, at: str | None,
+             curvature: float, model: str, control_hz: float,
+             out: FsPath) -> list[FsPath]:  # fmt: skip
+    """Print the analysis at one point (``--at``, default the middle of the grid) and draw
+    its loop's Bode plot; the files written."""
+    from pathbench.analysis import analyze_point, frequency_response
+    from pathbench.report.plots import save
+    from pathbench.report.plots_analysis import loop_response
+
+    files: list[FsPath] = []
+    # the details at one point
+    v_at = vs[len(vs) // 2]
+    val = sw[1][len(sw[1]) // 2] if sw else None
+    if at:
+        parts = [float(x) for x in at.split(",")]
+        v_at, val = parts[0], (parts[1] if len(parts) > 1 else val)
+    p = dict(params)
+    extra = 0.0
+    if sw and sw[0] == "extra_steer_delay":
+        extra = float(val)
+    elif sw:
+        p[sw[0]] = val
+    r = analyze_point(tracker, p, veh, v_at / 3.6, kappa=curvature, model=model,
+                      control_period=1.0 / control_hz, extra_delay=extra)  # fmt: skip
+    where = f"{v_at:g} km/h" + (f", {sw[0]} = {val:g}" if sw else "")
+    if r["stable"]:
+        detail = (f"gain margin {fmt(r['gain_margin'])}, phase margin "
+                  f"{fmt(r['phase_margin_deg'])}°, delay margin {fmt(r['delay_margin'])} s; "
+                  f"linear steady-state cte {fmt(r['ss_cte'])} m")  # fmt: skip
+    else:
+        detail = f"phase margin {fmt(r['phase_margin_deg'])}° (an unstable loop)"
+    _say(f"at {where}: {'stable' if r['stable'] else 'UNSTABLE'} (spectral radius "
+         f"{r['rho']:.4f}); dominant pole ζ = {fmt(r['zeta'])}, ωn = {fmt(r['wn'])} rad/s; "
+         f"{detail}; law fit residual {r['fit_residual']:.1e}")  # fmt: skip
+    if r["loop"] is not None:
+        w = np.logspace(-2, math.log10(math.pi * control_hz * 0.999), 600)
+        save(loop_response(w, frequency_response(r["loop"], w),
+                           title=f"{tracker}, loop at the steering command, {where}"),
+             FsPath(out) / "loop_bode.png")  # fmt: skip
+        files.append(FsPath(out) / "loop_bode.png")
+    return files
+
+
+def _print_boundary(an) -> None:
+    if an.sweep is None:
+        tbl = new_table(f"{an.tracker}: stability over speed", "speed [km/h]", "stable",
+                        "rho", "ζ", "phase margin [deg]", "delay margin [s]")  # fmt: skip
+        for _, r in an.table.iterrows():
+            cells = [fmt(r["speed_kmh"]), "yes" if r["stable"] else "NO", f"{r['rho']:.4f}"]
+            cells += [fmt(r[k]) for k in ("zeta", "phase_margin_deg", "delay_margin")]
+            tbl.add_row(*cells)
+    else:
+        tbl = new_table(f"{an.tracker}: stable range of {an.sweep} per speed", "speed [km/h]",
+                        "stable from", "stable to")  # fmt: skip
+        for _, r in an.boundary().iterrows():
+            tbl.add_row(fmt(r["speed_kmh"]), fmt(r["stable_from"]), fmt(r["stable_to"]))
+    show(tbl)

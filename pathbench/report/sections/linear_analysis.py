@@ -1,0 +1,147 @@
+"""The linear analysis of each tracker at the campaign's gains, speeds and plants
+(:mod:`pathbench.analysis`), set against what the runs did: the stability the linear model
+predicts about a straight, and whether the runs diverged."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pandas as pd
+
+from pathbench.report.section import section
+
+#: at most this many operating points are analysed (a few ms each)
+MAX_POINTS = 400
+#: a remaining delay margin [s] under which a point counts as near the boundary
+NEAR_S = 0.05
+
+
+def _label(axes: list[str], row: pd.Series, prefix: str, empty: str) -> str:
+    parts = []
+    for a in axes:
+        v = row.get(a)
+        if v is None or (isinstance(v, float) and math.isnan(v)):
+            continue
+        text = f"{v:g}" if isinstance(v, int | float) and not isinstance(v, bool) else str(v)
+        parts.append(f"{a.removeprefix(prefix)} {text}")
+    return ", ".join(parts) or empty
+
+
+def _groups(ctx) -> tuple[dict[str, dict], list[str], dict[str, list[str]]] | None:
+    """The operating points of the perfect-state runs: one per tracker label, gains, nominal
+    car, plant, speed, model and control rate, with their runs and how many diverged."""
+    df = ctx.df
+    if "tracker" not in df or "course" not in df or not df["course"].notna().any():
+        return None
+    df = df[df["course"].notna()]
+    if "estimator" in df:
+        df = df[df["estimator"].fillna("truth") == "truth"]
+    axes = [c for c in df.columns if c.startswith("plant.") and df[c].nunique() > 1]
+    gains = {t: [c for c in g.columns if c.startswith("tracker.") and g[c].nunique() > 1]
+             for t, g in df.groupby("tracker")}  # fmt: skip
+    groups: dict[str, dict] = {}
+    for _, row in df.iterrows():
+        rec = ctx.res.record(row["id"])
+        if not rec or "spec" not in rec or "tracker" not in rec["spec"]:
+            continue
+        sp = rec["spec"]
+        sim = sp.get("sim", {})  # what the analysis depends on: not the start or course
+        parts = [row["tracker"], sp["tracker"], sp["vehicle"], sp["plant"], sp["speed_kmh"],
+                 sim.get("model"), sim.get("control_hz")]  # fmt: skip
+        key = json.dumps(parts, sort_keys=True, default=str)
+        g = groups.setdefault(key, {"row": row, "spec": sp, "n": 0, "diverged": 0})
+        g["n"] += 1
+        g["diverged"] += row["status"] == "diverged"
+    return groups, axes, gains
+
+
+def _intro(agree: int, known: int, bad: pd.DataFrame) -> str:
+    """The section's paragraph: what was compared, how often it agrees, and why not."""
+    intro = (
+        f"the linear closed loop (dynamic error model, steering lag and delay, the tracker's "
+        f"own law linearised through its steer(); rate limit and tyre saturation not "
+        f"modelled) about a straight at each tracker's gains, speed and plant, against the "
+        f"runs with perfect state: the prediction (unstable ⇔ some run diverged) agrees at "
+        f"{agree} of {known} operating points"
+    )
+    missed = bad[bad["predicted"] == "stable"]
+    slow = bad[bad["predicted"] == "UNSTABLE"]
+    if len(missed):
+        dm = missed["delay margin [s]"].max()
+        intro += f". Predicted stable but a run diverged at {len(missed)}: "
+        if dm <= NEAR_S:
+            intro += (f"all near the boundary (remaining delay margin at most {dm:.3f} s), "
+                      "where the runs' large transients meet the steering rate limit the "
+                      "linear model leaves out (a test shows such a run converging once the "
+                      "rate limit is lifted)")  # fmt: skip
+        else:
+            intro += (f"remaining delay margins up to {dm:.3f} s: those runs leave the linear "
+                      "model's domain (curved courses, start offsets, tyre saturation, the "
+                      "steering rate limit)")  # fmt: skip
+    if len(slow):
+        intro += (f". Predicted unstable but no run diverged at {len(slow)}: spectral radius "
+                  f"at most {slow['rho'].max():.4f}, an oscillation that grows too slowly to "
+                  "pass the divergence threshold before the course ends")  # fmt: skip
+    return intro
+
+
+@section("linear_analysis", order=72)
+def linear_analysis(ctx, doc) -> None:
+    """Predicted stability (spectral radius, delay margin) per tracker, speed and plant, and
+    the runs' divergence beside it."""
+    from pathbench.analysis import analyze_point
+    from pathbench.vehicle.params import VehicleParams
+
+    found = _groups(ctx)
+    if found is None:
+        return
+    groups, axes, gains = found
+    if not groups or len(groups) > MAX_POINTS:
+        if groups:
+            doc.text(f"## Linear analysis\n\n{len(groups)} operating points: more than the "
+                     f"{MAX_POINTS} this section analyses; use `pathbench analyze`.\n")  # fmt: skip
+        return
+    rows: list[dict] = []
+    for g in groups.values():
+        sp, row = g["spec"], g["row"]
+        sim = sp.get("sim", {})
+        try:
+            r = analyze_point(sp["tracker"]["name"], sp["tracker"]["params"],
+                              VehicleParams(**sp["vehicle"]), sp["speed_kmh"] / 3.6,
+                              model=sim.get("model", "dynamic"),
+                              control_period=1.0 / float(sim.get("control_hz", 50.0)),
+                              plant_vehicle=VehicleParams(**sp["plant"]))  # fmt: skip
+        except Exception as exc:  # a tracker without a linearisation
+            r = {"rho": math.nan, "delay_margin": math.nan, "zeta": math.nan,
+                 "stable": None, "why": str(exc)}  # fmt: skip
+        pred = r["stable"]
+        rows.append({
+            "tracker": row["tracker"], "speed [km/h]": sp["speed_kmh"],
+            "gains": _label(gains.get(row["tracker"], []), row, "tracker.", "-"),
+            "plant": _label(axes, row, "plant.", "nominal"), "rho": r["rho"], "zeta": r["zeta"],
+            "delay margin [s]": r["delay_margin"],
+            "predicted": "-" if pred is None else ("stable" if pred else "UNSTABLE"),
+            "runs diverged": f"{g['diverged']} of {g['n']}",
+            "agree": None if pred is None else (pred == (g["diverged"] == 0)),
+        })  # fmt: skip
+    tab = pd.DataFrame(rows).sort_values(["tracker", "speed [km/h]", "gains", "plant"])
+    if (tab["gains"] == "-").all():
+        tab = tab.drop(columns=["gains"])
+    known = tab[tab["agree"].notna()]
+    agree = int(known["agree"].astype(bool).sum())
+    bad = known[~known["agree"].astype(bool)]
+    summary = (tab.groupby("tracker")
+               .apply(lambda t: pd.Series({
+                   "operating points": len(t),
+                   "predicted unstable": int((t["predicted"] == "UNSTABLE").sum()),
+                   "with a diverged run": int(t["runs diverged"].map(lambda s: s[0] != "0").sum()),
+                   "agree": int(t["agree"].fillna(False).astype(bool).sum())}),
+                   include_groups=False))  # fmt: skip
+    intro = _intro(agree, len(known), bad)
+    doc.table("Linear analysis against the runs", summary, intro)
+    if len(bad):
+        doc.table("Linear analysis: where prediction and runs disagree",
+                  bad.drop(columns=["agree"]).set_index("tracker"))  # fmt: skip
+    doc.table("Linear analysis: every operating point",
+              tab.drop(columns=["agree"]).set_index("tracker"))  # fmt: skip
