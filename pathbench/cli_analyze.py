@@ -107,6 +107,10 @@ def _details(tracker: str, params: dict, veh: Any, vs: list[float], sw: Any, at:
     _say(f"at {where}: {'stable' if r['stable'] else 'UNSTABLE'} (spectral radius "
          f"{r['rho']:.4f}); dominant pole ζ = {fmt(r['zeta'])}, ωn = {fmt(r['wn'])} rad/s; "
          f"{detail}; law fit residual {r['fit_residual']:.1e}")  # fmt: skip
+    z = sorted((p_ for p_ in r["poles"] if abs(p_) > 1e-9), key=abs, reverse=True)
+    _say("closed-loop poles (discrete, largest first; continuous equivalents ln z / T in "
+         "brackets): " + ", ".join(f"{_c(p_)} ({_c(np.log(complex(p_)) * control_hz)})"
+                                   for p_ in z[:8]) + (" …" if len(z) > 8 else ""))  # fmt: skip
     if r["loop"] is not None:
         w = np.logspace(-2, math.log10(math.pi * control_hz * 0.999), 600)
         save(loop_response(w, frequency_response(r["loop"], w),
@@ -114,6 +118,11 @@ def _details(tracker: str, params: dict, veh: Any, vs: list[float], sw: Any, at:
              FsPath(out) / "loop_bode.png")  # fmt: skip
         files.append(FsPath(out) / "loop_bode.png")
     return files
+
+
+def _c(z: complex) -> str:
+    z = complex(z)
+    return f"{z.real:.4g}" if abs(z.imag) < 1e-12 else f"{z.real:.4g}{z.imag:+.4g}j"
 
 
 def _print_boundary(an) -> None:

@@ -170,6 +170,7 @@ def test_analyze_cli_writes_the_map_with_units(tmp_path):
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert "stable range of k per speed" in proc.stdout and "delay margin" in proc.stdout
+    assert "closed-loop poles (discrete" in proc.stdout
     tbl = pq.read_table(out / "analyze.parquet")
     assert tbl.num_rows == 25 and {"rho", "stable", "delay_margin", "k"} <= set(tbl.column_names)
     assert tbl.schema.field("delay_margin").metadata[b"unit"] == b"s"
