@@ -70,7 +70,16 @@ class Metric:
 METRICS: Registry[Metric] = Registry("metric")
 
 #: what a metric measures; report tables select metrics by group, not by name
-GROUPS = ("accuracy", "recovery", "comfort", "effort", "localisation", "longitudinal", "timing")
+GROUPS = (
+    "accuracy",
+    "recovery",
+    "comfort",
+    "effort",
+    "localisation",
+    "longitudinal",
+    "timing",
+    "progress",
+)
 
 
 def metric(
@@ -429,6 +438,25 @@ def _completion(tr: Trace, ctx: MetricContext) -> float:
     if tr.meta.get("reason") == "end of course reached":
         return 1.0
     return float(min(max(np.max(tr["s"]) / ctx.path.length, 0.0), 1.0))
+
+
+@metric(
+    "course_time",
+    "s",
+    "time to reach the end of the course (NaN if the run did not)",
+    group="progress",
+)
+def _course_time(tr: Trace, ctx: MetricContext) -> float:
+    if not len(tr) or tr.meta.get("reason") != "end of course reached":
+        return math.nan
+    return float(tr["t"][-1])
+
+
+@metric("mean_speed", "m/s", "distance travelled over time taken", group="progress")
+def _mean_speed(tr: Trace, ctx: MetricContext) -> float:
+    if len(tr) < 2 or not tr["t"][-1] > 0:
+        return math.nan
+    return float(tr["dist"][-1] / tr["t"][-1])
 
 
 def _step(tr: Trace) -> tuple[int, float, float] | None:

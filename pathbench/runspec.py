@@ -317,4 +317,4 @@ class RunSpec:
             return v
         from pathbench.speed.profiles import make_profile
 
-        return make_profile(self.profile["name"], self.profile["params"], v)
+        return make_profile(self.profile["name"], self.profile["params"], v, self.course.path)

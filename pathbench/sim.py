@@ -139,7 +139,9 @@ def closed_loop(
     tracker, speed
         Lateral and longitudinal controllers (already constructed).
     v_ref
-        Reference speed [m/s], constant or a function of time [s].
+        Reference speed [m/s], constant or a function of time [s]; a function with the
+        attribute ``by_distance`` set is one of the arc length reached along the path [m]
+        (a profile may also carry its ``duration`` [s], which sets the default time limit).
     settings
         :class:`SimSettings`; defaults if ``None``.
     plant
@@ -165,6 +167,7 @@ def closed_loop(
     vref_fn: Callable[[float], float] = (
         v_ref if callable(v_ref) else (lambda _t, _v=float(v_ref): _v)
     )
+    by_s = bool(getattr(vref_fn, "by_distance", False))  # v_ref(s) instead of v_ref(t)
     dt = cfg.dt
     n_ctrl = cfg.steps_per_control
     dt_ctrl = n_ctrl * dt
@@ -193,7 +196,8 @@ def closed_loop(
         t_max = cfg.duration_s + 1.0
     else:
         v_nom = max(vref_fn(0.0), 1.0)
-        t_max = 2.0 * path.length / v_nom + 20.0
+        t_nom = getattr(vref_fn, "duration", path.length / v_nom)
+        t_max = 2.0 * t_nom + 20.0
     max_steps = int(math.ceil(t_max / dt))
     length = path.length
     div = cfg.divergence_cte
@@ -267,7 +271,7 @@ def closed_loop(
             if t >= duration:
                 status, reason = "ok", f"duration {duration:g} s reached"
                 break
-            vr = vref_fn(t)
+            vr = vref_fn(ref.s) if by_s else vref_fn(t)
             obs.t = t
             if suite is not None:
                 obs.x, obs.y, obs.yaw, obs.vx, obs.vy, obs.yaw_rate = suite.estimate()

@@ -10,6 +10,12 @@ this edge; the returned callable gives m/s):
               over ``ramp_s``, then 0 (the paper's reference on the real car)
 ``square``    ``V ± amplitude``, switching every half ``period_s`` (identification)
 ``sine``      ``V + amplitude·sin(2π t / period_s)``
+``curvature`` by distance along the path: ``V`` as a cap, limited by the path's curvature
+              (lateral acceleration ``a_lat_max``) and by acceleration and braking limits
+              (:class:`Curvature`)
+
+A profile whose class sets ``by_distance = True`` is a function of the arc length ``s`` [m]
+reached along the path instead of time, and is built with the path.
 """
 
 from __future__ import annotations
@@ -18,6 +24,8 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 from pathbench.config import ParamError, require
 from pathbench.registry import Registry
@@ -126,7 +134,75 @@ class Sine:
         return lambda t: v + a * math.sin(w * t)
 
 
-def make_profile(name: str, params: dict[str, Any], v: float) -> Profile:
-    """The profile ``name`` with ``params`` around target speed ``v`` [m/s]."""
+@PROFILES.register("curvature")
+class Curvature:
+    """Speed limited by curvature and by acceleration and braking, by distance.
+
+    The standard forward–backward pass over ``v²`` on a grid of ``ds`` along the path:
+    the lateral limit ``v ≤ √(a_lat_max / |κ(s)|)`` capped at the target speed ``V``, then
+    forward ``v²[i+1] ≤ v²[i] + 2 a_accel_max ds`` and backward
+    ``v²[i] ≤ v²[i+1] + 2 a_brake_max ds``; the reference at ``s`` is the linear
+    interpolation. A course is entered at the profile's first value (a rolling start) and
+    left at its last: no stop at the end.
+    """
+
+    by_distance = True
+
+    @dataclass(frozen=True)
+    class Params:
+        a_lat_max: float = field(
+            default=3.0, metadata={"doc": "lateral acceleration limit [m/s^2]"}
+        )
+        a_accel_max: float = field(default=1.5, metadata={"doc": "acceleration limit [m/s^2]"})
+        a_brake_max: float = field(default=3.0, metadata={"doc": "braking limit [m/s^2]"})
+        ds: float = field(default=0.5, metadata={"doc": "grid step along the path [m]"})
+
+        def __post_init__(self) -> None:
+            require(self, positive=("a_lat_max", "a_accel_max", "a_brake_max", "ds"))
+
+    @staticmethod
+    def speeds(v: float, p: Params, path: Any) -> tuple[Any, Any]:
+        """``(s [m], v [m/s])`` on the grid: the forward–backward pass."""
+        n = max(int(math.ceil(path.length / p.ds)), 1)
+        s = np.linspace(0.0, path.length, n + 1)
+        kappa = np.abs(np.array([path.evaluate(float(x))[3] for x in s]))
+        with np.errstate(divide="ignore"):
+            lim = np.where(kappa > 1e-12, np.sqrt(p.a_lat_max / kappa), np.inf)
+        vv = np.minimum(lim, v)
+        h = s[1] - s[0]
+        for i in range(n):  # acceleration limit
+            vv[i + 1] = min(vv[i + 1], math.sqrt(vv[i] ** 2 + 2 * p.a_accel_max * h))
+        for i in range(n - 1, -1, -1):  # braking limit
+            vv[i] = min(vv[i], math.sqrt(vv[i + 1] ** 2 + 2 * p.a_brake_max * h))
+        return s, vv
+
+    @staticmethod
+    def build(v: float, p: Params, path: Any = None) -> Profile:
+        if path is None:
+            raise ParamError("speed_profile", "the curvature profile needs the course")
+        s, vv = Curvature.speeds(v, p, path)
+        grid, vals, h, last = s.tolist(), vv.tolist(), float(s[1] - s[0]), len(s) - 1
+
+        def f(x: float) -> float:
+            if x <= 0.0:
+                return vals[0]
+            i = int(x / h)
+            if i >= last:
+                return vals[last]
+            w = (x - grid[i]) / h
+            return vals[i] + w * (vals[i + 1] - vals[i])
+
+        f.by_distance = True  # type: ignore[attr-defined]
+        # the time the profile takes over the course, segment by segment (v linear in s)
+        seg = np.maximum(0.5 * (vv[1:] + vv[:-1]), 1e-3)
+        f.duration = float(np.sum(np.diff(s) / seg))  # type: ignore[attr-defined]
+        return f
+
+
+def make_profile(name: str, params: dict[str, Any], v: float, path: Any = None) -> Profile:
+    """The profile ``name`` with ``params`` around target speed ``v`` [m/s] (``path``: the
+    course's, for a profile by distance)."""
     cls = PROFILES.get(name)
+    if getattr(cls, "by_distance", False):
+        return cls.build(v, cls.Params(**params), path)
     return cls.build(v, cls.Params(**params))
