@@ -276,6 +276,10 @@ class Waypoints:
 def read_waypoints_csv(file: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
     """Read ``x,y`` columns [m] from a CSV file (header row required, at least 3 points).
 
+    Published track files are read as they are: the header may be a comment line
+    (``# x_m,y_m,w_tr_right_m,w_tr_left_m``) and the columns may carry the unit suffix
+    ``_m``; other columns (track widths) are ignored here.
+
     Raises
     ------
     ConfigError
@@ -284,8 +288,15 @@ def read_waypoints_csv(file: str | os.PathLike[str]) -> tuple[np.ndarray, np.nda
     """
     from pathbench.csvio import read_columns
 
-    cols = read_columns(file, ("x", "y"), what="waypoint", min_rows=3)
-    return cols["x"], cols["y"]
+    cols = read_columns(file, ("x", "y"), what="waypoint", min_rows=3,
+                        units={"x": "m", "y": "m"})  # fmt: skip
+    x, y = cols["x"], cols["y"]
+    same = np.nonzero(np.hypot(np.diff(x), np.diff(y)) < 1e-9)[0]
+    if len(same):
+        line = int(cols["_line"][same[0] + 1])
+        raise ConfigError(f"row {line}: the same point as the row before (a duplicate "
+                          "waypoint)", file=str(file), line=line, hint="remove it")  # fmt: skip
+    return x, y
 
 
 # ------------------------------------------------------------------- lookup

@@ -16,6 +16,9 @@ def read_rows(
 ) -> tuple[list[str], list[tuple[int, list[str]]]]:
     """The lower-cased header of a CSV file and its non-blank rows with their line numbers.
 
+    A header written as a comment (``# x_m,y_m,…``, as published track files are) is read
+    as the header.
+
     Raises
     ------
     ConfigError
@@ -29,7 +32,10 @@ def read_rows(
         raise ConfigError(f"cannot read {what}: {exc.strerror}", file=str(file)) from None
     with fh:
         reader = csv.reader(fh)
-        header = [h.strip().lower() for h in next(reader, [])]
+        first = next(reader, [])
+        if first and first[0].lstrip().startswith("#"):
+            first = [first[0].lstrip()[1:], *first[1:]]
+        header = [h.strip().lower() for h in first]
         rows = [(reader.line_num, row) for row in reader if row and any(c.strip() for c in row)]
     return header, rows
 
@@ -41,6 +47,7 @@ def read_columns(
     what: str = "data",
     increasing: str | None = None,
     min_rows: int = 1,
+    units: dict[str, str] | None = None,
 ) -> dict[str, np.ndarray]:
     """Read named numeric columns from a CSV file with a header row.
 
@@ -56,6 +63,12 @@ def read_columns(
         A column that must strictly increase (e.g. time).
     min_rows
         Fewest data rows accepted.
+    units
+        A column's unit [e.g. ``{"x": "m"}``]: the column may also be spelled with that unit
+        as a suffix (``x_m``), as published files do. Other suffixes are not accepted (a
+        ``speed_kmh`` is not a speed in m/s).
+
+    The result also holds ``"_line"``: each row's line number in the file.
 
     Raises
     ------
@@ -65,16 +78,21 @@ def read_columns(
     """
     name = str(file)
     header, body = read_rows(file, what)
+    idx = []
     for need in columns:
-        if need not in header:
+        spellings = [need] + ([f"{need}_{units[need]}"] if units and need in units else [])
+        found = [h for h in spellings if h in header]
+        if not found:
             raise ConfigError(
                 f"missing column '{need}' (columns: {', '.join(header) or 'none'})",
                 file=name,
                 line=1,
+                hint=" or ".join(f"'{h}'" for h in spellings),
             )
-    idx = [header.index(c) for c in columns]
+        idx.append(header.index(found[0]))
     inc = columns.index(increasing) if increasing else None
     rows: list[list[float]] = []
+    lines: list[int] = []
     for line, row in body:
         try:
             vals = [float(row[i]) for i in idx]
@@ -94,7 +112,10 @@ def read_columns(
                 line=line,
             )
         rows.append(vals)
+        lines.append(line)
     if len(rows) < min_rows:
         raise ConfigError(f"need at least {min_rows} {what} rows, got {len(rows)}", file=name)
     data = np.array(rows, dtype=float).reshape(-1, len(columns))
-    return {c: data[:, i] for i, c in enumerate(columns)}
+    out = {c: data[:, i] for i, c in enumerate(columns)}
+    out["_line"] = np.array(lines, dtype=int)
+    return out

@@ -111,3 +111,25 @@ def test_every_kind_builds():
         chords = np.hypot(*np.diff(xy, axis=0).T).sum()
         assert chords == pytest.approx(c.length, rel=2e-3), name
         assert np.all(np.isfinite([c.path.curvature(si) for si in s]))
+
+
+def test_published_track_files_are_read_as_they_are(tmp_path):
+    """A race-track centre line as published: the header is a comment line, the columns
+    carry the unit suffix ``_m``, track widths ride along. A duplicate consecutive point
+    is refused naming its row, a column in another unit is not taken for metres."""
+    from pathbench.courses import read_waypoints_csv
+
+    rows = "".join(f"{5.0 * i},{0.02 * i * i:.3f},5.0,4.5\n" for i in range(20))
+    track = tmp_path / "track.csv"
+    track.write_text("# x_m,y_m,w_tr_right_m,w_tr_left_m\n" + rows)
+    x, y = read_waypoints_csv(track)
+    assert len(x) == 20 and x[3] == 15.0 and y[3] == pytest.approx(0.18)
+    assert load_course(str(track)).length == pytest.approx(95.0, rel=0.05)
+    dup = tmp_path / "dup.csv"
+    dup.write_text("# x_m,y_m\n0,0\n5,0\n5,0\n10,1\n")
+    with pytest.raises(ConfigError, match=r"dup\.csv:4: row 4: the same point as the row"):
+        read_waypoints_csv(dup)
+    feet = tmp_path / "feet.csv"
+    feet.write_text("x_ft,y_ft\n0,0\n5,0\n10,1\n")
+    with pytest.raises(ConfigError, match=r"missing column 'x' .*'x' or 'x_m'"):
+        read_waypoints_csv(feet)
