@@ -17,9 +17,11 @@ Three executors run the same job function (:func:`pathbench.job.execute`):
 ``dask``
     Jobs are submitted to a ``dask.distributed`` cluster (``address``, or a
     local cluster of ``workers`` processes). Results come back to the client,
-    which alone writes files, so workers need no shared disk. A dead worker's
-    job is retried by Dask and recorded ``failed`` if it keeps killing workers;
-    a job past its limit is recorded ``timeout`` and its worker restarted.
+    which alone writes files, so workers need no shared disk. A job whose worker
+    dies under it (or is restarted, or its connection lost) runs once more, on
+    another worker: it may have been another job's doing; if its second worker
+    dies too it is recorded ``failed``. A job past its limit is recorded
+    ``timeout`` and its worker restarted.
 
 Results are handed to a callback the moment they arrive (the runner writes them).
 """
@@ -337,8 +339,8 @@ def dask_client(address: str | None, workers: int) -> Iterator[Any]:
         return
     import dask
 
-    # a job that kills its worker fails at once (as in the process pool), not after retries;
-    # a worker holds only the task it runs (saturation 1.0), so no other job dies with it
+    # no retries by Dask itself (run_dask retries a job whose worker died once, itself);
+    # a worker holds only the task it runs (saturation 1.0), so few other jobs die with it
     cfg = {
         "distributed.scheduler.allowed-failures": 0,
         "distributed.scheduler.worker-saturation": 1.0,
@@ -359,6 +361,10 @@ def dask_client(address: str | None, workers: int) -> Iterator[Any]:
         cluster.close()
 
 
+#: task errors of the cluster rather than of the job: the job runs once more
+RETRIED = ("KilledWorker", "CancelledError", "CommClosedError")
+
+
 def run_dask(
     jobs: Sequence[Job],
     on_result: OnResult,
@@ -372,11 +378,17 @@ def run_dask(
 
     plugs = list(plugins)
     futures: dict[Any, tuple[Job, float]] = {}
-    for job in jobs:
-        fut = client.submit(
-            _dask_job, job.spec, plugs, key=f"pathbench-{job.job_id}", pure=False, retries=0
-        )
+    attempts: dict[str, int] = {}
+
+    def submit(job: Job) -> None:
+        n = attempts.get(job.job_id, 0)
+        attempts[job.job_id] = n + 1
+        key = f"pathbench-{job.job_id}" + (f"-retry{n}" if n else "")
+        fut = client.submit(_dask_job, job.spec, plugs, key=key, pure=False, retries=0)
         futures[fut] = (job, math.nan)
+
+    for job in jobs:
+        submit(job)
     running_since: dict[Any, float] = {}
     running_on: dict[Any, str] = {}
     while futures:
@@ -392,6 +404,13 @@ def run_dask(
                 out = fut.result()
             except Exception as exc:
                 name = type(exc).__name__
+                if name in RETRIED and attempts.get(job.job_id, 1) < 2:
+                    # a worker died or was restarted under this job: it may not be this job's
+                    # doing (another job killed it, or a hang's restart took it), so it runs
+                    # once more; a job that kills its worker kills the second one too
+                    fut.release()
+                    submit(job)
+                    continue
                 why = "worker process died (KilledWorker)" if name == "KilledWorker" else (
                     f"{name}: {exc}")  # fmt: skip
                 out = failed(job, why, f"the Dask task failed: {name}: {exc}")

@@ -236,7 +236,8 @@ trackers: {{stanley: {{}}}}
 @pytest.mark.slow
 def test_faulty_jobs_are_isolated_on_dask(tmp_path):
     """The same isolation on a real dask.distributed LocalCluster: an exception fails its
-    job, a job that kills its worker fails (KilledWorker, no retries), a hang times out and
+    job, a job that kills its worker fails (KilledWorker, after one more try on another
+    worker: a job that was only beside it when it died runs again), a hang times out and
     its worker is restarted; the good jobs finish."""
     plugin = HERE / "plugins" / "faulty.py"
     camp = write(
@@ -253,7 +254,7 @@ job_timeout_s: 5
     # 5 s: a task's clock starts on the worker, which imports pathbench with its first task
     summary = run_campaign(load_campaign(camp), tmp_path / "out", executor="dask", workers=2)
     df = pd.read_parquet(tmp_path / "out" / "metrics.parquet").set_index("tracker")
-    assert (df.loc[["stanley"], "status"] == "ok").all()
+    assert (df.loc[["stanley"], "status"] == "ok").all(), df.loc[["stanley"], "reason"].tolist()
     assert df.loc["raises", "status"] == "failed"
     assert (
         df.loc["exits", "status"] == "failed" and "worker process died" in df.loc["exits", "reason"]
