@@ -28,6 +28,8 @@ run: install
 	$(PB) report results/identify
 	$(PB) run campaigns/robustness.yaml --out results/robustness --force
 	$(PB) report results/robustness
+	$(PB) run campaigns/long_drive.yaml --out results/long_drive --force
+	$(PB) report results/long_drive
 	for t in pure_pursuit stanley pid lqr mpc; do \
 	  $(PB) analyze $$t --speed-kmh 10:50:9 --sweep extra_steer_delay=0:0.2:11 --check \
 	    --out results/analyze/$$t || exit 1; done

@@ -33,6 +33,7 @@ import statistics
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -286,6 +287,18 @@ def analysis_grid() -> dict[str, float]:
     return out
 
 
+def long_drive_run() -> float:
+    """``campaigns/long_drive.yaml`` from scratch at ``-j 2`` [s] (target < 2 min)."""
+    from pathbench.campaign import load_campaign
+    from pathbench.runner import run_campaign
+
+    camp = load_campaign(Path(__file__).resolve().parent.parent / "campaigns/long_drive.yaml")
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        run_campaign(camp, tmp, workers=2)
+        return time.perf_counter() - t0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--repeats", type=int, default=5)
@@ -346,6 +359,9 @@ def main(argv: list[str] | None = None) -> int:
     print("linear analysis, 41 speeds x 21 gains, one core (target < 5 s): "
           + ", ".join(f"{k} {v:.1f} s" for k, v in ag.items()))  # fmt: skip
     out.update({f"analysis_grid_s.{k}": v for k, v in ag.items()})
+    out["long_drive_s"] = long_drive_run()
+    print(f"long-drive campaign (campaigns/long_drive.yaml, 36 jobs, -j 2, target < 2 min): "
+          f"{out['long_drive_s']:.1f} s")  # fmt: skip
     if not args.no_campaign:
         c = campaign_runs(max(1, args.repeats // 2))
         j1, j2, dk = c["process -j 1"], c["process -j 2"], c["dask -j 2"]

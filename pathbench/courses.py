@@ -322,6 +322,8 @@ def course_spec(course: Course) -> dict[str, Any]:
             "points": [[float(x), float(y)] for x, y in zip(xs, ys, strict=True)],
             "closed": params["closed"],
         }
+    elif course.kind == "waypoints" and params.get("points"):  # the same form either way
+        params["points"] = [[float(x), float(y)] for x, y in params["points"]]
     return {"name": course.name, "kind": course.kind, "params": params}
 
 

@@ -460,7 +460,9 @@ def _mean_speed(tr: Trace, ctx: MetricContext) -> float:
 
 
 def _step(tr: Trace) -> tuple[int, float, float] | None:
-    """(index of the step, initial, final reference) if v_ref ends in a held step."""
+    """(index of the step, initial, final reference) if v_ref is one held step: constant,
+    one jump, then held (a profile that varies otherwise, such as the curvature-limited
+    one, has no step response)."""
     vr = tr["v_ref"]
     if len(vr) < 10:
         return None
@@ -469,7 +471,7 @@ def _step(tr: Trace) -> tuple[int, float, float] | None:
         return None
     held = np.flatnonzero(np.abs(vr - v1) > 1e-9)
     i0 = int(held[-1]) + 1 if len(held) else 0
-    if i0 >= len(vr) - 5:
+    if i0 >= len(vr) - 5 or np.any(np.abs(vr[:i0] - v0) > 1e-9):
         return None
     return i0, v0, v1
 

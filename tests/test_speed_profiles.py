@@ -81,3 +81,35 @@ def test_a_cap_above_the_top_speed_is_refused():
     with pytest.raises(ConfigError, match="speed"):
         loads_campaign(_campaign("{curvature: {}}", speed=400))
     assert len(loads_campaign(_campaign("{curvature: {}}"))) == 1
+
+
+def test_the_road_course_file_is_what_its_generator_writes():
+    import sys
+    from pathlib import Path as FsPath
+
+    root = FsPath(__file__).resolve().parent.parent
+    sys.path.insert(0, str(root / "tools"))
+    try:
+        import make_road_course
+    finally:
+        sys.path.pop(0)
+    assert (root / "courses/road_3km.csv").read_text() == make_road_course.text()
+
+
+@pytest.mark.slow
+def test_the_long_drive_campaign_finishes_every_tracker_at_the_30_kmh_cap(tmp_path):
+    """campaigns/long_drive.yaml at its 30 km/h cap: ten laps of the loop and the 3 km road,
+    every tracker at its default gains finishes (the higher caps may lose runs: a result)."""
+    from pathlib import Path as FsPath
+
+    import pandas as pd
+
+    from pathbench.campaign import load_campaign
+    from pathbench.runner import run_campaign
+
+    camp = load_campaign(FsPath(__file__).resolve().parent.parent / "campaigns/long_drive.yaml")
+    run_campaign(camp, tmp_path, only={"speed_kmh": ["30"]}, workers=2)
+    df = pd.read_parquet(tmp_path / "metrics.parquet")
+    assert len(df) == 12 and (df["status"] == "ok").all(), df[["tracker", "course", "reason"]]
+    assert (df["completion"] == 1.0).all() and df["course_time"].notna().all()
+    assert (df["mean_speed"] * 3.6 <= 30.0 + 0.5).all()

@@ -29,7 +29,8 @@ def _label(axes: list[str], row: pd.Series, prefix: str, empty: str) -> str:
 
 
 def _groups(ctx) -> tuple[dict[str, dict], list[str], dict[str, list[str]]] | None:
-    """The operating points of the perfect-state runs: one per tracker label, gains, nominal
+    """The operating points of the perfect-state runs at a constant reference speed (a
+    speed profile leaves no single operating speed): one per tracker label, gains, nominal
     car, plant, speed, model and control rate, with their runs and how many diverged."""
     df = ctx.df
     if "tracker" not in df or "course" not in df or not df["course"].notna().any():
@@ -46,6 +47,9 @@ def _groups(ctx) -> tuple[dict[str, dict], list[str], dict[str, list[str]]] | No
         if not rec or "spec" not in rec or "tracker" not in rec["spec"]:
             continue
         sp = rec["spec"]
+        prof = sp.get("speed_profile") or {}
+        if prof and prof.get("name") not in (None, "constant"):
+            continue  # the speed varies along the run: no one operating speed to analyse
         sim = sp.get("sim", {})  # what the analysis depends on: not the start or course
         parts = [row["tracker"], sp["tracker"], sp["vehicle"], sp["plant"], sp["speed_kmh"],
                  sim.get("model"), sim.get("control_hz")]  # fmt: skip

@@ -1,4 +1,5 @@
-"""Accuracy, comfort and effort: every metric of those groups, means at the best gains."""
+"""Accuracy, comfort, effort and progress: every metric of those groups, means at the best
+gains."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ TABLES = (
     ("accuracy", "Accuracy"),
     ("comfort", "Comfort"),
     ("effort", "Control effort"),
+    ("progress", "Progress (time to the end of the course, mean speed)"),
 )
 
 
