@@ -81,18 +81,16 @@ def plant(vehicle: VehicleParams, v: float, model: str = "dynamic", *, ideal: bo
     """The error model at speed ``v`` [m/s] with the steering actuator (unless ``ideal``)."""
     if not v > 0:
         raise ConfigError(f"speed must be > 0, got {v * 3.6:g} km/h", key="--speed-kmh")
-    m, iz, lf, lr, cf, cr = vehicle.mass, vehicle.iz, vehicle.lf, vehicle.lr, vehicle.cf, vehicle.cr
-    L = lf + lr
     if model == "dynamic":
-        from pathbench.trackers.lqr import error_model
+        from pathbench.trackers.lqr import error_model, path_rate_input
 
         a, b = error_model(vehicle, v)
-        e = np.array([[0.0], [(cr * lr - cf * lf) / (m * v) - v], [0.0],
-                      [-(cf * lf * lf + cr * lr * lr) / (iz * v)]])  # fmt: skip
+        e = path_rate_input(vehicle, v).reshape(4, 1)
         names: tuple[str, ...] = ("e1", "de1", "e2", "de2")
     elif model == "kinematic":
+        L = vehicle.wheelbase
         a = np.array([[0.0, v], [0.0, 0.0]])
-        b = np.array([[v * lr / L], [v / L]])
+        b = np.array([[v * vehicle.lr / L], [v / L]])
         e = np.array([[0.0], [-1.0]])
         names = ("e1", "e2")
     else:

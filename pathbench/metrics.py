@@ -20,7 +20,7 @@ import numpy as np
 
 from pathbench.path import Path
 from pathbench.registry import Registry
-from pathbench.trace import Trace
+from pathbench.trace import END_OF_COURSE, Trace
 
 
 @dataclass(frozen=True)
@@ -435,7 +435,7 @@ def _rms_speed_error(tr: Trace, ctx: MetricContext) -> float:
 def _completion(tr: Trace, ctx: MetricContext) -> float:
     if not len(tr):
         return 0.0
-    if tr.meta.get("reason") == "end of course reached":
+    if tr.meta.get("reason") == END_OF_COURSE:
         return 1.0
     return float(min(max(np.max(tr["s"]) / ctx.path.length, 0.0), 1.0))
 
@@ -447,7 +447,7 @@ def _completion(tr: Trace, ctx: MetricContext) -> float:
     group="progress",
 )
 def _course_time(tr: Trace, ctx: MetricContext) -> float:
-    if not len(tr) or tr.meta.get("reason") != "end of course reached":
+    if not len(tr) or tr.meta.get("reason") != END_OF_COURSE:
         return math.nan
     return float(tr["t"][-1])
 

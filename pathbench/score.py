@@ -37,7 +37,7 @@ from pathbench.csvio import read_rows
 from pathbench.errors import ConfigError
 from pathbench.path import wrap_angle
 from pathbench.registry import suggest
-from pathbench.trace import COLUMNS, Trace
+from pathbench.trace import COLUMNS, END_OF_COURSE, Trace
 
 REQUIRED = ("t", "x", "y", "yaw")
 #: recomputed from the course whatever the file says
@@ -257,7 +257,7 @@ def drive_trace(
     ordered = {k: out[k] for k in COLUMNS}
     step = float(np.max(chords)) if n > 1 else 0.0
     end = s[-1] >= path.length - max(1.0, 2.0 * step)
-    reason = "end of course reached" if end else f"drive ended at s = {s[-1]:.1f} m"
+    reason = END_OF_COURSE if end else f"drive ended at s = {s[-1]:.1f} m"
     return Trace(ordered, meta={"status": "ok", "reason": reason, "source": "external"})
 
 

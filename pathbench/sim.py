@@ -47,7 +47,7 @@ from pathbench.runspec import RunSpec
 from pathbench.sensors import SensorSpec, SensorSuite, estimator_rule
 from pathbench.settings import SimSettings
 from pathbench.speed.base import SpeedController
-from pathbench.trace import COLUMNS, Trace
+from pathbench.trace import COLUMNS, END_OF_COURSE, Trace
 from pathbench.trackers.base import Tracker
 from pathbench.vehicle.actuators import Powertrain, SteeringActuator, resistance_force
 from pathbench.vehicle.models import BicycleModel
@@ -266,7 +266,7 @@ def closed_loop(
                 reason = f"cross-track error {abs(cte):.2f} m > {div:g} m at s = {ref.s:.1f} m"
                 break
             if ref.s >= length:
-                status, reason = "ok", "end of course reached"
+                status, reason = "ok", END_OF_COURSE
                 break
             if t >= duration:
                 status, reason = "ok", f"duration {duration:g} s reached"

@@ -13,6 +13,9 @@ from typing import Any
 
 import numpy as np
 
+#: the reason a run that reached the end of its course ends with (``Trace.meta["reason"]``)
+END_OF_COURSE = "end of course reached"
+
 #: name -> (unit, description) of every trace column, in file order.
 COLUMNS: dict[str, tuple[str, str]] = {
     "t": ("s", "simulation time"),

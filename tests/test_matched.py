@@ -12,7 +12,7 @@ import yaml
 
 from pathbench.campaign import load_campaign
 from pathbench.errors import ConfigError
-from pathbench.matched import match_speed_controller, nominal_job, step_of, with_speed_controller
+from pathbench.matched import match_speed_controller, nominal_job, step_of
 
 ROOT = Path(__file__).resolve().parent.parent
 FRAGMENT = ROOT / "campaigns/fragments/longitudinal_matched.yaml"
@@ -53,14 +53,26 @@ def test_the_matched_fragment_is_current_and_matches_within_5_percent(campaign, 
     assert fig["settling_time"] == pytest.approx(ref["settling_time"], rel=0.05)
 
 
-def test_the_tuner_matches_a_known_pid(campaign):
-    """A PID at known gains is the reference: the match finds a response as close (J small)
-    and the objective of the reference against itself is 0."""
+def test_the_tuner_finds_a_known_pid():
+    """The reference is itself a PID (kp 0.8, ki 0.15): with the default budget the match
+    lands near its gains (kp to 10 %; ki, which shapes only the slow tail of a fast step,
+    to 25 %) with the same nominal settling time; a response against itself costs 0 and
+    one that does not settle at least 100."""
+    from pathbench.campaign import loads_campaign
     from pathbench.matched import mismatch
 
-    job = with_speed_controller(nominal_job(campaign, "pid"), "pid",
-                                {"kp": 1.0, "ki": 0.2, "kd": 0.0})  # fmt: skip
-    fig, v = step_of(job)
+    camp = loads_campaign(
+        "name: m\nvehicle: e2o\nsim: {duration_s: 40.0}\ncourses: [long_straight]\n"
+        "speeds_kmh: [20]\nspeed_profile: {step: {v0_kmh: 0, t_step: 1.0}}\n"
+        "trackers: {stanley: {}}\n"
+        "speed_controller: {pid_ref: {speed_controller: pid, kp: 0.8, ki: 0.15, kd: 0.0}}\n"
+    )
+    m = match_speed_controller(camp, "pid_ref", "pid", budget=60)
+    assert m.gains["kp"] == pytest.approx(0.8, rel=0.1)
+    assert m.gains["ki"] == pytest.approx(0.15, rel=0.25)
+    assert m.objective < 0.05 and abs(m.relative_error("settling_time")) <= 0.02
+    assert m.objective == min(e["J"] for e in m.evaluations)
+    fig, v = step_of(nominal_job(camp, "pid_ref"))
     assert mismatch(fig, fig, v, v, 20 / 3.6) == 0.0
     assert mismatch({**fig, "settling_time": float("nan")}, fig, v, v, 20 / 3.6) >= 100
 

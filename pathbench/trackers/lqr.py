@@ -75,6 +75,15 @@ def error_model(vehicle: VehicleParams, v: float) -> tuple[np.ndarray, np.ndarra
     return a, b
 
 
+def path_rate_input(vehicle: VehicleParams, v: float) -> np.ndarray:
+    """Rajamani's ``B₂`` (eq. 2.45): the column (4,) through which the path's yaw rate
+    ``ψ̇_des = v κ`` [rad/s] enters the error model at speed ``v`` [m/s]."""
+    m, iz, lf, lr, cf, cr = vehicle.mass, vehicle.iz, vehicle.lf, vehicle.lr, vehicle.cf, vehicle.cr
+    return np.array(
+        [0.0, (cr * lr - cf * lf) / (m * v) - v, 0.0, -(cf * lf**2 + cr * lr**2) / (iz * v)]
+    )
+
+
 def discrete_gain(
     vehicle: VehicleParams, v: float, dt: float, q: np.ndarray, r: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

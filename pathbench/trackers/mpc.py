@@ -99,7 +99,7 @@ from pathbench import codegen
 from pathbench.config import ParamError, require
 from pathbench.path import Path, wrap_angle
 from pathbench.trackers.base import TRACKERS, Observation, Tracker
-from pathbench.trackers.lqr import SPEED_BAND, V_MIN, error_model
+from pathbench.trackers.lqr import SPEED_BAND, V_MIN, error_model, path_rate_input
 from pathbench.vehicle.params import VehicleParams
 
 MODELS = ("kinematic", "dynamic")
@@ -256,10 +256,7 @@ def dynamic_model(vehicle: VehicleParams, v: float, h: float) -> np.ndarray:
     from scipy.linalg import expm  # deferred: a slow import
 
     a, b = error_model(vehicle, v)
-    m, iz, lf, lr, cf, cr = vehicle.mass, vehicle.iz, vehicle.lf, vehicle.lr, vehicle.cf, vehicle.cr
-    b2 = np.array(
-        [0.0, (cr * lr - cf * lf) / (m * v) - v, 0.0, -(cf * lf**2 + cr * lr**2) / (iz * v)]
-    )
+    b2 = path_rate_input(vehicle, v)
     tau = vehicle.steer_tau + vehicle.steer_delay
     big = np.zeros((7, 7))
     if tau > 0:
