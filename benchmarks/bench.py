@@ -360,7 +360,7 @@ def main(argv: list[str] | None = None) -> int:
           + ", ".join(f"{k} {v:.1f} s" for k, v in ag.items()))  # fmt: skip
     out.update({f"analysis_grid_s.{k}": v for k, v in ag.items()})
     out["long_drive_s"] = long_drive_run()
-    print(f"long-drive campaign (campaigns/long_drive.yaml, 36 jobs, -j 2, target < 2 min): "
+    print(f"long-drive campaign (campaigns/long_drive.yaml, 54 jobs, -j 2, target < 2 min): "
           f"{out['long_drive_s']:.1f} s")  # fmt: skip
     if not args.no_campaign:
         c = campaign_runs(max(1, args.repeats // 2))

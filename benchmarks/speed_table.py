@@ -107,7 +107,7 @@ def speed_block(bench: dict, memory: dict, base: dict) -> str:
     if b.get("long_drive_s") is not None:
         rows.append(
             (
-                "the long-drive campaign `campaigns/long_drive.yaml` (36 jobs, 2.35–3 km "
+                "the long-drive campaign `campaigns/long_drive.yaml` (54 jobs, 2.35–6 km "
                 "each), `-j 2` (target < 2 min)",
                 _s(b["long_drive_s"]),
                 "",

@@ -1,7 +1,8 @@
 # The fair comparison: every registered tracker tuned by the same optimiser, budget and
 # objective on the paper's four courses at 10/20/35 km/h, then run with its tuned gains
-# on held-out courses and speeds (15-50 km/h), on the path (tracking) and 0.5 m off it
-# (recovery), on the nominal car and on three perturbed ones (the ties). MPC runs twice:
+# on held-out courses and speeds (15-50 km/h, and a 3 km road with the curvature-limited
+# speed profile capped at 50 km/h), on the path (tracking) and 0.5 m off it (recovery), on
+# the nominal car and on three perturbed ones (the ties). MPC runs twice:
 # on the paper's kinematic model and on the dynamic model LQR uses (equal model
 # information), so the numbers say what the prediction model is worth.
 name: compare
@@ -38,6 +39,10 @@ study:
         - {kind: lane_change, name: lane_change_80m, shift: 3.5, transition: 80, lead: 30, tail: 60}
         - {kind: sinusoid, name: sinusoid_100m, amplitude: 2.0, wavelength: 100, periods: 2}
       speeds_kmh: [50]
+    - courses: [../courses/road_3km.csv]      # a long drive: 3 km of road, bends to 27 m radius
+      speeds_kmh: [50]                        # the cap of the curvature-limited profile
+      starts: [on_path]
+      speed_profile: {curvature: {a_lat_max: 3.0, a_accel_max: 1.5, a_brake_max: 3.0}}
   tuning:
     budget: 15
     population: 5

@@ -106,6 +106,15 @@ def simulate(
         "wind_force_n, gust_std_n, …).",
     ),
     seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and road disturbances."),
+    profile: str | None = typer.Option(
+        None,
+        "--profile",
+        help="Speed profile around --speed-kmh (e.g. curvature: the speed "
+        "as a cap, limited by the path's curvature); default constant.",
+    ),
+    profile_set: list[str] = typer.Option(
+        None, "--profile-set", help="Speed-profile KEY=VALUE (e.g. a_lat_max=2.5)."
+    ),
     plot: FsPath | None = typer.Option(None, "--plot", help="Write a PNG of the run."),
     out: FsPath | None = typer.Option(None, "--out", help="Write the trace as Parquet."),
 ) -> None:
@@ -113,7 +122,8 @@ def simulate(
     from pathbench.sim import simulate as run
 
     spec = simulate_spec(course, speed_kmh, tracker, set_, vehicle, vset, speed_controller,
-                          speed_set, sim_set, estimator, sensor_set, road_set, seed)  # fmt: skip
+                          speed_set, sim_set, estimator, sensor_set, road_set, seed, profile,
+                          profile_set)  # fmt: skip
     veh = spec.vehicle
     res = run(spec)
     crs = spec.course

@@ -55,7 +55,9 @@ def _as_option(exc: ConfigError) -> ConfigError:
     """A run-spec error with its key named as the command-line option that set it."""
     key = exc.key or ""
     head, dot, rest = key.partition(".")
-    if head in _OPTION_OF:
+    if head == "speed_profile" and rest:  # speed_profile.curvature.a_lat_max
+        key = f"--profile-set {rest.partition('.')[2] or rest}"
+    elif head in _OPTION_OF:
         key = _OPTION_OF[head] + (dot + rest if rest else "")
     return ConfigError(exc.message, file=exc.file, line=exc.line, key=key or None, hint=exc.hint)
 
@@ -74,6 +76,8 @@ def simulate_spec(
     sensor_set: list[str] | None,
     road_set: list[str] | None,
     seed: int,
+    profile: str | None = None,
+    profile_set: list[str] | None = None,
 ) -> Any:
     """The run spec of ``simulate``'s options (errors named by the option that set them)."""
     from pathbench.campaign import ROAD_DEG_KEYS, SIM_DEG_KEYS
@@ -108,6 +112,9 @@ def simulate_spec(
             estimator=estimator,
             sensors=sensors,
             road=build(RoadSpec, road_vals, prefix="--road"),
+            profile=None
+            if profile is None
+            else (profile, parse_assignments(profile_set, "--profile-set")),
             seed=seed,
         )
     except ConfigError as exc:

@@ -25,15 +25,16 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
 from pathbench import yamlio
 from pathbench.config import ParamError, build, require
 from pathbench.errors import ConfigError, UnknownNameError
-from pathbench.path import Path
+from pathbench.path import Path, WaypointError
 from pathbench.registry import Registry, suggest
+from pathbench.yamlio import where
 
 COURSES: Registry[Any] = Registry("course")
 
@@ -239,64 +240,139 @@ class Stadium:
     @staticmethod
     def build(p: Params) -> Path:
         lap = [("line", p.straight), ("arc", math.pi * p.radius, 1.0 / p.radius)] * 2
-        return Path.from_segments(lap * int(p.laps))
+        return Path.from_segments(lap).repeat(int(p.laps))
 
 
 @COURSES.register("waypoints")
 class Waypoints:
-    """Cubic spline through waypoints: a CSV file with ``x,y`` columns [m], or the points."""
+    """Cubic spline through waypoints: a track CSV file (see :func:`read_track_csv`), or the
+    points; optionally with track widths, closed, and driven for several laps."""
 
     @dataclass(frozen=True)
     class Params:
-        file: str = field(default="", metadata={"doc": "CSV file with x,y columns"})
+        file: str = field(default="", metadata={"doc": "track CSV file (x,y [m] columns, "
+                                                "optional widths)"})  # fmt: skip
         points: tuple[tuple[float, ...], ...] = field(
-            default=(), metadata={"doc": "waypoints [[x, y], ...] instead of a file"}
-        )
-        closed: bool = field(default=False, metadata={"doc": "join the end to the start"})
+            default=(),
+            metadata={"doc": "waypoints [[x, y], ...] or [[x, y, w_right, w_left], ...] [m] "
+                      "instead of a file"},
+        )  # fmt: skip
+        closed: bool | None = field(
+            default=None,
+            metadata={"doc": "join the end to the start with a periodic spline (default: "
+                      "when the first and last points are within 1 cm)"},
+        )  # fmt: skip
+        laps: int = field(default=1, metadata={"doc": "laps of a closed track (whole)"})
+        max_curvature: float = field(
+            default=1.0, metadata={"doc": "largest |curvature| accepted [1/m]; beyond it the "
+                                   "points are taken to hold a glitch"},
+        )  # fmt: skip
 
         def __post_init__(self) -> None:
             if not self.file and not self.points:
                 raise ParamError("file", "a waypoint course needs a CSV file or points")
-            if any(len(p) != 2 for p in self.points):
-                raise ParamError("points", "each point must be [x, y]")
+            sizes = {len(p) for p in self.points}
+            if not sizes <= {2, 4} or len(sizes) > 1:
+                raise ParamError("points", "each point must be [x, y] or [x, y, w_right, "
+                                 "w_left], all alike")  # fmt: skip
+            require(self, positive=("laps", "max_curvature"))
+            if self.laps > 1 and self.closed is False:
+                raise ParamError("laps", "an open course has one lap (set closed: true)")
 
     @staticmethod
     def build(p: Params) -> Path:
         if p.points:
             pts = np.asarray(p.points, dtype=float)
-            xs, ys = pts[:, 0], pts[:, 1]
+            track = Track(pts[:, 0], pts[:, 1], *((pts[:, 3], pts[:, 2]) if pts.shape[1] == 4
+                                                  else (None, None)), None)  # fmt: skip
         else:
-            xs, ys = read_waypoints_csv(p.file)
+            track = read_track_csv(p.file)
+        widths = None if track.left is None else (track.left, track.right)
         try:
-            return Path.from_waypoints(xs, ys, closed=p.closed or None)
+            path = Path.from_waypoints(track.x, track.y, closed=p.closed, widths=widths,
+                                       max_curvature=p.max_curvature)  # fmt: skip
+        except WaypointError as exc:
+            if track.lines is None:
+                raise ParamError("points", f"point {exc.index}: {exc.reason}") from None
+            line = int(track.lines[min(exc.index, len(track.lines) - 1)])
+            raise ConfigError(f"row {line}: {exc.reason}", file=p.file, line=line) from None
         except ValueError as exc:
             raise ConfigError(str(exc), file=p.file or None) from None
+        if p.laps > 1:
+            if not path.closed:
+                raise ParamError("laps", "only a closed track has laps (its first and last "
+                                 "points are not within 1 cm: set closed: true)")  # fmt: skip
+            path = path.repeat(p.laps)
+        return path
 
 
-def read_waypoints_csv(file: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
-    """Read ``x,y`` columns [m] from a CSV file (header row required, at least 3 points).
+class Track(NamedTuple):
+    """A track file's columns: centre line ``x, y`` [m], the ``left``/``right`` widths [m]
+    (``None`` without width columns) and each row's line number in the file."""
+
+    x: np.ndarray
+    y: np.ndarray
+    left: np.ndarray | None
+    right: np.ndarray | None
+    lines: np.ndarray | None
+
+
+#: accepted spellings of the width columns (each also with the unit suffix ``_m``)
+WIDTH_COLUMNS = {"right": ("w_tr_right", "w_right", "width_right"),
+                 "left": ("w_tr_left", "w_left", "width_left")}  # fmt: skip
+
+
+def read_track_csv(file: str | os.PathLike[str]) -> Track:
+    """Read a track CSV file: ``x,y`` [m] and, if present, the track widths [m].
 
     Published track files are read as they are: the header may be a comment line
-    (``# x_m,y_m,w_tr_right_m,w_tr_left_m``) and the columns may carry the unit suffix
-    ``_m``; other columns (track widths) are ignored here.
+    (``# x_m,y_m,w_tr_right_m,w_tr_left_m``), the columns may carry the unit suffix ``_m``,
+    and the widths — distance from the centre line to the right and to the left edge —
+    may be called ``w_tr_right``/``w_tr_left``, ``w_right``/``w_left`` or
+    ``width_right``/``width_left`` (with or without ``_m``). Other columns are ignored. A
+    closed track need not repeat its first point (set ``closed: true``).
 
     Raises
     ------
     ConfigError
-        Missing file or columns, a non-numeric or non-finite value (naming the
-        row), or fewer than 3 points.
+        Missing file or columns, a non-numeric, non-finite or negative value, a duplicate
+        consecutive point (each naming its row), or fewer than 3 points.
     """
-    from pathbench.csvio import read_columns
+    from pathbench.csvio import read_columns, read_rows
 
-    cols = read_columns(file, ("x", "y"), what="waypoint", min_rows=3,
-                        units={"x": "m", "y": "m"})  # fmt: skip
-    x, y = cols["x"], cols["y"]
+    header = read_rows(file, "waypoint")[0]
+    found = {side: next((n for n in names if n in header or f"{n}_m" in header), None)
+             for side, names in WIDTH_COLUMNS.items()}  # fmt: skip
+    want: list[str] = ["x", "y"]
+    if found["right"] and found["left"]:
+        want += [found["right"], found["left"]]
+    elif found["right"] or found["left"]:
+        has, lacks = ("right", "left") if found["right"] else ("left", "right")
+        raise ConfigError(f"a {has} track width column ({found[has]}) but no {lacks} one",
+                          file=str(file), line=1,
+                          hint=" or ".join(WIDTH_COLUMNS[lacks]))  # fmt: skip
+    units = {c: "m" for c in want}
+    cols = read_columns(file, tuple(want), what="waypoint", min_rows=3, units=units)
+    x, y, lines = cols["x"], cols["y"], cols["_line"]
     same = np.nonzero(np.hypot(np.diff(x), np.diff(y)) < 1e-9)[0]
     if len(same):
-        line = int(cols["_line"][same[0] + 1])
+        line = int(lines[same[0] + 1])
         raise ConfigError(f"row {line}: the same point as the row before (a duplicate "
                           "waypoint)", file=str(file), line=line, hint="remove it")  # fmt: skip
-    return x, y
+    if len(want) == 2:
+        return Track(x, y, None, None, lines)
+    right, left = cols[want[2]], cols[want[3]]
+    neg = np.nonzero((right < 0) | (left < 0))[0]
+    if len(neg):
+        line = int(lines[neg[0]])
+        raise ConfigError(f"row {line}: a negative track width", file=str(file), line=line)
+    return Track(x, y, left, right, lines)
+
+
+def read_waypoints_csv(file: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
+    """The ``x, y`` columns [m] of a track CSV file (:func:`read_track_csv`)."""
+    track = read_track_csv(file)
+    return track.x, track.y
 
 
 # ------------------------------------------------------------------- lookup
@@ -316,14 +392,15 @@ def course_spec(course: Course) -> dict[str, Any]:
     ``params``, with a waypoint file's points inlined (so a worker needs no files)."""
     params = dataclasses.asdict(course.params)
     if course.kind == "waypoints" and params.get("file"):
-        xs, ys = read_waypoints_csv(params["file"])
+        tr = read_track_csv(params["file"])
+        cols = [tr.x, tr.y] + ([] if tr.left is None else [tr.right, tr.left])
         params = {
+            **params,
             "file": "",
-            "points": [[float(x), float(y)] for x, y in zip(xs, ys, strict=True)],
-            "closed": params["closed"],
+            "points": [[float(v) for v in row] for row in zip(*cols, strict=True)],
         }
     elif course.kind == "waypoints" and params.get("points"):  # the same form either way
-        params["points"] = [[float(x), float(y)] for x, y in params["points"]]
+        params["points"] = [[float(v) for v in pt] for pt in params["points"]]
     return {"name": course.name, "kind": course.kind, "params": params}
 
 
@@ -351,7 +428,12 @@ def build_course(
     """Build a course of a registered ``kind`` from a parameter mapping."""
     builder = COURSES.get(kind)
     p = build(builder.Params, params or {}, prefix=prefix)
-    path = builder.build(p)
+    try:
+        path = builder.build(p)
+    except ParamError as exc:  # a rule between parameters, found while building
+        file, line = where(params or {}, exc.field)
+        dotted = f"{prefix}.{exc.field}" if prefix else exc.field
+        raise ConfigError(exc.message, file=file or source, line=line, key=dotted) from None
     doc = description or (builder.__doc__ or "").strip().splitlines()[0]
     return Course(name or kind, kind, p, path, doc, source)
 

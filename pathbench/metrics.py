@@ -404,13 +404,35 @@ def _iso_wd(tr: Trace, ctx: MetricContext) -> float:
     return weighted_rms(t, a)
 
 
-@metric("time_beyond_lane", "s", "time with |cte| beyond the lane half-width (0.5 m)")
+def lane_edges(tr: Trace, ctx: MetricContext) -> tuple[np.ndarray, np.ndarray]:
+    """``(left, right)`` [m] at every sample: the distances from the centre line to the
+    track edges where the course has widths (:meth:`Path.widths` at the sample's ``s``),
+    else the fixed band ``±lane_half_width``."""
+    band = np.full(len(tr), ctx.lane_half_width)
+    return ctx.path.widths(tr["s"]) or (band, band)
+
+
+@metric("time_beyond_lane", "s", "time with the CG beyond the lane: the track edges where "
+        "the course has widths, else |cte| beyond the half-width (0.5 m)")  # fmt: skip
 def _time_beyond_lane(tr: Trace, ctx: MetricContext) -> float:
     t = tr["t"]
     if len(t) < 2:
         return 0.0
-    out = np.abs(tr["cte"][:-1]) > ctx.lane_half_width
+    left, right = lane_edges(tr, ctx)
+    cte = tr["cte"][:-1]
+    out = (cte > left[:-1]) | (cte < -right[:-1])
     return float(np.sum(np.diff(t)[out]))
+
+
+@metric("min_margin_to_edge", "m", "smallest distance from the CG to the nearer lane edge "
+        "(the track edges where the course has widths, else the 0.5 m band); negative: "
+        "beyond it")  # fmt: skip
+def _min_margin_to_edge(tr: Trace, ctx: MetricContext) -> float:
+    if not len(tr):
+        return math.nan
+    left, right = lane_edges(tr, ctx)
+    cte = tr["cte"]
+    return float(np.min(np.minimum(left - cte, right + cte)))
 
 
 @metric("rms_loc_error", "m", "RMS distance between the position the controllers saw and "

@@ -13,8 +13,15 @@ waypoint courses use the spline.
 
 Conventions (used everywhere in pathbench):
 
-* ``s`` — arc length along the path [m]; before the start and after the end the
-  path continues along its end tangents, so ``s < 0`` and ``s > length`` are valid.
+* ``s`` — arc length along the path [m]; before the start and after the end an open
+  path continues along its end tangents, so ``s < 0`` and ``s > length`` are valid. A
+  *closed* path (it ends where it started, with the same heading: a circle, a loop, a
+  periodic spline through a closed track) is periodic instead: ``s`` beyond either end is
+  taken modulo ``length``, and projection walks across the seam, so ``s`` keeps growing
+  through it. A closed path driven for several laps (:meth:`Path.repeat`) is one path
+  ``laps × lap_length`` long, so every ``s``-based figure runs on without a jump.
+* track widths (optional, :meth:`Path.widths`) — the distances [m] from the centre line to
+  the left and right edges at ``s``, for courses read from track files.
 * ``lateral`` / cross-track error — signed distance [m], **positive to the left**
   of the direction of travel.
 * heading — direction of the tangent [rad], counter-clockwise from +x.
@@ -47,6 +54,44 @@ _GL_W = 0.5 * _GL_W
 def wrap_angle(a: float) -> float:
     """Wrap an angle to [−π, π) [rad]."""
     return (a + math.pi) % _TWO_PI - math.pi
+
+
+class WaypointError(ValueError):
+    """A waypoint list that makes no path; ``index`` is the offending waypoint (0-based,
+    in the caller's list), for messages that name the row of a file."""
+
+    def __init__(self, message: str, index: int) -> None:
+        super().__init__(f"waypoint {index}: {message}")
+        self.reason = message
+        self.index = index
+
+
+def _check_turns(xs: np.ndarray, ys: np.ndarray, idx: np.ndarray, closed: bool) -> None:
+    """Refuse a polyline that turns back on itself (> 90° between consecutive chords): a
+    point out of order or a spacing glitch, not a bend a car can drive."""
+    px, py = (np.append(xs, xs[0]), np.append(ys, ys[0])) if closed else (xs, ys)
+    dx, dy = np.diff(px), np.diff(py)
+    dots = dx[:-1] * dx[1:] + dy[:-1] * dy[1:]
+    back = np.nonzero(dots < 0.0)[0]
+    if len(back):
+        j = int(back[0]) + 1
+        raise WaypointError("the path turns back on itself at this point (more than 90° "
+                            "between the segments to and from it: a point out of order?)",
+                            int(idx[j % len(idx)]))  # fmt: skip
+
+
+def _check_curvature(spl: object, knots: np.ndarray, idx: np.ndarray, limit: float) -> None:
+    """Refuse a spline whose |curvature| exceeds ``limit`` [1/m] anywhere (8 samples per
+    piece): uneven spacing makes a cubic spline overshoot and curl."""
+    u = (knots[:-1, None] + np.diff(knots)[:, None] * np.linspace(0, 1, 8)[None, :]).ravel()
+    d1, d2 = spl(u, 1), spl(u, 2)  # type: ignore[operator]
+    v2 = d1[:, 0] ** 2 + d1[:, 1] ** 2
+    k = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / (v2 * np.sqrt(v2))
+    j = int(np.argmax(k))
+    if k[j] > limit:
+        raise WaypointError(f"curvature {k[j]:.3g} 1/m (radius {1 / k[j]:.3g} m) beyond the "
+                            f"limit {limit:g} 1/m: uneven spacing or a glitch in the points?",
+                            int(idx[j // 8]))  # fmt: skip
 
 
 class Projection(NamedTuple):
@@ -89,7 +134,14 @@ class Path:
         hint lost and searches the whole path.
     """
 
-    def __init__(self, segments: list[tuple], *, window: float = 25.0) -> None:
+    def __init__(
+        self,
+        segments: list[tuple],
+        *,
+        window: float = 25.0,
+        widths: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+        lap_length: float | None = None,
+    ) -> None:
         if not segments:
             raise ValueError("a path needs at least one segment")
         self._seg = segments
@@ -101,10 +153,17 @@ class Path:
         sx, sy, sth, _ = self._eval_seg(0, 0.0)
         self._start = (sx, sy, sth)
         self._end = (ex, ey, eth)
-        self.closed = math.hypot(ex - sx, ey - sy) < 1e-6
-        # dense samples for the global search
-        n = max(2, int(math.ceil(self.length / 0.25)) + 1)
-        ss = np.linspace(0.0, self.length, n)
+        #: ends where it started with the same heading: periodic in ``s``
+        self.closed: bool = (
+            math.hypot(ex - sx, ey - sy) < 1e-6 and abs(wrap_angle(eth - sth)) < 1e-6
+        )
+        #: length of one lap [m] (``length`` unless built by :meth:`repeat`)
+        self.lap_length: float = float(lap_length or self.length)
+        self.laps: int = max(1, round(self.length / self.lap_length))
+        self._widths = widths
+        # dense samples of one lap for the global search (and, tiled, the preview)
+        n = max(2, int(math.ceil(self.lap_length / 0.25)) + 1)
+        ss = np.linspace(0.0, self.lap_length, n)
         pts = np.array([self.evaluate(float(s)) for s in ss])
         self._gs = ss
         self._gx = pts[:, 0].copy()
@@ -157,7 +216,14 @@ class Path:
 
     @classmethod
     def from_waypoints(
-        cls, x: Sequence[float], y: Sequence[float], *, closed: bool | None = None, **kwargs: float
+        cls,
+        x: Sequence[float],
+        y: Sequence[float],
+        *,
+        closed: bool | None = None,
+        widths: tuple[Sequence[float], Sequence[float]] | None = None,
+        max_curvature: float = 1.0,
+        **kwargs: float,
     ) -> Path:
         """A C² cubic spline through waypoints, parameterised by arc length.
 
@@ -167,7 +233,19 @@ class Path:
             Waypoint coordinates [m], in driving order, at least 3 distinct points.
         closed
             Join the last point to the first with a periodic spline. ``None`` (the
-            default) closes the path if the first and last waypoints coincide.
+            default) closes the path if the first and last waypoints are within 1 cm.
+        widths
+            ``(left, right)``: distance [m] from each waypoint to the left and right
+            track edges (≥ 0), interpolated linearly in ``s``; see :meth:`widths`.
+        max_curvature
+            Largest |curvature| [1/m] accepted (1 m radius by default): beyond it the
+            spline is taken to have met a spacing glitch, not a bend.
+
+        Raises
+        ------
+        WaypointError
+            Fewer than 3 distinct points, a non-finite value, a repeated point, a turn back
+            on itself, or curvature beyond ``max_curvature``; ``index`` names the waypoint.
 
         Notes
         -----
@@ -181,21 +259,33 @@ class Path:
         ys = np.asarray(y, dtype=float)
         if xs.ndim != 1 or xs.shape != ys.shape:
             raise ValueError("x and y must be 1-D arrays of the same length")
-        if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(ys))):
-            raise ValueError("waypoints must be finite")
-        # drop repeated consecutive points
-        keep = np.ones(len(xs), dtype=bool)
-        keep[1:] = np.hypot(np.diff(xs), np.diff(ys)) > 1e-9
-        xs, ys = xs[keep], ys[keep]
-        if closed is None:
-            closed = len(xs) > 3 and math.hypot(xs[-1] - xs[0], ys[-1] - ys[0]) < 1e-6
-        if closed and math.hypot(xs[-1] - xs[0], ys[-1] - ys[0]) > 1e-6:
-            xs = np.append(xs, xs[0])
-            ys = np.append(ys, ys[0])
-        if closed:
-            xs[-1], ys[-1] = xs[0], ys[0]
+        bad = np.nonzero(~(np.isfinite(xs) & np.isfinite(ys)))[0]
+        if len(bad):
+            raise WaypointError("waypoints must be finite", int(bad[0]))
+        idx = np.arange(len(xs))
+        if len(xs) and closed is not False:  # a repeated first point closes the track
+            gap = math.hypot(xs[-1] - xs[0], ys[-1] - ys[0])
+            if closed is None:
+                closed = len(xs) > 3 and gap < 0.01
+            if closed and gap < 0.01:
+                xs, ys, idx = xs[:-1], ys[:-1], idx[:-1]
+        closed = bool(closed)
+        same = np.nonzero(np.hypot(np.diff(xs), np.diff(ys)) <= 1e-9)[0]
+        if len(same):
+            raise WaypointError("the same point as the one before", int(idx[same[0] + 1]))
         if len(xs) < 3:
-            raise ValueError("need at least 3 distinct waypoints")
+            raise WaypointError("need at least 3 distinct waypoints", len(xs))
+        _check_turns(xs, ys, idx, closed)
+        wl = wr = None
+        if widths is not None:
+            wl, wr = (np.asarray(w, dtype=float)[idx] for w in widths)
+            neg = np.nonzero(~(np.isfinite(wl) & np.isfinite(wr) & (wl >= 0) & (wr >= 0)))[0]
+            if len(neg):
+                raise WaypointError("track widths must be finite and ≥ 0", int(idx[neg[0]]))
+        if closed:
+            xs, ys, idx = np.append(xs, xs[0]), np.append(ys, ys[0]), np.append(idx, idx[0])
+            if wl is not None and wr is not None:
+                wl, wr = np.append(wl, wl[0]), np.append(wr, wr[0])
         pts = np.column_stack([xs, ys])
         knots = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(xs), np.diff(ys)))])
         bc = "periodic" if closed else "not-a-knot"
@@ -209,25 +299,32 @@ class Path:
             lengths = h * (speed @ _GL_W)
             knots = np.concatenate([[0.0], np.cumsum(lengths)])
         spl = CubicSpline(knots, pts, bc_type=bc)
+        _check_curvature(spl, knots, idx, max_curvature)
         c = spl.c  # shape (4, n-1, 2), highest power first
-        segs: list[tuple] = []
-        for i in range(len(knots) - 1):
-            segs.append(
-                (
-                    _CUBIC,
-                    float(knots[i]),
-                    float(knots[i + 1] - knots[i]),
-                    float(c[3, i, 0]),
-                    float(c[2, i, 0]),
-                    float(c[1, i, 0]),
-                    float(c[0, i, 0]),
-                    float(c[3, i, 1]),
-                    float(c[2, i, 1]),
-                    float(c[1, i, 1]),
-                    float(c[0, i, 1]),
-                )
-            )
-        return cls(segs, **kwargs)
+        segs = [(_CUBIC, float(knots[i]), float(knots[i + 1] - knots[i]),
+                 *(float(c[p, i, 0]) for p in (3, 2, 1, 0)),
+                 *(float(c[p, i, 1]) for p in (3, 2, 1, 0)))
+                for i in range(len(knots) - 1)]  # fmt: skip
+        w = None if wl is None or wr is None else (knots, wl, wr)
+        return cls(segs, widths=w, **kwargs)
+
+    def repeat(self, laps: int) -> Path:
+        """This closed path driven ``laps`` times: one path of ``laps × length`` [m] whose
+        ``lap_length`` is this path's length (``s`` runs on through every seam).
+
+        Raises
+        ------
+        ValueError
+            The path is not closed, or ``laps`` is not a whole number ≥ 1.
+        """
+        if laps != int(laps) or laps < 1:
+            raise ValueError(f"laps must be a whole number ≥ 1, got {laps}")
+        if not self.closed:
+            raise ValueError("only a closed path (it ends where it starts) has laps")
+        one = self.length
+        segs = [(seg[0], seg[1] + k * one, *seg[2:]) for k in range(int(laps))
+                for seg in self._seg]  # fmt: skip
+        return Path(segs, window=self.window, widths=self._widths, lap_length=self.lap_length)
 
     # ------------------------------------------------------------- evaluation
     def _eval_seg(self, i: int, u: float) -> tuple[float, float, float, float]:
@@ -262,8 +359,11 @@ class Path:
     def evaluate(self, s: float) -> tuple[float, float, float, float]:
         """``(x [m], y [m], heading [rad], curvature [1/m])`` at arc length ``s``.
 
-        Outside ``[0, length]`` the path continues straight along its end tangent.
+        Outside ``[0, length]`` an open path continues straight along its end tangent; a
+        closed one is periodic.
         """
+        if self.closed and not 0.0 <= s <= self.length:
+            s %= self.length
         if s < 0.0:
             x, y, th = self._start
             return x + s * math.cos(th), y + s * math.sin(th), th, 0.0
@@ -282,10 +382,28 @@ class Path:
     def curvature_preview(self, s: np.ndarray) -> np.ndarray:
         """Curvature [1/m] at many arc lengths at once, interpolated from 0.25 m samples.
 
-        For look-ahead (e.g. an MPC's preview); 0 beyond the ends. Exact on arcs and
-        lines, smeared over one sample at a curvature step.
+        For look-ahead (e.g. an MPC's preview); 0 beyond the ends of an open path,
+        periodic on a closed one. Exact on arcs and lines, smeared over one sample at a
+        curvature step.
         """
+        if self.closed:
+            return np.interp(s, self._gs, self._gk, period=self.lap_length)
         return np.interp(s, self._gs, self._gk, left=0.0, right=0.0)
+
+    def widths(self, s: float | np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(left, right)``: distances [m] from the centre line to the left and right track
+        edges at ``s`` (linear between waypoints; held beyond the ends of an open path,
+        periodic on a closed one), or ``None`` for a course without widths."""
+        if self._widths is None:
+            return None
+        ks, wl, wr = self._widths
+        period = ks[-1] if self.closed else None
+        return (np.interp(s, ks, wl, period=period), np.interp(s, ks, wr, period=period))
+
+    @property
+    def has_widths(self) -> bool:
+        """Whether the course carries its track edges (:meth:`widths`)."""
+        return self._widths is not None
 
     def heading(self, s: float) -> float:
         """Tangent heading at ``s`` [rad]."""
@@ -332,37 +450,45 @@ class Path:
         return u
 
     def _walk(self, px: float, py: float, s_guess: float) -> float | None:
-        """Local search from ``s_guess``; ``None`` if it leaves the window."""
+        """Local search from ``s_guess``; ``None`` if it leaves the window. On a closed
+        path the walk crosses the seam (the lap offset ``off`` keeps ``s`` continuous)."""
         n = len(self._seg)
-        i = self._index(min(max(s_guess, 0.0), self.length))
-        u = min(max(s_guess - self._s0[i], 0.0), self._seg[i][2])
+        length = self.length
+        closed = self.closed
+        off = math.floor(s_guess / length) * length if closed else 0.0
+        i = self._index(min(max(s_guess - off, 0.0), length))
+        u = min(max(s_guess - off - self._s0[i], 0.0), self._seg[i][2])
         lo_s = s_guess - self.window
         hi_s = s_guess + self.window
         came_from = 0
         while True:
             seg_len = self._seg[i][2]
             u = self._project_seg(i, px, py, u)
-            if u < 0.0 and i > 0:
+            if u < 0.0 and (i > 0 or closed):
                 if came_from == -1:  # bounced between two segments: the join is closest
-                    return self._s0[i]
+                    return off + self._s0[i]
                 i -= 1
+                if i < 0:
+                    i, off = n - 1, off - length
                 u = self._seg[i][2]
                 came_from = 1
-            elif u > seg_len and i < n - 1:
+            elif u > seg_len and (i < n - 1 or closed):
                 if came_from == 1:
-                    return self._s0[i] + seg_len
+                    return off + self._s0[i] + seg_len
                 i += 1
+                if i == n:
+                    i, off = 0, off + length
                 u = 0.0
                 came_from = -1
             else:
                 break
-            if self._s0[i] > hi_s or self._s0[i] + self._seg[i][2] < lo_s:
+            if off + self._s0[i] > hi_s or off + self._s0[i] + self._seg[i][2] < lo_s:
                 return None
         if i == 0 and u < 0.0:
             return self._project_tangent(px, py, self._start, 0.0)
         if i == n - 1 and u > seg_len:
             return self._project_tangent(px, py, self._end, self.length)
-        s = self._s0[i] + u
+        s = off + self._s0[i] + u
         return s if lo_s <= s <= hi_s else None
 
     @staticmethod
@@ -372,17 +498,16 @@ class Path:
         x, y, th = pose
         return s0 + (px - x) * math.cos(th) + (py - y) * math.sin(th)
 
-    def _global(self, px: float, py: float) -> float:
+    def _global(self, px: float, py: float, s_hint: float | None) -> float:
+        """Search the whole of one lap, then (several laps) take the lap nearest the hint."""
         d2 = (self._gx - px) ** 2 + (self._gy - py) ** 2
         j = int(np.argmin(d2))
         s = self._walk(px, py, float(self._gs[j]))
         if s is None:
             s = float(self._gs[j])
-        if self.closed and not 0.0 <= s <= self.length:
-            # a closed curve has no ends to extend: take the point across the seam
-            alt = self._walk(px, py, self.length if s < 0.0 else 0.0)
-            if alt is not None and 0.0 <= alt <= self.length:
-                s = alt
+        if self.closed:
+            lap = self.lap_length
+            s = s % lap if s_hint is None else s + round((s_hint - s) / lap) * lap
         return s
 
     def project(self, x: float, y: float, s_hint: float | None = None) -> Projection:
@@ -401,13 +526,14 @@ class Path:
         -------
         Projection
             ``s``, signed cross-track error (left +), heading, curvature, and the
-            closest point. Near the ends the closest point may lie on the end
-            tangents (``s < 0`` or ``s > length``); a global search on a closed
-            path stays on the curve.
+            closest point. Near the ends of an open path the closest point may lie on
+            the end tangents (``s < 0`` or ``s > length``); on a closed path ``s`` runs on
+            across the seam, and a global search returns the lap nearest ``s_hint`` (the
+            first lap without one).
         """
         s = None if s_hint is None else self._walk(x, y, s_hint)
         if s is None:
-            s = self._global(x, y)
+            s = self._global(x, y, s_hint)
         px, py, th, k = self.evaluate(s)
         cte = (y - py) * math.cos(th) - (x - px) * math.sin(th)
         return Projection(s, cte, th, k, px, py)
@@ -418,10 +544,12 @@ class Path:
         return p.s, p.cte
 
     # ------------------------------------------------------------------ misc
-    def sample(self, ds: float = 0.5) -> dict[str, np.ndarray]:
-        """Arrays ``s, x, y, heading, curvature`` every ``ds`` metres (for plots)."""
-        n = max(2, int(math.ceil(self.length / ds)) + 1)
-        ss = np.linspace(0.0, self.length, n)
+    def sample(self, ds: float = 0.5, *, one_lap: bool = False) -> dict[str, np.ndarray]:
+        """Arrays ``s, x, y, heading, curvature`` every ``ds`` metres (for plots); with
+        ``one_lap``, only the first lap of a path of several."""
+        end = self.lap_length if one_lap else self.length
+        n = max(2, int(math.ceil(end / ds)) + 1)
+        ss = np.linspace(0.0, end, n)
         vals = np.array([self.evaluate(float(s)) for s in ss])
         return {
             "s": ss,
@@ -437,4 +565,5 @@ class Path:
         return self._start
 
     def __repr__(self) -> str:
-        return f"Path(length={self.length:.2f} m, segments={len(self._seg)})"
+        laps = f", laps={self.laps}" if self.laps > 1 else ""
+        return f"Path(length={self.length:.2f} m, segments={len(self._seg)}{laps})"

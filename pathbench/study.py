@@ -58,19 +58,21 @@ from pathbench.registry import suggest
 from pathbench.yamlio import LocatedDict, LocatedList, error
 
 STUDY_KEYS = ("starts", "train", "test", "tuning", "uncertainty", "margin", "rank_by")
-BLOCK_KEYS = ("courses", "speeds_kmh", "starts")
+BLOCK_KEYS = ("courses", "speeds_kmh", "starts", "speed_profile")
 START_KEYS = ("initial_offset", "initial_heading_deg")
 NOMINAL = "nominal"
 
 
 @dataclass(frozen=True)
 class Block:
-    """One block of a split: courses × speeds × starts, as located campaign nodes."""
+    """One block of a split: courses × speeds × starts, as located campaign nodes, and the
+    block's own ``speed_profile`` (``None``: the campaign's)."""
 
     split: str
     courses: Any
     speeds: Any
     starts: tuple[str, ...]
+    profile: Any = None
 
 
 @dataclass(frozen=True)
@@ -118,6 +120,8 @@ class Study:
                                            "sim": self.starts[s]})  # fmt: skip
                 if plant is not None:
                     over["plant"] = plant
+                if b.profile is not None:
+                    over["speed_profile"] = b.profile
                 camp = build_campaign(merge(self.base, over), self.file)
                 first = first or camp
                 jobs += [
@@ -238,7 +242,8 @@ def _blocks(node: LocatedDict, split: str, starts: dict[str, Any]) -> list[Block
             if n not in starts:
                 raise error(f"unknown start '{n}'", b, "starts", key=f"{key}.starts",
                             hint=suggest(str(n), list(starts)))  # fmt: skip
-        out.append(Block(split, b["courses"], b["speeds_kmh"], tuple(map(str, names))))
+        out.append(Block(split, b["courses"], b["speeds_kmh"], tuple(map(str, names)),
+                         b.get("speed_profile")))  # fmt: skip
     if not out:
         raise error("give at least one block", node, split, key=f"study.{split}")
     return out
@@ -432,7 +437,10 @@ def _block_text(b: Block) -> dict[str, Any]:
     courses = [c if isinstance(c, str) else c.get("name", c.get("kind"))
                for c in (b.courses if isinstance(b.courses, list) else [b.courses])]  # fmt: skip
     speeds = plain(b.speeds)
-    return {"courses": courses, "speeds_kmh": speeds, "starts": list(b.starts)}
+    out = {"courses": courses, "speeds_kmh": speeds, "starts": list(b.starts)}
+    if b.profile is not None:
+        out["speed_profile"] = plain(b.profile)
+    return out
 
 
 def read_summary(folder: str | FsPath) -> dict[str, Any] | None:

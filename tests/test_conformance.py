@@ -1,4 +1,5 @@
-"""Every registered tracker on every course at 10 km/h finishes with status ok."""
+"""Every registered tracker on every course at 10 km/h finishes with status ok (the long
+drives, a kilometre or more, are run at 30 km/h by the long-drive campaign's test)."""
 
 from __future__ import annotations
 
@@ -18,6 +19,8 @@ from pathbench.trackers import TRACKERS
 def test_every_tracker_every_course(vehicle, tracker):
     veh = pb.load_vehicle(vehicle)
     for course in course_names():
+        if pb.load_course(course).length >= 1000.0:
+            continue
         for speed in SPEED_CONTROLLERS.names():
             trk = TRACKERS.get(tracker)({}, veh)
             spd = SPEED_CONTROLLERS.get(speed)({}, veh)

@@ -173,6 +173,12 @@ def test_readme_yaml_examples_are_valid(tmp_path):
             assert load_study(f).trackers
         elif body.startswith("claims:"):
             assert load_claims(f)
+        elif "\nkind:" in body or body.startswith("kind:"):  # a course file
+            from pathbench.courses import load_course
+
+            (tmp_path / "circuit.csv").write_text((ROOT / "courses/circuit.csv").read_text())
+            course = load_course(f)
+            assert course.path.closed and course.path.has_widths, body
         elif "courses:" in body:
             proc = _pb(["validate", str(f)], tmp_path)
             assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -216,9 +222,10 @@ def test_the_findings_block_is_cut_from_make_runs_reports():
     longitudinal = ROOT / "results/longitudinal/report"
     identify = ROOT / "results/identify/report"
     robustness = ROOT / "results/robustness/report"
-    assert block == findings_block(compare, paper, longitudinal, identify, robustness), (
-        "run make readme after make run"
-    )
+    long_drive = ROOT / "results/long_drive/report"
+    assert block == findings_block(
+        compare, paper, longitudinal, identify, robustness, long_drive
+    ), "run make readme after make run"
 
 
 def _speed_table():

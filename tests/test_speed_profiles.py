@@ -83,7 +83,7 @@ def test_a_cap_above_the_top_speed_is_refused():
     assert len(loads_campaign(_campaign("{curvature: {}}"))) == 1
 
 
-def test_the_road_course_file_is_what_its_generator_writes():
+def test_the_generated_track_files_are_what_their_generator_writes():
     import sys
     from pathlib import Path as FsPath
 
@@ -93,13 +93,15 @@ def test_the_road_course_file_is_what_its_generator_writes():
         import make_road_course
     finally:
         sys.path.pop(0)
-    assert (root / "courses/road_3km.csv").read_text() == make_road_course.text()
+    for name, make in make_road_course.FILES.items():
+        assert (root / "courses" / name).read_text() == make_road_course.text(make()), name
 
 
 @pytest.mark.slow
 def test_the_long_drive_campaign_finishes_every_tracker_at_the_30_kmh_cap(tmp_path):
-    """campaigns/long_drive.yaml at its 30 km/h cap: ten laps of the loop and the 3 km road,
-    every tracker at its default gains finishes (the higher caps may lose runs: a result)."""
+    """campaigns/long_drive.yaml at its 30 km/h cap: ten laps of the loop, the 3 km road and
+    three laps of the circuit, every tracker at its default gains finishes (the higher caps
+    may lose runs: a result); on the two track files the lane is the track's own edges."""
     from pathlib import Path as FsPath
 
     import pandas as pd
@@ -110,6 +112,11 @@ def test_the_long_drive_campaign_finishes_every_tracker_at_the_30_kmh_cap(tmp_pa
     camp = load_campaign(FsPath(__file__).resolve().parent.parent / "campaigns/long_drive.yaml")
     run_campaign(camp, tmp_path, only={"speed_kmh": ["30"]}, workers=2)
     df = pd.read_parquet(tmp_path / "metrics.parquet")
-    assert len(df) == 12 and (df["status"] == "ok").all(), df[["tracker", "course", "reason"]]
+    assert len(df) == 18 and (df["status"] == "ok").all(), df[["tracker", "course", "reason"]]
     assert (df["completion"] == 1.0).all() and df["course_time"].notna().all()
     assert (df["mean_speed"] * 3.6 <= 30.0 + 0.5).all()
+    tracks = df[df["course"].isin(["road_3km", "circuit"])]
+    assert len(tracks) == 12 and (tracks["time_beyond_lane"] == 0.0).all()
+    # the margin is to the real edges (half-widths 1.5-2 m and 5-6 m), not to the 0.5 m band
+    assert (tracks["min_margin_to_edge"] > 0.5).all()
+    assert (tracks["min_margin_to_edge"] - (1.5 - tracks["max_abs_cte"]) > -1e-9).all()

@@ -17,7 +17,8 @@ readme = ROOT / "README.md"
 block = findings_block(ROOT / "results/compare/report", ROOT / "results/paper/report",
                        ROOT / "results/longitudinal/report",
                        ROOT / "results/identify/report",
-                       ROOT / "results/robustness/report")  # fmt: skip
+                       ROOT / "results/robustness/report",
+                       ROOT / "results/long_drive/report")  # fmt: skip
 readme.write_text(splice(readme.read_text(encoding="utf-8"), block), encoding="utf-8")
 # the README's figure is the comparison's held-out heatmap, copied from the same report
 fig = ROOT / "results/compare/report/heatmap_tracking_test.png"

@@ -73,7 +73,13 @@ def save(fig: Figure, dest: Any) -> None:
 
 
 def job_figure(trace: Trace, path: Path | None = None, title: str = "") -> Figure:
-    """One run: driven line over the path, cte and steering vs distance travelled."""
+    """One run: driven line over the path (and its track edges), cte and steering vs
+    distance travelled; on a long course the long-drive layout
+    (:func:`pathbench.report.plots_track.long_job_figure`)."""
+    from pathbench.report import plots_track
+
+    if path is not None and plots_track.is_long(path) and len(trace):
+        return plots_track.long_job_figure(trace, path, title)
     with plt.rc_context(STYLE):
         fig = Figure(figsize=(10, 4.2), layout="constrained")
         gs = fig.add_gridspec(2, 2, width_ratios=(1.1, 1.4))
@@ -81,8 +87,7 @@ def job_figure(trace: Trace, path: Path | None = None, title: str = "") -> Figur
         ax_e = fig.add_subplot(gs[0, 1])
         ax_d = fig.add_subplot(gs[1, 1], sharex=ax_e)
         if path is not None:
-            smp = path.sample(0.25)
-            ax_xy.plot(smp["x"], smp["y"], **PATH_STYLE)
+            plots_track.draw_path(ax_xy, path, ds=0.25)
         ax_xy.plot(trace["x"], trace["y"], color="C0", lw=1.2, label="driven (CG)")
         if len(trace):
             ax_xy.plot(trace["x"][0], trace["y"][0], "o", color="C2", ms=4, label="start")
@@ -131,10 +136,22 @@ def cte_grid(
     courses, speeds_kmh
         Row and column order.
     """
+    from pathbench.report.plots_track import distance_scale
+
     size = (3.3 * len(speeds_kmh), 2.1 * len(courses))
     fig, axes = new_figure(len(courses), len(speeds_kmh), size=size, axes=axes)
     labels: list[str] = []
     for i, course in enumerate(courses):
+        longest = max(
+            (
+                float(np.nanmax(tr["dist"], initial=0.0))
+                for kmh in speeds_kmh
+                for tr in runs.get((course, kmh), {}).values()
+                if len(tr)
+            ),
+            default=0.0,
+        )
+        scale, xlabel = distance_scale(longest)
         for j, kmh in enumerate(speeds_kmh):
             ax = axes[i][j]
             for n, (label, tr) in enumerate(runs.get((course, kmh), {}).items()):
@@ -142,9 +159,8 @@ def cte_grid(
                     labels.append(label)
                 c = f"C{labels.index(label) % 10}"
                 ls = "-" if tr.meta.get("status") == "ok" else ":"
-                ax.plot(
-                    tr["dist"], tr["cte"] * 100.0, color=c, ls=ls, label=label, zorder=3 - 0.01 * n
-                )
+                ax.plot(tr["dist"] / scale, tr["cte"] * 100.0, color=c, ls=ls, label=label,
+                        zorder=3 - 0.01 * n)  # fmt: skip
             ax.axhline(0.0, color="0.3", lw=0.6)
             # scale to the runs that finished; a diverged run runs off the panel, marked
             done = [tr for tr in runs.get((course, kmh), {}).values()
@@ -160,8 +176,8 @@ def cte_grid(
                 ax.set_title(f"{kmh:g} km/h")
             if j == 0:
                 ax.set_ylabel(f"{course}\ncte [cm]")
-            if i == len(courses) - 1:
-                ax.set_xlabel("distance travelled [m]")
+            if i == len(courses) - 1 or scale != 1.0:
+                ax.set_xlabel(xlabel)
     handles, names = axes[0][0].get_legend_handles_labels()
     if handles:
         fig.legend(handles, names, loc="outside lower center", ncols=min(len(names), 6))
@@ -229,13 +245,17 @@ def summary_heatmap(
 def driven_paths(
     path: Path, traces: Mapping[str, Trace], *, title: str = "", axes: Any = None
 ) -> Figure:
-    """Driven CG paths over a course, one per label, with a zoom where the error is largest."""
+    """Driven CG paths over a course, one per label, with a zoom where the error is largest;
+    on a long course the long-drive layout (:func:`pathbench.report.plots_track.long_drive`)."""
+    from pathbench.report import plots_track
+
+    if plots_track.is_long(path) and axes is None:
+        return plots_track.long_drive(path, traces, title=title)
     fig, axes = new_figure(1, 2, size=(9.5, 4.0), axes=axes)
     ax, zoom = axes[0][0], axes[0][1]
-    smp = path.sample(0.25)
     worst = (0.0, 0.0, 0.0)
-    for a in (ax, zoom):
-        a.plot(smp["x"], smp["y"], **PATH_STYLE)
+    for n, a in enumerate((ax, zoom)):
+        plots_track.draw_path(a, path, ds=0.25, label=n == 0)
     for n, (label, tr) in enumerate(traces.items()):
         for a in (ax, zoom):
             a.plot(tr["x"], tr["y"], color=f"C{n % 10}", lw=1.1, label=label)

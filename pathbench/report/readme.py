@@ -54,6 +54,11 @@ PARTS = (
      "Square against sine: the designs on the simulator (results/identify)"),
     ("identify?", "## The paper's claims, checked on these results",
      "The paper's claims on the identification runs (results/identify)", UNTESTABLE),
+    ("long_drive?", "## Long drive: road_3km",
+     "Long drive: the 3 km road, curvature-limited profile capped at each speed "
+     "(results/long_drive)"),
+    ("long_drive?", "## Long drive: circuit",
+     "Long drive: three laps of the 2 km circuit (results/long_drive)"),
 )  # fmt: skip
 
 
@@ -78,18 +83,20 @@ def findings_block(
     longitudinal: str | FsPath | None = None,
     identify: str | FsPath | None = None,
     robustness: str | FsPath | None = None,
+    long_drive: str | FsPath | None = None,
 ) -> str:
     """The README block from the report folders (``…/report``; the longitudinal,
-    identification and robustness ones optional)."""
+    identification, robustness and long-drive ones optional)."""
     md = {
         "compare": (FsPath(compare) / "report.md").read_text(encoding="utf-8"),
         "paper": (FsPath(paper) / "report.md").read_text(encoding="utf-8"),
         "longitudinal": "",
         "identify": "",
         "robustness": "",
+        "long_drive": "",
     }
     for name, folder in (("longitudinal", longitudinal), ("identify", identify),
-                         ("robustness", robustness)):  # fmt: skip
+                         ("robustness", robustness), ("long_drive", long_drive)):  # fmt: skip
         if folder is not None and (FsPath(folder) / "report.md").is_file():
             md[name] = (FsPath(folder) / "report.md").read_text(encoding="utf-8")
     out = [START, ""]

@@ -9,6 +9,7 @@ from pathbench.report.sections import (  # noqa: F401  (registration)
     gain_findings,
     identification,
     linear_analysis,
+    long_drives,
     longitudinal,
     metric_tables,
     overview,
