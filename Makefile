@@ -18,7 +18,7 @@ install: $(STAMP)
 ## the main job: the paper's campaigns (lateral, longitudinal, robustness), the fair
 ## comparison study (equal-budget tuning, held-out test), their reports; all resumable.
 ## --force: after the campaigns or pathbench change, the folders are brought up to date
-## (results whose job ids still match are kept, the rest run)
+## (results whose job ids still match and that this code made are kept, the rest run)
 run: install
 	$(PB) run campaigns/paper.yaml --out results/paper --force
 	$(PB) report results/paper

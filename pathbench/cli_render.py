@@ -166,6 +166,9 @@ def print_summary(summary: Any, quiet: bool) -> None:
         console.print(f"  … and {len(summary.failures) - 10} more (see jobs/*.json)")
     if summary.stale:
         console.print(f"{summary.stale} records of jobs not in this campaign were left out")
+    if summary.outdated:
+        console.print(f"{summary.outdated} records made by other code (another pathbench "
+                      "version or a changed source) were run again")  # fmt: skip
 
 
 def tuned_table(tuned: dict[str, Any], budget: int) -> Table:

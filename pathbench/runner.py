@@ -44,6 +44,8 @@ class RunSummary:
     wall_s: float = 0.0
     failures: list[tuple[str, str]] = field(default_factory=list)
     stale: int = 0
+    #: records of this campaign's jobs that other code made, run again
+    outdated: int = 0
 
     @property
     def exit_code(self) -> int:
@@ -174,8 +176,9 @@ def run_campaign(
     write_text(res.root / "campaign.yaml", yaml.safe_dump(campaign.resolved, sort_keys=False))
     all_jobs = campaign.expand()
     selected = [j for j in all_jobs if _matches(j, only)]
-    todo = _to_run(res, selected, rerun_failed)
+    todo, outdated = _to_run(res, selected, rerun_failed)
     summary = RunSummary(res.root, len(selected), len(selected) - len(todo), len(todo))
+    summary.outdated = outdated
     summary.stale = _stale(res, {j.job_id for j in all_jobs})
     n_workers = max(1, workers or os.cpu_count() or 1)
     info = {"campaign": campaign.name, "campaign_hash": campaign.campaign_hash,
@@ -262,20 +265,24 @@ def _check_folder(res: ResultsDir, campaign: Campaign, force: bool) -> None:
     )
 
 
-def _to_run(res: ResultsDir, selected: list[Job], rerun_failed: bool) -> list[Job]:
-    """The selected jobs without a record (or with a failed one, if asked), longest first
-    so that no long job is left for the end."""
+def _to_run(res: ResultsDir, selected: list[Job], rerun_failed: bool) -> tuple[list[Job], int]:
+    """The selected jobs without a record, with one that other code made (counted: the
+    second value), or with a failed one if asked; longest first so that no long job is left
+    for the end."""
+    from pathbench.store import code_digest
+
     finished = res.finished_ids()
-    todo = []
+    code = code_digest()
+    todo, outdated = [], 0
     for job in selected:
         if job.job_id in finished:
-            if not rerun_failed:
-                continue
             rec = res.record(job.job_id)
-            if rec is not None and not _is_failure(rec):
+            if rec is not None and rec.get("code") != code:
+                outdated += 1
+            elif not rerun_failed or (rec is not None and not _is_failure(rec)):
                 continue
         todo.append(job)
-    return sorted(todo, key=estimated_cost, reverse=True)
+    return sorted(todo, key=estimated_cost, reverse=True), outdated
 
 
 def _status_counts(res: ResultsDir, jobs: list[Job]) -> Counter[str]:

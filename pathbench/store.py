@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import contextlib
+import functools
+import hashlib
 import json
 import os
 import tempfile
@@ -34,6 +36,19 @@ def atomic_path(dest: str | os.PathLike[str]) -> Iterator[Path]:
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
+
+
+@functools.cache
+def code_digest() -> str:
+    """A short hash of the pathbench package's source (every ``.py`` file). Each record
+    carries it, so that a rerun does not reuse a result that other code made (a job's id
+    names what was run, not the code that ran it)."""
+    root = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*.py")):
+        h.update(str(p.relative_to(root)).encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:12]
 
 
 def _umask() -> int:
@@ -262,6 +277,7 @@ class ResultsDir:
         rec = {
             "id": jid,
             "pathbench": __version__,
+            "code": code_digest(),
             "axes": job.axes,
             "spec": job.spec,
             "status": outcome["status"],

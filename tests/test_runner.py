@@ -261,3 +261,25 @@ job_timeout_s: 5
     )
     assert df.loc["hangs", "status"] == "timeout"
     assert summary.exit_code == 3
+
+
+def test_a_record_made_by_other_code_is_run_again(tmp_path):
+    """A job's id names what was run, not the code that ran it: a record whose code digest
+    is not this source's is run again on resume (and said so), the others are kept."""
+    from pathbench.store import code_digest
+
+    camp = load_campaign(write(tmp_path, GOOD.format(name="code")))
+    out = tmp_path / "o"
+    only = {"tracker": ["stanley"], "course": ["arc"]}
+    first = run_campaign(camp, out, workers=1, only=only)
+    assert first.ran == 4 and first.outdated == 0
+    recs = sorted((out / "jobs").glob("*.json"))
+    assert all(json.loads(p.read_text())["code"] == code_digest() for p in recs)
+    old = json.loads(recs[0].read_text())
+    old["code"] = "0123456789ab"
+    old["metrics"]["rms_cte"] = 99.0  # what older code might have said
+    recs[0].write_text(json.dumps(old))
+    again = run_campaign(camp, out, workers=1, only=only)
+    assert again.outdated == 1 and again.ran == 1 and again.skipped == 3
+    fresh = json.loads(recs[0].read_text())
+    assert fresh["code"] == code_digest() and fresh["metrics"]["rms_cte"] < 1.0
