@@ -20,6 +20,7 @@ install: $(STAMP)
 ## --force: after the campaigns or pathbench change, the folders are brought up to date
 ## (results whose job ids still match and that this code made are kept, the rest run)
 run: install
+	@mkdir -p results && date +%s > results/.run_started
 	$(PB) run campaigns/paper.yaml --out results/paper --force
 	$(PB) report results/paper
 	$(PB) run campaigns/longitudinal.yaml --out results/longitudinal --force
@@ -35,6 +36,7 @@ run: install
 	    --out results/analyze/$$t || exit 1; done
 	$(PB) study campaigns/compare.yaml --out results/compare
 	$(PB) report results/compare
+	@$(PY) tools/run_time.py results/.run_started results/run.json
 
 ## the matched baselines of the longitudinal campaign (PIDs tuned to the adaptive
 ## controllers' nominal responses), written into campaigns/fragments/longitudinal_matched.yaml

@@ -228,6 +228,20 @@ def test_the_findings_block_is_cut_from_make_runs_reports():
     ), "run make readme after make run"
 
 
+def test_the_make_run_time_is_generated():
+    """The README's duration of make run is what make run recorded (results/run.json)."""
+    import json
+
+    from pathbench.report.readme import RUN_END, RUN_START, run_time_text
+
+    assert README.count(RUN_START) == 1 and README.count(RUN_END) == 1
+    run = ROOT / "results/run.json"
+    if not run.is_file():
+        pytest.skip("no results/run.json in this checkout: run make run, then make readme")
+    shown = README[README.index(RUN_START) + len(RUN_START) : README.index(RUN_END)]
+    assert shown == run_time_text(json.loads(run.read_text())), "run make readme after make run"
+
+
 def _speed_table():
     import sys
 

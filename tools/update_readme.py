@@ -1,5 +1,6 @@
 """Put "What the benchmark finds" into README.md from make run's reports (make readme)."""
 
+import json
 import sys
 from pathlib import Path
 
@@ -7,7 +8,7 @@ import pandas as pd
 
 from pathbench.report.plots import save
 from pathbench.report.plots_analysis import delay_maps
-from pathbench.report.readme import findings_block, splice
+from pathbench.report.readme import findings_block, run_time_text, splice, splice_run_time
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
 import speed_table  # benchmarks/ is not a package: found through sys.path
@@ -30,6 +31,11 @@ maps = {
 }
 if maps:
     save(delay_maps(maps), ROOT / "docs/analysis_delay_maps.png")
+run = ROOT / "results/run.json"
+if run.is_file():  # make run's own duration (tools/run_time.py)
+    text = run_time_text(json.loads(run.read_text(encoding="utf-8")))
+    readme.write_text(splice_run_time(readme.read_text(encoding="utf-8"), text),
+                      encoding="utf-8")  # fmt: skip
 speed = speed_table.block_from(ROOT)
 if speed is not None:  # the speed table, from make bench's results/bench.json
     readme.write_text(speed_table.splice(readme.read_text(encoding="utf-8"), speed),

@@ -110,11 +110,22 @@ def long_drive(path: Path, traces: Mapping[str, Trace], *, title: str = "",
     places numbered, cte against distance in km (laps dotted), and each worst place zoomed."""
     spots = worst_spots(traces, zooms)
     ncol = max(len(spots), 1)
+    smp = path.sample(5.0, one_lap=True)
+    span_x, span_y = np.ptp(smp["x"]), np.ptp(smp["y"])
+    wide = span_x > 2.5 * max(span_y, 1.0)  # a road more long than wide: the map on its own row
     with plt.rc_context(STYLE):
-        fig = Figure(figsize=(3.4 * max(ncol, 3), 7.2), layout="constrained")
-        gs = fig.add_gridspec(2, ncol, height_ratios=(1.25, 1.0))
-        top = gs[0, :].subgridspec(1, 2, width_ratios=(1.0, 1.6))
-        ax_xy, ax_e = fig.add_subplot(top[0, 0]), fig.add_subplot(top[0, 1])
+        if wide:
+            aspect = min(max(span_y, 1.0) / span_x, 0.4)
+            fig = Figure(figsize=(3.4 * max(ncol, 3), 6.6 + 10.0 * aspect), layout="constrained")
+            gs = fig.add_gridspec(3, ncol, height_ratios=(max(3.0 * aspect, 0.3), 1.0, 1.1))
+            ax_xy, ax_e = fig.add_subplot(gs[0, :]), fig.add_subplot(gs[1, :])
+            zoom_row = 2
+        else:
+            fig = Figure(figsize=(3.4 * max(ncol, 3), 7.2), layout="constrained")
+            gs = fig.add_gridspec(2, ncol, height_ratios=(1.25, 1.0))
+            top = gs[0, :].subgridspec(1, 2, width_ratios=(1.0, 1.6))
+            ax_xy, ax_e = fig.add_subplot(top[0, 0]), fig.add_subplot(top[0, 1])
+            zoom_row = 1
         draw_path(ax_xy, path)
         scale, xlabel = distance_scale(path.length)
         for m, (label, tr) in enumerate(traces.items()):
@@ -125,16 +136,20 @@ def long_drive(path: Path, traces: Mapping[str, Trace], *, title: str = "",
             ax_xy.annotate(str(n), (spot["x"], spot["y"]), fontsize=9, fontweight="bold",
                            xytext=(4, 4), textcoords="offset points")  # fmt: skip
             ax_xy.plot(spot["x"], spot["y"], "x", color="k", ms=6)
-        ax_xy.set_aspect("equal", adjustable="datalim")
+        ax_xy.set_aspect("equal", adjustable="box" if wide else "datalim")
         ax_xy.set_xlabel("x [m]")
         ax_xy.set_ylabel("y [m]")
-        ax_xy.legend(loc="best", fontsize=7)
+        if wide:  # the map is a strip: its legend goes beside the errors
+            ax_e.legend(*ax_xy.get_legend_handles_labels(), loc="upper left",
+                        bbox_to_anchor=(1.0, 1.0), fontsize=7)  # fmt: skip
+        else:
+            ax_xy.legend(loc="best", fontsize=7)
         _laps(ax_e, path, scale)
         ax_e.axhline(0.0, color="0.3", lw=0.6)
         ax_e.set_xlabel(xlabel + (" (dotted: laps)" if path.laps > 1 else ""))
         ax_e.set_ylabel("cross-track error [cm]")
         for n, spot in enumerate(spots, 1):
-            _zoom(fig.add_subplot(gs[1, n - 1]), path, traces, spot, n)
+            _zoom(fig.add_subplot(gs[zoom_row, n - 1]), path, traces, spot, n)
         if title:
             fig.suptitle(title)
     return fig

@@ -118,3 +118,21 @@ def splice(readme: str, block: str) -> str:
     """``readme`` with the text between the markers replaced by ``block``."""
     a, b = readme.index(START), readme.index(END) + len(END)
     return readme[:a] + block + readme[b:]
+
+
+RUN_START, RUN_END = "<!-- run-time -->", "<!-- /run-time -->"
+
+
+def run_time_text(run: dict) -> str:
+    """The README's figure for ``make run`` from ``results/run.json`` (tools/run_time.py)."""
+    minutes = run["wall_s"] / 60.0
+    return (
+        f"{run['wall_s']:.0f} s, about {minutes:.0f} minutes, after the install on 2 cores, "
+        f"measured on {run['date']}; of it the comparison study {run['study_s']:.0f} s"
+    )
+
+
+def splice_run_time(readme: str, text: str) -> str:
+    """``readme`` with the text between the run-time markers replaced by ``text``."""
+    a, b = readme.index(RUN_START) + len(RUN_START), readme.index(RUN_END)
+    return readme[:a] + text + readme[b:]
