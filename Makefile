@@ -75,6 +75,9 @@ bench: install
 	mkdir -p results
 	$(PY) benchmarks/bench.py --json results/bench.json
 	$(PY) benchmarks/memory.py --json results/memory.json
+	$(PY) benchmarks/scale.py --jobs 1000 --json results/bench.json
+	$(PY) benchmarks/scale.py --jobs 1000 --traces none --json results/bench.json
+	$(PY) benchmarks/scale.py --jobs 10000 --traces none --json results/bench.json
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache *.egg-info

@@ -144,11 +144,30 @@ def speed_block(bench: dict, memory: dict, base: dict) -> str:
             "parent's peak resident memory, campaign of "
             + " / ".join(f"{int(k):,}" for k in memory) + " short jobs (`benchmarks/memory.py`)",
             " / ".join(f"{v:.0f} MB" for v in memory.values()), ""))  # fmt: skip
+    rows += scale_rows(b)
     when = base.get("measured", "")
     out = [START, "", f"| | measured | before ({when}) |", "|---|---|---|"]
     out += [f"| {a} | {v} | {o} |" for a, v, o in rows]
     out += ["", END]
     return "\n".join(out)
+
+
+def scale_rows(b: dict) -> list[tuple[str, str, str]]:
+    """One row per ``benchmarks/scale.py`` run (``scale_<jobs>_<traces>`` in bench.json)."""
+    rows = []
+    for key, f in b.items():
+        if not key.startswith("scale_") or not isinstance(f, dict):
+            continue
+        n, traces = key.split("_", 2)[1:]
+        rows.append((
+            f"{int(n):,} short jobs (Stanley, 100 m straight, 35 km/h), traces {traces}, `-j 2` "
+            "(targets: ≥ 180 jobs/s, overhead ≤ 2 ms; `benchmarks/scale.py`)",
+            f"{f['jobs_per_s']:.0f} jobs/s ({f['wall_s']:.1f} s); a job {f['job_s'] * 1e3:.2f} ms "
+            f"in its worker, overhead beyond it {f['overhead_ms']:.2f} ms; peak memory parent "
+            f"{f['parent_mb']:.0f} MB, workers {f['worker_mb']:.0f} MB; {f['disk_mb']:.1f} MB "
+            f"on disk in {f['files']:,.0f} files; report {f['report_s']:.1f} s, "
+            f"{f['report_mb']:.0f} MB", ""))  # fmt: skip
+    return rows
 
 
 def splice(readme: str, block: str) -> str:

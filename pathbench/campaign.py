@@ -41,6 +41,9 @@ Schema (``pathbench validate FILE`` shows the result)::
                                     # that draw random numbers (noise, sensors, gusts,
                                     # bumps) are multiplied, the rest collapse onto seed 0
     job_timeout_s: 120              # wall-clock limit of one job
+    traces: all                     # which runs keep their trace: all | failed | none |
+                                    # {sample: N}; default all up to 1000 jobs, else
+                                    # {sample: 100} (pathbench.trace_policy)
 
 Any scalar parameter may be swept (see :mod:`pathbench.sweeps`). Every section is
 a typed dataclass built by :func:`pathbench.config.build` (the components' ``Params``,
@@ -64,7 +67,7 @@ from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any, NamedTuple
 
-from pathbench import yamlio
+from pathbench import trace_policy, yamlio
 from pathbench.campaign_files import load_with_includes, located, plain
 from pathbench.campaign_vehicles import vehicle_group
 from pathbench.config import ParamError, build, radians_from_degrees
@@ -77,12 +80,13 @@ from pathbench.road import RoadSpec
 from pathbench.runspec import canonical_json, uses_random_numbers
 from pathbench.settings import SimSettings, scenario_of
 from pathbench.sweeps import axes_of, combos, sweep_values
-from pathbench.yamlio import LocatedDict, LocatedList, error
+from pathbench.trace_policy import TracePolicy
+from pathbench.yamlio import LocatedDict, LocatedList, error, where
 
 TOP_KEYS = (
     "name", "description", "include", "plugins", "vehicle", "plant", "sim", "courses",
     "speeds_kmh", "trackers", "speed_controller", "speed_profile", "noise", "estimator",
-    "sensors", "road", "seeds", "job_timeout_s", "claims",
+    "sensors", "road", "seeds", "job_timeout_s", "claims", "traces",
 )  # fmt: skip
 SIM_DEG_KEYS = {"initial_heading_deg": "initial_heading"}
 ROAD_DEG_KEYS = {"bank_deg": "bank"}
@@ -133,6 +137,8 @@ class Campaign:
         The campaign as run (includes merged), as plain data.
     duplicates : int
         Jobs that collapsed onto an earlier identical one.
+    traces : TracePolicy
+        Which runs keep their trace (:mod:`pathbench.trace_policy`).
     """
 
     name: str
@@ -145,6 +151,7 @@ class Campaign:
     plugins: tuple[PluginSource, ...]
     resolved: dict[str, Any]
     duplicates: int = 0
+    traces: TracePolicy = TracePolicy()
 
     def expand(self) -> list[Job]:
         """The jobs, in order."""
@@ -209,6 +216,11 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
     if isinstance(timeout, bool) or not isinstance(timeout, int | float) or not timeout > 0:
         raise error(f"expected a number of seconds > 0, got {timeout!r}", raw, "job_timeout_s",
                     key="job_timeout_s")  # fmt: skip
+    try:
+        traces = trace_policy.parse(raw.get("traces"))
+    except ConfigError as exc:
+        file_, line_ = where(raw, "traces")
+        raise exc.located(file=file_, line=line_) from None
     units: dict[str, str] = {"speed_kmh": "km/h"}
     groups = [_courses(raw, src_dir), _speeds(raw)]
     groups += [_components(raw, key, units) for key in COMPONENTS if key in raw or key in DEFAULT]
@@ -217,7 +229,7 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
     groups += [_estimators(raw, units), _settings(raw, "road", units), _seeds(raw)]
     jobs, dup = _expand(groups, raw)
     return Campaign(name, description, file, tuple(jobs), axis_values(jobs), units,
-                    float(timeout), tuple(plugins), plain(raw), dup)  # fmt: skip
+                    float(timeout), tuple(plugins), plain(raw), dup, traces)  # fmt: skip
 
 
 def axis_values(jobs: list[Job] | tuple[Job, ...]) -> dict[str, tuple[Any, ...]]:

@@ -206,12 +206,20 @@ def run(
     force: bool = typer.Option(False, "--force", help="Run into a folder of another campaign."),
     job_timeout: float | None = typer.Option(None, "--job-timeout", help="Wall limit per job [s]."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+    traces: str | None = typer.Option(
+        None,
+        "--traces",
+        help="Which runs keep their trace: all, failed, none or sample:N "
+        "(default: the campaign's traces:, else all up to 1000 jobs).",
+    ),
 ) -> None:
     """Run a campaign: expand, run in parallel, write Parquet results (resumable)."""
     from pathbench.campaign import load_campaign
     from pathbench.runner import parse_only, run_campaign
+    from pathbench.trace_policy import parse
 
     camp = load_campaign(campaign)
+    policy = parse(traces, "--traces") if traces is not None else None
     if jobs is not None and jobs < 1:
         raise ConfigError(f"must be >= 1, got {jobs}", key="-j")
     if job_timeout is not None and not job_timeout > 0:
@@ -231,6 +239,7 @@ def run(
             force=force,
             job_timeout_s=job_timeout,
             progress=RichProgress(quiet),
+            traces=policy,
         )
     except KeyboardInterrupt:
         sys.stderr.write("pathbench: interrupted; finished jobs are saved, rerun to resume\n")

@@ -151,6 +151,11 @@ class RichProgress:
             self._bar.stop()
 
 
+def quiet_traces(summary: Any) -> bool:
+    """The default of keeping every trace goes unsaid."""
+    return summary.traces.startswith("every trace")
+
+
 def print_summary(summary: Any, quiet: bool) -> None:
     tbl = Table(title=f"{summary.out}: {summary.ran} run, {summary.skipped} already done")
     for col in ("status", "jobs (this run)"):
@@ -166,6 +171,8 @@ def print_summary(summary: Any, quiet: bool) -> None:
         console.print(f"  … and {len(summary.failures) - 10} more (see jobs/*.json)")
     if summary.stale:
         console.print(f"{summary.stale} records of jobs not in this campaign were left out")
+    if summary.traces and not quiet_traces(summary):
+        console.print(f"traces kept: {summary.traces}")
     if summary.outdated:
         console.print(f"{summary.outdated} records made by other code (another pathbench "
                       "version or a changed source) were run again")  # fmt: skip

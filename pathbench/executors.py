@@ -8,12 +8,17 @@ Three executors run the same job function (:func:`pathbench.job.execute`):
     process kills the run.
 ``process`` (default)
     A pool of worker processes, created once and reused (forked on Linux, so
-    they start at once; spawned elsewhere). Each worker runs one
-    job at a time, so the parent always knows which job a worker holds: a job
-    that raises becomes ``failed`` (inside the worker); a worker that dies
-    (segfault, ``os._exit``, OOM kill) fails its job and is replaced; a job
-    past its wall-clock limit has its worker killed, is recorded ``timeout``
-    and the worker is replaced.
+    they start at once; spawned elsewhere). Jobs go out in *chunks* (sized from the
+    measured job time to about :data:`CHUNK_S` of work, at most :data:`CHUNK_MAX`
+    jobs, and small enough near the end that no worker is left with the tail), and
+    each outcome comes back the moment its job ends, in order, so the parent always
+    knows which job a worker is running: a job that raises becomes ``failed``
+    (inside the worker); a worker that dies (segfault, ``os._exit``, OOM kill)
+    fails the job it was running, is replaced, and the rest of its chunk goes back
+    to the queue; a job past its wall-clock limit has its worker killed, is recorded
+    ``timeout``, and the rest of its chunk is re-queued the same way. Workers write
+    the traces they keep into the results folder themselves (the same machine), so
+    the parent writes only the records.
 ``dask``
     Jobs are submitted to a ``dask.distributed`` cluster (``address``, or a
     local cluster of ``workers`` processes). Results come back to the client,
@@ -23,7 +28,9 @@ Three executors run the same job function (:func:`pathbench.job.execute`):
     dies too it is recorded ``failed``. A job past its limit is recorded
     ``timeout`` and its worker restarted.
 
-Results are handed to a callback the moment they arrive (the runner writes them).
+Results are handed to a callback the moment they arrive (the runner writes them). Which
+runs keep their trace is decided per job before dispatch (``keep``:
+:mod:`pathbench.trace_policy`); a trace not kept is dropped in the worker.
 """
 
 from __future__ import annotations
@@ -35,8 +42,8 @@ import os
 import signal
 import time
 from collections import deque
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
@@ -64,6 +71,28 @@ def timeout_outcome(job: Job, limit: float) -> dict[str, Any]:
     )
 
 
+def settle_trace(out: dict[str, Any], keep: str, dest: str | None) -> dict[str, Any]:
+    """A job's outcome with its trace dropped (``keep`` ``never``, or ``failed`` on a run
+    that ended ok), or written to ``dest`` (then ``trace_written``), or left in it."""
+    tr = out.get("trace")
+    if tr is None:
+        return out
+    if keep == "never" or (keep == "failed" and out["status"] == "ok"):
+        return {**out, "trace": None}
+    if dest is not None:
+        from pathbench.store import write_job_trace
+
+        write_job_trace(dest, tr, out["id"])
+        return {**out, "trace": None, "trace_written": True}
+    return out
+
+
+def _task(job: Job, keep: Mapping[str, str] | None, trace_dir: str | None) -> tuple:
+    """What a worker needs for one job: its spec, what to do with its trace, where."""
+    dest = None if trace_dir is None else os.path.join(trace_dir, f"{job.job_id}.parquet")
+    return job.spec, (keep or {}).get(job.job_id, "always"), dest
+
+
 # --------------------------------------------------------------------------- serial
 def run_serial(
     jobs: Sequence[Job],
@@ -71,6 +100,8 @@ def run_serial(
     *,
     timeout: float,
     plugins: Sequence[PluginSource] = (),
+    keep: Mapping[str, str] | None = None,
+    trace_dir: str | None = None,
 ) -> None:
     """Run jobs in this process."""
     for p in plugins:
@@ -86,7 +117,8 @@ def run_serial(
             try:
                 if use_alarm:
                     signal.setitimer(signal.ITIMER_REAL, timeout)
-                out = execute(job)
+                _, kept, dest = _task(job, keep, trace_dir)
+                out = settle_trace(execute(job), kept, dest)
             except JobTimeout:
                 out = timeout_outcome(job, timeout)
             finally:
@@ -133,11 +165,12 @@ def _worker_main(conn: Connection, plugins: Sequence[PluginSource]) -> None:
             return
         if msg is None:
             return
-        out = execute(Job(spec=msg))
-        try:
-            conn.send(out)
-        except (BrokenPipeError, EOFError, OSError):
-            return
+        for spec, keep, dest in msg:  # a chunk: each outcome goes back as its job ends
+            out = settle_trace(execute(Job(spec=spec)), keep, dest)
+            try:
+                conn.send(out)
+            except (BrokenPipeError, EOFError, OSError):
+                return
 
 
 @dataclass
@@ -145,8 +178,29 @@ class _Worker:
     proc: Any
     conn: Connection
     ready: bool = False
-    job: Job | None = None
-    started: float = 0.0
+    #: the jobs of the chunk it holds that have not come back yet; the first is running
+    chunk: deque[Job] = field(default_factory=deque)
+    started: float = 0.0  # when the running job started [monotonic s]
+
+    @property
+    def job(self) -> Job | None:
+        return self.chunk[0] if self.chunk else None
+
+
+#: a chunk holds about this much work [s] …
+CHUNK_S = 0.25
+#: … and at most this many jobs
+CHUNK_MAX = 64
+
+
+def chunk_size(mean_job_s: float | None, pending: int, workers: int) -> int:
+    """Jobs in the next chunk: about :data:`CHUNK_S` of work (1 until a job's time is
+    known), at most :data:`CHUNK_MAX`, and at most a quarter of each worker's share of
+    what is left, so that the end of a run is spread over the workers."""
+    if not mean_job_s or mean_job_s <= 0:
+        return 1
+    n = int(CHUNK_S / mean_job_s)
+    return max(1, min(n, CHUNK_MAX, pending // (4 * max(workers, 1))))
 
 
 def default_start_method() -> str:
@@ -185,6 +239,7 @@ class ProcessPool:
         self.workers: list[_Worker] = [self._spawn() for _ in range(self.n)]
         self.replaced = 0
         self.start_failures = 0
+        self.largest_chunk = 0  # the most jobs sent to a worker at once
 
     def _spawn(self) -> _Worker:
         parent, child = self.ctx.Pipe(duplex=True)
@@ -225,22 +280,34 @@ class ProcessPool:
                 )
             self._replace(w)
 
-    def run(self, jobs: Sequence[Job], on_result: OnResult, *, timeout: float) -> None:
+    def run(
+        self,
+        jobs: Sequence[Job],
+        on_result: OnResult,
+        *,
+        timeout: float,
+        keep: Mapping[str, str] | None = None,
+        trace_dir: str | None = None,
+    ) -> None:
         """Run ``jobs``; ``on_result`` is called in this process as each finishes."""
         pending = deque(jobs)
-        while pending or any(w.job is not None for w in self.workers):
+        walls: list[float] = []  # measured job times, for the chunk size
+        while pending or any(w.chunk for w in self.workers):
             for w in self.workers:
-                if w.ready and w.job is None and pending:
-                    job = pending.popleft()
+                if w.ready and not w.chunk and pending:
+                    mean = sum(walls[-50:]) / len(walls[-50:]) if walls else None
+                    n = chunk_size(mean, len(pending), self.n)
+                    chunk = [pending.popleft() for _ in range(min(n, len(pending)))]
                     try:
-                        w.conn.send(job.spec)
+                        w.conn.send([_task(j, keep, trace_dir) for j in chunk])
                     except (BrokenPipeError, OSError):
-                        pending.appendleft(job)
+                        pending.extendleft(reversed(chunk))
                         self._replace(w)
                         continue
-                    w.job = job
+                    w.chunk = deque(chunk)
                     w.started = time.monotonic()
-            busy = [w for w in self.workers if w.job is not None]
+                    self.largest_chunk = max(self.largest_chunk, len(chunk))
+            busy = [w for w in self.workers if w.chunk]
             starting = [w for w in self.workers if not w.ready]
             watched = busy + starting
             if not watched:
@@ -249,32 +316,45 @@ class ProcessPool:
             wait_s = min((w.started + timeout - now for w in busy), default=1.0)
             handles = [h for w in watched for h in (w.conn, w.proc.sentinel)]
             ready = set(wait(handles, timeout=max(0.0, wait_s) + 0.01))
-            now = time.monotonic()
             for w in starting:
                 self._starting(w, ready)
             for w in busy:
-                job = w.job
-                assert job is not None
-                if w.conn in ready or w.proc.sentinel in ready:
-                    out = None
-                    if w.conn in ready:
-                        try:
-                            out = w.conn.recv()
-                        except (EOFError, OSError):
-                            out = None
-                    if out is not None:
-                        w.job = None
-                        on_result(job, out)
-                        continue
-                    w.proc.join(timeout=5)
-                    why = _exit_text(w.proc.exitcode)
-                    self._replace(w)
-                    on_result(job, failed(job, f"worker process died ({why})",
-                                          f"the worker running this job died: {why}",
-                                          now - w.started))  # fmt: skip
-                elif now - w.started > timeout:
-                    self._replace(w)
-                    on_result(job, timeout_outcome(job, timeout))
+                self._collect(w, ready, pending, on_result, timeout, walls)
+
+    def _collect(self, w: _Worker, ready: set[Any], pending: deque[Job], on_result: OnResult,
+                 timeout: float, walls: list[float]) -> None:  # fmt: skip
+        """Take what a busy worker has sent; handle its death or its running job's
+        timeout (the rest of its chunk goes back to the front of the queue)."""
+        while w.chunk and w.conn in ready and w.conn.poll():
+            try:
+                out = w.conn.recv()
+            except (EOFError, OSError):
+                break
+            job = w.chunk.popleft()
+            if isinstance(out.get("wall_s"), float) and math.isfinite(out["wall_s"]):
+                walls.append(out["wall_s"])
+            on_result(job, out)
+            w.started = time.monotonic()
+        if not w.chunk:
+            return
+        now = time.monotonic()
+        job = w.chunk.popleft()
+        if w.proc.sentinel in ready or (w.conn in ready and not w.proc.is_alive()):
+            w.proc.join(timeout=5)
+            why = _exit_text(w.proc.exitcode)
+            rest = list(w.chunk)
+            self._replace(w)
+            pending.extendleft(reversed(rest))
+            on_result(job, failed(job, f"worker process died ({why})",
+                                  f"the worker running this job died: {why}",
+                                  now - w.started))  # fmt: skip
+        elif now - w.started > timeout:
+            rest = list(w.chunk)
+            self._replace(w)
+            pending.extendleft(reversed(rest))
+            on_result(job, timeout_outcome(job, timeout))
+        else:
+            w.chunk.appendleft(job)
 
     def close(self) -> None:
         """Stop every worker."""
@@ -309,11 +389,12 @@ def _exit_text(code: int | None) -> str:
 
 
 # --------------------------------------------------------------------------- dask
-def _dask_job(spec: dict[str, Any], plugins: list[PluginSource]) -> dict[str, Any]:
+def _dask_job(spec: dict[str, Any], plugins: list[PluginSource],
+              keep: str = "always") -> dict[str, Any]:  # fmt: skip
     codegen.quiet()  # the client reports a missing compiler, once
     for p in plugins:
         load_plugin(p)
-    return execute(Job(spec=spec))
+    return settle_trace(execute(Job(spec=spec)), keep, None)  # a kept trace goes back
 
 
 @contextlib.contextmanager
@@ -372,8 +453,10 @@ def run_dask(
     timeout: float,
     client: Any,
     plugins: Sequence[PluginSource] = (),
+    keep: Mapping[str, str] | None = None,
 ) -> None:
-    """Run jobs on a Dask cluster through ``client``."""
+    """Run jobs on a Dask cluster through ``client`` (kept traces come back to the client,
+    which writes them: workers need no shared disk)."""
     from distributed import wait as dwait
 
     plugs = list(plugins)
@@ -384,7 +467,8 @@ def run_dask(
         n = attempts.get(job.job_id, 0)
         attempts[job.job_id] = n + 1
         key = f"pathbench-{job.job_id}" + (f"-retry{n}" if n else "")
-        fut = client.submit(_dask_job, job.spec, plugs, key=key, pure=False, retries=0)
+        kept = (keep or {}).get(job.job_id, "always")
+        fut = client.submit(_dask_job, job.spec, plugs, kept, key=key, pure=False, retries=0)
         futures[fut] = (job, math.nan)
 
     for job in jobs:

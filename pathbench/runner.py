@@ -18,6 +18,7 @@ from pathbench.errors import ConfigError
 from pathbench.executors import EXECUTORS, ProcessPool, dask_client, run_dask, run_serial
 from pathbench.job import Job, prepare
 from pathbench.store import ResultsDir, write_text
+from pathbench.trace_policy import TracePolicy
 
 __all__ = ["EXECUTORS", "ProcessPool", "RunSummary", "dask_client", "parse_only", "run_campaign",
            "run_dask", "run_serial"]  # fmt: skip
@@ -46,6 +47,8 @@ class RunSummary:
     stale: int = 0
     #: records of this campaign's jobs that other code made, run again
     outdated: int = 0
+    #: which traces were kept (the policy, in words)
+    traces: str = ""
 
     @property
     def exit_code(self) -> int:
@@ -125,6 +128,7 @@ def run_campaign(
     job_timeout_s: float | None = None,
     progress: Progress | None = None,
     keep_traces: bool = True,
+    traces: TracePolicy | None = None,
 ) -> RunSummary:
     """Run a campaign into a results folder, resuming what is already there.
 
@@ -152,8 +156,11 @@ def run_campaign(
     progress
         Progress reporter.
     keep_traces
-        Write each job's trace (False: records only, e.g. for tuning evaluations; the
-        metrics do not depend on it).
+        False: no traces at all (records only, e.g. for tuning evaluations), whatever the
+        policy.
+    traces
+        The trace policy (default: the campaign's ``traces:``; :mod:`pathbench.trace_policy`).
+        Metrics do not depend on it.
 
     Raises
     ------
@@ -182,19 +189,24 @@ def run_campaign(
     summary.stale = _stale(res, {j.job_id for j in all_jobs})
     n_workers = max(1, workers or os.cpu_count() or 1)
     info = {"campaign": campaign.name, "campaign_hash": campaign.campaign_hash,
+            "traces": (traces or campaign.traces).to_plain() if keep_traces else "none",
             "campaign_file": campaign.source, "jobs": len(all_jobs), "started": _now_iso(),
             "executor": executor, "workers": n_workers if executor != "serial" else 1}  # fmt: skip
     res.write_manifest({**info, "finished": None, "state": "running"})
     todo_ids = {t.job_id for t in todo}
     done = _status_counts(res, [j for j in selected if j.job_id not in todo_ids])
-    on_result = _Recorder(res, summary, done, progress, keep_traces)
+    policy = TracePolicy("none") if not keep_traces else (traces or campaign.traces)
+    keep = policy.keep([j.job_id for j in all_jobs])
+    summary.traces = policy.describe(len(all_jobs))
+    on_result = _Recorder(res, summary, done, progress)
     if progress:
         progress.start(len(selected), summary.skipped)
     t0 = time.perf_counter()
     state = "finished"
     try:
         timeout = float(job_timeout_s or campaign.job_timeout_s)
-        _dispatch(executor, todo, on_result, timeout, n_workers, address, campaign)
+        _dispatch(executor, todo, on_result, timeout, n_workers, address, campaign, keep,
+                  str(res.traces_dir))  # fmt: skip
     except KeyboardInterrupt:
         state = "interrupted"
         raise
@@ -221,11 +233,8 @@ class _Recorder:
     summary: RunSummary
     counts: Counter[str]
     progress: Progress | None
-    keep_traces: bool = True
 
     def __call__(self, job: Job, outcome: dict[str, Any]) -> None:
-        if not self.keep_traces:
-            outcome = {**outcome, "trace": None}
         rec = self.res.write_outcome(job, outcome)
         self.counts[rec["status"]] += 1
         self.summary.counts[rec["status"]] += 1
@@ -302,20 +311,25 @@ def _dispatch(
     n_workers: int,
     address: str | None,
     campaign: Campaign,
+    keep: dict[str, str],
+    trace_dir: str,
 ) -> None:
-    """Run ``todo`` on the executor, handing each outcome to ``on_result``."""
+    """Run ``todo`` on the executor, handing each outcome to ``on_result`` (serial and
+    process workers write the traces they keep into ``trace_dir``; Dask sends them back)."""
     if not todo:
         return
     if executor != "serial":
         prepare(todo)  # compile shared solvers once, here, before the workers start
     if executor == "serial":
-        run_serial(todo, on_result, timeout=timeout, plugins=campaign.plugins)
+        run_serial(todo, on_result, timeout=timeout, plugins=campaign.plugins, keep=keep,
+                   trace_dir=trace_dir)  # fmt: skip
     elif executor == "process":
         with ProcessPool(min(n_workers, len(todo)), campaign.plugins) as pool:
-            pool.run(todo, on_result, timeout=timeout)
+            pool.run(todo, on_result, timeout=timeout, keep=keep, trace_dir=trace_dir)
     else:
         with dask_client(address, n_workers) as client:
-            run_dask(todo, on_result, timeout=timeout, client=client, plugins=campaign.plugins)
+            run_dask(todo, on_result, timeout=timeout, client=client, plugins=campaign.plugins,
+                     keep=keep)  # fmt: skip
 
 
 _LENGTHS: dict[str, float] = {}

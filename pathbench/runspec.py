@@ -21,6 +21,7 @@ same :attr:`job_id` and the same random seed, and give the same numbers.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 from collections.abc import Callable, Mapping
@@ -74,6 +75,14 @@ def uses_random_numbers(spec: Mapping[str, Any]) -> bool:
 def _typed(cls: type, value: Any, prefix: str) -> Any:
     """``value`` as a ``cls`` instance: kept if it is one, else built from a mapping."""
     return value if isinstance(value, cls) else build(cls, value or {}, prefix=prefix)
+
+
+@functools.lru_cache(maxsize=16)
+def _course(spec_json: str) -> Course:
+    """A job's course from its canonical JSON, built once per process: a worker that runs
+    many jobs on one course builds it once (a :class:`Course` and its path are immutable)."""
+    c = json.loads(spec_json)
+    return build_course(c["kind"], c["params"], name=c["name"])
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,7 +243,7 @@ class RunSpec:
         vehicle = VehicleParams(**spec["vehicle"])
         plant = VehicleParams(**spec["plant"])
         return cls(
-            course=build_course(c["kind"], c["params"], name=c["name"]),
+            course=_course(canonical_json(c)),
             vehicle=vehicle,
             tracker=spec["tracker"]["name"],
             tracker_params=tcls.Params(**spec["tracker"]["params"]),

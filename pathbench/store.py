@@ -127,6 +127,16 @@ def write_parquet(dest: str | os.PathLike[str], tbl: pa.Table) -> None:
         pq.write_table(tbl, tmp)
 
 
+def write_job_trace(dest: str | os.PathLike[str], columns: Mapping[str, Any], job_id: str) -> None:
+    """Write a job's trace columns (the outcome's ``trace``) atomically to ``dest``, with
+    the units and descriptions of :data:`pathbench.trace.COLUMNS` (a worker calls it)."""
+    from pathbench.trace import COLUMNS
+
+    units = {k: COLUMNS.get(k, ("", ""))[0] for k in columns}
+    descriptions = {k: COLUMNS.get(k, ("", ""))[1] for k in columns}
+    write_parquet(dest, table(columns, units, descriptions, metadata={"job_id": job_id}))
+
+
 def write_trace(
     dest: str | os.PathLike[str], trace: Any, meta: Mapping[str, Any] | None = None
 ) -> None:
@@ -262,18 +272,13 @@ class ResultsDir:
     def write_outcome(self, job: Any, outcome: Mapping[str, Any]) -> dict[str, Any]:
         """Write a job's trace (if any) then its record; returns the record."""
         from pathbench import __version__
-        from pathbench.trace import COLUMNS
 
         jid = job.job_id
         trace = outcome.get("trace")
         if trace is not None:
-            tbl = table(
-                trace,
-                {k: COLUMNS.get(k, ("", ""))[0] for k in trace},
-                {k: COLUMNS.get(k, ("", ""))[1] for k in trace},
-                metadata={"job_id": jid},
-            )
-            write_parquet(self.trace_path(jid), tbl)
+            write_job_trace(self.trace_path(jid), trace, jid)
+        elif not outcome.get("trace_written"):  # none kept: no older or orphaned trace stays
+            self.trace_path(jid).unlink(missing_ok=True)
         rec = {
             "id": jid,
             "pathbench": __version__,
@@ -286,7 +291,7 @@ class ResultsDir:
             "metrics": outcome.get("metrics", {}),
             "steps": outcome.get("steps", 0),
             "wall_s": outcome.get("wall_s"),
-            "has_trace": trace is not None,
+            "has_trace": trace is not None or bool(outcome.get("trace_written")),
             "finished": _now(),
         }
         write_json(self.job_path(jid), rec)

@@ -26,7 +26,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("run", ("pathbench.runspec", "pathbench.sim")),
     ("figures", ("pathbench.report.plots", "pathbench.report.plots_analysis",
                  "pathbench.report.plots_track")),
-    ("records", ("pathbench.job", "pathbench.store", "pathbench.campaign",
+    ("records", ("pathbench.job", "pathbench.store", "pathbench.trace_policy", "pathbench.campaign",
                  "pathbench.campaign_files", "pathbench.campaign_vehicles", "pathbench.verdicts",
                  "pathbench.claims")),
     ("orchestration", ("pathbench.runner", "pathbench.executors", "pathbench.tune",

@@ -283,3 +283,103 @@ def test_a_record_made_by_other_code_is_run_again(tmp_path):
     assert again.outdated == 1 and again.ran == 1 and again.skipped == 3
     fresh = json.loads(recs[0].read_text())
     assert fresh["code"] == code_digest() and fresh["metrics"]["rms_cte"] < 1.0
+
+
+def test_chunked_dispatch_isolates_the_job_that_kills_or_hangs_its_worker(tmp_path):
+    """Short jobs go out in chunks; a job that kills its worker fails alone and one that
+    hangs times out alone, each in the middle of a chunk: the rest of both chunks is
+    re-queued and runs ok; every job comes back exactly once."""
+    from pathbench.executors import ProcessPool
+
+    plugin = HERE / "plugins" / "faulty.py"
+    camp = load_campaign(write(tmp_path, f"""
+name: chunks
+plugins: [{plugin}]
+courses: [{{kind: straight, name: short, length: 20}}]
+speeds_kmh: [35]
+trackers:
+  stanley: {{k: {{linspace: [1, 3, 60]}}}}
+  exits: {{}}
+  hangs: {{}}
+  pure_pursuit: {{k: {{linspace: [0.3, 1, 60]}}}}
+job_timeout_s: 2
+"""))  # fmt: skip
+    jobs = camp.expand()
+    got: dict[str, dict] = {}
+
+    def on_result(job, out):
+        assert job.job_id not in got  # exactly once
+        got[job.job_id] = out
+
+    with ProcessPool(2, camp.plugins) as pool:
+        pool.run(jobs, on_result, timeout=2.0)
+    assert pool.largest_chunk > 4  # short jobs did go out in chunks
+    assert set(got) == {j.job_id for j in jobs}
+    status = {j.axes["tracker"]: [] for j in jobs}
+    for j in jobs:
+        status[j.axes["tracker"]].append(got[j.job_id]["status"])
+    assert status["exits"] == ["failed"] and status["hangs"] == ["timeout"]
+    assert status["stanley"] == ["ok"] * 60 and status["pure_pursuit"] == ["ok"] * 60
+    exits = next(got[j.job_id] for j in jobs if j.axes["tracker"] == "exits")
+    assert "exit code 13" in exits["reason"]
+
+
+TRACES = """
+name: traces
+courses: [{{kind: straight, name: s30, length: 30}}]
+speeds_kmh: [20]
+trackers: {{stanley: {{k: [1.0, 2.0, 3.0, 4.0]}}}}
+sim: {{initial_offset: [0.0, 6.0]}}      # 6 m off: diverged at once (beyond 5 m)
+{extra}
+"""
+
+
+@pytest.mark.parametrize(
+    ("policy", "expect"),
+    [("all", "every"), ("none", "none"), ("failed", "diverged"), ("sample:2", "sample")],
+)
+def test_the_trace_policy_keeps_what_it_says_and_metrics_do_not_depend_on_it(
+    tmp_path, policy, expect
+):
+    """traces: all | none | failed | {sample: N} (here from --traces' form), on the process
+    pool: the kept traces are exactly the policy's, the records say which have one, and
+    metrics.parquet is the same whatever the policy."""
+    from pathbench.trace_policy import parse
+
+    camp = load_campaign(write(tmp_path, TRACES.format(extra="")))
+    ref = tmp_path / "all"
+    run_campaign(camp, ref, workers=2)
+    out = tmp_path / "p"
+    s = run_campaign(camp, out, workers=2, traces=parse(policy, "--traces"))
+    df = pd.read_parquet(out / "metrics.parquet")
+    assert sorted(df["status"]) == ["diverged"] * 4 + ["ok"] * 4
+    kept = {p.stem for p in (out / "traces").glob("*.parquet")}
+    ids = [j.job_id for j in camp.jobs]
+    want = {
+        "every": set(ids),
+        "none": set(),
+        "diverged": set(df[df["status"] != "ok"]["id"]),
+        "sample": {ids[0], ids[4]} | set(df[df["status"] != "ok"]["id"]),  # 8 jobs, N = 2
+    }[expect]
+    assert kept == want, s.traces
+    for jid in ids:
+        assert json.loads((out / "jobs" / f"{jid}.json").read_text())["has_trace"] == (jid in want)
+    pd.testing.assert_frame_equal(comparable(out / "metrics.parquet"),
+                                  comparable(ref / "metrics.parquet"))  # fmt: skip
+
+
+def test_a_campaign_trace_policy_and_its_bad_forms(tmp_path):
+    camp = load_campaign(write(tmp_path, TRACES.format(extra="traces: {sample: 1}")))
+    assert camp.traces.mode == "sample" and camp.traces.sample == 1
+    run_campaign(camp, tmp_path / "o", executor="serial")
+    assert len(list((tmp_path / "o" / "traces").glob("*.parquet"))) == 1 + 4
+    for bad, needle in [("traces: fail", "traces: unknown trace policy 'fail'"),
+                        ("traces: {sample: 0}", "traces.sample: expected a whole number"),
+                        ("traces: [all]", "traces: expected all, failed, none")]:  # fmt: skip
+        with pytest.raises(ConfigError, match=needle):
+            load_campaign(write(tmp_path, TRACES.format(extra=bad), name="bad.yaml"))
+    from pathbench.trace_policy import TracePolicy
+
+    assert TracePolicy().resolved(1000).mode == "all"
+    big = TracePolicy().resolved(1001)
+    assert big.mode == "sample" and big.sample == 100

@@ -1,0 +1,106 @@
+"""Campaigns of many short jobs: throughput, per-job overhead, memory, disk, report cost
+(run by ``make bench``; ``--jobs 100000 --traces none`` for the large one).
+
+The campaign is the issue's: Stanley on the 100 m straight at 35 km/h, its gain swept over
+N values (~1,030 steps, ~10 ms of simulation each). Each part runs in a fresh interpreter so
+that its peak memory is its own:
+
+* the run (process pool, ``-j 2``): jobs/s; per-job overhead beyond the job itself (wall ×
+  workers / jobs − the mean wall time a job measures in its worker: simulation, metrics,
+  building its controllers); the parent's and the largest worker's peak resident memory;
+  the folder's size on disk and its file count;
+* ``pathbench report`` of the folder: wall time and peak memory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+RUN = """
+import json, resource, sys, time
+import pandas as pd
+from pathbench.campaign import loads_campaign
+from pathbench.runner import run_campaign
+from pathbench.trace_policy import parse
+n, out, traces = int(sys.argv[1]), sys.argv[2], sys.argv[3]
+c = loads_campaign('''
+name: scale
+courses: [straight]
+speeds_kmh: [35]
+trackers: {stanley: {k: {linspace: [0.5, 5.0, %d]}}}
+''' % n)
+t0 = time.perf_counter()
+s = run_campaign(c, out, workers=2, traces=None if traces == "default" else parse(traces))
+wall = time.perf_counter() - t0
+df = pd.read_parquet(out + "/metrics.parquet", columns=["wall_s", "status"])
+print(json.dumps({"jobs": n, "ran": s.ran, "wall_s": wall, "job_s": float(df["wall_s"].mean()),
+                  "ok": int((df["status"] == "ok").sum()), "traces": s.traces,
+                  "parent_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+                  "worker_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}))
+"""
+
+REPORT = """
+import json, resource, sys, time
+from pathbench.report.build import build_report
+t0 = time.perf_counter()
+build_report(sys.argv[1])
+print(json.dumps({"report_s": time.perf_counter() - t0,
+                  "report_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}))
+"""
+
+
+def _disk(folder: Path) -> tuple[float, int]:
+    files = [p for p in folder.rglob("*") if p.is_file()]
+    return sum(p.stat().st_size for p in files) / 1e6, len(files)
+
+
+def measure(n: int, traces: str) -> dict[str, float]:
+    """Run the n-job campaign and report it; the figures as a dict."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "scale"
+        env = {**os.environ, "PYTHONHASHSEED": "0"}
+        res = subprocess.run([sys.executable, "-c", RUN, str(n), str(out), traces], env=env,
+                             capture_output=True, text=True, check=True)  # fmt: skip
+        fig = json.loads(res.stdout.strip().splitlines()[-1])
+        fig["disk_mb"], fig["files"] = _disk(out)
+        t0 = time.perf_counter()
+        rep = subprocess.run([sys.executable, "-c", REPORT, str(out)], env=env,
+                             capture_output=True, text=True, check=True)  # fmt: skip
+        fig.update(json.loads(rep.stdout.strip().splitlines()[-1]))
+        fig["report_process_s"] = time.perf_counter() - t0
+    fig["jobs_per_s"] = n / fig["wall_s"]
+    fig["overhead_ms"] = (fig["wall_s"] * 2 / n - fig["job_s"]) * 1e3
+    return fig
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--jobs", type=int, default=1000)
+    ap.add_argument("--traces", default="default", help="default, all, failed, none, sample:N")
+    ap.add_argument("--json", help="merge the figures into this JSON file (scale_<jobs>_<traces>)")
+    args = ap.parse_args(argv)
+    fig = measure(args.jobs, args.traces)
+    print(f"{args.jobs:,} short jobs (traces {args.traces}: {fig['traces']}), -j 2: "
+          f"{fig['wall_s']:.2f} s, {fig['jobs_per_s']:.0f} jobs/s; "
+          f"a job {fig['job_s'] * 1e3:.2f} ms in its worker, "
+          f"overhead beyond it {fig['overhead_ms']:.2f} ms per job; peak memory "
+          f"parent {fig['parent_mb']:.0f} MB, worker {fig['worker_mb']:.0f} MB; disk "
+          f"{fig['disk_mb']:.1f} MB in {fig['files']:,} files; report {fig['report_s']:.1f} s, "
+          f"{fig['report_mb']:.0f} MB")  # fmt: skip
+    if args.json:
+        p = Path(args.json)
+        data = json.loads(p.read_text()) if p.is_file() else {}
+        data[f"scale_{args.jobs}_{args.traces}"] = {k: v for k, v in fig.items() if k != "traces"}
+        p.write_text(json.dumps(data, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
