@@ -21,8 +21,11 @@ def main(root: str) -> int:
     bad = metrics[metrics["status"] != "ok"]
     for _, row in bad.iterrows():
         problems.append(f"job {row['id']} ({row['tracker']} on {row['course']}): {row['status']}")
+    from pathbench.store import ResultsDir
+
+    have = ResultsDir(r).finished_ids()
     for jid in metrics["id"]:
-        if not (r / "jobs" / f"{jid}.json").is_file():
+        if jid not in have:
             problems.append(f"job {jid}: no record")
         trace = r / "traces" / f"{jid}.parquet"
         if not trace.is_file() or pq.read_metadata(trace).num_rows < 10:

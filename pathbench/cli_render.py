@@ -173,6 +173,9 @@ def print_summary(summary: Any, quiet: bool) -> None:
         console.print(f"{summary.stale} records of jobs not in this campaign were left out")
     if summary.traces and not quiet_traces(summary):
         console.print(f"traces kept: {summary.traces}")
+    if getattr(summary, "moved", 0):
+        console.print(f"{summary.moved} records of the earlier layout (jobs/<id>.json) were "
+                      "moved into records/ (Parquet parts)")  # fmt: skip
     if summary.outdated:
         console.print(f"{summary.outdated} records made by other code (another pathbench "
                       "version or a changed source) were run again")  # fmt: skip

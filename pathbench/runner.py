@@ -49,6 +49,8 @@ class RunSummary:
     outdated: int = 0
     #: which traces were kept (the policy, in words)
     traces: str = ""
+    #: records of the earlier layout (jobs/<id>.json) moved into a part by this run
+    moved: int = 0
 
     @property
     def exit_code(self) -> int:
@@ -176,17 +178,18 @@ def run_campaign(
     check_only(campaign, only)
     res = ResultsDir(out or Path("results") / campaign.name)
     _check_folder(res, campaign, force)
-    res.prepare()
+    moved = res.prepare()
     res.clean_temporaries()
     import yaml
 
     write_text(res.root / "campaign.yaml", yaml.safe_dump(campaign.resolved, sort_keys=False))
     all_jobs = campaign.expand()
     selected = [j for j in all_jobs if _matches(j, only)]
-    todo, outdated = _to_run(res, selected, rerun_failed)
+    states = res.states()
+    todo, outdated = _to_run(states, selected, rerun_failed)
     summary = RunSummary(res.root, len(selected), len(selected) - len(todo), len(todo))
-    summary.outdated = outdated
-    summary.stale = _stale(res, {j.job_id for j in all_jobs})
+    summary.outdated, summary.moved = outdated, moved
+    summary.stale = _stale(states, {j.job_id for j in all_jobs})
     n_workers = max(1, workers or os.cpu_count() or 1)
     info = {"campaign": campaign.name, "campaign_hash": campaign.campaign_hash,
             "traces": (traces or campaign.traces).to_plain() if keep_traces else "none",
@@ -194,7 +197,8 @@ def run_campaign(
             "executor": executor, "workers": n_workers if executor != "serial" else 1}  # fmt: skip
     res.write_manifest({**info, "finished": None, "state": "running"})
     todo_ids = {t.job_id for t in todo}
-    done = _status_counts(res, [j for j in selected if j.job_id not in todo_ids])
+    done = _status_counts(states, [j for j in selected if j.job_id not in todo_ids])
+    del states
     policy = TracePolicy("none") if not keep_traces else (traces or campaign.traces)
     keep = policy.keep([j.job_id for j in all_jobs])
     summary.traces = policy.describe(len(all_jobs))
@@ -217,10 +221,10 @@ def run_campaign(
         summary.wall_s = time.perf_counter() - t0
         if progress:
             progress.finish()
-        rows = res.write_metrics(all_jobs, campaign.units)
+        rows = res.write_metrics(all_jobs, campaign.units)  # writes the last records first
         res.write_manifest({**info, "finished": _now_iso(), "state": state,
                             "wall_s": summary.wall_s, "rows": rows,
-                            "counts": dict(_status_counts(res, all_jobs)),
+                            "counts": dict(_status_counts(res.states(), all_jobs)),
                             "missing": len(all_jobs) - rows})  # fmt: skip
     return summary
 
@@ -244,13 +248,9 @@ class _Recorder:
             self.progress.update(rec, self.counts)
 
 
-def _stale(res: ResultsDir, ids: set[str]) -> int:
+def _stale(states: dict[str, dict[str, Any]], ids: set[str]) -> int:
     """Records of jobs no longer in the campaign (scored external drives are kept)."""
-    return sum(
-        1
-        for jid in res.finished_ids() - ids
-        if ((res.record(jid) or {}).get("spec") or {}).get("source") != "external"
-    )
+    return sum(1 for jid, st in states.items() if jid not in ids and st.get("source") != "external")
 
 
 def _check_folder(res: ResultsDir, campaign: Campaign, force: bool) -> None:
@@ -274,32 +274,33 @@ def _check_folder(res: ResultsDir, campaign: Campaign, force: bool) -> None:
     )
 
 
-def _to_run(res: ResultsDir, selected: list[Job], rerun_failed: bool) -> tuple[list[Job], int]:
+def _to_run(
+    states: dict[str, dict[str, Any]], selected: list[Job], rerun_failed: bool
+) -> tuple[list[Job], int]:
     """The selected jobs without a record, with one that other code made (counted: the
     second value), or with a failed one if asked; longest first so that no long job is left
     for the end."""
     from pathbench.store import code_digest
 
-    finished = res.finished_ids()
     code = code_digest()
     todo, outdated = [], 0
     for job in selected:
-        if job.job_id in finished:
-            rec = res.record(job.job_id)
-            if rec is not None and rec.get("code") != code:
+        st = states.get(job.job_id)
+        if st is not None:
+            if st.get("code") != code:
                 outdated += 1
-            elif not rerun_failed or (rec is not None and not _is_failure(rec)):
+            elif not rerun_failed or not _is_failure(st):
                 continue
         todo.append(job)
     return sorted(todo, key=estimated_cost, reverse=True), outdated
 
 
-def _status_counts(res: ResultsDir, jobs: list[Job]) -> Counter[str]:
+def _status_counts(states: dict[str, dict[str, Any]], jobs: list[Job]) -> Counter[str]:
     counts: Counter[str] = Counter()
     for job in jobs:
-        rec = res.record(job.job_id)
-        if rec is not None:
-            counts[rec["status"]] += 1
+        st = states.get(job.job_id)
+        if st is not None:
+            counts[st["status"]] += 1
     return counts
 
 

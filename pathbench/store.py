@@ -203,23 +203,30 @@ def _git_commit() -> str | None:
 class ResultsDir:
     """The results layout of one campaign::
 
-        <root>/campaign.yaml        the resolved campaign as run
-        <root>/manifest.json        versions, campaign hash, counts, times
-        <root>/jobs/<id>.json       one finished job (spec, axes, status, error, metrics)
-        <root>/traces/<id>.parquet  its trace at the control rate
-        <root>/metrics.parquet      one row per job, rebuilt from jobs/
+        <root>/campaign.yaml              the resolved campaign as run
+        <root>/manifest.json              versions, campaign hash, counts, times
+        <root>/records/part-<seq>.parquet the finished jobs, a batch per part
+                                          (:mod:`pathbench.records`)
+        <root>/traces/<id>.parquet        a job's trace at the control rate (as the
+                                          trace policy keeps them)
+        <root>/metrics.parquet            one row per job, built from the records
 
-    Every file is written atomically; a job's record is written after its trace,
-    so a record on disk means the job is complete.
+    Every file is written atomically; a job's trace is written before its record, so a
+    record on disk means the job is complete. Folders of the earlier layout
+    (``jobs/<id>.json``) are read as they are and moved to parts by the next run.
     """
 
     def __init__(self, root: str | os.PathLike[str]) -> None:
+        from pathbench.records import RecordStore
+
         self.root = Path(root)
-        self.jobs_dir = self.root / "jobs"
+        self.jobs_dir = self.root / "jobs"  # the earlier layout, read only
         self.traces_dir = self.root / "traces"
+        self.records = RecordStore(self.root)
 
     # -- paths
     def job_path(self, job_id: str) -> Path:
+        """A record's file in the earlier layout (one JSON per job)."""
         return self.jobs_dir / f"{job_id}.json"
 
     def trace_path(self, job_id: str) -> Path:
@@ -243,6 +250,9 @@ class ResultsDir:
 
     def record(self, job_id: str) -> dict[str, Any] | None:
         """A finished job's record, or None (missing or unreadable)."""
+        rec = self.records.get(job_id)
+        if rec is not None:
+            return rec
         try:
             return json.loads(self.job_path(job_id).read_text(encoding="utf-8"))
         except (OSError, ValueError):
@@ -250,14 +260,30 @@ class ResultsDir:
 
     def finished_ids(self) -> set[str]:
         """Ids of every job with a record."""
-        if not self.jobs_dir.is_dir():
-            return set()
-        return {p.stem for p in self.jobs_dir.glob("*.json")}
+        legacy = {p.stem for p in self.jobs_dir.glob("*.json")} if self.jobs_dir.is_dir() else set()
+        return self.records.ids() | legacy
+
+    def states(self) -> dict[str, dict[str, Any]]:
+        """``id → {status, error, code, source}`` of every record, from a scan of those
+        columns (what resume and the counts need, without reading whole records)."""
+        self.flush()
+        cols = ["status", "error", "code", "source"]
+        tbl = self.records.table(cols)
+        out = {jid: dict(zip(cols, vals, strict=True)) for jid, *vals in
+               zip(*(tbl.column(c).to_pylist() for c in ["id", *cols]), strict=True)}  # fmt: skip
+        if self.jobs_dir.is_dir():  # a folder of the earlier layout, not yet moved
+            for p in self.jobs_dir.glob("*.json"):
+                rec = self.record(p.stem)
+                if rec is not None and p.stem not in out:
+                    src = (rec.get("spec") or {}).get("source") or ""
+                    out[p.stem] = {"status": rec["status"], "error": rec.get("error"),
+                                   "code": rec.get("code"), "source": src}  # fmt: skip
+        return out
 
     def clean_temporaries(self) -> int:
         """Remove half-written temporary files left by a killed run."""
         n = 0
-        for d in (self.root, self.jobs_dir, self.traces_dir):
+        for d in (self.root, self.jobs_dir, self.traces_dir, self.records.dir):
             if d.is_dir():
                 for p in d.glob(".*.tmp"):
                     p.unlink(missing_ok=True)
@@ -265,12 +291,22 @@ class ResultsDir:
         return n
 
     # -- writing
-    def prepare(self) -> None:
-        self.jobs_dir.mkdir(parents=True, exist_ok=True)
+    def prepare(self) -> int:
+        """Make the folders; move records of the earlier layout into a part (returns how
+        many were moved), so that a folder never mixes the two."""
         self.traces_dir.mkdir(parents=True, exist_ok=True)
+        self.records.dir.mkdir(parents=True, exist_ok=True)
+        moved = self.records.adopt_legacy(self.jobs_dir)
+        if self.jobs_dir.is_dir() and not any(self.jobs_dir.iterdir()):
+            self.jobs_dir.rmdir()
+        return moved
+
+    def flush(self) -> None:
+        """Write the records taken so far (the runner calls it at the end of a run)."""
+        self.records.flush()
 
     def write_outcome(self, job: Any, outcome: Mapping[str, Any]) -> dict[str, Any]:
-        """Write a job's trace (if any) then its record; returns the record."""
+        """Write a job's trace (if any), then take its record; returns the record."""
         from pathbench import __version__
 
         jid = job.job_id
@@ -294,43 +330,41 @@ class ResultsDir:
             "has_trace": trace is not None or bool(outcome.get("trace_written")),
             "finished": _now(),
         }
-        write_json(self.job_path(jid), rec)
+        self.records.add(_jsonable(rec))
         return rec
 
     def adopt(self, src: ResultsDir, job_ids: list[str]) -> int:
         """Copy the finished records (and traces, where kept) of ``job_ids`` from ``src``
-        that this folder lacks, atomically, trace first; returns how many were copied."""
+        that this folder lacks, trace first; returns how many were copied."""
         import shutil
 
-        if not src.jobs_dir.is_dir() or src.root.resolve() == self.root.resolve():
+        if src.root.resolve() == self.root.resolve():
             return 0
-        have = src.finished_ids()
-        n = 0
+        have, mine = src.finished_ids(), self.finished_ids()
+        recs = []
         for jid in job_ids:
-            if jid in have and not self.job_path(jid).exists():
+            if jid in have and jid not in mine:
+                rec = src.record(jid)
+                if rec is None:
+                    continue
                 self.prepare()
                 if src.trace_path(jid).exists():
                     with atomic_path(self.trace_path(jid)) as tmp:
                         shutil.copyfile(src.trace_path(jid), tmp)
-                with atomic_path(self.job_path(jid)) as tmp:
-                    shutil.copyfile(src.job_path(jid), tmp)
-                n += 1
-        return n
+                recs.append(rec)
+        return self.records.add_many(recs) if recs else 0
 
     def external_records(self) -> list[dict[str, Any]]:
         """Records of scored external drives (``source: external``), oldest first."""
-        if not self.jobs_dir.is_dir():
-            return []
-        out = []
-        for p in self.jobs_dir.glob("*.json"):
-            rec = self.record(p.stem)
-            if rec is not None and rec.get("spec", {}).get("source") == "external":
-                out.append(rec)
+        ids = [jid for jid, st in self.states().items() if st.get("source") == "external"]
+        out = [r for r in (self.record(j) for j in ids) if r is not None]
         return sorted(out, key=lambda r: (r.get("finished") or "", r["id"]))
 
     def write_metrics(self, jobs: list[Any], units: Mapping[str, str]) -> int:
-        """Rebuild ``metrics.parquet`` from the records of ``jobs`` (in their order),
-        followed by every scored external drive in the folder.
+        """Build ``metrics.parquet`` from the records of ``jobs`` (in their order),
+        followed by every scored external drive in the folder: one columnar scan of the
+        records' parts (status, reason, error, steps, wall time, metrics), never a read of
+        whole records.
 
         A job's coordinates are those of ``jobs`` (the campaign as it is now), not the ones
         stored with its record: a record reused from an earlier campaign whose job had the
@@ -340,37 +374,36 @@ class ResultsDir:
         Returns the number of rows.
         """
         from pathbench.metrics import METRICS
+        from pathbench.records import M
 
-        rows = []
-        ids = set()
-        for job in jobs:
-            rec = self.record(job.job_id)
-            if rec is not None:
-                rows.append({**rec, "axes": job.axes} if getattr(job, "axes", None) else rec)
-                ids.add(rec["id"])
-        external = [r for r in self.external_records() if r["id"] not in ids]
-        rows.extend(external)
+        self.flush()
+        names = self.records.metric_names()
+        base = ["status", "reason", "error", "steps", "wall_s", "source"]
+        df = self.records.table(base + [M + n for n in names]).to_pandas().set_index("id")
+        ext_ids = [j for j in df.index[df["source"] == "external"]]
+        ext_axes = {j: (self.record(j) or {}).get("axes", {}) for j in ext_ids}
+        done = [j for j in jobs if j.job_id in df.index and j.job_id not in ext_axes]
+        ids = [j.job_id for j in done] + ext_ids
+        axes = [j.axes for j in done] + [ext_axes[j] for j in ext_ids]
+        rows = df.loc[ids] if ids else df.iloc[0:0]
         axis_cols: list[str] = []
-        for axes in [job.axes for job in jobs] + [r["axes"] for r in external]:
-            for k in axes:
+        for ax in [job.axes for job in jobs] + list(ext_axes.values()):
+            for k in ax:
                 if k not in axis_cols:
                     axis_cols.append(k)
-        metric_cols: list[str] = list(METRICS.names())
-        for rec in rows:
-            for k in rec["metrics"]:
-                if k not in metric_cols:
-                    metric_cols.append(k)
-        cols: dict[str, list[Any]] = {"id": [r["id"] for r in rows]}
+        metric_cols = list(METRICS.names()) + [n for n in names if n not in METRICS]
+        cols: dict[str, Any] = {"id": ids}
         for k in axis_cols:
-            vals = [r["axes"].get(k) for r in rows]
-            cols[k] = _column(vals)
-        cols["status"] = [r["status"] for r in rows]
-        cols["reason"] = [r.get("reason") or "" for r in rows]
-        cols["error"] = [r.get("error") for r in rows]
+            cols[k] = _column([a.get(k) for a in axes])
+        cols["status"] = rows["status"].tolist()
+        cols["reason"] = rows["reason"].fillna("").tolist()
+        cols["error"] = [None if (e is None or e != e) else e for e in rows["error"].tolist()]
         for k in metric_cols:
-            cols[k] = [_num(r["metrics"].get(k)) for r in rows]
-        cols["steps"] = [int(r.get("steps") or 0) for r in rows]
-        cols["wall_s"] = [_num(r.get("wall_s")) for r in rows]
+            c = M + k
+            cols[k] = (rows[c].astype(float).to_numpy() if c in rows
+                       else np.full(len(ids), np.nan))  # fmt: skip
+        cols["steps"] = rows["steps"].astype("int64").to_numpy()
+        cols["wall_s"] = rows["wall_s"].astype(float).to_numpy()
         unit_map = dict(units)
         desc = {}
         for name, m in METRICS.items():
@@ -387,7 +420,7 @@ class ResultsDir:
         )
         arrays = {k: pa.array(v) for k, v in cols.items()}
         write_parquet(self.metrics_path, table(arrays, unit_map, desc))
-        return len(rows)
+        return len(ids)
 
     def write_manifest(self, info: Mapping[str, Any]) -> None:
         import platform

@@ -76,7 +76,7 @@ def test_output_files_respect_the_umask(tmp_path, umask):
         from pathbench.report.build import build_report
 
         build_report(res, fmt="both")
-        files = [*res.glob("jobs/*.json"), *res.glob("traces/*.parquet"),
+        files = [*res.glob("records/*.parquet"), *res.glob("traces/*.parquet"),
                  res / "metrics.parquet", res / "manifest.json", res / "campaign.yaml",
                  res / "report" / "report.md", res / "report" / "report.html"]  # fmt: skip
     finally:

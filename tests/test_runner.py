@@ -18,6 +18,7 @@ import pytest
 from pathbench.campaign import load_campaign
 from pathbench.errors import ConfigError
 from pathbench.runner import run_campaign
+from pathbench.store import ResultsDir
 
 HERE = Path(__file__).parent
 TIMING = ["wall_s", "ctrl_ms_mean", "ctrl_ms_p99"]
@@ -113,9 +114,12 @@ def test_results_layout(tmp_path):
     assert man["campaign_hash"] == camp.campaign_hash and man["jobs"] == 16
     assert man["counts"]["ok"] == 16 and man["state"] == "finished"
     assert "numpy" in man["packages"] and man["python"]
-    rec = json.loads((out / "jobs" / f"{camp.jobs[0].job_id}.json").read_text())
+    rec = ResultsDir(out).record(camp.jobs[0].job_id)
     assert rec["status"] == "ok" and rec["axes"]["course"] == "lane_change"
     assert rec["spec"] == camp.jobs[0].spec
+    # the records are Parquet parts, readable by any Parquet reader
+    parts = pq.read_table(out / "records").to_pandas()
+    assert set(parts["id"]) == {j.job_id for j in camp.jobs} and parts["m:rms_cte"].notna().all()
     schema = pq.read_schema(out / "metrics.parquet")
     assert schema.field("rms_cte").metadata[b"unit"] == b"m"
     assert schema.field("speed_kmh").metadata[b"unit"] == b"km/h"
@@ -172,15 +176,16 @@ def test_sigkill_then_resume_equals_uninterrupted(tmp_path):
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        env={**os.environ, "PATHBENCH_RECORDS_FLUSH_S": "0.1"},  # parts often, to kill between
     )
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
-        if (out / "jobs").is_dir() and len(list((out / "jobs").glob("*.json"))) >= 5:
+        if len(ResultsDir(out).finished_ids()) >= 5:
             break
         time.sleep(0.02)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=10)
-    done = len(list((out / "jobs").glob("*.json")))
+    done = len(ResultsDir(out).finished_ids())
     assert 5 <= done < 32, done  # really interrupted in the middle
     resumed = run_campaign(load_campaign(camp_file), out, workers=2)
     assert resumed.skipped == done and resumed.ran == 32 - done
@@ -273,15 +278,16 @@ def test_a_record_made_by_other_code_is_run_again(tmp_path):
     only = {"tracker": ["stanley"], "course": ["arc"]}
     first = run_campaign(camp, out, workers=1, only=only)
     assert first.ran == 4 and first.outdated == 0
-    recs = sorted((out / "jobs").glob("*.json"))
-    assert all(json.loads(p.read_text())["code"] == code_digest() for p in recs)
-    old = json.loads(recs[0].read_text())
+    res = ResultsDir(out)
+    ids = sorted(res.finished_ids())
+    assert all(res.record(j)["code"] == code_digest() for j in ids)
+    old = res.record(ids[0])
     old["code"] = "0123456789ab"
     old["metrics"]["rms_cte"] = 99.0  # what older code might have said
-    recs[0].write_text(json.dumps(old))
+    res.records.add_many([old])  # a later part: its record wins
     again = run_campaign(camp, out, workers=1, only=only)
     assert again.outdated == 1 and again.ran == 1 and again.skipped == 3
-    fresh = json.loads(recs[0].read_text())
+    fresh = ResultsDir(out).record(ids[0])
     assert fresh["code"] == code_digest() and fresh["metrics"]["rms_cte"] < 1.0
 
 
@@ -362,8 +368,9 @@ def test_the_trace_policy_keeps_what_it_says_and_metrics_do_not_depend_on_it(
         "sample": {ids[0], ids[4]} | set(df[df["status"] != "ok"]["id"]),  # 8 jobs, N = 2
     }[expect]
     assert kept == want, s.traces
+    res = ResultsDir(out)
     for jid in ids:
-        assert json.loads((out / "jobs" / f"{jid}.json").read_text())["has_trace"] == (jid in want)
+        assert res.record(jid)["has_trace"] == (jid in want)
     pd.testing.assert_frame_equal(comparable(out / "metrics.parquet"),
                                   comparable(ref / "metrics.parquet"))  # fmt: skip
 
@@ -383,3 +390,27 @@ def test_a_campaign_trace_policy_and_its_bad_forms(tmp_path):
     assert TracePolicy().resolved(1000).mode == "all"
     big = TracePolicy().resolved(1001)
     assert big.mode == "sample" and big.sample == 100
+
+
+def test_a_folder_of_the_earlier_layout_loads_and_is_moved_into_parts(tmp_path):
+    """One JSON file per job (the earlier layout): its records read as they are; the next
+    run moves them into a Parquet part, runs nothing again, and leaves no JSON behind."""
+    import shutil
+
+    from pathbench.store import write_json
+
+    camp = load_campaign(write(tmp_path, GOOD.format(name="legacy")))
+    out = tmp_path / "o"
+    run_campaign(camp, out, workers=2)
+    ref = comparable(out / "metrics.parquet")
+    res = ResultsDir(out)
+    for jid in res.finished_ids():  # rewrite the folder as the earlier layout had it
+        write_json(out / "jobs" / f"{jid}.json", res.record(jid))
+    shutil.rmtree(out / "records")
+    old = ResultsDir(out)
+    assert len(old.finished_ids()) == 16
+    assert old.record(camp.jobs[3].job_id)["spec"] == camp.jobs[3].spec
+    s = run_campaign(camp, out, workers=2)
+    assert s.moved == 16 and s.ran == 0 and s.skipped == 16
+    assert not (out / "jobs").exists() and list((out / "records").glob("part-*.parquet"))
+    pd.testing.assert_frame_equal(comparable(out / "metrics.parquet"), ref)

@@ -159,30 +159,43 @@ def test_equal_budget_tuning_is_reproducible_and_resumes(tiny, tmp_path):
     st = m[m["tracker"] == "stanley"]
     assert (st["tracker.k"] == a.tuned["stanley"].best.gains["k"]).all()
     # a rerun runs nothing
-    before = {p: p.stat().st_mtime_ns for p in (tmp_path / "a").rglob("jobs/*.json")}
+    before = {p: p.stat().st_mtime_ns for p in (tmp_path / "a").rglob("records/*.parquet")}
     c = _run(tiny, tmp_path / "a", workers=2)
-    after = {p: p.stat().st_mtime_ns for p in (tmp_path / "a").rglob("jobs/*.json")}
-    assert before == after
+    after = {p: p.stat().st_mtime_ns for p in (tmp_path / "a").rglob("records/*.parquet")}
+    assert before == after and before  # no record written again
     assert c.evaluation.ran == 0
+
+
+def _finished(root):
+    """``(folder, job id) → finished time`` of every record under ``root``."""
+    from pathbench.store import ResultsDir
+
+    out = {}
+    for d in {p.parent.parent for p in root.rglob("records/*.parquet")}:
+        res = ResultsDir(d)
+        for jid in res.finished_ids():
+            out[(str(d), jid)] = res.record(jid)["finished"]
+    return out
 
 
 def test_tuning_killed_with_sigkill_resumes_without_rerunning(tiny, tmp_path):
     out = tmp_path / "k"
     cmd = [sys.executable, "-m", "pathbench", "study", str(tiny), "--out", str(out), "-j", "1",
            "--quiet"]  # fmt: skip
-    proc = subprocess.Popen(cmd, cwd=tmp_path, start_new_session=True)
+    env = {**os.environ, "PATHBENCH_RECORDS_FLUSH_S": "0.1"}  # parts often, to kill between
+    proc = subprocess.Popen(cmd, cwd=tmp_path, start_new_session=True, env=env)
     deadline = time.time() + 60
-    while time.time() < deadline and len(list(out.rglob("jobs/*.json"))) < 12:
+    while time.time() < deadline and len(_finished(out)) < 12:
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    done = {str(p): p.stat().st_mtime_ns for p in out.rglob("jobs/*.json")}
+    done = _finished(out)
     assert len(done) >= 12
     assert not (out / "study.json").exists()  # it was killed mid-tuning
     res = _run(tiny, out, workers=2)
-    for p in out.rglob("jobs/*.json"):
-        if str(p) in done:
-            assert p.stat().st_mtime_ns == done[str(p)], f"{p} ran again"
+    after = _finished(out)
+    for key, when in done.items():
+        assert after[key] == when, f"{key} ran again"
     ref = _run(tiny, tmp_path / "ref", workers=2)
     assert {t: r.best.gains for t, r in res.tuned.items()} == {
         t: r.best.gains for t, r in ref.tuned.items()}  # fmt: skip

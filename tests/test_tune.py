@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import json
 from pathlib import Path
 
 import numpy as np
@@ -102,9 +103,11 @@ trackers: {stanley: {k: [1.0, 2.0], k_soft: 1.0}}
                      reuse_from=tmp_path / "base")  # fmt: skip
     assert dest == out
     reused = {j.job_id for j in base.jobs}
+    from pathbench.store import ResultsDir
+
     for jid in reused:  # copied, not re-run: the record is the base run's own
-        assert (out / "jobs" / f"{jid}.json").read_text() == (
-            tmp_path / "base" / "jobs" / f"{jid}.json").read_text()  # fmt: skip
+        mine, theirs = ResultsDir(out).record(jid), ResultsDir(tmp_path / "base").record(jid)
+        assert json.dumps(mine, sort_keys=True) == json.dumps(theirs, sort_keys=True)
     tbl = pq.read_table(out / "tune.parquet")
     assert tbl.num_rows == 6 and tbl.schema.field("rms_cte").metadata[b"unit"] == b"m"
     t = tbl.to_pandas()

@@ -2,9 +2,31 @@
 
 from __future__ import annotations
 
+import numpy as np
+import pandas as pd
+
 from pathbench.report import plots
 from pathbench.report.context import swept_gains
 from pathbench.report.section import section
+
+#: at most this many gain settings are drawn per figure (a legend of more is unreadable, and
+#: their traces would all be loaded): evenly spread over the sweep, the ends included
+MAX_GAINS = 10
+
+
+def few_gains(rows: pd.DataFrame, gains: list[str]) -> tuple[pd.DataFrame, int, int]:
+    """``rows`` restricted to at most :data:`MAX_GAINS` gain settings; how many are shown
+    and how many there are."""
+    cols = [f"tracker.{g}" for g in gains]
+    if not cols:
+        return rows, 1, 1
+    combos = rows[cols].drop_duplicates().sort_values(cols)
+    total = len(combos)
+    if total <= MAX_GAINS:
+        return rows, total, total
+    pick = combos.iloc[np.linspace(0, total - 1, MAX_GAINS).round().astype(int)]
+    keep = rows.merge(pick, on=cols, how="inner")["id"]
+    return rows[rows["id"].isin(keep)], MAX_GAINS, total
 
 
 @section("paper_figures", order=20)
@@ -16,6 +38,7 @@ def paper_figures(ctx, doc) -> None:
     for trk in ctx.trackers:
         sub = ctx.lateral[ctx.lateral["tracker"] == trk]
         gains = swept_gains(sub)
+        sub, shown, total = few_gains(sub, gains)
         runs: dict = {}
 
         def key(r, g=gains):
@@ -28,6 +51,8 @@ def paper_figures(ctx, doc) -> None:
             title = (
                 f"{trk}: cross-track error vs distance, one line per gain (dotted: did not finish)"
             )
+            if shown < total:
+                title += f"\n{shown} of {total} gain settings, evenly spread over the sweep"
             doc.figure(
                 f"cte_{trk}",
                 plots.cte_grid(runs, ctx.courses, ctx.speeds, title=title),
