@@ -77,7 +77,9 @@ bench: install
 	$(PY) benchmarks/memory.py --json results/memory.json
 	$(PY) benchmarks/scale.py --jobs 1000 --json results/bench.json
 	$(PY) benchmarks/scale.py --jobs 1000 --traces none --json results/bench.json
+	$(PY) benchmarks/scale.py --jobs 1000 --executor dask --json results/bench.json
 	$(PY) benchmarks/scale.py --jobs 10000 --traces none --json results/bench.json
+	$(PY) benchmarks/scale.py --jobs 100000 --traces none --json results/bench.json
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache *.egg-info

@@ -29,7 +29,7 @@ import pandas as pd
 from pathbench.campaign import loads_campaign
 from pathbench.runner import run_campaign
 from pathbench.trace_policy import parse
-n, out, traces = int(sys.argv[1]), sys.argv[2], sys.argv[3]
+n, out, traces, executor = int(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4]
 c = loads_campaign('''
 name: scale
 courses: [straight]
@@ -37,10 +37,12 @@ speeds_kmh: [35]
 trackers: {stanley: {k: {linspace: [0.5, 5.0, %d]}}}
 ''' % n)
 t0 = time.perf_counter()
-s = run_campaign(c, out, workers=2, traces=None if traces == "default" else parse(traces))
+s = run_campaign(c, out, workers=2, traces=None if traces == "default" else parse(traces),
+                 executor=executor)
 wall = time.perf_counter() - t0
 df = pd.read_parquet(out + "/metrics.parquet", columns=["wall_s", "status"])
 print(json.dumps({"jobs": n, "ran": s.ran, "wall_s": wall, "job_s": float(df["wall_s"].mean()),
+                  "write_ms": s.write_s / max(s.ran, 1) * 1e3,
                   "ok": int((df["status"] == "ok").sum()), "traces": s.traces,
                   "parent_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
                   "worker_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}))
@@ -61,12 +63,13 @@ def _disk(folder: Path) -> tuple[float, int]:
     return sum(p.stat().st_size for p in files) / 1e6, len(files)
 
 
-def measure(n: int, traces: str) -> dict[str, float]:
+def measure(n: int, traces: str, executor: str = "process") -> dict[str, float]:
     """Run the n-job campaign and report it; the figures as a dict."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "scale"
         env = {**os.environ, "PYTHONHASHSEED": "0"}
-        res = subprocess.run([sys.executable, "-c", RUN, str(n), str(out), traces], env=env,
+        res = subprocess.run([sys.executable, "-c", RUN, str(n), str(out), traces, executor],
+                             env=env,
                              capture_output=True, text=True, check=True)  # fmt: skip
         fig = json.loads(res.stdout.strip().splitlines()[-1])
         fig["disk_mb"], fig["files"] = _disk(out)
@@ -84,10 +87,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--jobs", type=int, default=1000)
     ap.add_argument("--traces", default="default", help="default, all, failed, none, sample:N")
+    ap.add_argument("--executor", default="process", help="process or dask (a local cluster)")
     ap.add_argument("--json", help="merge the figures into this JSON file (scale_<jobs>_<traces>)")
     args = ap.parse_args(argv)
-    fig = measure(args.jobs, args.traces)
-    print(f"{args.jobs:,} short jobs (traces {args.traces}: {fig['traces']}), -j 2: "
+    fig = measure(args.jobs, args.traces, args.executor)
+    print(f"{args.jobs:,} short jobs (traces {args.traces}: {fig['traces']}), {args.executor} "
+          f"-j 2: the parent writes {fig['write_ms']:.2f} ms per job; "
           f"{fig['wall_s']:.2f} s, {fig['jobs_per_s']:.0f} jobs/s; "
           f"a job {fig['job_s'] * 1e3:.2f} ms in its worker, "
           f"overhead beyond it {fig['overhead_ms']:.2f} ms per job; peak memory "
@@ -97,7 +102,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         p = Path(args.json)
         data = json.loads(p.read_text()) if p.is_file() else {}
-        data[f"scale_{args.jobs}_{args.traces}"] = {k: v for k, v in fig.items() if k != "traces"}
+        key = f"scale_{args.jobs}_{args.traces}" + ("_dask" if args.executor == "dask" else "")
+        data[key] = {k: v for k, v in fig.items() if k != "traces"}
         p.write_text(json.dumps(data, indent=2) + "\n")
     return 0
 

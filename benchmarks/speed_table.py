@@ -158,12 +158,14 @@ def scale_rows(b: dict) -> list[tuple[str, str, str]]:
     for key, f in b.items():
         if not key.startswith("scale_") or not isinstance(f, dict):
             continue
-        n, traces = key.split("_", 2)[1:]
+        n, traces, *how = key.split("_")[1:]
+        where = "Dask local cluster" if how else "process pool"
         rows.append((
-            f"{int(n):,} short jobs (Stanley, 100 m straight, 35 km/h), traces {traces}, `-j 2` "
-            "(targets: ≥ 180 jobs/s, overhead ≤ 2 ms; `benchmarks/scale.py`)",
+            f"{int(n):,} short jobs (Stanley, 100 m straight, 35 km/h), traces {traces}, "
+            f"{where} `-j 2` (targets: ≥ 180 jobs/s, overhead ≤ 2 ms; `benchmarks/scale.py`)",
             f"{f['jobs_per_s']:.0f} jobs/s ({f['wall_s']:.1f} s); a job {f['job_s'] * 1e3:.2f} ms "
-            f"in its worker, overhead beyond it {f['overhead_ms']:.2f} ms; peak memory parent "
+            f"in its worker, overhead beyond it {f['overhead_ms']:.2f} ms, of it the parent's "
+            f"writing {f.get('write_ms', math.nan):.2f} ms; peak memory parent "
             f"{f['parent_mb']:.0f} MB, workers {f['worker_mb']:.0f} MB; {f['disk_mb']:.1f} MB "
             f"on disk in {f['files']:,.0f} files; report {f['report_s']:.1f} s, "
             f"{f['report_mb']:.0f} MB", ""))  # fmt: skip

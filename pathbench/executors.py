@@ -446,6 +446,108 @@ def dask_client(address: str | None, workers: int) -> Iterator[Any]:
 RETRIED = ("KilledWorker", "CancelledError", "CommClosedError")
 
 
+def _dask_chunk(tasks: list[tuple[dict[str, Any], str]],
+                plugins: list[PluginSource]) -> list[dict[str, Any]]:  # fmt: skip
+    """A chunk of jobs in one Dask task: their outcomes, in order."""
+    return [_dask_job(spec, plugins, keep) for spec, keep in tasks]
+
+
+class _DaskRun:
+    """One :func:`run_dask`: the futures in flight (a job alone, or a chunk of them), the
+    retries and the wall-clock limits."""
+
+    def __init__(self, client: Any, on_result: OnResult, timeout: float,
+                 plugins: list[PluginSource], keep: Mapping[str, str] | None) -> None:  # fmt: skip
+        self.client, self.on_result, self.timeout = client, on_result, timeout
+        self.plugins, self.keep = plugins, keep or {}
+        self.futures: dict[Any, list[Job]] = {}
+        self.single: set[Any] = set()
+        self.attempts: dict[str, int] = {}
+        self.running_since: dict[Any, float] = {}
+        self.running_on: dict[Any, str] = {}
+        self.chunks = 0
+
+    def submit(self, job: Job) -> None:
+        """One job as its own task (retried once if its worker dies under it)."""
+        n = self.attempts.get(job.job_id, 0)
+        self.attempts[job.job_id] = n + 1
+        key = f"pathbench-{job.job_id}" + (f"-retry{n}" if n else "")
+        kept = self.keep.get(job.job_id, "always")
+        fut = self.client.submit(_dask_job, job.spec, self.plugins, kept, key=key, pure=False,
+                                 retries=0)  # fmt: skip
+        self.futures[fut] = [job]
+        self.single.add(fut)
+
+    def submit_chunk(self, chunk: list[Job]) -> None:
+        """Several jobs as one task; if it fails or passes the limit, its jobs run again
+        one by one (so only the job at fault is recorded failed or timed out)."""
+        if len(chunk) == 1:
+            self.submit(chunk[0])
+            return
+        tasks = [(j.spec, self.keep.get(j.job_id, "always")) for j in chunk]
+        key = f"pathbench-chunk-{chunk[0].job_id}-{len(chunk)}"
+        fut = self.client.submit(_dask_chunk, tasks, self.plugins, key=key, pure=False,
+                                 retries=0)  # fmt: skip
+        self.futures[fut] = chunk
+        self.chunks += 1
+
+    def settle(self, fut: Any) -> None:
+        """Hand a finished future's outcomes on (or retry its jobs)."""
+        jobs = self.futures.pop(fut)
+        self.running_since.pop(fut, None)
+        single = fut in self.single
+        self.single.discard(fut)
+        try:
+            outs = [fut.result()] if single else fut.result()
+        except Exception as exc:
+            name = type(exc).__name__
+            if not single:  # which job was at fault is not known: each runs alone
+                for job in jobs:
+                    self.submit(job)
+            elif name in RETRIED and self.attempts.get(jobs[0].job_id, 1) < 2:
+                # a worker died or was restarted under this job: it may not be this job's
+                # doing (another job killed it, or a hang's restart took it), so it runs
+                # once more; a job that kills its worker kills the second one too
+                self.submit(jobs[0])
+            else:
+                why = "worker process died (KilledWorker)" if name == "KilledWorker" else (
+                    f"{name}: {exc}")  # fmt: skip
+                self.on_result(jobs[0], failed(jobs[0], why, f"the Dask task failed: {name}: "
+                                               f"{exc}"))  # fmt: skip
+            fut.release()
+            return
+        for job, out in zip(jobs, outs, strict=True):
+            self.on_result(job, out)
+        fut.release()
+
+    def check_limits(self, now: float) -> None:
+        """Wall-clock limits, counted from when a task started processing: a job past its
+        limit is recorded ``timeout``, a chunk past it has its jobs run one by one; the
+        worker is restarted either way."""
+        processing = self.client.processing()
+        keys_running = {k: w for w, ks in processing.items() for k in ks}
+        for fut, jobs in list(self.futures.items()):
+            if fut.key not in keys_running:
+                continue
+            if self.running_on.get(fut) != keys_running[fut.key]:  # (re)started: clock restarts
+                self.running_on[fut] = keys_running[fut.key]
+                self.running_since[fut] = now
+            if now - self.running_since[fut] <= self.timeout:
+                continue
+            single = fut in self.single
+            self.futures.pop(fut)
+            self.single.discard(fut)
+            self.running_since.pop(fut, None)
+            fut.cancel()
+            with contextlib.suppress(Exception):
+                self.client.restart_workers([keys_running[fut.key]], timeout=30)
+            if single:
+                self.on_result(jobs[0], timeout_outcome(jobs[0], self.timeout))
+            else:
+                for job in jobs:
+                    self.submit(job)
+
+
 def run_dask(
     jobs: Sequence[Job],
     on_result: OnResult,
@@ -454,69 +556,26 @@ def run_dask(
     client: Any,
     plugins: Sequence[PluginSource] = (),
     keep: Mapping[str, str] | None = None,
-) -> None:
-    """Run jobs on a Dask cluster through ``client`` (kept traces come back to the client,
-    which writes them: workers need no shared disk)."""
+    chunk: int = 1,
+) -> int:
+    """Run jobs on a Dask cluster through ``client``, ``chunk`` jobs per task; outcomes come
+    back to the client a chunk at a time (kept traces with them: the client writes them, so
+    workers need no shared disk). A chunk that fails (a worker died) or passes the wall-clock
+    limit has its jobs run again one by one, so that the job at fault alone is recorded.
+    Returns the number of chunk tasks sent."""
     from distributed import wait as dwait
 
-    plugs = list(plugins)
-    futures: dict[Any, tuple[Job, float]] = {}
-    attempts: dict[str, int] = {}
-
-    def submit(job: Job) -> None:
-        n = attempts.get(job.job_id, 0)
-        attempts[job.job_id] = n + 1
-        key = f"pathbench-{job.job_id}" + (f"-retry{n}" if n else "")
-        kept = (keep or {}).get(job.job_id, "always")
-        fut = client.submit(_dask_job, job.spec, plugs, kept, key=key, pure=False, retries=0)
-        futures[fut] = (job, math.nan)
-
-    for job in jobs:
-        submit(job)
-    running_since: dict[Any, float] = {}
-    running_on: dict[Any, str] = {}
-    while futures:
+    run = _DaskRun(client, on_result, timeout, list(plugins), keep)
+    step = max(1, int(chunk))
+    for i in range(0, len(jobs), step):
+        run.submit_chunk(list(jobs[i : i + step]))
+    while run.futures:
         try:
-            done, _ = dwait(list(futures), timeout=0.5, return_when="FIRST_COMPLETED")
+            done, _ = dwait(list(run.futures), timeout=0.5, return_when="FIRST_COMPLETED")
         except TimeoutError:  # nothing finished within the poll interval
             done = set()
-        now = time.monotonic()
         for fut in done:
-            job, _ = futures.pop(fut)
-            running_since.pop(fut, None)
-            try:
-                out = fut.result()
-            except Exception as exc:
-                name = type(exc).__name__
-                if name in RETRIED and attempts.get(job.job_id, 1) < 2:
-                    # a worker died or was restarted under this job: it may not be this job's
-                    # doing (another job killed it, or a hang's restart took it), so it runs
-                    # once more; a job that kills its worker kills the second one too
-                    fut.release()
-                    submit(job)
-                    continue
-                why = "worker process died (KilledWorker)" if name == "KilledWorker" else (
-                    f"{name}: {exc}")  # fmt: skip
-                out = failed(job, why, f"the Dask task failed: {name}: {exc}")
-            on_result(job, out)
-            fut.release()
-        if not futures:
-            break
-        # wall-clock limits, counted from when a task started processing
-        processing = client.processing()
-        keys_running = {k: w for w, ks in processing.items() for k in ks}
-        for fut, (job, _) in list(futures.items()):
-            if fut.key in keys_running:
-                where = running_on.get(fut)
-                if where != keys_running[fut.key]:  # (re)started on this worker: clock restarts
-                    running_on[fut] = keys_running[fut.key]
-                    running_since[fut] = now
-                started = running_since[fut]
-                if now - started > timeout:
-                    worker = keys_running[fut.key]
-                    futures.pop(fut)
-                    running_since.pop(fut, None)
-                    fut.cancel()
-                    with contextlib.suppress(Exception):
-                        client.restart_workers([worker], timeout=30)
-                    on_result(job, timeout_outcome(job, timeout))
+            run.settle(fut)
+        if run.futures:
+            run.check_limits(time.monotonic())
+    return run.chunks

@@ -27,7 +27,7 @@ import json
 import math
 import os
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -172,6 +172,22 @@ class RecordStore:
             tbl = pq.read_table(self.dir / name)
             self._cache = {name: tbl}  # one part at a time: memory stays flat
         return from_row(tbl.slice(row, 1).to_pylist()[0])
+
+    def specs(self, job_ids: Iterable[str]) -> Iterator[tuple[str, dict[str, Any]]]:
+        """``(id, spec)`` of the latest record of each of ``job_ids`` that has one, read a
+        part at a time (only its ``spec`` column), so memory stays flat however many."""
+        self._refresh()
+        by_part: dict[str, list[tuple[int, str]]] = {}
+        for jid in job_ids:
+            if jid in self._buf:
+                yield jid, self._buf[jid].get("spec") or {}
+            elif jid in self._index:
+                name, row = self._index[jid]
+                by_part.setdefault(name, []).append((row, jid))
+        for name, rows in by_part.items():
+            col = pq.read_table(self.dir / name, columns=["spec"]).column("spec")
+            for row, jid in rows:
+                yield jid, json.loads(col[row].as_py() or "{}")
 
     def metric_names(self) -> list[str]:
         """The metric names of every written part, in order of appearance."""

@@ -15,7 +15,14 @@ from typing import Any, Protocol
 
 from pathbench.campaign import Campaign
 from pathbench.errors import ConfigError
-from pathbench.executors import EXECUTORS, ProcessPool, dask_client, run_dask, run_serial
+from pathbench.executors import (
+    EXECUTORS,
+    ProcessPool,
+    chunk_size,
+    dask_client,
+    run_dask,
+    run_serial,
+)
 from pathbench.job import Job, prepare
 from pathbench.store import ResultsDir, write_text
 from pathbench.trace_policy import TracePolicy
@@ -51,6 +58,8 @@ class RunSummary:
     traces: str = ""
     #: records of the earlier layout (jobs/<id>.json) moved into a part by this run
     moved: int = 0
+    #: time this process spent writing outcomes (traces it received, records) [s]
+    write_s: float = 0.0
 
     @property
     def exit_code(self) -> int:
@@ -239,7 +248,9 @@ class _Recorder:
     progress: Progress | None
 
     def __call__(self, job: Job, outcome: dict[str, Any]) -> None:
+        t0 = time.perf_counter()
         rec = self.res.write_outcome(job, outcome)
+        self.summary.write_s += time.perf_counter() - t0
         self.counts[rec["status"]] += 1
         self.summary.counts[rec["status"]] += 1
         if _is_failure(rec):
@@ -328,9 +339,12 @@ def _dispatch(
         with ProcessPool(min(n_workers, len(todo)), campaign.plugins) as pool:
             pool.run(todo, on_result, timeout=timeout, keep=keep, trace_dir=trace_dir)
     else:
+        # chunks of about CHUNK_S of work, from the estimated job time (~1/500 of the
+        # simulated time per unit of tracker cost: conservative, so chunks stay small)
+        est = sum(estimated_cost(j) for j in todo) / len(todo) / 500.0
         with dask_client(address, n_workers) as client:
             run_dask(todo, on_result, timeout=timeout, client=client, plugins=campaign.plugins,
-                     keep=keep)  # fmt: skip
+                     keep=keep, chunk=chunk_size(est, len(todo), n_workers))  # fmt: skip
 
 
 _LENGTHS: dict[str, float] = {}

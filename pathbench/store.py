@@ -258,6 +258,18 @@ class ResultsDir:
         except (OSError, ValueError):
             return None
 
+    def specs(self, job_ids: list[str]) -> Iterator[tuple[str, dict[str, Any]]]:
+        """``(id, spec)`` of each of ``job_ids`` with a record, a part at a time (records of
+        the earlier layout one by one)."""
+        ids = list(job_ids)
+        seen = set()
+        for jid, spec in self.records.specs(ids):
+            seen.add(jid)
+            yield jid, spec
+        for jid in ids:
+            if jid not in seen and (rec := self.record(jid)) is not None:
+                yield jid, rec.get("spec") or {}
+
     def finished_ids(self) -> set[str]:
         """Ids of every job with a record."""
         legacy = {p.stem for p in self.jobs_dir.glob("*.json")} if self.jobs_dir.is_dir() else set()

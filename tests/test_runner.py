@@ -414,3 +414,78 @@ def test_a_folder_of_the_earlier_layout_loads_and_is_moved_into_parts(tmp_path):
     assert s.moved == 16 and s.ran == 0 and s.skipped == 16
     assert not (out / "jobs").exists() and list((out / "records").glob("part-*.parquet"))
     pd.testing.assert_frame_equal(comparable(out / "metrics.parquet"), ref)
+
+
+def test_chunks_on_dask_isolate_the_job_that_kills_or_hangs_its_worker(tmp_path):
+    """On a real LocalCluster, jobs sent 8 to a task: the chunk holding a job that kills its
+    worker, and the one holding a hang, have their jobs run again one by one, so the two
+    faulty jobs alone fail (after their own retry) or time out, every other job finishes
+    once; the outcomes of the other chunks come back a chunk at a time."""
+    from pathbench.executors import dask_client, run_dask
+    from pathbench.job import prepare
+
+    plugin = HERE / "plugins" / "faulty.py"
+    camp = load_campaign(write(tmp_path, f"""
+name: chunks-dask
+plugins: [{plugin}]
+courses: [{{kind: straight, name: short, length: 20}}]
+speeds_kmh: [35]
+trackers:
+  stanley: {{k: {{linspace: [1, 3, 12]}}}}
+  exits: {{}}
+  hangs: {{}}
+  pure_pursuit: {{k: {{linspace: [0.3, 1, 12]}}}}
+"""))  # fmt: skip
+    jobs = camp.expand()
+    prepare(jobs)
+    got: dict[str, dict] = {}
+
+    def on_result(job, out):
+        assert job.job_id not in got  # exactly once
+        got[job.job_id] = out
+
+    with dask_client(None, 2) as client:
+        chunks = run_dask(jobs, on_result, timeout=5.0, client=client, plugins=camp.plugins,
+                          chunk=8)  # fmt: skip
+    assert chunks == 4  # 26 jobs: 8 + 8 + 8 + 2
+    assert set(got) == {j.job_id for j in jobs}
+    status = {}
+    for j in jobs:
+        status.setdefault(j.axes["tracker"], []).append(got[j.job_id]["status"])
+    assert status["exits"] == ["failed"] and status["hangs"] == ["timeout"]
+    assert status["stanley"] == ["ok"] * 12 and status["pure_pursuit"] == ["ok"] * 12
+
+
+def test_a_campaign_on_a_scheduler_address_as_the_readme_says(tmp_path):
+    """The README's cluster commands, on this machine: `dask scheduler`, `dask worker ADDRESS
+    --nworkers 2 --nthreads 1`, then `pathbench run --executor dask --address ADDRESS`; the
+    metrics equal the process pool's bit for bit (timing aside)."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    dask = str(Path(sys.executable).parent / "dask")
+    camp_file = write(tmp_path, GOOD.format(name="cluster"))
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--no-dashboard"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, cwd=tmp_path)]  # fmt: skip
+    try:
+        time.sleep(2.0)
+        procs.append(subprocess.Popen([dask, "worker", address, "--nworkers", "2", "--nthreads",
+                                       "1", "--no-dashboard"], stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL, cwd=tmp_path))  # fmt: skip
+        time.sleep(3.0)
+        proc = subprocess.run([sys.executable, "-m", "pathbench", "run", str(camp_file), "--out",
+                               str(tmp_path / "cl"), "--executor", "dask", "--address", address,
+                               "--quiet"], capture_output=True, text=True, timeout=180)  # fmt: skip
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+    run_campaign(load_campaign(camp_file), tmp_path / "pool", workers=2)
+    pd.testing.assert_frame_equal(comparable(tmp_path / "cl" / "metrics.parquet"),
+                                  comparable(tmp_path / "pool" / "metrics.parquet"))  # fmt: skip

@@ -4,6 +4,7 @@ predicts about a straight, and whether the runs diverged."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 
@@ -42,21 +43,27 @@ def _groups(ctx) -> tuple[dict[str, dict], list[str], dict[str, list[str]]] | No
     gains = {t: [c for c in g.columns if c.startswith("tracker.") and g[c].nunique() > 1]
              for t, g in df.groupby("tracker")}  # fmt: skip
     groups: dict[str, dict] = {}
-    for _, row in df.iterrows():
-        rec = ctx.res.record(row["id"])
-        if not rec or "spec" not in rec or "tracker" not in rec["spec"]:
+    keep = ["id", "tracker", "status", *axes, *sorted({c for g in gains.values() for c in g})]
+    rows = {r["id"]: r for r in df[keep].to_dict("records")}  # only what the labels need
+    for jid, sp in ctx.res.specs(list(rows)):  # a part at a time: memory stays flat
+        row = rows[jid]
+        if "tracker" not in sp:
             continue
-        sp = rec["spec"]
         prof = sp.get("speed_profile") or {}
         if prof and prof.get("name") not in (None, "constant"):
             continue  # the speed varies along the run: no one operating speed to analyse
         sim = sp.get("sim", {})  # what the analysis depends on: not the start or course
         parts = [row["tracker"], sp["tracker"], sp["vehicle"], sp["plant"], sp["speed_kmh"],
                  sim.get("model"), sim.get("control_hz")]  # fmt: skip
-        key = json.dumps(parts, sort_keys=True, default=str)
+        key = hashlib.sha1(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()
         g = groups.setdefault(key, {"row": row, "spec": sp, "n": 0, "diverged": 0})
         g["n"] += 1
         g["diverged"] += row["status"] == "diverged"
+        if len(groups) == MAX_POINTS + 1 and g["n"] == 1:  # too many to analyse: count only
+            for other in groups.values():
+                other["row"] = other["spec"] = None
+        elif len(groups) > MAX_POINTS:
+            g["row"] = g["spec"] = None
     return groups, axes, gains
 
 
