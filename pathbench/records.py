@@ -1,6 +1,6 @@
 """The records of a results folder: append-only Parquet part files.
 
-``<root>/records/part-<seq>.parquet`` holds a batch of finished jobs, written atomically by
+``<root>/records/part-<seq>-<random>.parquet`` holds a batch of finished jobs, written atomically by
 the one process that writes the folder (the runner's parent, or ``score``), every
 :data:`FLUSH_N` records or :data:`FLUSH_S` seconds and at the end of a run. A record lost in
 a kill is only a job that runs again on resume. A rerun of a job appends a new record: the
@@ -27,6 +27,7 @@ import json
 import math
 import os
 import time
+import uuid
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -135,7 +136,8 @@ class RecordStore:
 
         self._refresh()
         seq = max((int(p.stem.split("-")[1]) for p in self._parts()), default=0) + 1
-        dest = self.dir / f"part-{seq:06d}.parquet"
+        # the random tail: two writers that picked the same number never replace a part
+        dest = self.dir / f"part-{seq:06d}-{uuid.uuid4().hex[:8]}.parquet"
         write_parquet(dest, to_table(list(self._buf.values())))
         self._buf.clear()
 
