@@ -3,6 +3,7 @@ gain per tracker and cell, and one cached trace loader."""
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -69,6 +70,7 @@ class Context:
     manifest: dict[str, Any]
     findings: list[str] = field(default_factory=list)
     claims: list[str] = field(default_factory=list)
+    _paths: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         if "course" in self.df:  # folders (or scored drives) from before the column
@@ -180,6 +182,19 @@ class Context:
         """Each tracker's best finished run (lowest RMS cte) per course and speed, in the
         :attr:`primary` scenario."""
         return best_runs(self.lateral)
+
+    def course_path(self, job_id: str) -> Any:
+        """The :class:`~pathbench.path.Path` of a job's course, rebuilt from its record's
+        spec (None without one), once per course."""
+        spec = (self.res.record(job_id) or {}).get("spec", {}).get("course")
+        if not spec:
+            return None
+        key = json.dumps(spec, sort_keys=True)
+        if key not in self._paths:
+            from pathbench.courses import build_course
+
+            self._paths[key] = build_course(spec["kind"], spec["params"]).path
+        return self._paths[key]
 
     def trace(self, job_id: str) -> Trace | None:
         """A job's trace from the folder (None if it kept none)."""

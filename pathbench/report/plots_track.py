@@ -160,7 +160,7 @@ def long_job_figure(trace: Trace, path: Path, title: str = "") -> Figure:
     angle against distance in km (laps dotted), and the worst places zoomed."""
     fig = long_drive(path, {"driven (CG)": trace}, title=title)
     ax_e = fig.axes[1]
-    if np.isfinite(trace["steer"]).any() if "steer" in trace else False:
+    if "steer" in trace and np.isfinite(trace["steer"]).any():
         scale, _ = distance_scale(path.length)
         ax_d = ax_e.twinx()
         ax_d.plot(trace["dist"] / scale, np.degrees(trace["steer"]), color="C1", lw=0.6,

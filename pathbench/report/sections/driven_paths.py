@@ -12,17 +12,14 @@ def driven_paths(ctx, doc) -> None:
     best = ctx.best
     if not len(best):
         return
-    from pathbench.courses import build_course
-
     vmax = max(ctx.speeds)
     for course in ctx.courses:
         sel = best[(best["course"] == course) & (best["speed_kmh"] == vmax)]
         traces = ctx.traces(sel, lambda row: row["tracker"])
         if not traces:
             continue
-        spec = (ctx.res.record(sel.iloc[0]["id"]) or {}).get("spec", {}).get("course")
-        if spec:
-            path = build_course(spec["kind"], spec["params"]).path
+        path = ctx.course_path(sel.iloc[0]["id"])
+        if path is not None:
             doc.figure(
                 f"path_{course}",
                 plots.driven_paths(path, traces, title=f"{course} at {vmax:g} km/h, best gains"),

@@ -13,17 +13,10 @@ from pathbench.report.section import section
 
 
 def course_paths(ctx: Any) -> dict[str, Any]:
-    """Course name → its :class:`~pathbench.path.Path`, rebuilt from a job's spec."""
-    from pathbench.courses import build_course
-
-    out = {}
+    """Course name → its :class:`~pathbench.path.Path` (:meth:`ReportContext.course_path`)."""
     lat = ctx.lateral
-    for course in ctx.courses:
-        rows = lat[lat["course"] == course]
-        spec = (ctx.res.record(rows.iloc[0]["id"]) or {}).get("spec", {}).get("course")
-        if spec:
-            out[course] = build_course(spec["kind"], spec["params"]).path
-    return out
+    paths = {c: ctx.course_path(lat[lat["course"] == c].iloc[0]["id"]) for c in ctx.courses}
+    return {c: p for c, p in paths.items() if p is not None}
 
 
 def _where_lost(reason: Any) -> str:
