@@ -63,10 +63,12 @@ def _disk(folder: Path) -> tuple[float, int]:
     return sum(p.stat().st_size for p in files) / 1e6, len(files)
 
 
-def measure(n: int, traces: str, executor: str = "process") -> dict[str, float]:
-    """Run the n-job campaign and report it; the figures as a dict."""
+def measure(n: int, traces: str, executor: str = "process",
+            keep: str | None = None) -> dict[str, float]:  # fmt: skip
+    """Run the n-job campaign and report it; the figures as a dict (the folder is kept in
+    ``keep`` if given)."""
     with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "scale"
+        out = Path(keep) if keep else Path(tmp) / "scale"
         env = {**os.environ, "PYTHONHASHSEED": "0"}
         res = subprocess.run([sys.executable, "-c", RUN, str(n), str(out), traces, executor],
                              env=env,
@@ -89,8 +91,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--traces", default="default", help="default, all, failed, none, sample:N")
     ap.add_argument("--executor", default="process", help="process or dask (a local cluster)")
     ap.add_argument("--json", help="merge the figures into this JSON file (scale_<jobs>_<traces>)")
+    ap.add_argument("--keep", help="keep the results folder here (a new folder)")
     args = ap.parse_args(argv)
-    fig = measure(args.jobs, args.traces, args.executor)
+    fig = measure(args.jobs, args.traces, args.executor, args.keep)
     print(f"{args.jobs:,} short jobs (traces {args.traces}: {fig['traces']}), {args.executor} "
           f"-j 2: the parent writes {fig['write_ms']:.2f} ms per job; "
           f"{fig['wall_s']:.2f} s, {fig['jobs_per_s']:.0f} jobs/s; "

@@ -61,8 +61,9 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import itertools
 import math
+import sys
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any, NamedTuple
@@ -73,12 +74,13 @@ from pathbench.campaign_vehicles import vehicle_group
 from pathbench.config import ParamError, build, radians_from_degrees
 from pathbench.errors import ConfigError
 from pathbench.job import Job
+from pathbench.joblist import AxisValues, Chain, Entry, Variants, expand, job_ids
 from pathbench.noise import NoiseSpec
 from pathbench.plugins import PluginSource, load_plugin, read_plugin
 from pathbench.registry import suggest
 from pathbench.road import RoadSpec
-from pathbench.runspec import canonical_json, uses_random_numbers
-from pathbench.settings import SimSettings, scenario_of
+from pathbench.runspec import canonical_json
+from pathbench.settings import SimSettings
 from pathbench.sweeps import axes_of, combos, sweep_values
 from pathbench.trace_policy import TracePolicy
 from pathbench.yamlio import LocatedDict, LocatedList, error, where
@@ -91,7 +93,7 @@ TOP_KEYS = (
 SIM_DEG_KEYS = {"initial_heading_deg": "initial_heading"}
 ROAD_DEG_KEYS = {"bank_deg": "bank"}
 
-Group = list[tuple[dict[str, Any], dict[str, Any]]]
+Group = Sequence[Entry]  # a section's entries (axes, spec part): a list, or built on demand
 
 
 class SettingsSection(NamedTuple):
@@ -123,8 +125,10 @@ class Campaign:
     name, description : str
     source : str | None
         The campaign file.
-    jobs : tuple[Job, ...]
-        Expanded jobs in deterministic order, duplicates removed.
+    jobs : sequence of Job
+        Expanded jobs in deterministic order, duplicates removed: a
+        :class:`~pathbench.joblist.JobList`, which builds each job when it is asked for
+        (its ``ids`` need no job built).
     axes : dict[str, tuple]
         Distinct values of every axis (for display).
     units : dict[str, str]
@@ -144,7 +148,7 @@ class Campaign:
     name: str
     description: str
     source: str | None
-    jobs: tuple[Job, ...]
+    jobs: Sequence[Job]
     axes: dict[str, tuple[Any, ...]]
     units: dict[str, str]
     job_timeout_s: float
@@ -160,7 +164,7 @@ class Campaign:
     @property
     def campaign_hash(self) -> str:
         """Hash of the name and the ordered job ids (what the campaign *does*)."""
-        ids = [j.job_id for j in self.jobs]
+        ids = list(job_ids(self.jobs))
         return hashlib.sha256(
             canonical_json({"name": self.name, "jobs": ids}).encode()
         ).hexdigest()[:16]
@@ -227,51 +231,24 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
     groups.append(vehicle_group(raw, src_dir, units))
     groups += [_settings(raw, key, units) for key in ("sim", "noise")]
     groups += [_estimators(raw, units), _settings(raw, "road", units), _seeds(raw)]
-    jobs, dup = _expand(groups, raw)
-    return Campaign(name, description, file, tuple(jobs), axis_values(jobs), units,
-                    float(timeout), tuple(plugins), plain(raw), dup, traces)  # fmt: skip
-
-
-def axis_values(jobs: list[Job] | tuple[Job, ...]) -> dict[str, tuple[Any, ...]]:
-    """The distinct values of every axis of ``jobs``, in order of appearance."""
-    out: dict[str, tuple[Any, ...]] = {}
-    for j in jobs:
-        for k, v in j.axes.items():
-            vals = out.setdefault(k, ())
-            if v not in vals:
-                out[k] = (*vals, v)
-    return out
-
-
-def _expand(groups: list[Group], raw: LocatedDict) -> tuple[list[Job], int]:
-    """The product of the groups as jobs (duplicates collapsed), every cross-section rule
-    checked on the way."""
-    jobs: list[Job] = []
-    seen: set[str] = set()
-    dup = 0
     top_speeds: dict[int, float] = {}  # id of a plant dict (shared by its jobs) → top speed
-    for parts in itertools.product(*groups):
-        spec: dict[str, Any] = {}
-        axes: dict[str, Any] = {}
-        for ax, sp in parts:
-            axes.update(ax)
-            spec.update(sp)
+
+    def check(spec: dict[str, Any]) -> None:
         _check_top_speed(spec, top_speeds, raw)
         if "sensors" in spec:
             _check_rates(spec, raw)
-        if not uses_random_numbers(spec):
-            # the seed cannot change this job: seed sweeps collapse onto seed 0
-            spec["seed"] = 0
-            axes["seed"] = 0
-        sim = spec["sim"]
-        axes["scenario"] = scenario_of(sim["initial_offset"], sim["initial_heading"])
-        job = Job(spec=spec, axes=axes)
-        if job.job_id in seen:
-            dup += 1
-            continue
-        seen.add(job.job_id)
-        jobs.append(job)
-    return jobs, dup
+
+    jobs, dup, axes = expand(groups, check)
+    return Campaign(name, description, file, jobs, axes, units,
+                    float(timeout), tuple(plugins), plain(raw), dup, traces)  # fmt: skip
+
+
+def axis_values(jobs: Sequence[Job]) -> dict[str, tuple[Any, ...]]:
+    """The distinct values of every axis of ``jobs``, in order of appearance."""
+    values = AxisValues()
+    for j in jobs:
+        values.add(j.axes)
+    return values.result()
 
 
 def _plugins(raw: LocatedDict, src_dir: FsPath) -> list[PluginSource]:
@@ -391,7 +368,7 @@ def _components(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
     if not isinstance(node, dict) or not node:
         raise error(f"expected a mapping of {registry.kind} names to parameters", raw, key,
                     key=key)  # fmt: skip
-    out: Group = []
+    parts: list[Variants] = []
     owners: dict[str, dict[str, str]] = {}  # column → {component name: unit}
     for label, params in node.items():
         # an entry may be a named variant of a registered component:
@@ -421,11 +398,23 @@ def _components(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
             per = ", ".join(f"{u or '-'} ({n})" for n, u in seen.items())
             units[f"{col}.{pname}"] = per if len(set(seen.values())) > 1 else seen[label]
         params = located(node, {}) if params is None else params
-        for combo in combos(axes_of(params, prefix)):
-            full = dataclasses.asdict(build(cls.Params, located(params, combo), prefix=prefix))
-            ax = {axis: label, **{f"{col}.{k}": v for k, v in full.items()}}
-            out.append((ax, {axis: {"name": name, "params": full}}))
-    return out
+        parts.append(Variants(_variant(axis, col, label, name, cls, params, prefix),
+                              axes_of(params, prefix)))  # fmt: skip
+    return Chain(parts)
+
+
+def _variant(axis: str, col: str, label: str, name: str, cls: type, params: LocatedDict,
+             prefix: str) -> Callable[[dict[str, Any]], Entry]:  # fmt: skip
+    """How one combination of a component entry's swept parameters becomes its entry
+    (the checks of :func:`~pathbench.config.build` run on each, when the jobs expand)."""
+    keys = {f.name: sys.intern(f"{col}.{f.name}") for f in dataclasses.fields(cls.Params)}
+
+    def make(combo: dict[str, Any]) -> Entry:
+        full = dataclasses.asdict(build(cls.Params, located(params, combo), prefix=prefix))
+        ax = {axis: label, **{keys[k]: v for k, v in full.items()}}
+        return ax, {axis: {"name": name, "params": full}}
+
+    return make
 
 
 def contestant(job: Job) -> str:

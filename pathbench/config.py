@@ -12,6 +12,7 @@ turned into a :class:`ConfigError` naming the key.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import types
 import typing
@@ -158,6 +159,13 @@ def field_names(cls: type) -> list[str]:
     return [f.name for f in dataclasses.fields(cls) if f.init]
 
 
+@functools.lru_cache(maxsize=256)
+def _fields(cls: type) -> tuple[dict[str, Any], list[str]]:
+    """The type hints and init field names of a dataclass (resolving string annotations
+    costs ~60 µs a class: a campaign builds one per job)."""
+    return typing.get_type_hints(cls), field_names(cls)
+
+
 def build(
     cls: type[P],
     values: Mapping[str, Any] | None,
@@ -187,8 +195,7 @@ def build(
     if not isinstance(values, Mapping):
         file, line = where(values)
         raise ConfigError(f"expected a mapping, got {values!r}", file=file, line=line, key=prefix)
-    hints = typing.get_type_hints(cls)
-    names = field_names(cls)
+    hints, names = _fields(cls)
     kwargs: dict[str, Any] = {}
     for key, value in values.items():
         dotted = f"{prefix}.{key}" if prefix else str(key)

@@ -50,6 +50,7 @@ from typing import Any
 from pathbench import codegen
 from pathbench.errors import ConfigError, PathbenchError
 from pathbench.job import Job, execute, failed
+from pathbench.joblist import JobQueue
 from pathbench.plugins import PluginSource, load_plugin
 
 OnResult = Callable[[Job, dict[str, Any]], None]
@@ -290,7 +291,7 @@ class ProcessPool:
         trace_dir: str | None = None,
     ) -> None:
         """Run ``jobs``; ``on_result`` is called in this process as each finishes."""
-        pending = deque(jobs)
+        pending = JobQueue(jobs)
         walls: list[float] = []  # measured job times, for the chunk size
         while pending or any(w.chunk for w in self.workers):
             for w in self.workers:
@@ -321,7 +322,7 @@ class ProcessPool:
             for w in busy:
                 self._collect(w, ready, pending, on_result, timeout, walls)
 
-    def _collect(self, w: _Worker, ready: set[Any], pending: deque[Job], on_result: OnResult,
+    def _collect(self, w: _Worker, ready: set[Any], pending: JobQueue, on_result: OnResult,
                  timeout: float, walls: list[float]) -> None:  # fmt: skip
         """Take what a busy worker has sent; handle its death or its running job's
         timeout (the rest of its chunk goes back to the front of the queue)."""

@@ -28,7 +28,7 @@ from pathbench.runspec import RunSpec, canonical_json, spec_id, spec_seed
 FLOAT64_COLUMNS = ("t", "s", "dist", "x", "y")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Job:
     """A fully resolved job.
 
@@ -50,6 +50,9 @@ class Job:
 
     spec: dict[str, Any]
     axes: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
+    # the id, computed once (a campaign of 10⁵ jobs asks for each id several times);
+    # slots: a job is ~150 bytes lighter than with an instance dict
+    _id: str | None = field(default=None, init=False, repr=False, compare=False, hash=False)
 
     @property
     def canonical(self) -> str:
@@ -59,7 +62,9 @@ class Job:
     @property
     def job_id(self) -> str:
         """12 hex digits of SHA-256 over :attr:`canonical` (:func:`~pathbench.runspec.spec_id`)."""
-        return spec_id(self.spec)
+        if self._id is None:
+            object.__setattr__(self, "_id", spec_id(self.spec))
+        return self._id  # type: ignore[return-value]
 
     @property
     def rng_seed(self) -> int:
@@ -71,10 +76,12 @@ class Job:
         return RunSpec.from_job(self.spec)
 
     def __hash__(self) -> int:
-        return hash(self.canonical)
+        return hash(self.job_id)
 
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, Job) and self.canonical == other.canonical
+        if not isinstance(other, Job):
+            return False
+        return self.job_id == other.job_id and self.canonical == other.canonical
 
 
 def execute(job: Job) -> dict[str, Any]:

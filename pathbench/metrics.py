@@ -323,7 +323,7 @@ def count_reversals(a: np.ndarray, gap: float) -> int:
     count = 0
     direction = 0
     lo = hi = ext = float(a[0]) if len(a) else 0.0
-    for v in map(float, a):
+    for v in a.tolist():
         if direction == 0:
             lo, hi = min(lo, v), max(hi, v)
             if v - lo >= gap:

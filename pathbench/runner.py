@@ -8,7 +8,7 @@ from __future__ import annotations
 import os
 import time
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -24,6 +24,7 @@ from pathbench.executors import (
     run_serial,
 )
 from pathbench.job import Job, prepare
+from pathbench.joblist import Subset, job_ids
 from pathbench.store import ResultsDir, write_text
 from pathbench.trace_policy import TracePolicy
 
@@ -192,24 +193,25 @@ def run_campaign(
     import yaml
 
     write_text(res.root / "campaign.yaml", yaml.safe_dump(campaign.resolved, sort_keys=False))
-    all_jobs = campaign.expand()
-    selected = [j for j in all_jobs if _matches(j, only)]
+    all_jobs = campaign.jobs  # built one at a time when needed (a JobList)
+    all_ids = job_ids(all_jobs)
+    selected = [j for j in all_jobs if _matches(j, only)] if only else all_jobs
     states = res.states()
     todo, outdated = _to_run(states, selected, rerun_failed)
     summary = RunSummary(res.root, len(selected), len(selected) - len(todo), len(todo))
     summary.outdated, summary.moved = outdated, moved
-    summary.stale = _stale(states, {j.job_id for j in all_jobs})
+    summary.stale = _stale(states, set(all_ids))
     n_workers = max(1, workers or os.cpu_count() or 1)
     info = {"campaign": campaign.name, "campaign_hash": campaign.campaign_hash,
             "traces": (traces or campaign.traces).to_plain() if keep_traces else "none",
             "campaign_file": campaign.source, "jobs": len(all_jobs), "started": _now_iso(),
             "executor": executor, "workers": n_workers if executor != "serial" else 1}  # fmt: skip
     res.write_manifest({**info, "finished": None, "state": "running"})
-    todo_ids = {t.job_id for t in todo}
-    done = _status_counts(states, [j for j in selected if j.job_id not in todo_ids])
-    del states
+    todo_ids = set(job_ids(todo))
+    done = _status_counts(states, [j for j in job_ids(selected) if j not in todo_ids])
+    del states, todo_ids
     policy = TracePolicy("none") if not keep_traces else (traces or campaign.traces)
-    keep = policy.keep([j.job_id for j in all_jobs])
+    keep = policy.keep(all_ids)
     summary.traces = policy.describe(len(all_jobs))
     on_result = _Recorder(res, summary, done, progress)
     if progress:
@@ -230,10 +232,11 @@ def run_campaign(
         summary.wall_s = time.perf_counter() - t0
         if progress:
             progress.finish()
-        rows = res.write_metrics(all_jobs, campaign.units)  # writes the last records first
+        # writes the last records first
+        rows = res.write_metrics(all_jobs, campaign.units, axes=campaign.axes)
         res.write_manifest({**info, "finished": _now_iso(), "state": state,
                             "wall_s": summary.wall_s, "rows": rows,
-                            "counts": dict(_status_counts(res.states(), all_jobs)),
+                            "counts": dict(res.status_counts(all_ids)),
                             "missing": len(all_jobs) - rows})  # fmt: skip
     return summary
 
@@ -286,30 +289,32 @@ def _check_folder(res: ResultsDir, campaign: Campaign, force: bool) -> None:
 
 
 def _to_run(
-    states: dict[str, dict[str, Any]], selected: list[Job], rerun_failed: bool
-) -> tuple[list[Job], int]:
+    states: dict[str, dict[str, Any]], selected: Sequence[Job], rerun_failed: bool
+) -> tuple[Subset, int]:
     """The selected jobs without a record, with one that other code made (counted: the
     second value), or with a failed one if asked; longest first so that no long job is left
-    for the end."""
+    for the end (a view of ``selected``: its jobs are built when they are sent)."""
     from pathbench.store import code_digest
 
     code = code_digest()
-    todo, outdated = [], 0
-    for job in selected:
-        st = states.get(job.job_id)
+    todo: list[tuple[float, int]] = []
+    outdated = 0
+    for i, jid in enumerate(job_ids(selected)):
+        st = states.get(jid)
         if st is not None:
             if st.get("code") != code:
                 outdated += 1
             elif not rerun_failed or not _is_failure(st):
                 continue
-        todo.append(job)
-    return sorted(todo, key=estimated_cost, reverse=True), outdated
+        todo.append((-estimated_cost(selected[i]), i))
+    todo.sort()  # stable on ties: campaign order
+    return Subset(selected, [i for _, i in todo]), outdated
 
 
-def _status_counts(states: dict[str, dict[str, Any]], jobs: list[Job]) -> Counter[str]:
+def _status_counts(states: dict[str, dict[str, Any]], ids: Iterable[str]) -> Counter[str]:
     counts: Counter[str] = Counter()
-    for job in jobs:
-        st = states.get(job.job_id)
+    for jid in ids:
+        st = states.get(jid)
         if st is not None:
             counts[st["status"]] += 1
     return counts
@@ -317,7 +322,7 @@ def _status_counts(states: dict[str, dict[str, Any]], jobs: list[Job]) -> Counte
 
 def _dispatch(
     executor: str,
-    todo: list[Job],
+    todo: Sequence[Job],
     on_result: Any,
     timeout: float,
     n_workers: int,
@@ -348,6 +353,7 @@ def _dispatch(
 
 
 _LENGTHS: dict[str, float] = {}
+_BY_ID: dict[int, tuple[Any, str]] = {}  # id of a course dict → (the dict, its JSON)
 
 
 def estimated_cost(job: Job) -> float:
@@ -355,7 +361,14 @@ def estimated_cost(job: Job) -> float:
     from pathbench.runspec import canonical_json
 
     c = job.spec["course"]
-    key = canonical_json(c)
+    seen = _BY_ID.get(id(c))  # a course dict is shared by its jobs: no JSON for each
+    if seen is not None and seen[0] is c:
+        key = seen[1]
+    else:
+        key = canonical_json(c)
+        if len(_BY_ID) >= 256:  # keeps no campaign's courses alive for long
+            _BY_ID.clear()
+        _BY_ID[id(c)] = (c, key)
     if key not in _LENGTHS:
         try:
             from pathbench.courses import build_course

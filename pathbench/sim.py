@@ -96,6 +96,11 @@ def simulate(spec: RunSpec) -> SimResult:
     noise, gusts, bumps) are seeded by :attr:`RunSpec.rng_seed`.
     """
     tracker, speed = spec.controllers()
+    drawn = (
+        spec.noise.active
+        or spec.sensors is not None
+        or (spec.road is not None and spec.road.active)
+    )
     return closed_loop(
         spec.course,
         spec.vehicle,
@@ -105,7 +110,7 @@ def simulate(spec: RunSpec) -> SimResult:
         spec.sim,
         plant=spec.plant,
         noise=spec.noise,
-        seed=spec.rng_seed,
+        seed=spec.rng_seed if drawn else 0,  # the digest only when it is used
         sensors=spec.sensors,
         road=spec.road,
     )

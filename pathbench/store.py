@@ -5,10 +5,12 @@ from __future__ import annotations
 import contextlib
 import functools
 import hashlib
+import itertools
 import json
 import os
-import tempfile
-from collections.abc import Iterator, Mapping
+import uuid
+from collections import Counter
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -16,26 +18,32 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+#: a per-process tag of temporary names (with the pid and a counter: unique across
+#: processes and machines writing one shared folder)
+_TMP_TAG = uuid.uuid4().hex[:8]
+_tmp_count = itertools.count()
+
 
 @contextlib.contextmanager
 def atomic_path(dest: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a temporary path beside ``dest``; rename it onto ``dest`` on success.
 
-    A crash while writing never leaves a half-written ``dest``.
+    A crash while writing never leaves a half-written ``dest`` (only a ``.<name>.….tmp``
+    file, which :meth:`ResultsDir.clean_temporaries` removes). The temporary file is not
+    created here: the writer creates it, with the mode a plain ``open()`` gives.
     """
     dest = Path(dest)
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
-    # mkstemp makes the file private (0600); give it the mode a plain open() would
-    os.fchmod(fd, 0o666 & ~_umask())
-    os.close(fd)
-    tmp_path = Path(tmp)
+    parent = dest.parent
+    if not parent.is_dir():
+        parent.mkdir(parents=True, exist_ok=True)
+    tmp_path = parent / f".{dest.name}.{os.getpid()}-{_TMP_TAG}-{next(_tmp_count)}.tmp"
     try:
         yield tmp_path
         os.replace(tmp_path, dest)
-    finally:
-        if tmp_path.exists():
+    except BaseException:
+        with contextlib.suppress(OSError):
             tmp_path.unlink()
+        raise
 
 
 @functools.cache
@@ -49,13 +57,6 @@ def code_digest() -> str:
         h.update(str(p.relative_to(root)).encode())
         h.update(p.read_bytes())
     return h.hexdigest()[:12]
-
-
-def _umask() -> int:
-    """The process's current umask (read by setting and restoring it)."""
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def write_text(dest: str | os.PathLike[str], text: str) -> None:
@@ -121,10 +122,16 @@ def table(
     return pa.Table.from_arrays(arrays, schema=schema)
 
 
-def write_parquet(dest: str | os.PathLike[str], tbl: pa.Table) -> None:
-    """Write a Parquet file atomically."""
+def write_parquet(dest: str | os.PathLike[str], tbl: pa.Table, **options: Any) -> None:
+    """Write a Parquet file atomically (``options`` go to ``pyarrow.parquet.write_table``)."""
     with atomic_path(dest) as tmp:
-        pq.write_table(tbl, tmp)
+        pq.write_table(tbl, tmp, **options)
+
+
+#: how a job's trace is written: it is always read whole, so no column statistics, and
+#: no dictionary (sampled floats rarely repeat): 40 % less time, 13 % less disk than the
+#: defaults (0.40 against 0.70 ms, 23 against 26.5 kB for a 515-sample trace)
+TRACE_OPTIONS: dict[str, Any] = {"use_dictionary": False, "write_statistics": False}
 
 
 def write_job_trace(dest: str | os.PathLike[str], columns: Mapping[str, Any], job_id: str) -> None:
@@ -134,7 +141,8 @@ def write_job_trace(dest: str | os.PathLike[str], columns: Mapping[str, Any], jo
 
     units = {k: COLUMNS.get(k, ("", ""))[0] for k in columns}
     descriptions = {k: COLUMNS.get(k, ("", ""))[1] for k in columns}
-    write_parquet(dest, table(columns, units, descriptions, metadata={"job_id": job_id}))
+    tbl = table(columns, units, descriptions, metadata={"job_id": job_id})
+    write_parquet(dest, tbl, **TRACE_OPTIONS)
 
 
 def write_trace(
@@ -151,7 +159,7 @@ def write_trace(
         {k: known.get(k, ("", ""))[1] for k in trace.columns},
         metadata=info,
     )
-    write_parquet(dest, tbl)
+    write_parquet(dest, tbl, **TRACE_OPTIONS)
 
 
 def field_units(path: str | os.PathLike[str]) -> dict[str, str]:
@@ -372,67 +380,27 @@ class ResultsDir:
         out = [r for r in (self.record(j) for j in ids) if r is not None]
         return sorted(out, key=lambda r: (r.get("finished") or "", r["id"]))
 
-    def write_metrics(self, jobs: list[Any], units: Mapping[str, str]) -> int:
-        """Build ``metrics.parquet`` from the records of ``jobs`` (in their order),
-        followed by every scored external drive in the folder: one columnar scan of the
-        records' parts (status, reason, error, steps, wall time, metrics), never a read of
-        whole records.
+    def write_metrics(self, jobs: Sequence[Any], units: Mapping[str, str],
+                      axes: Mapping[str, Sequence[Any]] | None = None) -> int:  # fmt: skip
+        """Build ``metrics.parquet`` from the records of ``jobs`` (in their order), followed
+        by every scored external drive in the folder, in slices
+        (:func:`~pathbench.metrics_file.write_metrics_file`); returns the number of rows."""
+        from pathbench.metrics_file import write_metrics_file
 
-        A job's coordinates are those of ``jobs`` (the campaign as it is now), not the ones
-        stored with its record: a record reused from an earlier campaign whose job had the
-        same spec (a plant axis added at its neutral value leaves the spec, and so the id,
-        unchanged) would otherwise lack the new axes.
+        return write_metrics_file(self, jobs, units, axes)
 
-        Returns the number of rows.
-        """
-        from pathbench.metrics import METRICS
-        from pathbench.records import M
-
+    def status_counts(self, job_ids: Iterable[str]) -> Counter[str]:
+        """How many of ``job_ids`` have a record of each status (a scan of two columns)."""
+        if self.jobs_dir.is_dir():  # a folder of the earlier layout, not yet moved
+            states = self.states()
+            return Counter(states[j]["status"] for j in job_ids if j in states)
         self.flush()
-        names = self.records.metric_names()
-        base = ["status", "reason", "error", "steps", "wall_s", "source"]
-        df = self.records.table(base + [M + n for n in names]).to_pandas().set_index("id")
-        ext_ids = [j for j in df.index[df["source"] == "external"]]
-        ext_axes = {j: (self.record(j) or {}).get("axes", {}) for j in ext_ids}
-        done = [j for j in jobs if j.job_id in df.index and j.job_id not in ext_axes]
-        ids = [j.job_id for j in done] + ext_ids
-        axes = [j.axes for j in done] + [ext_axes[j] for j in ext_ids]
-        rows = df.loc[ids] if ids else df.iloc[0:0]
-        axis_cols: list[str] = []
-        for ax in [job.axes for job in jobs] + list(ext_axes.values()):
-            for k in ax:
-                if k not in axis_cols:
-                    axis_cols.append(k)
-        metric_cols = list(METRICS.names()) + [n for n in names if n not in METRICS]
-        cols: dict[str, Any] = {"id": ids}
-        for k in axis_cols:
-            cols[k] = _column([a.get(k) for a in axes])
-        cols["status"] = rows["status"].tolist()
-        cols["reason"] = rows["reason"].fillna("").tolist()
-        cols["error"] = [None if (e is None or e != e) else e for e in rows["error"].tolist()]
-        for k in metric_cols:
-            c = M + k
-            cols[k] = (rows[c].astype(float).to_numpy() if c in rows
-                       else np.full(len(ids), np.nan))  # fmt: skip
-        cols["steps"] = rows["steps"].astype("int64").to_numpy()
-        cols["wall_s"] = rows["wall_s"].astype(float).to_numpy()
-        unit_map = dict(units)
-        desc = {}
-        for name, m in METRICS.items():
-            unit_map[name] = m.unit
-            desc[name] = m.description
-        unit_map["wall_s"] = "s"
-        desc.update(
-            id="job id (hash of the job spec)",
-            status="ok | diverged | timeout | failed",
-            reason="why the run ended",
-            error="error text of a failed job",
-            steps="simulation steps integrated",
-            wall_s="wall time of the job in its worker",
-        )
-        arrays = {k: pa.array(v) for k, v in cols.items()}
-        write_parquet(self.metrics_path, table(arrays, unit_map, desc))
-        return len(ids)
+        import pyarrow.compute as pc
+
+        tbl = self.records.table(["status"])
+        wanted = pa.array(list(dict.fromkeys(job_ids)), pa.string())
+        status = tbl.column("status").filter(pc.is_in(tbl.column("id"), value_set=wanted))
+        return Counter({d["values"]: d["counts"] for d in pc.value_counts(status).to_pylist()})
 
     def write_manifest(self, info: Mapping[str, Any]) -> None:
         import platform
@@ -458,16 +426,6 @@ def _now() -> str:
 
 def _num(v: Any) -> float:
     return float("nan") if v is None else float(v)
-
-
-def _column(vals: list[Any]) -> list[Any]:
-    """Make a column pyarrow can type: numbers stay numbers (None → NaN), else strings."""
-    present = [v for v in vals if v is not None]
-    if present and all(isinstance(v, bool) for v in present):
-        return vals
-    if present and all(isinstance(v, int | float) and not isinstance(v, bool) for v in present):
-        return [float("nan") if v is None else float(v) for v in vals]
-    return [None if v is None else str(v) for v in vals]
 
 
 def add_external(res: ResultsDir, job: Any, scored: Any) -> int:
