@@ -7,8 +7,11 @@ that its peak memory is its own:
 
 * the run (process pool, ``-j 2``): jobs/s; per-job overhead beyond the job itself (wall ×
   workers / jobs − the mean wall time a job measures in its worker: simulation, metrics,
-  building its controllers); the parent's and the largest worker's peak resident memory;
-  the folder's size on disk and its file count;
+  building its controllers; it includes the run's fixed costs, start-up and the final
+  ``metrics.parquet``, spread over the jobs); the parent's peak resident memory; the
+  largest worker's resident memory and PSS, sampled from outside (a forked worker's resident
+  memory counts the pages it shares with the parent; PSS splits them); the folder's size
+  on disk and its file count;
 * ``pathbench report`` of the folder: wall time and peak memory.
 """
 
@@ -20,6 +23,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -63,6 +67,49 @@ def _disk(folder: Path) -> tuple[float, int]:
     return sum(p.stat().st_size for p in files) / 1e6, len(files)
 
 
+def _kb(pid: int, name: str, field: str) -> int:
+    try:
+        text = Path(f"/proc/{pid}/{name}").read_text()
+    except OSError:
+        return 0
+    for line in text.splitlines():
+        if line.startswith(field + ":"):
+            return int(line.split()[1])
+    return 0
+
+
+class WorkerMemory:
+    """Samples, from outside the run's process, the resident memory of its children (the
+    pool's workers) every 0.2 s: their largest RSS, which for a forked worker counts the
+    pages it shares with the parent, and their largest PSS (shared pages split between the
+    processes that share them: what a worker adds)."""
+
+    def __init__(self, pid: int) -> None:
+        self.pid, self.rss_kb, self.pss_kb = pid, 0, 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _children(self, pid: int | None = None) -> list[int]:
+        """Every descendant (a Dask worker is its nanny's child)."""
+        pid = self.pid if pid is None else pid
+        try:
+            kids = [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+        except OSError:
+            return []
+        return kids + [g for k in kids for g in self._children(k)]
+
+    def _run(self) -> None:
+        while not self._stop.wait(0.2):
+            for c in self._children():
+                self.rss_kb = max(self.rss_kb, _kb(c, "status", "VmRSS"))
+                self.pss_kb = max(self.pss_kb, _kb(c, "smaps_rollup", "Pss"))
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
 def measure(n: int, traces: str, executor: str = "process",
             keep: str | None = None) -> dict[str, float]:  # fmt: skip
     """Run the n-job campaign and report it; the figures as a dict (the folder is kept in
@@ -70,10 +117,16 @@ def measure(n: int, traces: str, executor: str = "process",
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(keep) if keep else Path(tmp) / "scale"
         env = {**os.environ, "PYTHONHASHSEED": "0"}
-        res = subprocess.run([sys.executable, "-c", RUN, str(n), str(out), traces, executor],
-                             env=env,
-                             capture_output=True, text=True, check=True)  # fmt: skip
-        fig = json.loads(res.stdout.strip().splitlines()[-1])
+        proc = subprocess.Popen([sys.executable, "-c", RUN, str(n), str(out), traces, executor],
+                                env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True)  # fmt: skip
+        workers = WorkerMemory(proc.pid)
+        stdout, stderr = proc.communicate()
+        workers.stop()
+        if proc.returncode:
+            raise SystemExit(f"the scale run failed:\n{stderr}")
+        fig = json.loads(stdout.strip().splitlines()[-1])
+        fig["worker_rss_mb"], fig["worker_pss_mb"] = workers.rss_kb / 1024, workers.pss_kb / 1024
         fig["disk_mb"], fig["files"] = _disk(out)
         t0 = time.perf_counter()
         rep = subprocess.run([sys.executable, "-c", REPORT, str(out)], env=env,
@@ -99,7 +152,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{fig['wall_s']:.2f} s, {fig['jobs_per_s']:.0f} jobs/s; "
           f"a job {fig['job_s'] * 1e3:.2f} ms in its worker, "
           f"overhead beyond it {fig['overhead_ms']:.2f} ms per job; peak memory "
-          f"parent {fig['parent_mb']:.0f} MB, worker {fig['worker_mb']:.0f} MB; disk "
+          f"parent {fig['parent_mb']:.0f} MB, a worker {fig['worker_rss_mb']:.0f} MB resident "
+          f"(PSS {fig['worker_pss_mb']:.0f} MB); disk "
           f"{fig['disk_mb']:.1f} MB in {fig['files']:,} files; report {fig['report_s']:.1f} s, "
           f"{fig['report_mb']:.0f} MB")  # fmt: skip
     if args.json:

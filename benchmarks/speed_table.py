@@ -166,10 +166,18 @@ def scale_rows(b: dict) -> list[tuple[str, str, str]]:
             f"{f['jobs_per_s']:.0f} jobs/s ({f['wall_s']:.1f} s); a job {f['job_s'] * 1e3:.2f} ms "
             f"in its worker, overhead beyond it {f['overhead_ms']:.2f} ms, of it the parent's "
             f"writing {f.get('write_ms', math.nan):.2f} ms; peak memory parent "
-            f"{f['parent_mb']:.0f} MB, workers {f['worker_mb']:.0f} MB; {f['disk_mb']:.1f} MB "
+            f"{f['parent_mb']:.0f} MB, {_workers(f)}; {f['disk_mb']:.1f} MB "
             f"on disk in {f['files']:,.0f} files; report {f['report_s']:.1f} s, "
             f"{f['report_mb']:.0f} MB", ""))  # fmt: skip
     return rows
+
+
+def _workers(f: dict) -> str:
+    """A worker's peak memory: resident and PSS sampled from outside, where measured."""
+    if "worker_pss_mb" in f:
+        return (f"a worker {f['worker_rss_mb']:.0f} MB resident, of it its own "
+                f"(PSS) {f['worker_pss_mb']:.0f} MB")  # fmt: skip
+    return f"workers {f['worker_mb']:.0f} MB"
 
 
 def splice(readme: str, block: str) -> str:

@@ -292,11 +292,11 @@ class ProcessPool:
     ) -> None:
         """Run ``jobs``; ``on_result`` is called in this process as each finishes."""
         pending = JobQueue(jobs)
-        walls: list[float] = []  # measured job times, for the chunk size
+        walls: deque[float] = deque(maxlen=50)  # the last job times, for the chunk size
         while pending or any(w.chunk for w in self.workers):
             for w in self.workers:
                 if w.ready and not w.chunk and pending:
-                    mean = sum(walls[-50:]) / len(walls[-50:]) if walls else None
+                    mean = sum(walls) / len(walls) if walls else None
                     n = chunk_size(mean, len(pending), self.n)
                     chunk = [pending.popleft() for _ in range(min(n, len(pending)))]
                     try:
@@ -323,7 +323,7 @@ class ProcessPool:
                 self._collect(w, ready, pending, on_result, timeout, walls)
 
     def _collect(self, w: _Worker, ready: set[Any], pending: JobQueue, on_result: OnResult,
-                 timeout: float, walls: list[float]) -> None:  # fmt: skip
+                 timeout: float, walls: deque[float]) -> None:  # fmt: skip
         """Take what a busy worker has sent; handle its death or its running job's
         timeout (the rest of its chunk goes back to the front of the queue)."""
         while w.chunk and w.conn in ready and w.conn.poll():

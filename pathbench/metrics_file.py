@@ -22,10 +22,11 @@ from typing import Any
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 #: jobs per written slice
-BATCH = 20_000
+BATCH = 5_000
 
 DESCRIPTIONS = {
     "id": "job id (hash of the job spec)",
@@ -63,9 +64,8 @@ def write_metrics_file(res: Any, jobs: Sequence[Any], units: Mapping[str, str],
     names = res.records.metric_names()
     base = ["status", "reason", "error", "steps", "wall_s", "source"]
     tbl = res.records.table(base + [M + n for n in names])
-    row_of = {jid: i for i, jid in enumerate(tbl.column("id").to_pylist())}
-    ext_ids = [jid for jid, src in zip(row_of, tbl.column("source").to_pylist(), strict=True)
-               if src == "external"]  # fmt: skip
+    tbl_ids = tbl.column("id")
+    ext_ids = tbl_ids.filter(pc.equal(tbl.column("source"), "external")).to_pylist()
     ext_axes = {j: (res.record(j) or {}).get("axes", {}) for j in ext_ids}
     if axes is None:
         values = AxisValues()
@@ -78,7 +78,7 @@ def write_metrics_file(res: Any, jobs: Sequence[Any], units: Mapping[str, str],
     desc = {**DESCRIPTIONS, **{n: m.description for n, m in METRICS.items()}}
 
     def piece(ids: list[str], coords: list[Mapping[str, Any]]) -> pa.Table:
-        rows = tbl.take(pa.array([row_of[j] for j in ids], pa.int64()))
+        rows = tbl.take(pc.index_in(pa.array(ids, pa.string()), value_set=tbl_ids))
         cols: dict[str, Any] = {"id": pa.array(ids, pa.string())}
         for k, kind in kinds.items():
             cols[k] = _typed([a.get(k) for a in coords], kind)
@@ -97,7 +97,7 @@ def write_metrics_file(res: Any, jobs: Sequence[Any], units: Mapping[str, str],
     ext = set(ext_ids)
     with atomic_path(res.metrics_path) as tmp:
         writer = None
-        for ids, coords in _slices(jobs, job_ids(jobs), row_of, ext, ext_ids, ext_axes):
+        for ids, coords in _slices(jobs, job_ids(jobs), tbl_ids, ext, ext_ids, ext_axes):
             t = piece(ids, coords)
             if writer is None:
                 writer = pq.ParquetWriter(tmp, t.schema)
@@ -110,22 +110,18 @@ def write_metrics_file(res: Any, jobs: Sequence[Any], units: Mapping[str, str],
     return n
 
 
-def _slices(jobs: Sequence[Any], ids: Sequence[str], row_of: Mapping[str, int], ext: set[str],
+def _slices(jobs: Sequence[Any], ids: Sequence[str], have: pa.Array, ext: set[str],
             ext_ids: list[str], ext_axes: Mapping[str, Mapping[str, Any]],
             ) -> Iterator[tuple[list[str], list[Mapping[str, Any]]]]:  # fmt: skip
-    """``(ids, coordinates)`` of the finished jobs, :data:`BATCH` at a time, then of the
-    external drives."""
-    out_ids: list[str] = []
-    out_axes: list[Mapping[str, Any]] = []
-    for i, jid in enumerate(ids):
-        if jid in row_of and jid not in ext:
-            out_ids.append(jid)
-            out_axes.append(jobs[i].axes)
-            if len(out_ids) >= BATCH:
-                yield out_ids, out_axes
-                out_ids, out_axes = [], []
-    if out_ids:
-        yield out_ids, out_axes
+    """``(ids, coordinates)`` of the jobs with a record (``have``: the records' ids),
+    :data:`BATCH` jobs at a time, then of the external drives."""
+    for start in range(0, len(ids), BATCH):
+        part = list(ids[start : start + BATCH])
+        found = pc.is_in(pa.array(part, pa.string()), value_set=have).to_pylist()
+        out = [(i, jid) for i, (jid, f) in enumerate(zip(part, found, strict=True))
+               if f and jid not in ext]  # fmt: skip
+        if out:
+            yield [jid for _, jid in out], [jobs[start + i].axes for i, _ in out]
     if ext_ids:
         yield list(ext_ids), [ext_axes[j] for j in ext_ids]
 

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 #: a part is written after this many records …
@@ -53,6 +54,17 @@ def _num(v: Any) -> float:
         return math.nan if v is None else float(v)
     except (TypeError, ValueError):
         return math.nan
+
+
+def _json(obj: Any) -> str:
+    return json.dumps(obj or {}, sort_keys=True, default=_plain)
+
+
+def _plain(obj: Any) -> Any:
+    """A NumPy scalar or array as a plain value (what ``json`` cannot write itself)."""
+    if hasattr(obj, "tolist"):
+        return obj.tolist()
+    raise TypeError(f"not JSON-able: {type(obj).__name__}")
 
 
 def _source(rec: Mapping[str, Any]) -> str:
@@ -78,8 +90,8 @@ def to_table(recs: list[Mapping[str, Any]]) -> pa.Table:
         "has_trace": pa.array([bool(r.get("has_trace")) for r in recs], pa.bool_()),
         "finished": pa.array([_text(r.get("finished")) for r in recs], pa.string()),
         "source": pa.array([_source(r) for r in recs], pa.string()),
-        "axes": pa.array([json.dumps(r.get("axes") or {}, sort_keys=True) for r in recs]),
-        "spec": pa.array([json.dumps(r.get("spec") or {}, sort_keys=True) for r in recs]),
+        "axes": pa.array([_json(r.get("axes")) for r in recs], pa.string()),
+        "spec": pa.array([_json(r.get("spec")) for r in recs], pa.string()),
     }
     for k in names:
         cols[M + k] = pa.array([_num((r.get("metrics") or {}).get(k)) for r in recs],
@@ -134,7 +146,8 @@ class RecordStore:
             return
         from pathbench.store import write_parquet
 
-        self._refresh()
+        # the next number from the names alone (no part is read: a run of 10⁵ jobs never
+        # builds the id index, which only lookups need)
         seq = max((int(p.stem.split("-")[1]) for p in self._parts()), default=0) + 1
         # the random tail: two writers that picked the same number never replace a part
         dest = self.dir / f"part-{seq:06d}-{uuid.uuid4().hex[:8]}.parquet"
@@ -177,13 +190,39 @@ class RecordStore:
 
     def specs(self, job_ids: Iterable[str]) -> Iterator[tuple[str, dict[str, Any]]]:
         """``(id, spec)`` of the latest record of each of ``job_ids`` that has one, read a
-        part at a time (only its ``spec`` column), so memory stays flat however many."""
+        part at a time (its ``id`` column, then only the wanted rows of its ``spec``), so
+        memory stays flat however many: no index of every id is built."""
+        wanted = dict.fromkeys(job_ids)
+        for jid in [j for j in wanted if j in self._buf]:
+            wanted.pop(jid)
+            yield jid, self._buf[jid].get("spec") or {}
+        parts = self._parts()
+        id_cols = [pq.read_table(p, columns=["id"]).column("id") for p in parts]
+        if not parts or not wanted:
+            return
+        every = pa.chunked_array(id_cols, pa.string())
+        if pc.count_distinct(every).as_py() < len(every):  # some id ran twice: latest wins
+            yield from self._specs_indexed(list(wanted))
+            return
+        # one look-up over every part (the set's hash table is built once), a mask a part
+        found = pc.is_in(every, value_set=pa.array(list(wanted), pa.string()))
+        start = 0
+        for p, ids in zip(parts, id_cols, strict=True):
+            mask = found.slice(start, len(ids))
+            start += len(ids)
+            if not pc.any(mask).as_py():
+                continue
+            col = pq.read_table(p, columns=["spec"]).column("spec").filter(mask)
+            for jid, text in zip(ids.filter(mask).to_pylist(), col.to_pylist(), strict=True):
+                yield jid, json.loads(text or "{}")
+            pa.system_memory_pool().release_unused()
+
+    def _specs_indexed(self, job_ids: list[str]) -> Iterator[tuple[str, dict[str, Any]]]:
+        """:meth:`specs` through the id index (a folder where some job ran twice)."""
         self._refresh()
         by_part: dict[str, list[tuple[int, str]]] = {}
         for jid in job_ids:
-            if jid in self._buf:
-                yield jid, self._buf[jid].get("spec") or {}
-            elif jid in self._index:
+            if jid in self._index:
                 name, row = self._index[jid]
                 by_part.setdefault(name, []).append((row, jid))
         for name, rows in by_part.items():
@@ -213,13 +252,12 @@ class RecordStore:
                                                          if c in have and c != "id"]  # fmt: skip
             tables.append(pq.read_table(p, columns=want))
         tbl = pa.concat_tables(tables, promote_options="default")
-        ids = tbl.column("id").to_pylist()
+        if pc.count_distinct(tbl.column("id")).as_py() == tbl.num_rows:
+            return tbl  # no id ran twice: no Python list of 10⁵ ids
         last: dict[str, int] = {}
-        for i, jid in enumerate(ids):
+        for i, jid in enumerate(tbl.column("id").to_pylist()):
             last[jid] = i
-        if len(last) < len(ids):
-            tbl = tbl.take(sorted(last.values()))
-        return tbl
+        return tbl.take(sorted(last.values()))
 
     def adopt_legacy(self, jobs_dir: Path) -> int:
         """Move a folder's ``jobs/<id>.json`` records (the earlier layout) into a part, then

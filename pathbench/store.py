@@ -46,6 +46,32 @@ def atomic_path(dest: str | os.PathLike[str]) -> Iterator[Path]:
         raise
 
 
+@contextlib.contextmanager
+def system_arrow_memory() -> Iterator[None]:
+    """Inside, Arrow allocates from the system allocator, and what is freed goes back to
+    the operating system on leaving (``release_unused``).
+
+    pyarrow's default allocator (mimalloc) keeps the pages of freed decode buffers: reading
+    the 100,000 records of a large run, or its ``metrics.parquet`` for the report, left the
+    resident memory ~50 MB higher than the system allocator did. Buffers made inside keep
+    their allocator when freed outside.
+    """
+    prev = pa.default_memory_pool()
+    pool = pa.system_memory_pool()
+    pa.set_memory_pool(pool)
+    try:
+        yield
+    finally:
+        pa.set_memory_pool(prev)
+        release_arrow_memory()
+
+
+def release_arrow_memory() -> None:
+    """Give the system allocator's free pages back to the operating system (after a large
+    read inside :func:`system_arrow_memory`)."""
+    pa.system_memory_pool().release_unused()
+
+
 @functools.cache
 def code_digest() -> str:
     """A short hash of the pathbench package's source (every ``.py`` file). Each record
@@ -270,6 +296,9 @@ class ResultsDir:
         """``(id, spec)`` of each of ``job_ids`` with a record, a part at a time (records of
         the earlier layout one by one)."""
         ids = list(job_ids)
+        if not self.jobs_dir.is_dir():
+            yield from self.records.specs(ids)
+            return
         seen = set()
         for jid, spec in self.records.specs(ids):
             seen.add(jid)
@@ -350,7 +379,7 @@ class ResultsDir:
             "has_trace": trace is not None or bool(outcome.get("trace_written")),
             "finished": _now(),
         }
-        self.records.add(_jsonable(rec))
+        self.records.add(rec)  # plain values already; the part's columns convert them
         return rec
 
     def adopt(self, src: ResultsDir, job_ids: list[str]) -> int:

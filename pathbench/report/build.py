@@ -14,7 +14,7 @@ from pathbench.report import sections as _sections  # noqa: F401  (registration)
 from pathbench.report.context import Context
 from pathbench.report.document import FORMATS, Document, Report
 from pathbench.report.section import ordered
-from pathbench.store import ResultsDir
+from pathbench.store import ResultsDir, release_arrow_memory, system_arrow_memory
 
 
 def build_report(
@@ -55,11 +55,14 @@ def build_report(
 
         for f in claims:
             load_claims(f)  # a bad claims file is refused before any figure is drawn
-    ctx = Context(pd.read_parquet(res.metrics_path), res, res.manifest() or {},
-                  claims=[str(c) for c in claims or []])  # fmt: skip
     doc = Document(dest)
-    for sec in ordered():
-        sec.fn(ctx, doc)
+    with system_arrow_memory():  # the report of 10⁵ jobs: ~50 MB less resident
+        df = pd.read_parquet(res.metrics_path)
+        release_arrow_memory()  # the decode buffers, before the sections need memory
+        ctx = Context(df, res, res.manifest() or {}, claims=[str(c) for c in claims or []])
+        del df
+        for sec in ordered():
+            sec.fn(ctx, doc)
     rep = Report(dest, missing=ctx.missing, failed=ctx.failed)
     rep.figures = list(doc.figures)
     rep.files = doc.write(fmt, ctx.manifest.get("campaign", res.root.name))

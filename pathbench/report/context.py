@@ -38,6 +38,13 @@ def scenario_column(df: pd.DataFrame) -> pd.Series:
                       for o, h in zip(off, head, strict=True)], index=df.index)  # fmt: skip
 
 
+def rows(df: pd.DataFrame, mask: pd.Series) -> pd.DataFrame:
+    """``df[mask]``, but ``df`` itself when the mask keeps every row: the report's views
+    (nominal, lateral, primary scenario) are then no copies of a 10⁵-row table. Treat the
+    result as read-only, as every view of the context."""
+    return df if bool(mask.all()) else df[mask]
+
+
 def best_runs(runs: pd.DataFrame, metric: str = "rms_cte") -> pd.DataFrame:
     """Each tracker's best finished run (lowest ``metric``) per cell: course, speed, and
     the scenario and split where the folder has them."""
@@ -76,7 +83,8 @@ class Context:
         if "course" in self.df:  # folders (or scored drives) from before the column
             have = self.df.get("scenario")
             derived = scenario_column(self.df)
-            self.df = self.df.assign(scenario=derived if have is None else have.fillna(derived))
+            # in place: a copy of 10⁵ rows would double the report's memory
+            self.df["scenario"] = derived if have is None else have.fillna(derived)
 
     @cached_property
     def study(self) -> dict[str, Any] | None:
@@ -146,14 +154,14 @@ class Context:
         """Runs with every perturbation at its nominal value (a study's: variant
         ``nominal``)."""
         if "variant" in self.df:
-            return self.df[self.df["variant"] == "nominal"]
-        return self.df[robustness.nominal_mask(self.df)]
+            return rows(self.df, self.df["variant"] == "nominal")
+        return rows(self.df, robustness.nominal_mask(self.df))
 
     @cached_property
     def lateral_all(self) -> pd.DataFrame:
         """Nominal runs on a course, every scenario."""
         n = self.nominal
-        return n[n["course"].notna()] if "course" in n else self.df.iloc[0:0]
+        return rows(n, n["course"].notna()) if "course" in n else self.df.iloc[0:0]
 
     @cached_property
     def lateral(self) -> pd.DataFrame:
@@ -162,7 +170,7 @@ class Context:
         n = self.lateral_all
         if self.primary is None or "scenario" not in n:
             return n
-        return n[n["scenario"] == self.primary]
+        return rows(n, n["scenario"] == self.primary)
 
     @cached_property
     def courses(self) -> list[str]:

@@ -10,6 +10,7 @@ import math
 
 import pandas as pd
 
+from pathbench.report.context import rows
 from pathbench.report.section import section
 
 #: at most this many operating points are analysed (a few ms each)
@@ -29,42 +30,47 @@ def _label(axes: list[str], row: pd.Series, prefix: str, empty: str) -> str:
     return ", ".join(parts) or empty
 
 
-def _groups(ctx) -> tuple[dict[str, dict], list[str], dict[str, list[str]]] | None:
+def _groups(ctx) -> tuple[dict[bytes, dict], list[str], dict[str, list[str]], int] | None:
     """The operating points of the perfect-state runs at a constant reference speed (a
     speed profile leaves no single operating speed): one per tracker label, gains, nominal
-    car, plant, speed, model and control rate, with their runs and how many diverged."""
+    car, plant, speed, model and control rate, with their runs and how many diverged (the
+    first :data:`MAX_POINTS`), and how many points there are."""
     df = ctx.df
     if "tracker" not in df or "course" not in df or not df["course"].notna().any():
         return None
-    df = df[df["course"].notna()]
+    df = rows(df, df["course"].notna())  # no copy when every row is kept
     if "estimator" in df:
-        df = df[df["estimator"].fillna("truth") == "truth"]
+        df = rows(df, df["estimator"].fillna("truth") == "truth")
     axes = [c for c in df.columns if c.startswith("plant.") and df[c].nunique() > 1]
-    gains = {t: [c for c in g.columns if c.startswith("tracker.") and g[c].nunique() > 1]
-             for t, g in df.groupby("tracker")}  # fmt: skip
-    groups: dict[str, dict] = {}
+    cols = [c for c in df.columns if c.startswith("tracker.")]
+    counts = df.groupby("tracker")[cols].nunique()  # distinct gains per tracker
+    gains = {t: [c for c in cols if counts.at[t, c] > 1] for t in counts.index}
+    groups: dict[bytes, dict] = {}
+    more: set[bytes] = set()  # the points past MAX_POINTS
     keep = ["id", "tracker", "status", *axes, *sorted({c for g in gains.values() for c in g})]
-    rows = {r["id"]: r for r in df[keep].to_dict("records")}  # only what the labels need
-    for jid, sp in ctx.res.specs(list(rows)):  # a part at a time: memory stays flat
-        row = rows[jid]
+    table = df[keep].reset_index(drop=True)  # only what the labels need
+    at = dict(zip(table["id"], range(len(table)), strict=True))
+    trackers, diverged = table["tracker"].to_numpy(), (table["status"] == "diverged").to_numpy()
+    for jid, sp in ctx.res.specs(list(at)):  # a part at a time: memory stays flat
+        i = at[jid]
         if "tracker" not in sp:
             continue
         prof = sp.get("speed_profile") or {}
         if prof and prof.get("name") not in (None, "constant"):
             continue  # the speed varies along the run: no one operating speed to analyse
         sim = sp.get("sim", {})  # what the analysis depends on: not the start or course
-        parts = [row["tracker"], sp["tracker"], sp["vehicle"], sp["plant"], sp["speed_kmh"],
+        parts = [trackers[i], sp["tracker"], sp["vehicle"], sp["plant"], sp["speed_kmh"],
                  sim.get("model"), sim.get("control_hz")]  # fmt: skip
-        key = hashlib.sha1(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()
-        g = groups.setdefault(key, {"row": row, "spec": sp, "n": 0, "diverged": 0})
+        key = hashlib.sha1(json.dumps(parts, sort_keys=True, default=str).encode()).digest()
+        g = groups.get(key)
+        if g is None and len(groups) < MAX_POINTS:  # a row dict for a point's first run
+            g = groups[key] = {"row": table.iloc[i].to_dict(), "spec": sp, "n": 0, "diverged": 0}
+        elif g is None:  # too many to analyse: only counted
+            more.add(key)
+            continue
         g["n"] += 1
-        g["diverged"] += row["status"] == "diverged"
-        if len(groups) == MAX_POINTS + 1 and g["n"] == 1:  # too many to analyse: count only
-            for other in groups.values():
-                other["row"] = other["spec"] = None
-        elif len(groups) > MAX_POINTS:
-            g["row"] = g["spec"] = None
-    return groups, axes, gains
+        g["diverged"] += bool(diverged[i])
+    return groups, axes, gains, len(groups) + len(more)
 
 
 def _intro(agree: int, known: int, bad: pd.DataFrame) -> str:
@@ -107,10 +113,10 @@ def linear_analysis(ctx, doc) -> None:
     found = _groups(ctx)
     if found is None:
         return
-    groups, axes, gains = found
-    if not groups or len(groups) > MAX_POINTS:
+    groups, axes, gains, total = found
+    if not groups or total > MAX_POINTS:
         if groups:
-            doc.text(f"## Linear analysis\n\n{len(groups)} operating points: more than the "
+            doc.text(f"## Linear analysis\n\n{total} operating points: more than the "
                      f"{MAX_POINTS} this section analyses; use `pathbench analyze`.\n")  # fmt: skip
         return
     rows: list[dict] = []
