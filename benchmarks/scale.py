@@ -93,10 +93,12 @@ class WorkerMemory:
     def _children(self, pid: int | None = None) -> list[int]:
         """Every descendant (a Dask worker is its nanny's child)."""
         pid = self.pid if pid is None else pid
-        try:
-            kids = [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
-        except OSError:
-            return []
+        kids = []
+        for task in Path(f"/proc/{pid}/task").glob("*"):  # children of every thread
+            try:
+                kids += [int(c) for c in (task / "children").read_text().split()]
+            except OSError:
+                continue
         return kids + [g for k in kids for g in self._children(k)]
 
     def _run(self) -> None:
