@@ -549,6 +549,10 @@ class _DaskRun:
                     self.submit(job)
 
 
+#: jobs sent to a Dask cluster ahead of their results
+IN_FLIGHT = 2000
+
+
 def run_dask(
     jobs: Sequence[Job],
     on_result: OnResult,
@@ -563,14 +567,23 @@ def run_dask(
     back to the client a chunk at a time (kept traces with them: the client writes them, so
     workers need no shared disk). A chunk that fails (a worker died) or passes the wall-clock
     limit has its jobs run again one by one, so that the job at fault alone is recorded.
-    Returns the number of chunk tasks sent."""
+    Chunks are sent as others finish (about :data:`IN_FLIGHT` jobs out). Returns the number
+    of chunk tasks sent."""
     from distributed import wait as dwait
 
     run = _DaskRun(client, on_result, timeout, list(plugins), keep)
     step = max(1, int(chunk))
-    for i in range(0, len(jobs), step):
-        run.submit_chunk(list(jobs[i : i + step]))
-    while run.futures:
+    pending = JobQueue(jobs)
+    # about IN_FLIGHT jobs out at a time (at least two chunks per worker thread): enough that
+    # no worker waits for its next task, few enough that the client does not hold a whole
+    # campaign's specs (10⁵ jobs would be ~250 MB)
+    flight, counted = 2, -math.inf
+    while pending or run.futures:
+        if time.monotonic() - counted > 2.0:  # workers may join (or leave) during the run
+            threads = max(1, sum(client.nthreads().values()))
+            flight, counted = max(2 * threads, -(-IN_FLIGHT // step)), time.monotonic()
+        while pending and len(run.futures) < flight:
+            run.submit_chunk([pending.popleft() for _ in range(min(step, len(pending)))])
         try:
             done, _ = dwait(list(run.futures), timeout=0.5, return_when="FIRST_COMPLETED")
         except TimeoutError:  # nothing finished within the poll interval

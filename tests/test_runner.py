@@ -456,6 +456,47 @@ trackers:
     assert status["stanley"] == ["ok"] * 12 and status["pure_pursuit"] == ["ok"] * 12
 
 
+def test_dask_sends_chunks_as_others_finish(tmp_path, monkeypatch):
+    """On a real LocalCluster with 2 single-thread workers and chunks of 2: at most
+    max(2 per thread, IN_FLIGHT / chunk) chunks are out at once (the client never holds a
+    whole campaign), and every job still comes back once."""
+    import threading
+
+    from pathbench import executors
+    from pathbench.executors import dask_client, run_dask
+
+    camp = load_campaign(write(tmp_path, """
+name: flight
+courses: [{kind: straight, name: short, length: 10}]
+speeds_kmh: [35]
+trackers: {stanley: {k: {linspace: [1, 3, 20]}}}
+"""))  # fmt: skip
+    monkeypatch.setattr(executors, "IN_FLIGHT", 2)
+    got: list[str] = []
+    out, most, lock = [0], [0], threading.Lock()
+
+    def done(_fut):
+        with lock:
+            out[0] -= 1
+
+    with dask_client(None, 2) as client:
+        submit = client.submit
+
+        def counted(*args, **kwargs):
+            fut = submit(*args, **kwargs)
+            with lock:
+                out[0] += 1
+                most[0] = max(most[0], out[0])
+            fut.add_done_callback(done)
+            return fut
+
+        monkeypatch.setattr(client, "submit", counted)
+        chunks = run_dask(camp.jobs, lambda j, o: got.append(j.job_id), timeout=30.0,
+                          client=client, chunk=2)  # fmt: skip
+    assert chunks == 10 and sorted(got) == sorted(camp.jobs.ids)
+    assert most[0] <= 4  # 2 workers × 1 thread × 2
+
+
 def test_a_campaign_on_a_scheduler_address_as_the_readme_says(tmp_path):
     """The README's cluster commands, on this machine: `dask scheduler`, `dask worker ADDRESS
     --nworkers 2 --nthreads 1`, then `pathbench run --executor dask --address ADDRESS`; the
