@@ -99,6 +99,12 @@ def to_table(recs: list[Mapping[str, Any]]) -> pa.Table:
     return pa.table(cols)
 
 
+def release_arrow_memory() -> None:
+    """Give the system allocator's free pages back to the operating system (after a large
+    read inside :func:`pathbench.store.system_arrow_memory`)."""
+    pa.system_memory_pool().release_unused()
+
+
 def from_row(row: Mapping[str, Any]) -> dict[str, Any]:
     """A record dict (the shape :meth:`RecordStore.get` returns) from one table row."""
     rec = {k: row.get(k) for k in FIXED if k not in ("axes", "spec", "source")}
@@ -215,7 +221,7 @@ class RecordStore:
             col = pq.read_table(p, columns=["spec"]).column("spec").filter(mask)
             for jid, text in zip(ids.filter(mask).to_pylist(), col.to_pylist(), strict=True):
                 yield jid, json.loads(text or "{}")
-            pa.system_memory_pool().release_unused()
+            release_arrow_memory()
 
     def _specs_indexed(self, job_ids: list[str]) -> Iterator[tuple[str, dict[str, Any]]]:
         """:meth:`specs` through the id index (a folder where some job ran twice)."""

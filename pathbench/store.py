@@ -18,6 +18,8 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from pathbench.records import release_arrow_memory
+
 #: a per-process tag of temporary names (with the pid and a counter: unique across
 #: processes and machines writing one shared folder)
 _TMP_TAG = uuid.uuid4().hex[:8]
@@ -54,7 +56,8 @@ def system_arrow_memory() -> Iterator[None]:
     pyarrow's default allocator (mimalloc) keeps the pages of freed decode buffers: reading
     the 100,000 records of a large run, or its ``metrics.parquet`` for the report, left the
     resident memory ~50 MB higher than the system allocator did. Buffers made inside keep
-    their allocator when freed outside.
+    their allocator when freed outside. (:func:`~pathbench.records.release_arrow_memory`
+    gives the pages back in the middle of a long read.)
     """
     prev = pa.default_memory_pool()
     pool = pa.system_memory_pool()
@@ -64,12 +67,6 @@ def system_arrow_memory() -> Iterator[None]:
     finally:
         pa.set_memory_pool(prev)
         release_arrow_memory()
-
-
-def release_arrow_memory() -> None:
-    """Give the system allocator's free pages back to the operating system (after a large
-    read inside :func:`system_arrow_memory`)."""
-    pa.system_memory_pool().release_unused()
 
 
 @functools.cache
@@ -416,7 +413,8 @@ class ResultsDir:
         (:func:`~pathbench.metrics_file.write_metrics_file`); returns the number of rows."""
         from pathbench.metrics_file import write_metrics_file
 
-        return write_metrics_file(self, jobs, units, axes)
+        with system_arrow_memory():  # it reads every record's metric columns
+            return write_metrics_file(self, jobs, units, axes)
 
     def status_counts(self, job_ids: Iterable[str]) -> Counter[str]:
         """How many of ``job_ids`` have a record of each status (a scan of two columns)."""

@@ -10,11 +10,12 @@ from pathlib import Path as FsPath
 import pandas as pd
 
 from pathbench.errors import ConfigError
+from pathbench.records import release_arrow_memory
 from pathbench.report import sections as _sections  # noqa: F401  (registration)
 from pathbench.report.context import Context
 from pathbench.report.document import FORMATS, Document, Report
 from pathbench.report.section import ordered
-from pathbench.store import ResultsDir, release_arrow_memory, system_arrow_memory
+from pathbench.store import ResultsDir, system_arrow_memory
 
 
 def build_report(
