@@ -3,11 +3,12 @@
 A campaign is the product of its groups (courses × speeds × each component's variants ×
 vehicles × settings × estimators × road × seeds); a group is a sequence of entries
 ``(axes, spec part)``. :class:`JobList` keeps the groups, the product index of every job
-it keeps (duplicates collapsed) and the job's id — about 80 bytes a job, where the built
-job (its spec and coordinates as dicts) takes ~1.9 kB — and builds a job again when it is
-asked for (~20 µs). A component's gain sweep is itself a lazy group (:class:`Variants`),
-so a sweep of 10⁵ gains holds no 10⁵ parameter sets either. The jobs come out in the
-order of :func:`itertools.product` over the groups (the first group outermost).
+it keeps (duplicates collapsed) and the job's id — under 300 bytes a job
+(tests/test_joblist.py), where the built job (its spec and coordinates as dicts) holds
+~1.4 kB — and builds a job again when it is asked for (tens of µs). A component's gain
+sweep is itself a lazy group (:class:`Variants`), so a sweep of 10⁵ gains holds no 10⁵
+parameter sets either. The jobs come out in the order of :func:`itertools.product` over
+the groups (the first group outermost).
 
 :func:`expand` makes the list; every job is built (and checked) once on the way, so a bad
 combination is refused when the campaign is loaded, not when it runs.

@@ -77,8 +77,8 @@ def write_metrics_file(res: Any, jobs: Sequence[Any], units: Mapping[str, str],
     unit_map = {**units, "wall_s": "s", **{n: m.unit for n, m in METRICS.items()}}
     desc = {**DESCRIPTIONS, **{n: m.description for n, m in METRICS.items()}}
 
-    def piece(ids: list[str], coords: list[Mapping[str, Any]]) -> pa.Table:
-        rows = tbl.take(pc.index_in(pa.array(ids, pa.string()), value_set=tbl_ids))
+    def piece(ids: list[str], at: list[int], coords: list[Mapping[str, Any]]) -> pa.Table:
+        rows = tbl.take(pa.array(at, pa.int64()))
         cols: dict[str, Any] = {"id": pa.array(ids, pa.string())}
         for k, kind in kinds.items():
             cols[k] = _typed([a.get(k) for a in coords], kind)
@@ -94,36 +94,39 @@ def write_metrics_file(res: Any, jobs: Sequence[Any], units: Mapping[str, str],
         return table({k: _one_chunk(v) for k, v in cols.items()}, unit_map, desc)
 
     n = 0
-    ext = set(ext_ids)
     with atomic_path(res.metrics_path) as tmp:
         writer = None
-        for ids, coords in _slices(jobs, job_ids(jobs), tbl_ids, ext, ext_ids, ext_axes):
-            t = piece(ids, coords)
+        for ids, at, coords in _slices(jobs, job_ids(jobs), tbl_ids, ext_ids, ext_axes):
+            t = piece(ids, at, coords)
             if writer is None:
                 writer = pq.ParquetWriter(tmp, t.schema)
             writer.write_table(t)
             n += len(ids)
         if writer is None:  # no row: the columns all the same
-            pq.write_table(piece([], []), tmp)
+            pq.write_table(piece([], [], []), tmp)
         else:
             writer.close()
     return n
 
 
-def _slices(jobs: Sequence[Any], ids: Sequence[str], have: pa.Array, ext: set[str],
-            ext_ids: list[str], ext_axes: Mapping[str, Mapping[str, Any]],
-            ) -> Iterator[tuple[list[str], list[Mapping[str, Any]]]]:  # fmt: skip
-    """``(ids, coordinates)`` of the jobs with a record (``have``: the records' ids),
-    :data:`BATCH` jobs at a time, then of the external drives."""
+def _slices(jobs: Sequence[Any], ids: Sequence[str], have: pa.Array, ext_ids: list[str],
+            ext_axes: Mapping[str, Mapping[str, Any]],
+            ) -> Iterator[tuple[list[str], list[int], list[Mapping[str, Any]]]]:  # fmt: skip
+    """``(ids, rows in the records' table, coordinates)`` of the jobs with a record
+    (``have``: the table's ids), :data:`BATCH` jobs at a time, then of the external
+    drives."""
+    ext = set(ext_ids)
     for start in range(0, len(ids), BATCH):
         part = list(ids[start : start + BATCH])
-        found = pc.is_in(pa.array(part, pa.string()), value_set=have).to_pylist()
-        out = [(i, jid) for i, (jid, f) in enumerate(zip(part, found, strict=True))
-               if f and jid not in ext]  # fmt: skip
+        rows = pc.index_in(pa.array(part, pa.string()), value_set=have).to_pylist()
+        out = [(i, jid, r) for i, (jid, r) in enumerate(zip(part, rows, strict=True))
+               if r is not None and jid not in ext]  # fmt: skip
         if out:
-            yield [jid for _, jid in out], [jobs[start + i].axes for i, _ in out]
+            yield ([jid for _, jid, _ in out], [r for _, _, r in out],
+                   [jobs[start + i].axes for i, _, _ in out])  # fmt: skip
     if ext_ids:
-        yield list(ext_ids), [ext_axes[j] for j in ext_ids]
+        rows = pc.index_in(pa.array(ext_ids, pa.string()), value_set=have).to_pylist()
+        yield list(ext_ids), rows, [ext_axes[j] for j in ext_ids]
 
 
 def _kinds(axes: Mapping[str, Sequence[Any]], more: Any) -> dict[str, str]:

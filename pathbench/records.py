@@ -203,9 +203,9 @@ class RecordStore:
             wanted.pop(jid)
             yield jid, self._buf[jid].get("spec") or {}
         parts = self._parts()
-        id_cols = [pq.read_table(p, columns=["id"]).column("id") for p in parts]
         if not parts or not wanted:
             return
+        id_cols = [pq.read_table(p, columns=["id"]).column("id") for p in parts]
         every = pa.chunked_array(id_cols, pa.string())
         if pc.count_distinct(every).as_py() < len(every):  # some id ran twice: latest wins
             yield from self._specs_indexed(list(wanted))
