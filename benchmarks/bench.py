@@ -44,14 +44,57 @@ from pathbench.trackers import TRACKERS
 from pathbench.vehicle.models import BicycleModel
 
 
-def bare_rk4(veh: pb.VehicleParams, n: int = 200_000) -> float:
-    """Microseconds per bare RK4 step."""
-    step = BicycleModel(veh).step
+def bare_rk4(veh: pb.VehicleParams, n: int = 200_000, *, python: bool = False) -> float:
+    """Microseconds per bare RK4 step: compiled, or (``python``) what ``PATHBENCH_JIT=0``
+    runs, the Python source."""
+    import functools
+
+    from pathbench.vehicle import models
+
+    model = BicycleModel(veh)
+    step = model.step
+    if python:
+        step = functools.partial(models._step, models._constants(veh, "dynamic", False))
+    step(0.0, 0.0, 0.0, 10.0, 0.0, 0.0, 0.02, 0.0, 300.0, 0.01)  # compiled before timing
     st = (0.0, 0.0, 0.0, 10.0, 0.0, 0.0)
     t0 = time.perf_counter()
     for _ in range(n):
         st = step(*st, 0.02, 0.0, 300.0, 0.01)
     return (time.perf_counter() - t0) / n * 1e6
+
+
+JIT_LOAD = """
+import json, time
+t0 = time.perf_counter()
+import pathbench.sim
+t1 = time.perf_counter()
+rss0 = int(open("/proc/self/statm").read().split()[1]) * 4096 / 1e6
+from pathbench.vehicle.models import compiled
+compiled()
+t2 = time.perf_counter()
+rss1 = int(open("/proc/self/statm").read().split()[1]) * 4096 / 1e6
+print(json.dumps({"s": t2 - t1, "mb": rss1 - rss0}))
+"""
+
+
+def jit_costs() -> dict[str, float]:
+    """What a process that simulates pays for the compiled vehicle model, in a fresh
+    process: seconds to import numba and compile into an empty cache, then to load from
+    the cache, and the resident memory it adds [MB]."""
+    import os
+    import subprocess
+
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "PATHBENCH_CACHE": tmp}
+        env.pop("NUMBA_CACHE_DIR", None)
+        for key in ("compile_s", "load_s"):
+            run = subprocess.run([sys.executable, "-c", JIT_LOAD], env=env, check=True,
+                                 capture_output=True, text=True)  # fmt: skip
+            fig = json.loads(run.stdout)
+            out[key] = fig["s"]
+            out["memory_mb"] = fig["mb"]
+    return out
 
 
 def closed_loop(
@@ -310,7 +353,17 @@ def main(argv: list[str] | None = None) -> int:
     out: dict[str, float] = {}
     us = bare_rk4(veh)
     out["rk4_step_us"] = us
-    print(f"bare RK4 step (dynamic bicycle, Fiala): {us:6.2f} us  ({1e6 / us:,.0f} steps/s)")
+    out["rk4_step_us.python"] = py_us = bare_rk4(veh, python=True)
+    print(
+        f"bare RK4 step (dynamic bicycle, Fiala): {us:6.2f} us  ({1e6 / us:,.0f} steps/s); "
+        f"Python source (PATHBENCH_JIT=0): {py_us:6.2f} us"
+    )
+    jc = jit_costs()
+    out.update({f"jit.{k}": v for k, v in jc.items()})
+    print(
+        f"compiled model per process: compile {jc['compile_s']:.2f} s into an empty cache, "
+        f"load {jc['load_s']:.2f} s from it, {jc['memory_mb']:.0f} MB"
+    )
     print("closed loop, one job, one core (1 km sinusoid at 35 km/h, e2o, PID speed):")
     for name in TRACKERS.names():
         rate, steps, status = closed_loop(veh, name, args.repeats)

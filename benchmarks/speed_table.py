@@ -56,8 +56,14 @@ def speed_block(bench: dict, memory: dict, base: dict) -> str:
     study = {k.removeprefix("study."): v for k, v in b.items() if k.startswith("study.")}
     comp = {k.removeprefix("compile_s."): v for k, v in b.items() if k.startswith("compile_s.")}
     rows: list[tuple[str, str, str]] = [
-        ("bare RK4 step of the dynamic bicycle (Fiala tyres)", _us(b.get("rk4_step_us")),
+        ("bare RK4 step of the dynamic bicycle (Fiala tyres), compiled", _us(b.get("rk4_step_us")),
          _us(old.get("rk4_step_us"))),
+        ("the same step, Python source (`PATHBENCH_JIT=0`)", _us(b.get("rk4_step_us.python")),
+         ""),
+        ("compiled model, per process that simulates: import numba and compile into an empty "
+         "cache (then load from the cache); memory it adds",
+         f"{b['jit.compile_s']:.1f} s ({b['jit.load_s']:.1f} s); {b['jit.memory_mb']:.0f} MB"
+         if "jit.load_s" in b else "–", ""),
         ("one job, closed loop with Stanley (dynamic bicycle, actuators, projection, PID speed, "
          "trace; target ≥ 50,000)", _rate(b.get(cl + "stanley")), _rate(old.get(cl + "stanley"))),
     ]  # fmt: skip

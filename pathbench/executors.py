@@ -40,6 +40,8 @@ import math
 import multiprocessing as mp
 import os
 import signal
+import sys
+import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -107,7 +109,10 @@ def run_serial(
     """Run jobs in this process."""
     for p in plugins:
         load_plugin(p)
-    use_alarm = hasattr(signal, "setitimer") and _main_thread()
+    use_alarm = hasattr(signal, "setitimer") and (
+        threading.current_thread() is threading.main_thread()
+    )
+    _warm()
 
     def _alarm(signum: int, frame: Any) -> None:
         raise JobTimeout
@@ -131,10 +136,13 @@ def run_serial(
             signal.signal(signal.SIGALRM, old)
 
 
-def _main_thread() -> bool:
-    import threading
+def _warm() -> None:
+    """Import the simulator and load its compiled vehicle model (:mod:`pathbench.jit`: about
+    0.5 s once per process) before the first job, so that no job's time includes it."""
+    import pathbench.sim  # noqa: F401
+    from pathbench.vehicle.models import compiled
 
-    return threading.current_thread() is threading.main_thread()
+    compiled()
 
 
 # --------------------------------------------------------------------------- process pool
@@ -147,8 +155,7 @@ def _worker_main(conn: Connection, plugins: Sequence[PluginSource]) -> None:
     codegen.quiet()  # the parent reports a missing compiler, once
     for p in plugins:
         load_plugin(p)
-    import pathbench.sim  # noqa: F401  (import before the first job, not during it)
-
+    _warm()
     try:
         conn.send(READY)
     except (BrokenPipeError, OSError):
@@ -206,9 +213,6 @@ def chunk_size(mean_job_s: float | None, pending: int, workers: int) -> int:
 
 def default_start_method() -> str:
     """``fork`` on Linux from a single-threaded parent (no start-up cost), else ``spawn``."""
-    import sys
-    import threading
-
     if sys.platform.startswith("linux") and threading.active_count() == 1:
         return "fork"
     return "spawn"
@@ -395,6 +399,7 @@ def _dask_job(spec: dict[str, Any], plugins: list[PluginSource],
     codegen.quiet()  # the client reports a missing compiler, once
     for p in plugins:
         load_plugin(p)
+    _warm()  # once per worker process
     return settle_trace(execute(Job(spec=spec)), keep, None)  # a kept trace goes back
 
 

@@ -178,7 +178,7 @@ def closed_loop(
     dt_ctrl = n_ctrl * dt
     model = BicycleModel(car, cfg.model)
     step = model.step
-    deriv = model.deriv
+    lat_accel = model.lateral_accel
     steer_act = SteeringActuator(car, dt, ideal=cfg.ideal_steer)
     pt = Powertrain(car, dt)
     max_steer = vehicle.max_steer
@@ -255,8 +255,7 @@ def closed_loop(
         if suite is not None:
             ay = 0.0
             if need_ay and k % n_imu == 0:
-                d = deriv(x, y, yaw, vx, vy, r, steer_act.delta, 0.0, fx)
-                ay = d[4] + vx * r
+                ay = lat_accel(vx, vy, r, steer_act.delta, 0.0, fx)
             suite_step(k, x, y, vx, r, ay)
         if k % n_ctrl == 0:
             t = k * dt
@@ -311,13 +310,12 @@ def closed_loop(
             # the row records the angle applied over this step (after the command has
             # reached the actuator: at once with ideal steering, after the delay otherwise)
             delta, ddelta = steer_adv()
-            dv = deriv(x, y, yaw, vx, vy, r, delta, 0.0, fx)
             record(
                 (
                     t, ref.s, dist, x, y, yaw, math.hypot(vx, vy), vx, vy, r, vr, cte,
                     wrap_angle(yaw - ref.heading), ref.curvature, d_cmd, delta, u,
-                    dv[4] + vx * r, (c1 - c0) * 1e3, math.hypot(obs.x - x, obs.y - y),
-                    wrap_angle(obs.yaw - yaw),
+                    lat_accel(vx, vy, r, delta, 0.0, fx), (c1 - c0) * 1e3,
+                    math.hypot(obs.x - x, obs.y - y), wrap_angle(obs.yaw - yaw),
                 )
             )  # fmt: skip
         else:

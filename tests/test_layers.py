@@ -17,7 +17,7 @@ PKG = Path(__file__).parent.parent / "pathbench"
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("pathbench.errors", "pathbench.registry", "pathbench.config", "pathbench.yamlio",
               "pathbench.csvio", "pathbench.plugins", "pathbench.observation", "pathbench.sweeps",
-              "pathbench.codegen")),
+              "pathbench.codegen", "pathbench.jit")),
     ("model", ("pathbench.vehicle", "pathbench.path", "pathbench.courses", "pathbench.trace",
                "pathbench.vehicle_files", "pathbench.settings")),
     ("control", ("pathbench.trackers", "pathbench.speed", "pathbench.sensors",
@@ -131,13 +131,12 @@ def test_import_pathbench_loads_nothing_heavy():
 #: functions allowed to be long, and why (each also says so in a comment at its head)
 LONG_FUNCTIONS = {
     "closed_loop": "the simulation hot loop: one flat loop of scalar math, no calls to split",
-    "_make_deriv": "the model right-hand side, unrolled for speed",
 }
 
 
 def test_modules_and_functions_stay_small():
     """No module over 600 lines; no function over 80 lines of code (its docstring not
-    counted), but for the hot loop and the model right-hand side."""
+    counted), but for the hot loop."""
     big, long = [], []
     for path in sorted(PKG.rglob("*.py")):
         text = path.read_text(encoding="utf-8")
