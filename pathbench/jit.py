@@ -5,32 +5,33 @@ side and its RK4 step, :mod:`pathbench.vehicle.models`) with ``numba.njit``. The
 function computes what its Python source computes, bit for bit: numba's default is IEEE
 arithmetic in source order (no fast-math, no fused multiply-add contraction) and the same
 C maths library, and ``tests/test_jit.py`` checks it on random inputs. It is faster only
-because no Python objects are made between the operations: one RK4 step of the dynamic
-bicycle takes about 1 µs instead of 6 µs.
+because no Python objects are made between the operations (``make bench`` measures the RK4
+step of the dynamic bicycle both ways).
 
-Compilation is lazy: importing this module (or the vehicle models) does not import numba;
-the first :func:`kernels` call does (about 0.3 s and 100 MB of memory), and compiles the
-functions for their declared signatures (about 1.5 s, or 0.1 s from the cache). Arguments
-are converted to the declared types (an ``int`` becomes a float), so no call compiles
-again. A process that never simulates (the campaign runner's parent, the report) never
-imports numba.
+Compilation is lazy: importing this module (or the vehicle models) does not import numba.
+The first :func:`kernels` call does, and compiles the functions for their declared
+signatures, or loads them from the cache; ``make bench`` measures both, and the memory
+numba adds to a process. Arguments are converted to the declared types (an ``int`` becomes
+a float), so no call compiles again. A process that never simulates (the campaign runner's
+parent, the report) never imports numba.
 
 Cache
     Machine code is kept in ``cache_dir()/numba`` (:func:`pathbench.codegen.cache_dir`: the
-    same per-user folder as the compiled solvers), keyed by numba from the source file's
-    time stamp and the argument types, so a process loads it in milliseconds instead of
-    compiling for about a second. Forked worker processes inherit what their parent
-    compiled.
+    same per-user folder as the compiled solvers; a user's own ``NUMBA_CACHE_DIR`` wins),
+    keyed by numba on a hash of the source file and the signature. Forked worker processes
+    inherit what their parent loaded. Where no cache folder is writable, each process
+    compiles for itself.
 Turning it off
     ``PATHBENCH_JIT=0`` (or ``off``/``no``/``false``) returns the Python functions
-    themselves: the same results, about five times slower in the vehicle model. Without
-    numba installed the same happens.
+    themselves: the same results, slower. Without numba installed the same happens; if
+    numba cannot compile, a warning says so and the same happens.
 """
 
 from __future__ import annotations
 
 import os
 import types
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -68,7 +69,17 @@ def kernels(*fns: Kernel) -> tuple[Callable[..., Any], ...]:
     """
     got = _BUILT.get(fns)
     if got is None:
-        got = _BUILT[fns] = _compile(fns) if enabled() else tuple(f for f, _ in fns)
+        python = tuple(f for f, _ in fns)
+        try:
+            got = _compile(fns) if enabled() else python
+        except Exception as exc:  # numba is installed but cannot compile here: say so once
+            warnings.warn(
+                f"pathbench: {', '.join(f.__name__ for f in python)} run as Python, slower "
+                f"(numba could not compile them: {type(exc).__name__}: {exc})",
+                stacklevel=2,
+            )
+            got = python
+        _BUILT[fns] = got
     return got
 
 
@@ -90,7 +101,10 @@ def _compile(fns: tuple[Kernel, ...]) -> tuple[Callable[..., Any], ...]:
             copy.__module__ = fn.__module__
             copy.__doc__ = fn.__doc__
             # compiled (or loaded from the cache, whose folder is fixed here) at once
-            compiled = numba.njit(signature, cache=True)(copy)
+            try:
+                compiled = numba.njit(signature, cache=True)(copy)
+            except RuntimeError:  # no writable cache folder: compile for this process only
+                compiled = numba.njit(signature)(copy)
             done[fn.__name__] = compiled
             out.append(compiled)
     finally:

@@ -58,9 +58,7 @@ def test_compiled_functions_equal_their_python_source(preset, tire, kind, hold):
             consts, x, y, yaw, vx, vy, r, d, dd, fx
         )
         assert lat(arr, vx, vy, r, d, dd, fx) == models._lat_accel(consts, vx, vy, r, d, dd, fx)
-        assert rhs(arr, yaw, vx, vy, r, d, dd, fx) == models._rhs(
-            consts, yaw, vx, vy, r, d, dd, fx
-        )
+        assert rhs(arr, yaw, vx, vy, r, d, dd, fx) == models._rhs(consts, yaw, vx, vy, r, d, dd, fx)
 
 
 def test_the_model_object_holds_external_forces_and_converts_ints():
@@ -74,10 +72,7 @@ def test_the_model_object_holds_external_forces_and_converts_ints():
 
 
 def test_turned_off_it_is_the_python_source_and_the_cache_is_per_user(tmp_path):
-    code = (
-        "from pathbench.vehicle import models; "
-        "print(models.compiled()[3] is models._step)"
-    )
+    code = "from pathbench.vehicle import models; print(models.compiled()[3] is models._step)"
     env = {**os.environ, "PATHBENCH_JIT": "0", "PATHBENCH_CACHE": str(tmp_path)}
     off = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert off.stdout.strip() == "True", off.stderr
@@ -87,3 +82,15 @@ def test_turned_off_it_is_the_python_source_and_the_cache_is_per_user(tmp_path):
     assert on.stdout.strip() == "False", on.stderr
     cached = sorted(p.name.split("-")[0] for p in (tmp_path / "numba").rglob("*.nbi"))
     assert cached == ["models._deriv", "models._lat_accel", "models._rhs", "models._step"]
+
+
+def _not_compilable(x: float) -> float:
+    return x + len([object()])  # a Python object: numba's nopython mode refuses it
+
+
+def test_a_function_numba_cannot_compile_runs_as_python_with_a_warning():
+    with pytest.warns(UserWarning, match=r"_not_compilable run as Python, slower \(numba"):
+        (fn,) = jit.kernels((_not_compilable, "float64(float64)"))
+    assert fn is _not_compilable and fn(1.0) == 2.0
+    (again,) = jit.kernels((_not_compilable, "float64(float64)"))  # decided once: no warning
+    assert again is _not_compilable
