@@ -44,10 +44,22 @@ t0 = time.perf_counter()
 s = run_campaign(c, out, workers=2, traces=None if traces == "default" else parse(traces),
                  executor=executor)
 wall = time.perf_counter() - t0
+startup = None
+if executor == "process":  # the workers' start-up, again: fork, imports, compiled model
+    from multiprocessing.connection import wait
+    from pathbench.executors import ProcessPool
+    t1 = time.perf_counter()
+    with ProcessPool(2) as pool:
+        while not all(w.ready for w in pool.workers):
+            got = set(wait([w.conn for w in pool.workers if not w.ready], timeout=10))
+            for w in pool.workers:
+                if not w.ready:
+                    pool._starting(w, got)
+    startup = time.perf_counter() - t1
 df = pd.read_parquet(out + "/metrics.parquet", columns=["wall_s", "status"])
 print(json.dumps({"jobs": n, "ran": s.ran, "wall_s": wall, "job_s": float(df["wall_s"].mean()),
                   "write_ms": s.write_s / max(s.ran, 1) * 1e3,
-                  "ok": int((df["status"] == "ok").sum()), "traces": s.traces,
+                  "ok": int((df["status"] == "ok").sum()), "traces": s.traces, "startup_s": startup,
                   "parent_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
                   "worker_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}))
 """
@@ -137,7 +149,18 @@ def measure(n: int, traces: str, executor: str = "process",
         fig["report_process_s"] = time.perf_counter() - t0
     fig["jobs_per_s"] = n / fig["wall_s"]
     fig["overhead_ms"] = (fig["wall_s"] * 2 / n - fig["job_s"]) * 1e3
+    if fig.get("startup_s") is not None:  # the same, past the workers' one-off start-up
+        fig["overhead_past_startup_ms"] = (
+            (fig["wall_s"] - fig["startup_s"]) * 2 / n - fig["job_s"]
+        ) * 1e3
     return fig
+
+
+def _past(fig: dict) -> str:
+    if fig.get("overhead_past_startup_ms") is None:
+        return ""
+    return (f" ({fig['overhead_past_startup_ms']:.2f} ms past the workers' start-up of "
+            f"{fig['startup_s']:.2f} s)")  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -153,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
           f"-j 2: the parent writes {fig['write_ms']:.2f} ms per job; "
           f"{fig['wall_s']:.2f} s, {fig['jobs_per_s']:.0f} jobs/s; "
           f"a job {fig['job_s'] * 1e3:.2f} ms in its worker, "
-          f"overhead beyond it {fig['overhead_ms']:.2f} ms per job; peak memory "
+          f"overhead beyond it {fig['overhead_ms']:.2f} ms per job{_past(fig)}; peak memory "
           f"parent {fig['parent_mb']:.0f} MB, a worker {fig['worker_rss_mb']:.0f} MB resident "
           f"(PSS {fig['worker_pss_mb']:.0f} MB); disk "
           f"{fig['disk_mb']:.1f} MB in {fig['files']:,} files; report {fig['report_s']:.1f} s, "
