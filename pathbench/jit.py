@@ -13,7 +13,8 @@ The first :func:`kernels` call does, and compiles the functions for their declar
 signatures, or loads them from the cache; ``make bench`` measures both, and the memory
 numba adds to a process. Arguments are converted to the declared types (an ``int`` becomes
 a float), so no call compiles again. A process that never simulates (the campaign runner's
-parent, the report) never imports numba.
+parent, the report) never imports numba (a tuning process does, so that the pool of each of
+its generations forks workers that have it).
 
 Cache
     Machine code is kept in ``cache_dir()/numba`` (:func:`pathbench.codegen.cache_dir`: the

@@ -267,6 +267,10 @@ def tune_tracker(
     lo = np.array([b.unit_bounds[0] for b in bounds])
     hi = np.array([b.unit_bounds[1] for b in bounds])
     init = initial_population(bounds, settings, _defaults(train[0], bounds))
+    if run_kwargs.get("executor", "process") == "process":
+        from pathbench.vehicle.models import compiled
+
+        compiled()  # each generation forks a pool: its workers inherit the compiled model
 
     def batch(_func: Any, xs: Any) -> list[float]:
         points = [{b.name: b.from_unit(u) for b, u in zip(bounds, x, strict=True)} for x in xs]
