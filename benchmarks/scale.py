@@ -27,6 +27,8 @@ import threading
 import time
 from pathlib import Path
 
+from speed_table import past_startup  # benchmarks/ is on sys.path: run as a script
+
 RUN = """
 import json, resource, sys, time
 import pandas as pd
@@ -156,13 +158,6 @@ def measure(n: int, traces: str, executor: str = "process",
     return fig
 
 
-def _past(fig: dict) -> str:
-    if fig.get("overhead_past_startup_ms") is None:
-        return ""
-    return (f" ({fig['overhead_past_startup_ms']:.2f} ms past the workers' start-up of "
-            f"{fig['startup_s']:.2f} s)")  # fmt: skip
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--jobs", type=int, default=1000)
@@ -176,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
           f"-j 2: the parent writes {fig['write_ms']:.2f} ms per job; "
           f"{fig['wall_s']:.2f} s, {fig['jobs_per_s']:.0f} jobs/s; "
           f"a job {fig['job_s'] * 1e3:.2f} ms in its worker, "
-          f"overhead beyond it {fig['overhead_ms']:.2f} ms per job{_past(fig)}; peak memory "
+          f"overhead beyond it {fig['overhead_ms']:.2f} ms per job{past_startup(fig)}; peak memory "
           f"parent {fig['parent_mb']:.0f} MB, a worker {fig['worker_rss_mb']:.0f} MB resident "
           f"(PSS {fig['worker_pss_mb']:.0f} MB); disk "
           f"{fig['disk_mb']:.1f} MB in {fig['files']:,} files; report {fig['report_s']:.1f} s, "

@@ -170,15 +170,15 @@ def scale_rows(b: dict) -> list[tuple[str, str, str]]:
             f"{int(n):,} short jobs (Stanley, 100 m straight, 35 km/h), traces {traces}, "
             f"{where} `-j 2` (targets: ≥ 180 jobs/s, overhead ≤ 2 ms; `benchmarks/scale.py`)",
             f"{f['jobs_per_s']:.0f} jobs/s ({f['wall_s']:.1f} s); a job {f['job_s'] * 1e3:.2f} ms "
-            f"in its worker, overhead beyond it {f['overhead_ms']:.2f} ms{_past(f)}, of it the "
-            f"parent's writing {f.get('write_ms', math.nan):.2f} ms; peak memory parent "
+            f"in its worker, overhead beyond it {f['overhead_ms']:.2f} ms{past_startup(f)}, of it "
+            f"the parent's writing {f.get('write_ms', math.nan):.2f} ms; peak memory parent "
             f"{f['parent_mb']:.0f} MB, {_workers(f)}; {f['disk_mb']:.1f} MB "
             f"on disk in {f['files']:,.0f} files; report {f['report_s']:.1f} s, "
             f"{f['report_mb']:.0f} MB", ""))  # fmt: skip
     return rows
 
 
-def _past(f: dict) -> str:
+def past_startup(f: dict) -> str:
     """The overhead past the workers' one-off start-up, where measured."""
     if f.get("overhead_past_startup_ms") is None:
         return ""
