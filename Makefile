@@ -5,15 +5,23 @@ PY     := $(VENV)/bin/python
 PB     := $(VENV)/bin/pathbench
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run matched readme demo smoke test lint bench clean
+.PHONY: install lock run matched readme readme-check check demo smoke test lint bench clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -c constraints.txt -e '.[test]'
 	touch $(STAMP)
 
 install: $(STAMP)
+
+## constraints.txt from a fresh resolve of pyproject.toml's newest allowed versions (then
+## make run, make test and make readme on them before committing the new file)
+lock:
+	rm -rf /tmp/pathbench-lock && $(PYTHON) -m venv /tmp/pathbench-lock
+	/tmp/pathbench-lock/bin/pip install --quiet --upgrade pip
+	/tmp/pathbench-lock/bin/pip install --quiet '.[test]'
+	$(PYTHON) tools/write_constraints.py /tmp/pathbench-lock/bin/python constraints.txt
 
 ## the main job: the paper's campaigns (lateral, longitudinal, robustness), the fair
 ## comparison study (equal-budget tuning, held-out test), their reports; all resumable.
@@ -48,6 +56,14 @@ matched: install
 readme: install
 	$(PY) tools/update_readme.py
 
+## the developers' check before a commit: the README's generated blocks equal this machine's
+## make run and make bench results (not part of make test: a user's machine gives other times)
+readme-check: install
+	$(PY) tools/update_readme.py --check
+
+## everything the developers run before committing: lint, then the README check
+check: lint readme-check
+
 ## every tracker on every course with default gains, one figure
 demo: install
 	$(PB) demo --out results/demo
@@ -61,9 +77,12 @@ smoke: install
 ## the test suite (what CI runs); installs Debian's chromium for the report test when root
 test: install
 	-@command -v chromium >/dev/null 2>&1 || [ "$$(id -u)" != 0 ] || \
-	  (apt-get update -qq && apt-get install -y -qq chromium) >/dev/null 2>&1 || \
+	  { echo "installing Debian's chromium for the report's browser test (about a minute)"; \
+	    (apt-get update -qq && apt-get install -y -qq chromium) >/dev/null 2>&1; } || \
 	  echo "chromium could not be installed: the browser test will be skipped"
+	@mkdir -p results && date +%s > results/.test_started
 	$(PY) -m pytest -q
+	@$(PY) tools/run_time.py --suite results/.test_started results/test.json
 
 lint: install
 	$(VENV)/bin/ruff check .

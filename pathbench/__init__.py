@@ -9,6 +9,10 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from pathbench import numerics
+
+numerics.pin()  # before anything imports NumPy: the same kernels on every CPU
+
 __version__ = "0.2.0"
 
 #: public name -> module that defines it

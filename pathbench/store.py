@@ -210,6 +210,8 @@ def _package_versions() -> dict[str, str]:
         "pyyaml",
         "typer",
         "distributed",
+        "numba",
+        "llvmlite",
     ):
         try:
             out[name] = metadata.version(name)
@@ -432,7 +434,7 @@ class ResultsDir:
     def write_manifest(self, info: Mapping[str, Any]) -> None:
         import platform
 
-        from pathbench import __version__
+        from pathbench import __version__, numerics
 
         data = {
             "pathbench": __version__,
@@ -440,6 +442,7 @@ class ResultsDir:
             "python": platform.python_version(),
             "platform": platform.platform(),
             "packages": _package_versions(),
+            "numerics": numerics.describe(),
             **info,
         }
         write_json(self.manifest_path, data)

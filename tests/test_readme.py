@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shlex
@@ -207,60 +208,68 @@ def test_commands_not_run_are_listed_with_a_reason():
     assert "make run" in shell and "make test" in shell
 
 
-def test_the_findings_block_is_cut_from_make_runs_reports():
-    """The README's "What the benchmark finds" is generated (``make readme``): where make run
-    has produced the reports (not in CI's fresh clone, which does not run the 5-minute main
-    job), the block must equal what they give; the cutting itself is tested on a small study
-    in tests/test_study.py."""
-    from pathbench.report.readme import END, START, findings_block
-
-    assert README.count(START) == 1 and README.count(END) == 1
-    block = README[README.index(START) : README.index(END) + len(END)]
-    compare, paper = ROOT / "results/compare/report", ROOT / "results/paper/report"
-    if not (compare / "report.md").is_file() or not (paper / "report.md").is_file():
-        pytest.skip("no make run reports in this checkout: run make run, then make readme")
-    longitudinal = ROOT / "results/longitudinal/report"
-    identify = ROOT / "results/identify/report"
-    robustness = ROOT / "results/robustness/report"
-    long_drive = ROOT / "results/long_drive/report"
-    assert block == findings_block(
-        compare, paper, longitudinal, identify, robustness, long_drive
-    ), "run make readme after make run"
-
-
-def test_the_make_run_time_is_generated():
-    """The README's duration of make run is what make run recorded (results/run.json)."""
-    import json
-
-    from pathbench.report.readme import RUN_END, RUN_START, run_time_text
-
-    assert README.count(RUN_START) == 1 and README.count(RUN_END) == 1
-    run = ROOT / "results/run.json"
-    if not run.is_file():
-        pytest.skip("no results/run.json in this checkout: run make run, then make readme")
-    shown = README[README.index(RUN_START) + len(RUN_START) : README.index(RUN_END)]
-    assert shown == run_time_text(json.loads(run.read_text())), "run make readme after make run"
-
-
 def _speed_table():
-    import sys
-
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import speed_table
 
     return speed_table
 
 
-def test_the_speed_table_is_generated_from_make_bench():
-    """The README's speed table is ``make bench``'s figures (``make readme``): where the
-    benchmark has run (results/bench.json; not in CI), the table must equal what they give."""
+def _update_readme(root: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(ROOT / "tools/update_readme.py"),
+                           "--root", str(root), *args],
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+
+
+def test_the_generated_blocks_have_their_markers_once():
+    """make readme finds each generated block of the README between its two markers."""
+    from pathbench.report.readme import END, RUN_END, RUN_START, START, TEST_END, TEST_START
+
     st = _speed_table()
-    assert README.count(st.START) == 1 and README.count(st.END) == 1
-    block = README[README.index(st.START) : README.index(st.END) + len(st.END)]
-    want = st.block_from(ROOT)
-    if want is None:
-        pytest.skip("no results/bench.json in this checkout: run make bench, then make readme")
-    assert block == want, "run make readme after make bench"
+    for a, b in ((START, END), (RUN_START, RUN_END), (TEST_START, TEST_END), (st.START, st.END)):
+        assert README.count(a) == 1 and README.count(b) == 1
+        assert README.index(a) < README.index(b)
+
+
+def test_the_suite_does_not_compare_the_readme_with_this_machines_results():
+    """Regression (issue 27): after a user's own make run, make test stayed red because tests
+    compared the committed README with the user's results/ (another machine's timings).
+    Those checks are ``make readme-check``'s; no test reads the checkout's results/."""
+    here = Path(__file__).parent
+    reads = re.compile(r"ROOT\s*/\s*[\"']results")
+    offending = [p.name for p in here.glob("test_*.py") if reads.search(p.read_text("utf-8"))]
+    assert offending == []
+    make = (ROOT / "Makefile").read_text(encoding="utf-8")
+    assert re.search(r"^readme-check:.*\n\t.*tools/update_readme.py --check", make, re.M)
+
+
+def test_readme_check_fails_on_another_run_time_and_passes_after_make_readme(tmp_path):
+    """make readme-check on a checkout whose results/run.json is not the README's: exit 1
+    naming the block; make readme splices it; the check then passes."""
+    (tmp_path / "results").mkdir()
+    (tmp_path / "campaigns").symlink_to(ROOT / "campaigns")  # the job counts' campaigns
+    (tmp_path / "README.md").write_text(README, encoding="utf-8")
+    run = {"wall_s": 1304.0, "study_s": 628.0, "date": "2026-12-18"}
+    (tmp_path / "results/run.json").write_text(json.dumps(run), encoding="utf-8")
+    from pathbench.report.readme import run_time_text
+
+    if run_time_text(run) in README:  # pragma: no cover - the README would need these figures
+        pytest.skip("the README happens to show this run time")
+    bad = _update_readme(tmp_path, "--check")
+    assert bad.returncode == 1, bad.stdout + bad.stderr
+    assert "make run time (results/run.json)" in bad.stdout and "make readme" in bad.stdout
+    assert (tmp_path / "README.md").read_text(encoding="utf-8") == README  # nothing written
+    done = _update_readme(tmp_path)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert run_time_text(run) in (tmp_path / "README.md").read_text(encoding="utf-8")
+    assert _update_readme(tmp_path, "--check").returncode == 0
+
+
+def test_readme_check_without_results_says_what_to_run(tmp_path):
+    (tmp_path / "campaigns").symlink_to(ROOT / "campaigns")
+    (tmp_path / "README.md").write_text(README, encoding="utf-8")
+    out = _update_readme(tmp_path, "--check")
+    assert out.returncode == 1 and "run make run" in out.stdout
 
 
 def test_speed_table_rows_carry_the_measured_figures():
@@ -279,3 +288,58 @@ def test_speed_table_rows_carry_the_measured_figures():
     assert "not compiled (no C compiler)" in block
     assert "2.50 µs / 16.00 µs" in block and "126 MB / 158 MB" in block
     assert "before (2026-01-01)" in block
+
+
+def test_the_declared_license_is_shipped():
+    """Regression (issue 27): pyproject declared MIT but the checkout had no LICENSE file."""
+    import tomllib
+
+    meta = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    text = (ROOT / "LICENSE").read_text(encoding="utf-8")
+    assert meta["license"] == "MIT" and text.startswith("MIT License")
+    assert "Permission is hereby granted, free of charge" in text
+    assert meta["license-files"] == ["LICENSE"]  # so the wheel and sdist carry it
+
+
+def test_job_counts_in_the_readme_are_the_campaigns():
+    """Regression (issue 27): the README said the smoke campaign has 28 jobs when it had 36.
+    Every job count the README gives is a marker that make readme fills from the campaign
+    file; here each must equal the campaign as it loads now."""
+    from pathbench.report.readme import JOBS, job_count_text
+
+    marks = list(JOBS.finditer(README))
+    assert {m["path"] for m in marks} >= {"campaigns/smoke.yaml", "campaigns/robustness.yaml"}
+    for m in marks:
+        assert m["n"] == job_count_text(ROOT / m["path"]), f"run make readme ({m['path']})"
+
+
+#: figures of a measurement, which go stale when typed: a README line outside the generated
+#: blocks and the code blocks must not carry one (they belong in a generated block)
+TYPED = (r"\d[\d,.]* s at `?-j", r"\d[\d,.]* (steps|jobs)/s", r"\(measured",
+         r"\b\d+ of the \d+ (runs|jobs)\b", r"\b\d+(\.\d+)? s per (loop|job|run)\b")  # fmt: skip
+
+
+def _prose(text: str) -> str:
+    from pathbench.report.readme import END, RUN_END, RUN_START, START, TEST_END, TEST_START
+
+    st = _speed_table()
+    text = re.sub(r"^```.*?^```", "", text, flags=re.S | re.M)
+    for a, b in ((START, END), (RUN_START, RUN_END), (TEST_START, TEST_END), (st.START, st.END)):
+        text = re.sub(re.escape(a) + ".*?" + re.escape(b), "", text, flags=re.S)
+    return text
+
+
+def test_the_readme_types_no_measured_figures():
+    """Regression (issue 27): typed figures disagreed with the program (the robustness
+    campaign "60 s at -j 2" beside its own speed table's 29.9 s). A campaign's job count
+    outside a marker, or a timing outside the generated blocks, fails here."""
+    prose = _prose(README)
+    hits = [ln for ln in prose.splitlines() if any(re.search(p, ln) for p in TYPED)]
+    assert hits == []
+    # a job count in a paragraph that names a campaign file is that campaign's marker
+    for para in re.split(r"\n\s*\n", re.sub(r"<!-- jobs:\S+ -->[^<]*<!-- /jobs -->", "", prose)):
+        if re.search(r"campaigns/\w+\.yaml", para):
+            assert not re.search(r"\b\d[\d,]* jobs\b", para), para
+    assert _prose("ran 60 s at `-j 2`, 3,700 steps/s") and [
+        p for p in TYPED if re.search(p, "ran 60 s at `-j 2`, 3,700 steps/s")
+    ]

@@ -1,20 +1,27 @@
-"""Record how long ``make run`` took (results/run.json), for the README's generated figure.
+"""Record how long ``make run`` or ``make test`` took, for the README's generated figures.
 
-Usage: ``python tools/run_time.py STARTED_FILE OUT.json`` — STARTED_FILE holds the start
-time in seconds since the epoch (``date +%s``); the comparison study's own wall time is
-read from results/compare/study.json.
+Usage: ``python tools/run_time.py STARTED_FILE OUT.json`` (make run: results/run.json; the
+comparison study's own wall time is read from results/compare/study.json) or ``python
+tools/run_time.py --suite STARTED_FILE OUT.json`` (make test: results/test.json).
+STARTED_FILE holds the start time in seconds since the epoch (``date +%s``).
 """
 
 import json
+import os
 import sys
 import time
 from datetime import date
 from pathlib import Path
 
-started, out = Path(sys.argv[1]), Path(sys.argv[2])
+suite = sys.argv[1] == "--suite"
+started, out = (Path(a) for a in sys.argv[2 if suite else 1 :][:2])
 wall = time.time() - float(started.read_text())
-study = json.loads((out.parent / "compare" / "study.json").read_text()).get("wall_s")
-out.write_text(json.dumps({"wall_s": round(wall, 1), "study_s": round(study or 0.0, 1),
-                           "date": date.today().isoformat()}, indent=2) + "\n")  # fmt: skip
+record = {"wall_s": round(wall, 1), "cores": os.cpu_count(), "date": date.today().isoformat()}
+if not suite:
+    study = json.loads((out.parent / "compare" / "study.json").read_text()).get("wall_s")
+    record["study_s"] = round(study or 0.0, 1)
+out.parent.mkdir(parents=True, exist_ok=True)
+out.write_text(json.dumps(record, indent=2) + "\n")
 started.unlink()
-print(f"make run took {wall:.0f} s (the comparison study {study:.0f} s): {out}")
+what = "make test" if suite else f"make run (the comparison study {record['study_s']:.0f} s)"
+print(f"{what} took {wall:.0f} s: {out}")
