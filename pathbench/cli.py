@@ -576,3 +576,22 @@ def demo(
     names = [c.strip() for c in courses.split(",") if c.strip()] if courses else None
     summary = run_demo(out, vehicle, kmh, courses=names)
     console.print(summary)
+
+
+# ------------------------------------------------------------------ numerics
+@app.command()
+def numerics(
+    describe: bool = typer.Option(
+        False, "--describe", help="Print what this process runs on (the manifest's numerics)."
+    ),
+) -> None:
+    """Print the pinned floating-point kernels as shell assignments.
+
+    For processes that load NumPy before pathbench can pin its kernels, such as a Dask
+    worker on another machine: ``env $(pathbench numerics) dask worker tcp://HOST:8786``.
+    """
+    import json
+
+    from pathbench import numerics as nm
+
+    typer.echo(json.dumps(nm.describe(), indent=2) if describe else nm.assignments())

@@ -18,7 +18,12 @@ already CPU-independent: the numba-compiled model is built without fast-math (no
 contraction into FMA; ``tests/test_jit.py``), and the CasADi-generated C is compiled at
 ``-O2`` without ``-march`` (no FMA on x86-64's baseline). Child processes (pool workers,
 a local Dask cluster's workers) inherit the variables. Our matrices are at most tens of
-rows, so the generic kernels cost nothing measurable (``make bench``).
+rows, so the generic kernels cost nothing measurable (an A/B of the sensitive jobs of
+``tests/test_numerics.py``, native against pinned: the same CPU time within the noise).
+
+A process that imports NumPy before pathbench (a Dask worker started by ``dask worker``
+does) must get the variables from its shell: ``env $(pathbench numerics) dask worker …``
+(:func:`assignments`).
 
 ``PATHBENCH_NATIVE_MATH=1`` keeps each library's own choice (the last digits may then
 differ between CPUs; the README's "Reproducibility" gives the measured bound).
@@ -37,8 +42,8 @@ PINS: dict[str, dict[str, str]] = {
     "x86_64": {
         "OPENBLAS_CORETYPE": "Nehalem",
         # NumPy >= 2.4 names its targets by x86-64 level; older ones by feature
-        "NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4 AVX512_ICL AVX512_SPR "
-        "AVX2 FMA3 AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL",
+        "NPY_DISABLE_CPU_FEATURES": "X86_V3,X86_V4,AVX512_ICL,AVX512_SPR,"
+        "AVX2,FMA3,AVX512F,AVX512CD,AVX512_SKX,AVX512_CLX,AVX512_CNL",
     },
     "aarch64": {"OPENBLAS_CORETYPE": "ARMV8"},
 }
@@ -139,3 +144,8 @@ def describe() -> dict[str, Any]:
         "numpy": np.__version__,
         "environment": {k: os.environ[k] for k in keys if k in os.environ},
     }
+
+
+def assignments() -> str:
+    """The pins of this machine as shell assignments, for ``env $(pathbench numerics) …``."""
+    return " ".join(f"{k}={v}" for k, v in PINS.get(platform.machine(), {}).items())

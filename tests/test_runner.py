@@ -514,9 +514,15 @@ def test_a_campaign_on_a_scheduler_address_as_the_readme_says(tmp_path):
                               stderr=subprocess.DEVNULL, cwd=tmp_path)]  # fmt: skip
     try:
         time.sleep(2.0)
-        procs.append(subprocess.Popen([dask, "worker", address, "--nworkers", "2", "--nthreads",
-                                       "1", "--no-dashboard"], stdout=subprocess.DEVNULL,
-                                      stderr=subprocess.DEVNULL, cwd=tmp_path))  # fmt: skip
+        # `env $(pathbench numerics) dask worker …`, from a shell without the pins
+        cmd = [sys.executable, "-m", "pathbench", "numerics"]
+        pins = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.split()
+        pinned = ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")
+        env = {k: v for k, v in os.environ.items() if k not in pinned}
+        env.update(p.split("=", 1) for p in pins)
+        worker = [dask, "worker", address, "--nworkers", "2", "--nthreads", "1", "--no-dashboard"]
+        quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+        procs.append(subprocess.Popen(worker, cwd=tmp_path, env=env, **quiet))
         time.sleep(3.0)
         proc = subprocess.run([sys.executable, "-m", "pathbench", "run", str(camp_file), "--out",
                                str(tmp_path / "cl"), "--executor", "dask", "--address", address,
