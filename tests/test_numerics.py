@@ -23,9 +23,11 @@ import pytest
 from pathbench import numerics
 
 ROOT = Path(__file__).parent.parent
-#: the README's bound: metrics on other kernels agree with the pinned ones to this relative
-#: difference (measured up to 2.3e-3, on the dynamic MPC's steering rate on a U-turn)
-TOLERANCE = 5e-3
+#: the README's bound: every metric on other kernels agrees with the pinned one to this
+#: relative difference (the dynamic MPC's steering rate moves most: over the comparison
+#: study's held-out runs on this machine's native kernel and on Katmai, up to ~1.3e-2; its
+#: RMS cte up to ~3e-3)
+TOLERANCE = 2e-2
 
 #: the cells most sensitive to the last bit: the dynamic MPC (its prediction model is an
 #: expm of BLAS products), LQR (a DARE), the EKF on a noisy drive
@@ -34,8 +36,12 @@ import json, sys
 from pathbench.runspec import RunSpec
 from pathbench.sim import simulate
 from pathbench import numerics
+from pathbench.courses import build_course
+arc = build_course("circle", {"radius": 60, "laps": 0.5}, name="circle_r60")
 cells = {
     "mpc_dynamic u_turn 30": dict(course="u_turn", speed_kmh=30, tracker="mpc",
+        tracker_params={"model": "dynamic", "w_cte": 35.85, "w_ddelta": 11.21, "w_psi": 1.777}),
+    "mpc_dynamic circle_r60 50": dict(course=arc, speed_kmh=50, tracker="mpc",
         tracker_params={"model": "dynamic", "w_cte": 35.85, "w_ddelta": 11.21, "w_psi": 1.777}),
     "lqr u_turn 30": dict(course="u_turn", speed_kmh=30, tracker="lqr",
         tracker_params={"q1": 1.129, "q3": 1.274}),
@@ -123,7 +129,7 @@ def test_the_readme_states_the_tested_tolerance():
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     section = readme[readme.index("## Reproducibility") :]
     section = section[: section.index("\n## ", 3)]
-    assert f"{TOLERANCE:.0e}".replace("e-0", "e-") in section  # "5e-3"
+    assert f"{TOLERANCE:.0e}".replace("e-0", "e-") in section  # "2e-2"
     assert "OPENBLAS_CORETYPE" in section and "PATHBENCH_NATIVE_MATH" in section
     assert "constraints.txt" in section
 
