@@ -39,7 +39,7 @@ study:
         - {kind: lane_change, name: lane_change_80m, shift: 3.5, transition: 80, lead: 30, tail: 60}
         - {kind: sinusoid, name: sinusoid_100m, amplitude: 2.0, wavelength: 100, periods: 2}
       speeds_kmh: [50]
-    - courses: [../courses/road_3km.csv]      # a long drive: 3 km of road, bends to 27 m radius
+    - courses: [road_3km]                     # a long drive: 3 km of road, bends to 27 m radius
       speeds_kmh: [50]                        # the cap of the curvature-limited profile
       starts: [on_path]
       speed_profile: {curvature: {a_lat_max: 3.0, a_accel_max: 1.5, a_brake_max: 3.0}}

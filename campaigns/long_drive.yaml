@@ -12,8 +12,8 @@ description: every tracker, 10 laps of the 235 m loop, a 3 km road and 3 laps of
 vehicle: e2o
 courses:
   - {kind: stadium, name: loop_10_laps, straight: 70.4, radius: 15.0, laps: 10}
-  - ../courses/road_3km.csv
-  - ../courses/circuit.yaml
+  - road_3km               # courses/road_3km.yaml, its track file beside it
+  - circuit
 speeds_kmh: [30, 50, 70]
 speed_profile: {curvature: {a_lat_max: 3.0, a_accel_max: 1.5, a_brake_max: 3.0}}
 trackers:
