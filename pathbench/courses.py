@@ -34,23 +34,14 @@ from pathbench.config import ParamError, build, require
 from pathbench.errors import ConfigError, UnknownNameError
 from pathbench.path import Path, WaypointError
 from pathbench.registry import Registry, suggest
+from pathbench.resources import data_folder
 from pathbench.yamlio import where
 
 COURSES: Registry[Any] = Registry("course")
 
 
-def _package_courses() -> FsPath:
-    """The built-in course files: package data ``pathbench.course_files`` when installed
-    (a wheel or an editable install), else the checkout's ``courses/`` folder."""
-    try:
-        from importlib.resources import files
-
-        return FsPath(str(files("pathbench.course_files")))
-    except ModuleNotFoundError:  # a source checkout on PYTHONPATH, not installed
-        return FsPath(__file__).resolve().parent.parent / "courses"
-
-
-PACKAGE_COURSES = _package_courses()
+#: the built-in course files (package data ``pathbench.course_files``, the checkout's courses/)
+PACKAGE_COURSES = data_folder("pathbench.course_files", "courses")
 
 
 @dataclass(frozen=True, eq=False)
