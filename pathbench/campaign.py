@@ -69,7 +69,7 @@ from pathlib import Path as FsPath
 from typing import Any, NamedTuple
 
 from pathbench import trace_policy, yamlio
-from pathbench.campaign_files import load_with_includes, located, plain
+from pathbench.campaign_files import campaign_file, load_with_includes, located, plain
 from pathbench.campaign_vehicles import vehicle_group
 from pathbench.config import ParamError, build, radians_from_degrees
 from pathbench.errors import ConfigError
@@ -174,14 +174,16 @@ class Campaign:
 
 
 def load_campaign(path: str | FsPath) -> Campaign:
-    """Load, validate and expand a campaign file.
+    """Load, validate and expand a campaign file, or a built-in campaign by name
+    (:func:`~pathbench.campaign_files.campaign_file`: a file of that name wins).
 
     Raises
     ------
     ConfigError
         Any mistake, with file, line and key.
     """
-    return _build(load_with_includes(FsPath(path)), str(path))
+    file = campaign_file(path)
+    return _build(load_with_includes(file), str(file))
 
 
 def loads_campaign(text: str, file: str = "<string>") -> Campaign:

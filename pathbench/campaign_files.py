@@ -1,16 +1,55 @@
-"""Reading campaign files: ``include:`` chains merged key by key, located copies of
-mappings, and the plain form of a campaign as run."""
+"""Reading campaign files: the built-in campaigns by name, ``include:`` chains merged key by
+key, located copies of mappings, and the plain form of a campaign as run."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path as FsPath
 from typing import Any
 
 from pathbench import yamlio
+from pathbench.errors import ConfigError, UnknownNameError
+from pathbench.registry import suggest
+from pathbench.resources import data_folder
 from pathbench.yamlio import LocatedDict, error
 
 #: sections an including file merges key by key into the included one's
 MERGED_KEYS = ("sim", "noise", "plant", "sensors", "road", "speed_controller")
+
+#: the built-in campaigns (package data ``pathbench.campaign_data``, the checkout's campaigns/)
+PACKAGE_CAMPAIGNS = data_folder("pathbench.campaign_data", "campaigns")
+
+
+def campaign_names() -> list[str]:
+    """The names of the built-in campaigns (and studies), sorted: the stems of the
+    ``*.yaml`` files of :data:`PACKAGE_CAMPAIGNS` (not those of its claims/ and fragments/)."""
+    return sorted(p.stem for p in PACKAGE_CAMPAIGNS.glob("*.yaml"))
+
+
+def campaign_file(spec: str | FsPath) -> FsPath:
+    """The file of a campaign given as a path or as the name of a built-in campaign.
+
+    A path always wins: ``spec`` is the built-in campaign of that name only when no file
+    ``spec`` exists and it looks like a name (no folder, no ``.yaml``).
+
+    Raises
+    ------
+    ConfigError
+        A name that is neither a file nor a built-in campaign (with a did-you-mean), or a
+        path that does not exist (hinting at the built-in campaign of its stem, if any).
+    """
+    path = FsPath(spec)
+    if path.is_file():
+        return path
+    text = str(spec)
+    names = campaign_names()
+    if text.endswith((".yaml", ".yml")) or "/" in text or os.sep in text:
+        hint = f"did you mean the built-in campaign '{path.stem}'?" if path.stem in names else None
+        raise ConfigError("file not found", file=text, hint=hint)
+    if text in names:
+        return PACKAGE_CAMPAIGNS / f"{text}.yaml"
+    raise UnknownNameError(f"no campaign file or built-in campaign named '{text}'",
+                           hint=suggest(text, names))  # fmt: skip
 
 
 def located(src: Any, values: dict[str, Any]) -> LocatedDict:
@@ -77,3 +116,15 @@ def plain(obj: Any) -> Any:
     if isinstance(obj, list):
         return [plain(v) for v in obj]
     return obj
+
+
+def builtin_campaigns() -> list[tuple[str, bool, str]]:
+    """``(name, is_study, description)`` of every built-in campaign (:func:`campaign_names`),
+    the description on one line."""
+    out = []
+    for name in campaign_names():
+        raw = yamlio.load(PACKAGE_CAMPAIGNS / f"{name}.yaml")
+        study = isinstance(raw, dict) and "study" in raw
+        desc = raw.get("description", "") if isinstance(raw, dict) else ""
+        out.append((name, study, " ".join(str(desc).split())))
+    return out

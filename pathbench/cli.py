@@ -15,7 +15,7 @@ from typing import Any
 import typer
 from rich.table import Table
 
-from pathbench import __version__, cli_analyze, cli_speed
+from pathbench import __version__, cli_analyze, cli_init, cli_speed
 from pathbench.cli_args import parse_assignments, simulate_spec
 from pathbench.cli_render import (
     RichProgress,
@@ -196,7 +196,7 @@ def score(
 # ------------------------------------------------------------------ campaigns
 @app.command()
 def run(
-    campaign: FsPath = typer.Argument(..., help="Campaign YAML file."),
+    campaign: FsPath = typer.Argument(..., help="Campaign YAML file or built-in campaign name."),
     out: FsPath | None = typer.Option(None, "--out", "-o", help="Results folder."),
     jobs: int | None = typer.Option(None, "-j", "--jobs", help="Workers (default: all cores)."),
     executor: str = typer.Option("process", "--executor", help="serial, process or dask."),
@@ -249,7 +249,9 @@ def run(
 
 
 @app.command()
-def validate(campaign: FsPath = typer.Argument(..., help="Campaign YAML file.")) -> None:
+def validate(
+    campaign: FsPath = typer.Argument(..., help="Campaign YAML file or built-in campaign name."),
+) -> None:
     """Check a campaign (or a study) and show its job count and axes, without running anything."""
     from pathbench.campaign import load_campaign
 
@@ -512,7 +514,7 @@ def vehicle_step_steer(
 @app.command("list")
 def list_(
     what: str = typer.Argument(
-        ..., help="trackers, speed-controllers, courses, vehicles or metrics."
+        ..., help="trackers, speed-controllers, courses, vehicles, metrics or campaigns."
     ),
 ) -> None:
     """List registered components with their parameters and defaults."""
@@ -524,7 +526,7 @@ def list_(
     from pathbench.trackers import TRACKERS
     from pathbench.vehicle.params import VEHICLES
 
-    kinds = ["trackers", "speed-controllers", "courses", "vehicles", "metrics"]
+    kinds = ["trackers", "speed-controllers", "courses", "vehicles", "metrics", "campaigns"]
     if what not in kinds:
         raise ConfigError(f"cannot list '{what}'", hint=suggest(what, kinds))
     tbl = Table(title=what)
@@ -543,6 +545,8 @@ def list_(
             c = load_course(name)
             tbl.add_row(name, c.kind, f"{c.length:.1f}", c.description)
         tbl.caption = "kinds: " + ", ".join(COURSES.names())
+    elif what == "campaigns":
+        cli_init.list_campaigns(tbl)
     elif what == "vehicles":
         for col in ("name", "mass [kg]", "wheelbase [m]", "K_us [rad/(m/s^2)]", "tire"):
             tbl.add_column(col)

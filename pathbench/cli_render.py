@@ -203,11 +203,13 @@ def evaluations_table(res: Any, n: int = 5) -> Table:
 
 
 def is_study(path: Any) -> bool:
-    """Whether the YAML file ``path`` is a study (has a ``study`` section)."""
+    """Whether the YAML file ``path`` (or built-in campaign) is a study (has a ``study``
+    section)."""
     from pathbench import yamlio
+    from pathbench.campaign_files import campaign_file
 
     try:
-        raw = yamlio.load(path)
+        raw = yamlio.load(campaign_file(path))
     except ConfigError:
         return False  # load_campaign reports the file's problem
     return isinstance(raw, dict) and "study" in raw

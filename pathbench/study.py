@@ -42,7 +42,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from pathbench.campaign import Campaign, build_campaign, contestant
-from pathbench.campaign_files import load_with_includes, located, merge, plain
+from pathbench.campaign_files import campaign_file, load_with_includes, located, merge, plain
 from pathbench.config import build
 from pathbench.errors import ConfigError
 from pathbench.job import Job
@@ -141,8 +141,9 @@ class Study:
 
 
 def load_study(path: str | FsPath) -> Study:
-    """Load and validate a study file (every mistake as ``file:line: key: message``)."""
-    path = FsPath(path)
+    """Load and validate a study file, or a built-in study by name (every mistake as
+    ``file:line: key: message``)."""
+    path = campaign_file(path)
     raw = load_with_includes(path)
     file = str(path)
     if "study" not in raw:

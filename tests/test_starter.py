@@ -1,0 +1,114 @@
+"""Starting without the checkout: the built-in campaigns by name (``pathbench run smoke``,
+``pathbench list campaigns``). The installed wheel: tests/test_packaging.py."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from pathbench.campaign_files import PACKAGE_CAMPAIGNS, builtin_campaigns, campaign_file
+from pathbench.errors import ConfigError
+
+ROOT = Path(__file__).parent.parent
+
+TINY = """\
+name: tiny
+courses: [{kind: straight, name: short, length: 30}]
+speeds_kmh: [20]
+trackers:
+  stanley: {k: [1.0, 2.0]}
+"""
+
+
+def pb(*args: str, cwd: Path, check: int | None = 0) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run([sys.executable, "-m", "pathbench", *args], capture_output=True,
+                          text=True, timeout=300, cwd=cwd, env=env)  # fmt: skip
+    if check is not None:
+        assert proc.returncode == check, proc.stdout + proc.stderr
+    return proc
+
+
+def one_line_error(proc: subprocess.CompletedProcess) -> str:
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    return lines[0]
+
+
+# ------------------------------------------------------------------ built-in campaigns
+def test_the_builtin_campaigns_are_the_campaigns_folder():
+    names = [n for n, _, _ in builtin_campaigns()]
+    assert names == sorted(p.stem for p in (ROOT / "campaigns").glob("*.yaml"))
+    assert {"smoke", "paper", "longitudinal", "robustness", "long_drive"} <= set(names)
+    studies = {n for n, study, _ in builtin_campaigns() if study}
+    assert studies == {"compare", "compare_smoke"}
+    assert all(desc and "\n" not in desc for _, _, desc in builtin_campaigns())
+
+
+def test_a_path_wins_over_a_builtin_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert campaign_file("smoke") == PACKAGE_CAMPAIGNS / "smoke.yaml"
+    (tmp_path / "smoke").write_text(TINY)
+    assert campaign_file("smoke") == Path("smoke")
+    with pytest.raises(ConfigError, match=r"^no campaign file or built-in campaign named 'smok' "
+                                          r"\(did you mean 'smoke'\?\)$"):  # fmt: skip
+        campaign_file("smok")
+
+
+def test_list_campaigns_names_each_with_the_command_that_runs_it(tmp_path):
+    out = pb("list", "campaigns", cwd=tmp_path).stdout
+    for name, study, _ in builtin_campaigns():
+        assert f"pathbench {'study' if study else 'run'} {name}" in out
+    assert "pathbench study compare_smoke" in out and "pathbench run smoke" in out
+
+
+def test_validate_and_run_take_a_builtin_name_outside_the_checkout(tmp_path):
+    """No campaigns/ here: the name is the built-in campaign; a file of that name wins."""
+    assert "36 jobs" in pb("validate", "smoke", cwd=tmp_path).stdout
+    assert "then 32 evaluation runs" in pb("validate", "compare_smoke", cwd=tmp_path).stdout
+    run = pb("run", "smoke", "--out", "out", "--only", "tracker=stanley",
+             "--only", "course=lane_change", "--only", "estimator=truth", cwd=tmp_path)  # fmt: skip
+    assert "campaign smoke: 36 jobs" in run.stdout
+    df = pd.read_parquet(tmp_path / "out" / "metrics.parquet")
+    assert len(df) == 2 and (df["status"] == "ok").all() and set(df["tracker"]) == {"stanley"}
+    (tmp_path / "smoke").write_text(TINY)
+    assert "2 jobs" in pb("validate", "smoke", cwd=tmp_path).stdout
+
+
+def test_an_unknown_name_or_a_missing_file_is_one_line_exit_2(tmp_path):
+    err = one_line_error(pb("run", "smok", cwd=tmp_path, check=None))
+    assert err == "pathbench: error: no campaign file or built-in campaign named 'smok' " \
+                  "(did you mean 'smoke'?)"  # fmt: skip
+    err = one_line_error(pb("validate", "campaigns/smoke.yaml", cwd=tmp_path, check=None))
+    assert err == "pathbench: error: campaigns/smoke.yaml: file not found " \
+                  "(did you mean the built-in campaign 'smoke'?)"  # fmt: skip
+    err = one_line_error(pb("run", "compare_smoke", cwd=tmp_path, check=None))
+    assert "this is a study file" in err and "pathbench study" in err
+
+
+def test_every_builtin_campaign_is_self_contained(tmp_path, monkeypatch):
+    """Copied alone (as the wheel ships it, with no courses/ beside it) and loaded from a
+    folder without courses/, every built-in campaign and study loads, and the claims files
+    they name are in the copy: a course is named, not reached by ../courses/."""
+    from pathbench.campaign import load_campaign
+    from pathbench.claims import load_claims
+    from pathbench.study import load_study
+    from pathbench.yamlio import load
+
+    copy = tmp_path / "pkg" / "campaign_data"
+    shutil.copytree(PACKAGE_CAMPAIGNS, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.chdir(tmp_path)
+    for name, study, _ in builtin_campaigns():
+        f = copy / f"{name}.yaml"
+        n = len(load_study(f).trackers) if study else len(load_campaign(f))
+        assert n > 0, name
+        claims = load(f).get("claims")
+        if claims:
+            assert load_claims(copy / claims), name
