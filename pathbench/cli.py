@@ -433,6 +433,7 @@ def study(
 app.command()(cli_speed.identify)
 app.command()(cli_speed.match)
 app.command()(cli_analyze.analyze)
+app.command()(cli_init.init)
 
 
 # ------------------------------------------------------------------ vehicle

@@ -30,7 +30,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
                  "pathbench.trace_policy", "pathbench.campaign", "pathbench.joblist",
                  "pathbench.metrics_file",
                  "pathbench.campaign_files", "pathbench.campaign_vehicles", "pathbench.verdicts",
-                 "pathbench.claims")),
+                 "pathbench.claims", "pathbench.starter")),
     ("orchestration", ("pathbench.runner", "pathbench.executors", "pathbench.tune",
                        "pathbench.score", "pathbench.identify", "pathbench.plant_models",
                        "pathbench.pid_design", "pathbench.identify_compare", "pathbench.matched",

@@ -1,5 +1,5 @@
-"""What a wheel ships: every package of the source tree, the built-in courses and campaigns;
-and the built-in names resolve from the installed package."""
+"""What a wheel ships: every package of the source tree, the built-in courses and campaigns
+and the starter files; and the built-in names resolve from the installed package."""
 
 from __future__ import annotations
 
@@ -31,7 +31,8 @@ def test_the_package_list_names_every_package_of_the_tree():
 
     listed = set(CONF["packages"])
     assert listed - _data_packages(listed) == set(find_packages(str(ROOT), include=["pathbench*"]))
-    assert DATA == {"pathbench.course_files": "courses", "pathbench.campaign_data": "campaigns"}
+    assert DATA == {"pathbench.course_files": "courses", "pathbench.campaign_data": "campaigns",
+                    "pathbench.example_files": "examples/starter"}  # fmt: skip
     for pkg, folder in DATA.items():  # every subfolder of a data folder ships as well
         dirs = [d for d in (ROOT / folder).rglob("*") if d.is_dir() and d.name != "__pycache__"]
         subs = {".".join([pkg, *d.relative_to(ROOT / folder).parts]) for d in dirs}
@@ -74,7 +75,7 @@ def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.mark.slow
-def test_the_wheel_holds_the_courses_and_campaigns(wheel):
+def test_the_wheel_holds_the_courses_campaigns_and_starter_files(wheel):
     """Every file of each data folder (the campaigns' claims/ and fragments/ too), under its
     package name."""
     names = set(zipfile.ZipFile(wheel).namelist())
@@ -84,13 +85,16 @@ def test_the_wheel_holds_the_courses_and_campaigns(wheel):
                 if f.is_file() and "__pycache__" not in f.parts}  # fmt: skip
         assert want <= names, sorted(want - names)
     assert {"pathbench/campaign_data/smoke.yaml", "pathbench/campaign_data/claims/paper.yaml",
-            "pathbench/campaign_data/fragments/longitudinal_matched.yaml"} <= names  # fmt: skip
+            "pathbench/campaign_data/fragments/longitudinal_matched.yaml",
+            "pathbench/example_files/pure_pursuit_ff.py",
+            "pathbench/example_files/campaign.yaml"} <= names  # fmt: skip
 
 
 @pytest.mark.slow
 def test_builtin_names_resolve_from_the_installed_package(wheel, tmp_path):
     """The wheel unpacked as site-packages and first on the path, run from an empty folder:
-    ``pathbench run smoke`` runs the packaged campaign."""
+    ``pathbench run smoke`` runs the packaged campaign, ``pathbench init`` writes the packaged
+    starter files, and the written campaign validates."""
     site, work = tmp_path / "site", tmp_path / "work"
     zipfile.ZipFile(wheel).extractall(site)
     work.mkdir()
@@ -103,13 +107,19 @@ def test_builtin_names_resolve_from_the_installed_package(wheel, tmp_path):
         assert proc.returncode == 0, proc.stdout + proc.stderr
         return proc.stdout
 
-    code = "import pathbench.campaign_files as c; print(c.__file__, c.PACKAGE_CAMPAIGNS)"
+    code = "import pathbench.campaign_files as c, pathbench.starter as s; " \
+           "print(c.__file__, c.PACKAGE_CAMPAIGNS, s.PACKAGE_STARTER)"  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=work, env=env, check=True).stdout.split()  # fmt: skip
-    assert out == [str(site / "pathbench/campaign_files.py"), str(site / "pathbench/campaign_data")]
+    assert out == [str(site / "pathbench/campaign_files.py"), str(site / "pathbench/campaign_data"),
+                   str(site / "pathbench/example_files")]  # fmt: skip
     assert "pathbench run smoke" in pb("list", "campaigns")
     pb("run", "smoke", "--out", "results/smoke")
     manifest = json.loads((work / "results/smoke/manifest.json").read_text())
     assert manifest["campaign_file"] == str(site / "pathbench/campaign_data/smoke.yaml")
     df = pd.read_parquet(work / "results/smoke/metrics.parquet")
     assert len(df) == 36 and (df["status"] == "ok").all()
+    pb("init", "my_bench")
+    for f in ("campaign.yaml", "pure_pursuit_ff.py", "test_pure_pursuit_ff.py"):
+        assert (work / "my_bench" / f).read_bytes() == (ROOT / "examples/starter" / f).read_bytes()
+    assert "12 jobs" in pb("validate", "my_bench/campaign.yaml")

@@ -1,9 +1,11 @@
 """Starting without the checkout: the built-in campaigns by name (``pathbench run smoke``,
-``pathbench list campaigns``). The installed wheel: tests/test_packaging.py."""
+``pathbench list campaigns``) and ``pathbench init DIR`` (a campaign, a plugin tracker and
+its test, written into a folder of one's own). The installed wheel: tests/test_packaging.py."""
 
 from __future__ import annotations
 
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -14,6 +16,7 @@ import pytest
 
 from pathbench.campaign_files import PACKAGE_CAMPAIGNS, builtin_campaigns, campaign_file
 from pathbench.errors import ConfigError
+from pathbench.starter import PACKAGE_STARTER, starter_files
 
 ROOT = Path(__file__).parent.parent
 
@@ -112,3 +115,61 @@ def test_every_builtin_campaign_is_self_contained(tmp_path, monkeypatch):
         claims = load(f).get("claims")
         if claims:
             assert load_claims(copy / claims), name
+
+
+# ------------------------------------------------------------------ pathbench init
+def test_init_writes_the_starter_files_and_says_what_to_run_next(tmp_path):
+    out = pb("init", "my_bench", cwd=tmp_path).stdout.splitlines()
+    names = [f.name for f in starter_files()]
+    assert names == ["campaign.yaml", "pure_pursuit_ff.py", "test_pure_pursuit_ff.py"]
+    assert out == [f"wrote my_bench/{n}" for n in names] + [
+        "next: pathbench run my_bench/campaign.yaml --out my_bench/results"
+    ]
+    for n in names:
+        assert (tmp_path / "my_bench" / n).read_bytes() == (PACKAGE_STARTER / n).read_bytes()
+    assert not (tmp_path / "my_bench" / "__init__.py").exists()
+
+
+def test_init_refuses_to_overwrite_without_force(tmp_path):
+    bench = tmp_path / "my_bench"
+    bench.mkdir()
+    (bench / "campaign.yaml").write_text("mine\n")
+    err = one_line_error(pb("init", "my_bench", cwd=tmp_path, check=None))
+    assert err == "pathbench: error: my_bench: would overwrite campaign.yaml (give --force to " \
+                  "replace it)"  # fmt: skip
+    assert (bench / "campaign.yaml").read_text() == "mine\n"
+    assert not (bench / "pure_pursuit_ff.py").exists()  # nothing written
+    pb("init", "my_bench", "--force", cwd=tmp_path)
+    starter = (PACKAGE_STARTER / "campaign.yaml").read_bytes()
+    assert (bench / "campaign.yaml").read_bytes() == starter
+    err = one_line_error(pb("init", "my_bench", cwd=tmp_path, check=None))
+    assert err.endswith("would overwrite campaign.yaml, pure_pursuit_ff.py, "
+                        "test_pure_pursuit_ff.py (give --force to replace them)")  # fmt: skip
+    (tmp_path / "a_file").write_text("")
+    assert one_line_error(pb("init", "a_file", cwd=tmp_path, check=None)).endswith(
+        "a_file: not a folder"
+    )
+
+
+@pytest.mark.slow
+def test_the_written_folder_validates_runs_reports_and_tests_outside_the_checkout(tmp_path):
+    """From the folder init wrote (cwd there), the campaign validates; the command init
+    printed runs it (cwd its parent), with the plugin tracker; the report draws it; and
+    ``pytest my_bench`` passes the plugin's own test there."""
+    printed = pb("init", "my_bench", cwd=tmp_path).stdout.splitlines()[-1]
+    bench = tmp_path / "my_bench"
+    assert "12 jobs" in pb("validate", "campaign.yaml", cwd=bench).stdout
+    command = shlex.split(printed.removeprefix("next: "))
+    assert command[:2] == ["pathbench", "run"]
+    pb(*command[1:], cwd=tmp_path)
+    df = pd.read_parquet(bench / "results" / "metrics.parquet")
+    assert len(df) == 12 and (df["status"] == "ok").all()
+    assert set(df["tracker"]) == {"pure_pursuit", "pure_pursuit_ff", "stanley"}
+    pb("report", "my_bench/results", cwd=tmp_path)
+    md = (bench / "results" / "report" / "report.md").read_text()
+    assert "pure_pursuit_ff" in md and "cte_pure_pursuit_ff.png" in md
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                           "my_bench"], capture_output=True, text=True, timeout=300,
+                          cwd=tmp_path, env=env)  # fmt: skip
+    assert proc.returncode == 0 and "3 passed" in proc.stdout, proc.stdout + proc.stderr
