@@ -17,7 +17,8 @@ PKG = Path(__file__).parent.parent / "pathbench"
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("pathbench.errors", "pathbench.registry", "pathbench.config", "pathbench.yamlio",
               "pathbench.csvio", "pathbench.plugins", "pathbench.observation", "pathbench.sweeps",
-              "pathbench.codegen", "pathbench.jit", "pathbench.numerics")),
+              "pathbench.codegen", "pathbench.jit", "pathbench.numerics",
+              "pathbench.resources")),
     ("model", ("pathbench.vehicle", "pathbench.path", "pathbench.courses", "pathbench.trace",
                "pathbench.vehicle_files", "pathbench.settings")),
     ("control", ("pathbench.trackers", "pathbench.speed", "pathbench.sensors",
@@ -30,7 +31,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
                  "pathbench.trace_policy", "pathbench.campaign", "pathbench.joblist",
                  "pathbench.metrics_file",
                  "pathbench.campaign_files", "pathbench.campaign_vehicles", "pathbench.verdicts",
-                 "pathbench.claims")),
+                 "pathbench.claims", "pathbench.starter")),
     ("orchestration", ("pathbench.runner", "pathbench.executors", "pathbench.tune",
                        "pathbench.score", "pathbench.identify", "pathbench.plant_models",
                        "pathbench.pid_design", "pathbench.identify_compare", "pathbench.matched",
@@ -39,7 +40,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
                        "pathbench.optimise", "pathbench.study")),
     ("report", ("pathbench.report",)),
     ("cli", ("pathbench.cli", "pathbench.cli_render", "pathbench.cli_args", "pathbench.cli_speed",
-             "pathbench.cli_analyze",
+             "pathbench.cli_analyze", "pathbench.cli_init",
              "pathbench.__main__")),
 ]  # fmt: skip
 
