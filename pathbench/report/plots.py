@@ -272,6 +272,7 @@ def driven_paths(
     zoom.set_ylim(worst[2] - half, worst[2] + half)
     zoom.set_aspect("equal", adjustable="box")
     zoom.set_xlabel("x [m]")
+    zoom.set_ylabel("y [m]")
     zoom.set_title(f"zoom where |cte| is largest ({worst[0] * 100:.1f} cm)")
     if title:
         fig.suptitle(title)

@@ -96,6 +96,7 @@ def _zoom(ax: Any, path: Path, traces: Mapping[str, Trace], spot: dict[str, Any]
     who = f" ({spot['label']})" if len(traces) > 1 else ""
     ax.set_title(f"{n}: {where}\n|cte| {spot['abs'] * 100:.1f} cm{who}")
     ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
     ax.plot(spot["x"], spot["y"], "x", color="k", ms=6)
 
 
