@@ -6,11 +6,12 @@ from __future__ import annotations
 import re
 
 import numpy as np
+import pandas as pd
 import pytest
 from matplotlib.colors import to_rgba
 
 from pathbench.courses import build_course
-from pathbench.report import plots
+from pathbench.report import plots, plots_analysis
 from pathbench.trace import Trace
 
 #: the long-drive campaign's loop: 10 laps of 235 m, the long-drive layout
@@ -75,3 +76,35 @@ def test_every_axis_of_the_driven_path_figures_is_labelled_with_its_unit(course)
     for ax in fig.axes:
         for label in (ax.get_xlabel(), ax.get_ylabel()):
             assert re.search(r"\S.*\[[^\]]+\]", label), (ax.get_title(), label or "no label")
+
+
+def _luminances(im) -> tuple[float, float]:
+    """Luminance of the colour of the image's lowest and highest value."""
+    lo, hi = np.nanmin(im.get_array()), np.nanmax(im.get_array())
+    return _luminance(im.cmap(im.norm(lo))), _luminance(im.cmap(im.norm(hi)))
+
+
+def test_every_heatmap_is_darker_where_better_and_says_so():
+    """The report's heatmap (lower error better), the tuning heatmap (lower objective
+    better) and the stability map (lower rho, higher damping better): the better end of
+    each colour map is the darker, and the colour bar's label states it."""
+    cols = pd.MultiIndex.from_tuples([("straight", 10.0), ("circle", 35.0)])
+    heat = pd.DataFrame([[0.01, 0.2], [0.02, np.nan]], index=["pp", "st"], columns=cols)
+    rows = [{"tracker.k": k, "tracker.kd": kd, "course": "c", "normalised": 1 + k + kd}
+            for k in (0.5, 1.0, 2.0) for kd in (0.1, 1.0)]  # fmt: skip
+    grid = pd.DataFrame([{"speed_kmh": v, "extra_steer_delay": d, "rho": 0.9 + v * d / 10,
+                          "zeta": 1.0 - v * d / 10}
+                         for v in (10.0, 30.0) for d in (0.0, 0.1)])  # fmt: skip
+    figs = {"summary": (plots.summary_heatmap(heat), True),
+            "tune": (plots.tune_heatmap(pd.DataFrame(rows), ["k", "kd"]), True),
+            "rho": (plots_analysis.stability_map(grid, "extra_steer_delay"), True),
+            "zeta": (plots_analysis.stability_map(grid, "extra_steer_delay", color="zeta"),
+                     False)}  # fmt: skip
+    for name, (fig, lower_better) in figs.items():
+        ax = fig.axes[0]
+        im = (ax.images or ax.collections)[0]
+        low, high = _luminances(im)
+        better, worse = (low, high) if lower_better else (high, low)
+        assert better < worse - 0.3, name
+        cbar = fig.axes[1]
+        assert "darker = better" in cbar.get_ylabel(), (name, cbar.get_ylabel())

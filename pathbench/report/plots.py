@@ -35,6 +35,18 @@ STYLE: dict[str, Any] = {
 PATH_STYLE = {"color": "0.55", "lw": 3.0, "alpha": 0.45, "label": "reference path"}
 
 
+#: the convention of every heatmap's colour bar: the better end of the scale is the darker
+BETTER = "darker = better"
+
+
+def score_cmap(lower_is_better: bool = True) -> Any:
+    """The colour map of every heatmap: viridis, darker where better (at the low end when
+    ``lower_is_better``, at the high end otherwise); cells without a value grey. Say so with
+    :data:`BETTER` in the colour bar's label."""
+    name = "viridis" if lower_is_better else "viridis_r"
+    return matplotlib.colormaps[name].with_extremes(bad="0.85")
+
+
 def new_figure(
     nrows: int = 1,
     ncols: int = 1,
@@ -213,8 +225,7 @@ def summary_heatmap(
     fig, ax = one_axes(ax, (max(6.0, 0.55 * data.shape[1] + 2.5), 0.55 * data.shape[0] + 1.6))
     with plt.rc_context(STYLE):
         masked = np.ma.masked_invalid(data)
-        cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.85")
-        im = ax.imshow(masked, aspect="auto", cmap=cmap)
+        im = ax.imshow(masked, aspect="auto", cmap=score_cmap())
         ax.set_yticks(range(len(table.index)), [str(i) for i in table.index])
         ax.set_xticks(
             range(len(table.columns)),
@@ -236,7 +247,7 @@ def summary_heatmap(
                         fontsize=7,
                         color="white" if data[i, j] < np.nanmean(data) else "black",
                     )
-        fig.colorbar(im, ax=ax, label=label)
+        fig.colorbar(im, ax=ax, label=f"{label}\n({BETTER})")
         if title:
             ax.set_title(title)
     return fig
@@ -353,14 +364,15 @@ def tune_heatmap(table: Any, gains: Sequence[str], ax: Any = None) -> Figure:
     data[~np.isfinite(data)] = np.nan
     fig, ax = one_axes(ax, (5.5, 4.0))
     with plt.rc_context(STYLE):
-        cmap = matplotlib.colormaps["viridis_r"].with_extremes(bad="0.85")
-        im = ax.imshow(np.ma.masked_invalid(data), aspect="auto", origin="lower", cmap=cmap)
+        im = ax.imshow(np.ma.masked_invalid(data), aspect="auto", origin="lower",
+                       cmap=score_cmap())  # fmt: skip
         ax.set_yticks(range(len(worst.index)), [f"{v:g}" for v in worst.index])
         ax.set_xticks(range(len(worst.columns)), [f"{v:g}" for v in worst.columns])
         ax.set_ylabel(gains[0])
         ax.set_xlabel(gains[1])
         ax.grid(False)
-        fig.colorbar(im, ax=ax, label="worst objective / group best (grey: did not finish)")
+        fig.colorbar(im, ax=ax, label=f"worst objective / group best [-]\n({BETTER}; "
+                     "grey: did not finish)")  # fmt: skip
     return fig
 
 

@@ -6,16 +6,17 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib import patheffects
 from matplotlib.figure import Figure
 
-from pathbench.report.plots import STYLE, one_axes, plt
+from pathbench.report.plots import BETTER, STYLE, one_axes, plt, score_cmap
 
 
 def stability_map(df: pd.DataFrame, sweep: str | None, *, color: str = "rho",
                   title: str = "", ax: Any = None, legend: bool = True) -> Figure:  # fmt: skip
     """Speed (x) × swept parameter (y), coloured by ``color`` (spectral radius by default,
     1 = the stability boundary, drawn as a line); simulated outcomes, where checked, as
-    markers (filled: converged, crosses: not)."""
+    markers (white rings: converged, crosses: not)."""
     with plt.rc_context(STYLE):
         fig, ax = one_axes(ax, (7.0, 4.2))
         speeds = np.sort(df["speed_kmh"].unique())
@@ -32,13 +33,13 @@ def stability_map(df: pd.DataFrame, sweep: str | None, *, color: str = "rho",
             z = grid.to_numpy()
             if color == "rho":
                 z = np.clip(z, 0.95, 1.05)
-            cmap = "RdYlGn_r" if color == "rho" else "RdYlGn"  # green = better
-            mesh = ax.pcolormesh(speeds, vals, z, shading="nearest", cmap=cmap,
+            # rho: lower is more stable; zeta, delay_margin: higher is better
+            mesh = ax.pcolormesh(speeds, vals, z, shading="nearest",
+                                 cmap=score_cmap(lower_is_better=color == "rho"),
                                  vmin=0.95 if color == "rho" else None,
                                  vmax=1.05 if color == "rho" else None)  # fmt: skip
-            fig.colorbar(
-                mesh, ax=ax, label=color + (" (clipped to 0.95–1.05)" if color == "rho" else "")
-            )
+            clip = " (clipped to 0.95–1.05)" if color == "rho" else ""
+            fig.colorbar(mesh, ax=ax, label=f"{color}{clip}\n({BETTER})")
             rho = (
                 df.pivot_table(index=sweep, columns="speed_kmh", values="rho")
                 .reindex(index=vals, columns=speeds)
@@ -50,10 +51,13 @@ def stability_map(df: pd.DataFrame, sweep: str | None, *, color: str = "rho",
                 done = df[df["sim_converged"].notna()]
                 ok = done[done["sim_converged"] > 0.5]
                 bad = done[done["sim_converged"] <= 0.5]
-                ax.scatter(ok["speed_kmh"], ok[sweep], s=14, facecolors="none",
-                           edgecolors="k", label="simulated: converged")  # fmt: skip
-                ax.scatter(bad["speed_kmh"], bad[sweep], s=18, marker="x", color="k",
-                           label="simulated: not converged")  # fmt: skip
+                # white-filled rings and white-edged crosses: seen on the dark and the light end
+                ax.scatter(ok["speed_kmh"], ok[sweep], s=16, facecolors="w", edgecolors="k",
+                           linewidths=0.8, label="simulated: converged")  # fmt: skip
+                halo = [patheffects.withStroke(linewidth=2.4, foreground="w")]
+                ax.scatter(bad["speed_kmh"], bad[sweep], s=22, marker="x", color="k",
+                           linewidths=1.2, label="simulated: not converged",
+                           path_effects=halo)  # fmt: skip
                 if legend:
                     ax.legend(fontsize=7, loc="upper right")
             ax.set_xlabel("speed [km/h]")
