@@ -44,7 +44,9 @@ def _luminance(rgba) -> float:
 
 
 def _x_markers(fig) -> list:
-    return [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_marker() == "x"]
+    """The lines drawn as × markers, in every axes of ``fig`` and the axes inset in them."""
+    every = [a for ax in fig.axes for a in (ax, *ax.child_axes)]
+    return [ln for ax in every for ln in ax.get_lines() if ln.get_marker() == "x"]
 
 
 def _inside(line, pad_px: float = 0.0) -> bool:
@@ -71,7 +73,7 @@ def test_every_axis_of_the_driven_path_figures_is_labelled_with_its_unit(course)
     """The overview, the cte panel and every zoom: x and y labels, each with a [unit]."""
     path = build_course(*course).path
     fig = plots.driven_paths(path, {"a": _drive(path, 0.2), "b": _drive(path, 0.1)})
-    fig.canvas.draw()
+    fig.draw_without_rendering()
     assert len(fig.axes) >= 2
     for ax in fig.axes:
         for label in (ax.get_xlabel(), ax.get_ylabel()):
@@ -108,3 +110,43 @@ def test_every_heatmap_is_darker_where_better_and_says_so():
         assert better < worse - 0.3, name
         cbar = fig.axes[1]
         assert "darker = better" in cbar.get_ylabel(), (name, cbar.get_ylabel())
+
+
+def test_lost_robustness_runs_are_in_a_strip_one_row_per_tracker_in_its_colour():
+    """Three trackers lost at the same perturbation value: three × markers, each in its
+    tracker's colour on its own row (the row named after it), whole inside the axes and
+    the figure, none on top of another; the data panel's scale is the finished runs'."""
+    idx = ["0", "0.05", "0.1", "0.2"]
+    t1 = pd.DataFrame({"pure_pursuit": [1.0, 1.2, 1.8, np.inf],
+                       "stanley": [1.0, 1.5, np.inf, np.inf],
+                       "pid": [1.0, 1.1, 1.3, np.inf], "lqr": [1.0, 1.05, 1.2, 2.5]},
+                      index=idx)  # fmt: skip
+    t2 = pd.DataFrame({"pure_pursuit": [1.0, 1.1], "stanley": [1.0, 1.2],
+                       "pid": [1.0, 1.4], "lqr": [1.0, 1.0]}, index=["0", "1"])  # fmt: skip
+    fig = plots.degradation({"plant.delay": t1, "noise": t2})
+    fig.draw_without_rendering()
+    data_axes = fig.axes[:2]
+    colour = {ln.get_label(): ln.get_color() for ln in data_axes[0].get_lines()
+              if ln.get_label() in t1.columns}  # fmt: skip
+    assert set(colour) == set(t1.columns)
+    marks = _x_markers(fig)
+    want = {("pure_pursuit", 3), ("stanley", 2), ("stanley", 3), ("pid", 3)}
+    got = {(ln.get_label(), int(x)) for ln in marks for x in ln.get_xdata()}
+    assert got == want
+    fig_box = fig.bbox
+    seen = []
+    for ln in marks:
+        assert ln.axes not in data_axes  # not among the finished runs' ratios
+        assert to_rgba(ln.get_color()) == to_rgba(colour[ln.get_label()])
+        assert _inside(ln)
+        ax = ln.axes
+        rows = {t.get_text(): t.get_position()[1] for t in ax.get_yticklabels()}
+        if ax in data_axes[0].child_axes:  # the first panel's strip names its rows
+            assert rows[ln.get_label()] == pytest.approx(ln.get_ydata()[0])
+        px = ax.transData.transform(np.column_stack([ln.get_xdata(), ln.get_ydata()]))
+        assert fig_box.contains(*px.min(axis=0)) and fig_box.contains(*px.max(axis=0))
+        seen.extend(map(tuple, px))
+    gaps = [np.hypot(a[0] - b[0], a[1] - b[1]) for i, a in enumerate(seen) for b in seen[:i]]
+    assert min(gaps) > 8.0  # pixels: no × over another
+    top = max(data_axes[0].get_ylim())
+    assert 2.5 <= top < 3.0  # the largest finished ratio (2.5), no room kept for markers

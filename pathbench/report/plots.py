@@ -84,6 +84,41 @@ def save(fig: Figure, dest: Any) -> None:
         fig.savefig(dest)
 
 
+def lost_strip(
+    ax: Any,
+    rows: Sequence[tuple[str, Any, Any]],
+    *,
+    names: bool = True,
+    label: str = "",
+) -> Any:
+    """A strip above ``ax``, on its x axis, with one row per ``(name, colour, xs)``: a ×
+    in the row's colour at each x where that run was lost (did not finish). Rows are named
+    on the left (``names``) in their colours; ``label`` names the strip. Returns the strip's
+    axes (None without rows)."""
+    if not rows:
+        return None
+    with plt.rc_context(STYLE):
+        height = 0.06 * len(rows) + 0.05
+        strip = ax.inset_axes((0.0, 1.02, 1.0, height), sharex=ax)
+        for i, (name, color, xs) in enumerate(rows):
+            xs = np.asarray(xs, dtype=float)
+            if not len(xs):  # a row kept empty, aligned with another panel's strip
+                continue
+            strip.plot(xs, np.full(len(xs), float(i)), "x", color=color, ms=6, mew=1.6,
+                       ls="none", label=name)  # fmt: skip
+        strip.set_ylim(len(rows) - 0.5, -0.5)  # the first row on top
+        strip.set_yticks(range(len(rows)), [n for n, _, _ in rows] if names else [])
+        for tick, (_, color, _) in zip(strip.get_yticklabels(), rows, strict=False):
+            tick.set_color(color)
+        strip.tick_params(axis="y", length=0, labelsize=7)
+        strip.tick_params(axis="x", labelbottom=False)
+        strip.grid(axis="y", visible=False)
+        strip.set_facecolor("0.96")
+        if label:
+            strip.set_title(label, fontsize=8, loc="left")
+    return strip
+
+
 def job_figure(trace: Trace, path: Path | None = None, title: str = "") -> Figure:
     """One run: driven line over the path (and its track edges), cte and steering vs
     distance travelled; on a long course the long-drive layout
@@ -463,26 +498,31 @@ def degradation(
     """Median degradation (metric / nominal twin's) against each perturbation axis.
 
     ``curves`` maps an axis name to a table (rows: axis values, columns: trackers);
-    values at which the median run was lost (``inf``) are drawn as crosses on the top
-    edge.
+    values at which the median run was lost (``inf``) are crosses in a strip above the
+    panel (:func:`lost_strip`), one row per tracker that lost any, in its colour.
     """
     n = len(curves)
     fig, axes = new_figure(1, n, size=(3.6 * n, 3.0), axes=axes)
+    trackers = list(dict.fromkeys(c for t in curves.values() for c in t.columns))
+    losers = [t for t in trackers
+              if any(t in tb and np.isinf(tb[t].to_numpy(dtype=float)).any()
+                     for tb in curves.values())]  # fmt: skip
+    colour = {t: f"C{i % 10}" for i, t in enumerate(trackers)}  # one colour per tracker
     with plt.rc_context(STYLE):
-        for ax, (axis, table) in zip(axes[0], curves.items(), strict=True):
+        for k, (ax, (axis, table)) in enumerate(zip(axes[0], curves.items(), strict=True)):
             vals = np.asarray(table.to_numpy(dtype=float))
             finite = vals[np.isfinite(vals)]
-            top = max(2.0, float(np.max(finite)) * 1.5) if len(finite) else 2.0
+            top = max(1.5, float(np.max(finite)) * 1.15) if len(finite) else 2.0
             labels = [str(v) for v in table.index]
             x = np.arange(len(labels))
-            for j, trk in enumerate(table.columns):
+            cols = list(table.columns)
+            for j, trk in enumerate(cols):
                 y = vals[:, j]
-                (line,) = ax.plot(x, np.where(np.isfinite(y), y, np.nan), marker="o", ms=4,
-                                  label=trk)  # fmt: skip
-                lost = np.isinf(y)
-                if lost.any():
-                    ax.plot(x[lost], np.full(lost.sum(), top * (0.93 + 0.012 * j)), "x",
-                            color=line.get_color(), ms=8, mew=2)  # fmt: skip
+                ax.plot(x, np.where(np.isfinite(y), y, np.nan), marker="o", ms=4,
+                        color=colour[trk], label=trk)  # fmt: skip
+            lost = [(t, colour[t], x[np.isinf(vals[:, cols.index(t)])] if t in cols else x[:0])
+                    for t in losers]  # fmt: skip
+            lost_strip(ax, lost, names=k == 0, label="× = median run lost" if k == 0 else "")
             ax.set_yscale("log")
             lo = min(0.8, float(np.min(finite)) * 0.9) if len(finite) else 0.8
             ax.set_ylim(lo, top)
@@ -491,11 +531,15 @@ def degradation(
             ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
             ax.axhline(1.0, color="0.4", lw=0.8, ls="--")
             ax.set_xticks(x, labels)
+            ax.set_xlim(-0.4, len(labels) - 0.6)
             unit = (units or {}).get(axis, "")
             ax.set_xlabel(f"{axis} [{unit}]" if unit else axis)
             ax.set_ylabel(f"{metric} / nominal [-]")
-        axes[0][0].legend(loc="upper left")
-        fig.suptitle(title or f"degradation of {metric} (× = median run lost)")
+        handles = {h.get_label(): h for ax in axes[0] for h in ax.get_lines()
+                   if h.get_label() in colour}  # fmt: skip
+        fig.legend(list(handles.values()), list(handles), loc="outside lower center",
+                   ncols=min(len(handles), 6))  # fmt: skip
+        fig.suptitle(title or f"degradation of {metric}")
     return fig
 
 
