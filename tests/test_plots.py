@@ -150,3 +150,34 @@ def test_lost_robustness_runs_are_in_a_strip_one_row_per_tracker_in_its_colour()
     assert min(gaps) > 8.0  # pixels: no × over another
     top = max(data_axes[0].get_ylim())
     assert 2.5 <= top < 3.0  # the largest finished ratio (2.5), no room kept for markers
+
+
+def test_tuning_history_puts_the_unfinished_evaluations_in_their_own_labelled_strip():
+    """Each evaluation that did not finish is a × at its evaluation number, in a strip of
+    its own (named "did not finish"), on its tracker's row in its colour; the J axis keeps
+    the finite values' range."""
+    hist = {
+        "pure_pursuit": [2.0, np.inf, 1.5, 1.4, np.inf],
+        "stanley": [1.0, 0.8, np.inf, 0.7, 0.6],
+        "lqr": [0.5, 0.4, 0.45, 0.3, 0.35],
+    }
+    fig = plots.tuning_history(hist)
+    fig.draw_without_rendering()
+    main = fig.axes[0]
+    colour = {ln.get_label(): ln.get_color() for ln in main.get_lines() if ln.get_label() in hist}
+    marks = _x_markers(fig)
+    got = {(ln.get_label(), int(x)) for ln in marks for x in ln.get_xdata()}
+    assert got == {("pure_pursuit", 2), ("pure_pursuit", 5), ("stanley", 3)}
+    strip = marks[0].axes
+    assert strip is not main and all(ln.axes is strip for ln in marks)
+    label = " ".join([strip.get_ylabel(), *(strip.get_title(loc=w) for w in ("left", "center"))])
+    assert "did not finish" in label, label
+    rows = {t.get_text(): t.get_position()[1] for t in strip.get_yticklabels()}
+    for ln in marks:
+        assert _inside(ln)
+        assert to_rgba(ln.get_color()) == to_rgba(colour[ln.get_label()])
+        assert rows[ln.get_label()] == pytest.approx(ln.get_ydata()[0])
+    assert set(rows) == {"pure_pursuit", "stanley"}
+    assert max(main.get_ylim()) < 2.5  # the largest finite J is 2.0
+    s_box, m_box = strip.get_window_extent(), main.get_window_extent()
+    assert s_box.y0 >= m_box.y1 or s_box.y1 <= m_box.y0  # a strip of its own: no overlap

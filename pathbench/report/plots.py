@@ -546,8 +546,9 @@ def degradation(
 def tuning_history(
     histories: Mapping[str, Sequence[float]], *, title: str = "", ax: Any = None
 ) -> Figure:
-    """Best objective found so far against the evaluations spent, one line per tracker
-    (× above the plot: an evaluation at which some training run did not finish)."""
+    """Best objective found so far against the evaluations spent, one line per tracker;
+    the evaluations at which some training run did not finish (J infinite) are × in a strip
+    above (:func:`lost_strip`), on the tracker's row."""
     with plt.rc_context(STYLE):
         fig, ax = one_axes(ax, (7.5, 4.0))
         lost = []
@@ -558,14 +559,15 @@ def tuning_history(
             (line,) = ax.plot(x, np.where(np.isfinite(best), best, np.nan), lw=2, label=name,
                               drawstyle="steps-post")  # fmt: skip
             ax.plot(x, np.where(np.isfinite(h), h, np.nan), ".", color=line.get_color(), alpha=0.5)
-            lost.append((x[~np.isfinite(h)], line.get_color()))
-        top = ax.get_ylim()[1]
-        for i, (xs, color) in enumerate(lost):
-            ax.plot(xs, np.full(len(xs), top + 0.04 * (i + 1) * abs(top)), "x", color=color,
-                    clip_on=False)  # fmt: skip
+            if (~np.isfinite(h)).any():
+                lost.append((name, line.get_color(), x[~np.isfinite(h)]))
+        strip = lost_strip(ax, lost, label="× = did not finish (a training run was lost)")
         ax.set_xlabel("evaluations spent")
-        ax.set_ylabel("objective J (lower is better)")
+        ax.set_ylabel("objective J [-] (lower is better)")
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-        ax.set_title(title or "equal-budget tuning: best J so far (dots: every evaluation; "
-                     "× on top: a run did not finish)", pad=18)  # fmt: skip
+        head = title or "equal-budget tuning: best J so far (dots: every evaluation)"
+        if strip is None:
+            ax.set_title(head)
+        else:  # the strip sits where the title would: the title goes above it
+            fig.suptitle(head, fontsize=9)
     return fig
