@@ -80,6 +80,32 @@ def test_every_axis_of_the_driven_path_figures_is_labelled_with_its_unit(course)
             assert re.search(r"\S.*\[[^\]]+\]", label), (ax.get_title(), label or "no label")
 
 
+def test_the_driven_path_figures_name_every_lost_run_and_mark_where_it_was_lost():
+    """A diverged run with a trace is drawn up to where it was lost, × at its end, its
+    legend entry says where; one without a trace is named "not drawn"; the zoom is where
+    the finished runs are worst, not at the divergence."""
+    for course, upto in ((("lane_change", {}), 60.0), (LOOP, 812.0)):
+        path = build_course(*course).path
+        traces = {"pure_pursuit": _drive(path, 0.2), "lqr": _drive(path, 0.1),
+                  "stanley": _drive(path, 0.3, upto=upto, status="diverged")}  # fmt: skip
+        fig = plots.driven_paths(path, traces, lost={"pid": "diverged at s = 40 m"})
+        texts = [t.get_text() for ax in fig.axes for lg in [ax.get_legend()] if lg
+                 for t in lg.get_texts()]  # fmt: skip
+        where = f"s = {upto + 0.3:.0f} m" if upto < 1000 else f"s = {(upto + 0.3) / 1e3:.2f} km"
+        assert f"stanley (diverged at {where})" in texts, texts
+        assert "pid (diverged at s = 40 m, not drawn)" in texts, texts
+        assert "pure_pursuit" in texts and "lqr" in texts
+        ov = fig.axes[0]
+        st = [ln for ln in ov.get_lines() if ln.get_label().startswith("stanley")]
+        assert len(st) == 1 and list(st[0].get_markevery()) == [len(traces["stanley"]) - 1]
+        assert st[0].get_marker() == "X"
+        zoom = fig.axes[-1]
+        cx, cy = np.mean(zoom.get_xlim()), np.mean(zoom.get_ylim())
+        end = traces["stanley"]
+        assert np.hypot(cx - end["x"][-1], cy - end["y"][-1]) > 5.0
+        assert np.diff(zoom.get_xlim())[0] < 5.0  # sized to the finished runs' 0.2 m
+
+
 def _luminances(im) -> tuple[float, float]:
     """Luminance of the colour of the image's lowest and highest value."""
     lo, hi = np.nanmin(im.get_array()), np.nanmax(im.get_array())

@@ -192,3 +192,33 @@ def test_a_section_is_one_registration():
     names = [s.name for s in ordered()]
     assert names.index("overview") < names.index("test_probe") < names.index("paper_figures")
     assert SECTIONS.get("test_probe").description == "Says how many jobs."
+
+
+def test_the_driven_path_figure_names_the_trackers_that_never_finished(tmp_path, monkeypatch):
+    """At the highest speed one tracker diverges (its trace kept) and one raises (no trace):
+    the driven-path figure draws the first up to where it diverged and names both, with
+    where and how, beside the tracker that finished."""
+    from pathbench.report import plots
+
+    camp = tmp_path / "c.yaml"
+    camp.write_text(f"plugins: [{HERE / 'plugins' / 'faulty.py'}]\ncourses: [lane_change]\n"
+                    "speeds_kmh: [35]\ntrackers: {pure_pursuit: {}, pid: {kp: 20.0}, "
+                    "raises: {after_s: 0.2}}\n")  # fmt: skip
+    run_campaign(load_campaign(camp), tmp_path / "r", workers=1)
+    drawn, real = [], plots.driven_paths
+
+    def keep(*args, **kwargs):
+        drawn.append(real(*args, **kwargs))
+        return drawn[-1]
+
+    monkeypatch.setattr(plots, "driven_paths", keep)
+    rep = build_report(tmp_path / "r", fmt="md")
+    assert "path_lane_change" in {p.stem for p in rep.figures}
+    (fig,) = drawn
+    texts = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert "pure_pursuit" in texts
+    pid = [t for t in texts if t.startswith("pid (diverged at s = ")]
+    assert len(pid) == 1 and pid[0].endswith(" m)"), texts
+    assert "raises (failed, not drawn)" in texts, texts
+    line = next(ln for ln in fig.axes[0].get_lines() if ln.get_label() == pid[0])
+    assert len(line.get_xdata()) > 10 and line.get_marker() == "X"

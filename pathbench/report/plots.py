@@ -289,37 +289,46 @@ def summary_heatmap(
 
 
 def driven_paths(
-    path: Path, traces: Mapping[str, Trace], *, title: str = "", axes: Any = None
+    path: Path,
+    traces: Mapping[str, Trace],
+    *,
+    title: str = "",
+    axes: Any = None,
+    lost: Mapping[str, str] | None = None,
 ) -> Figure:
-    """Driven CG paths over a course, one per label, with a zoom where the error is largest;
-    on a long course the long-drive layout (:func:`pathbench.report.plots_track.long_drive`)."""
-    from pathbench.report import plots_track
+    """Driven CG paths over a course, one per label, with a zoom where the finished runs'
+    error is largest; on a long course the long-drive layout
+    (:func:`pathbench.report.plots_track.long_drive`).
 
-    if plots_track.is_long(path) and axes is None:
-        return plots_track.long_drive(path, traces, title=title)
+    A run that did not finish (its trace's ``status``) is drawn up to where it was lost,
+    × there, and its legend entry says where; ``lost`` names the runs lost without a trace
+    (label → how and where, e.g. ``"diverged at s = 72 m"``): "not drawn" in the legend.
+    """
+    from pathbench.report import plots_track as pt
+
+    if pt.is_long(path) and axes is None:
+        return pt.long_drive(path, traces, title=title, lost=lost)
     fig, axes = new_figure(1, 2, size=(9.5, 4.0), axes=axes)
     ax, zoom = axes[0][0], axes[0][1]
-    worst = (0.0, 0.0, 0.0)
     for n, a in enumerate((ax, zoom)):
-        plots_track.draw_path(a, path, ds=0.25, label=n == 0)
+        pt.draw_path(a, path, ds=0.25, label=n == 0)
     for n, (label, tr) in enumerate(traces.items()):
-        for a in (ax, zoom):
-            a.plot(tr["x"], tr["y"], color=f"C{n % 10}", lw=1.1, label=label)
-        if len(tr):
-            i = int(np.argmax(np.abs(tr["cte"])))
-            if abs(tr["cte"][i]) > worst[0]:
-                worst = (abs(tr["cte"][i]), tr["x"][i], tr["y"][i])
+        pt.draw_run(ax, tr, f"C{n % 10}", pt.run_label(label, tr))
+        pt.draw_run(zoom, tr, f"C{n % 10}", None)
+    pt.name_undrawn(ax, lost)
+    spots = pt.worst_spots(pt.finished(traces), 1)
+    worst = spots[0] if spots else {"abs": 0.0, "x": 0.0, "y": 0.0}
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.legend(loc="best")
-    half = max(3.0 * worst[0], 1.0)
-    zoom.set_xlim(worst[1] - half, worst[1] + half)
-    zoom.set_ylim(worst[2] - half, worst[2] + half)
+    half = max(3.0 * worst["abs"], 1.0)
+    zoom.set_xlim(worst["x"] - half, worst["x"] + half)
+    zoom.set_ylim(worst["y"] - half, worst["y"] + half)
     zoom.set_aspect("equal", adjustable="box")
     zoom.set_xlabel("x [m]")
     zoom.set_ylabel("y [m]")
-    zoom.set_title(f"zoom where |cte| is largest ({worst[0] * 100:.1f} cm)")
+    zoom.set_title(f"zoom where |cte| is largest ({worst['abs'] * 100:.1f} cm)")
     if title:
         fig.suptitle(title)
     return fig

@@ -8,6 +8,7 @@ needs — where the run was worst, and what happened there.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -51,6 +52,48 @@ def draw_path(ax: Any, path: Path, *, ds: float = 0.5, label: bool = True) -> No
     ax.plot(smp["x"] - right * nx, smp["y"] - right * ny, **EDGE_STYLE)
 
 
+def where_lost(status: str, reason: Any = "", s_end: float | None = None) -> str:
+    """How and where a run that did not finish ended, for a legend: ``"diverged at s =
+    812 m"`` (``s`` from the run's ``reason``, else ``s_end`` [m]; km from 1000 m)."""
+    m = re.search(r"at s = ([-\d.]+) m", str(reason or ""))
+    s = float(m.group(1)) if m else s_end
+    if s is None or not np.isfinite(s):
+        return str(status)
+    return f"{status} at s = " + (f"{s / 1000:.2f} km" if s >= 1000 else f"{s:.0f} m")
+
+
+def is_lost(trace: Trace) -> bool:
+    """Whether the run did not finish (its ``status`` is set and not ``ok``)."""
+    return trace.meta.get("status", "ok") != "ok"
+
+
+def run_label(label: str, trace: Trace) -> str:
+    """The legend entry of a drawn run: its label, and where it was lost if it was."""
+    if not is_lost(trace):
+        return label
+    s_end = float(trace["s"][-1]) if len(trace) else None
+    return f"{label} ({where_lost(trace.meta['status'], trace.meta.get('reason'), s_end)})"
+
+
+def draw_run(ax: Any, trace: Trace, color: str, label: str | None, lw: float = 1.1) -> None:
+    """A driven line; a lost run's ends in a × where it was lost."""
+    end = {"marker": "X", "markevery": [len(trace) - 1], "ms": 9, "mec": "w", "mew": 0.8}
+    ax.plot(trace["x"], trace["y"], color=color, lw=lw, label=label,
+            **(end if is_lost(trace) and len(trace) else {}))  # fmt: skip
+
+
+def name_undrawn(ax: Any, lost: Mapping[str, str] | None) -> None:
+    """Legend-only entries for the runs that were lost and kept no trace."""
+    for label, why in (lost or {}).items():
+        ax.plot([], [], ls="none", label=f"{label} ({why}, not drawn)")
+
+
+def finished(traces: Mapping[str, Trace]) -> Mapping[str, Trace]:
+    """The runs that finished, or all of them when none did (where to zoom)."""
+    done = {k: tr for k, tr in traces.items() if not is_lost(tr)}
+    return done or traces
+
+
 def worst_spots(
     traces: Mapping[str, Trace], k: int = 3, separation: float = 40.0
 ) -> list[dict[str, Any]]:
@@ -81,7 +124,7 @@ def _zoom(ax: Any, path: Path, traces: Mapping[str, Trace], spot: dict[str, Any]
     """An x–y window around one worst spot: wide enough for the offset and the edges."""
     draw_path(ax, path, ds=0.1, label=False)
     for m, tr in enumerate(traces.values()):
-        ax.plot(tr["x"], tr["y"], color=f"C{m % 10}", lw=1.1)
+        draw_run(ax, tr, f"C{m % 10}", None)
     half = max(3.0 * spot["abs"], 1.0)
     w = path.widths(spot["s"])
     if w is not None:
@@ -105,11 +148,34 @@ def _laps(ax: Any, path: Path, scale: float) -> None:
         ax.axvline(k * path.lap_length / scale, color="0.5", lw=0.7, ls=":")
 
 
-def long_drive(path: Path, traces: Mapping[str, Trace], *, title: str = "",
-               zooms: int = 3) -> Figure:  # fmt: skip
+def _cte_panel(ax: Any, path: Path, traces: Mapping[str, Trace]) -> None:
+    """cte against distance (laps dotted); scaled to the finished runs when some were lost
+    (their dotted lines run off it where they were lost)."""
+    scale, xlabel = distance_scale(path.length)
+    for m, tr in enumerate(traces.values()):
+        ax.plot(tr["dist"] / scale, tr["cte"] * 100.0, color=f"C{m % 10}", lw=0.9,
+                ls=":" if is_lost(tr) else "-")  # fmt: skip
+    done = [tr["cte"] * 100.0 for tr in finished(traces).values() if len(tr)]
+    if done and len(done) < len(traces):
+        lo, hi = min(float(np.min(c)) for c in done), max(float(np.max(c)) for c in done)
+        pad = 0.15 * max(hi - lo, 1.0)
+        ax.set_ylim(lo - pad, hi + pad)
+        ax.text(0.99, 0.03, "dotted: lost runs, up to where they were lost (off scale)",
+                transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
+                color="0.35")  # fmt: skip
+    _laps(ax, path, scale)
+    ax.axhline(0.0, color="0.3", lw=0.6)
+    ax.set_xlabel(xlabel + (" (dotted: laps)" if path.laps > 1 else ""))
+    ax.set_ylabel("cross-track error [cm]")
+
+
+def long_drive(path: Path, traces: Mapping[str, Trace], *, title: str = "", zooms: int = 3,
+               lost: Mapping[str, str] | None = None) -> Figure:  # fmt: skip
     """Several runs on a long course: the track (one lap, with its edges) with the worst
-    places numbered, cte against distance in km (laps dotted), and each worst place zoomed."""
-    spots = worst_spots(traces, zooms)
+    places of the finished runs numbered, cte against distance in km (laps dotted), and
+    each worst place zoomed. A lost run is drawn to where it was lost (× there, named in the
+    legend with where); ``lost`` names those lost without a trace ("not drawn")."""
+    spots = worst_spots(finished(traces), zooms)
     ncol = max(len(spots), 1)
     smp = path.sample(5.0, one_lap=True)
     span_x, span_y = np.ptp(smp["x"]), np.ptp(smp["y"])
@@ -128,11 +194,10 @@ def long_drive(path: Path, traces: Mapping[str, Trace], *, title: str = "",
             ax_xy, ax_e = fig.add_subplot(top[0, 0]), fig.add_subplot(top[0, 1])
             zoom_row = 1
         draw_path(ax_xy, path)
-        scale, xlabel = distance_scale(path.length)
         for m, (label, tr) in enumerate(traces.items()):
-            ax_xy.plot(tr["x"], tr["y"], color=f"C{m % 10}", lw=0.9, label=label)
-            ls = "-" if tr.meta.get("status", "ok") == "ok" else ":"
-            ax_e.plot(tr["dist"] / scale, tr["cte"] * 100.0, color=f"C{m % 10}", lw=0.9, ls=ls)
+            draw_run(ax_xy, tr, f"C{m % 10}", run_label(label, tr), lw=0.9)
+        name_undrawn(ax_xy, lost)
+        _cte_panel(ax_e, path, traces)
         for n, spot in enumerate(spots, 1):
             ax_xy.annotate(str(n), (spot["x"], spot["y"]), fontsize=9, fontweight="bold",
                            xytext=(4, 4), textcoords="offset points")  # fmt: skip
@@ -145,10 +210,6 @@ def long_drive(path: Path, traces: Mapping[str, Trace], *, title: str = "",
                         bbox_to_anchor=(1.0, 1.0), fontsize=7)  # fmt: skip
         else:
             ax_xy.legend(loc="best", fontsize=7)
-        _laps(ax_e, path, scale)
-        ax_e.axhline(0.0, color="0.3", lw=0.6)
-        ax_e.set_xlabel(xlabel + (" (dotted: laps)" if path.laps > 1 else ""))
-        ax_e.set_ylabel("cross-track error [cm]")
         for n, spot in enumerate(spots, 1):
             _zoom(fig.add_subplot(gs[zoom_row, n - 1]), path, traces, spot, n)
         if title:
