@@ -207,3 +207,24 @@ def test_tuning_history_puts_the_unfinished_evaluations_in_their_own_labelled_st
     assert max(main.get_ylim()) < 2.5  # the largest finite J is 2.0
     s_box, m_box = strip.get_window_extent(), main.get_window_extent()
     assert s_box.y0 >= m_box.y1 or s_box.y1 <= m_box.y0  # a strip of its own: no overlap
+
+
+def test_the_sensitivity_figure_puts_the_unfinished_gains_in_a_strip_on_their_lines_rows():
+    """Two lines (kd values), both lost at the largest k: a × for each on its line's row, in
+    its colour, inside a strip above the panel; the objective axis keeps the finite range."""
+    rows = [{"course": "c", "speed_kmh": 35.0, "tracker.k": k, "tracker.kd": kd,
+             "objective": np.inf if k == 4.0 or (k == 2.0 and kd == 1.0) else k * (1 + kd)}
+            for k in (0.5, 1.0, 2.0, 4.0) for kd in (0.1, 1.0)]  # fmt: skip
+    fig = plots.sensitivity(pd.DataFrame(rows), ["k", "kd"], ["course", "speed_kmh"], "rms_cte")
+    fig.draw_without_rendering()
+    main = fig.axes[0]
+    colour = {ln.get_label(): ln.get_color() for ln in main.get_lines()}
+    marks = [ln for ln in _x_markers(fig) if len(ln.get_xdata())]
+    got = {(ln.get_label(), float(x)) for ln in marks for x in ln.get_xdata()}
+    assert got == {("kd=0.1", 4.0), ("kd=1", 2.0), ("kd=1", 4.0)}
+    for ln in marks:
+        assert ln.axes is not main and _inside(ln)
+        assert to_rgba(ln.get_color()) == to_rgba(colour[ln.get_label()])
+        names = {t.get_text(): t.get_position()[1] for t in ln.axes.get_yticklabels()}
+        assert names[ln.get_label()] == pytest.approx(ln.get_ydata()[0])
+    assert max(main.get_ylim()) < 2.5  # the largest finite objective is 2.2

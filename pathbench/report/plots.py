@@ -356,10 +356,19 @@ def _unit(metric: str) -> str:
     return METRICS.get(metric).unit if metric in METRICS else "-"
 
 
+def _group_title(by: Sequence[str], key: tuple) -> str:
+    """``"lane_change, 35 km/h"``: a group's values, speeds with their unit."""
+    return ", ".join(
+        f"{v:g} km/h" if b == "speed_kmh" else (f"{v:g}" if isinstance(v, float) else str(v))
+        for b, v in zip(by, key, strict=True)
+    )
+
+
 def sensitivity(
     table: Any, gains: Sequence[str], by: Sequence[str], objective: str, axes: Any = None
 ) -> Figure:
-    """Objective vs the first swept gain, one panel per group, ✕ where a run did not finish.
+    """Objective vs the first swept gain, one panel per group; the gains at which a run did
+    not finish are × in a strip above the panel (:func:`lost_strip`), on their line's row.
 
     Other swept gains give one line per value combination.
     """
@@ -370,33 +379,37 @@ def sensitivity(
     fig, axes = new_figure(nrows, ncols, size=(3.4 * ncols, 2.5 * nrows), axes=axes)
     g0 = f"tracker.{gains[0]}"
     others = [f"tracker.{g}" for g in gains[1:]]
-    for idx, key in enumerate(groups):
-        ax = axes[idx // ncols][idx % ncols]
-        key = key if isinstance(key, tuple) else (key,)
-        sub = table
-        for b, v in zip(by, key, strict=True):
-            sub = sub[sub[b] == v]
-        lines = sub.groupby(others) if others else [((), sub)]
-        finite = sub["objective"][np.isfinite(sub["objective"])]
-        top = float(finite.max()) * 1.15 if len(finite) else 1.0
-        for n_line, (okey, part) in enumerate(lines):
-            part = part.sort_values(g0)
-            good = part[np.isfinite(part["objective"])]
-            label = ", ".join(f"{g}={v:g}" for g, v in zip(gains[1:], okey if isinstance(
-                okey, tuple) else (okey,), strict=False)) or None  # fmt: skip
-            ax.plot(good[g0], good["objective"], "o-", ms=3, color=f"C{n_line % 10}", label=label)
-            bad = part[~np.isfinite(part["objective"])]
-            ax.plot(bad[g0], np.full(len(bad), top), "x", color="C3", ms=6,
-                    label="did not finish" if n_line == 0 and len(bad) else None)  # fmt: skip
-        ax.set_title(", ".join(
-            f"{v:g} km/h" if b == "speed_kmh" else (f"{v:g}" if isinstance(v, float) else str(v))
-            for b, v in zip(by, key, strict=True)))  # fmt: skip
-        ax.set_xlabel(gains[0])
-        ax.set_ylabel(f"{objective} [{_unit(objective)}]")
-        if idx == 0 and (others or (~np.isfinite(sub["objective"])).any()):
-            ax.legend(fontsize=6)
-    for idx in range(n, nrows * ncols):
-        axes[idx // ncols][idx % ncols].set_visible(False)
+    with plt.rc_context(STYLE):  # the house style for the titles and labels set here
+        lost_any = False
+        for idx, key in enumerate(groups):
+            ax = axes[idx // ncols][idx % ncols]
+            key = key if isinstance(key, tuple) else (key,)
+            sub = table
+            for b, v in zip(by, key, strict=True):
+                sub = sub[sub[b] == v]
+            lines = sub.groupby(others) if others else [((), sub)]
+            lost = []
+            for n_line, (okey, part) in enumerate(lines):
+                part = part.sort_values(g0)
+                good = part[np.isfinite(part["objective"])]
+                okey = okey if isinstance(okey, tuple) else (okey,)
+                label = ", ".join(f"{g}={v:g}" for g, v in zip(gains[1:], okey, strict=False))
+                color = f"C{n_line % 10}"
+                ax.plot(good[g0], good["objective"], "o-", ms=3, color=color, label=label or None)
+                bad = part[~np.isfinite(part["objective"])]
+                if len(bad):
+                    lost.append((label or "did not finish", color, bad[g0]))
+            strip = lost_strip(ax, lost)
+            lost_any = lost_any or strip is not None
+            (strip or ax).set_title(_group_title(by, key))
+            ax.set_xlabel(gains[0])
+            ax.set_ylabel(f"{objective} [{_unit(objective)}]")
+            if idx == 0 and others:
+                ax.legend(fontsize=6)
+        for idx in range(n, nrows * ncols):
+            axes[idx // ncols][idx % ncols].set_visible(False)
+        if lost_any:
+            fig.suptitle("× above a panel: a run did not finish at that gain", fontsize=8)
     return fig
 
 
@@ -410,8 +423,8 @@ def tune_heatmap(table: Any, gains: Sequence[str], ax: Any = None) -> Figure:
     with plt.rc_context(STYLE):
         im = ax.imshow(np.ma.masked_invalid(data), aspect="auto", origin="lower",
                        cmap=score_cmap())  # fmt: skip
-        ax.set_yticks(range(len(worst.index)), [f"{v:g}" for v in worst.index])
-        ax.set_xticks(range(len(worst.columns)), [f"{v:g}" for v in worst.columns])
+        ax.set_yticks(range(len(worst.index)), [f"{v:.3g}" for v in worst.index])
+        ax.set_xticks(range(len(worst.columns)), [f"{v:.3g}" for v in worst.columns])
         ax.set_ylabel(gains[0])
         ax.set_xlabel(gains[1])
         ax.grid(False)
