@@ -254,7 +254,7 @@ def tune(
     folder ``results/<name>``) are copied in first and not run again (same job ids).
     """
     from pathbench.metrics import METRICS
-    from pathbench.report import plots
+    from pathbench.report import plots, plots_tuning
     from pathbench.runner import run_campaign
     from pathbench.store import table, write_parquet
 
@@ -287,11 +287,11 @@ def tune(
         arrays, {objective: unit, "objective": unit, "normalised": "-", "speed_kmh": "km/h"},
         {"objective": f"{objective}, infinite if the run did not finish",
          "normalised": "objective / best objective of its group"}))  # fmt: skip
-    plots.save(plots.sensitivity(sel.table, gains, sel.cells, objective),
+    plots.save(plots_tuning.sensitivity(sel.table, gains, sel.cells, objective),
                dest / "sensitivity.png")  # fmt: skip
     sel.files = [dest / "tune.parquet", dest / "sensitivity.png"]
     if len(gains) == 2:
-        plots.save(plots.tune_heatmap(sel.table, gains), dest / "heatmap.png")
+        plots.save(plots_tuning.tune_heatmap(sel.table, gains), dest / "heatmap.png")
         sel.files.append(dest / "heatmap.png")
     if refine and sel.robust is not None:
         quiet = {**run_kwargs, "progress": None}  # one evaluation = one small run: no bars

@@ -25,7 +25,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
                  "pathbench.noise", "pathbench.metrics")),
     ("run", ("pathbench.runspec", "pathbench.sim")),
     ("figures", ("pathbench.report.plots", "pathbench.report.plots_analysis",
-                 "pathbench.report.plots_track")),
+                 "pathbench.report.plots_track", "pathbench.report.plots_tuning")),
     ("records", ("pathbench.job", "pathbench.store", "pathbench.records",
                  "pathbench.trace_policy", "pathbench.campaign", "pathbench.joblist",
                  "pathbench.metrics_file",

@@ -11,7 +11,7 @@ import pytest
 from matplotlib.colors import to_rgba
 
 from pathbench.courses import build_course
-from pathbench.report import plots, plots_analysis
+from pathbench.report import plots, plots_analysis, plots_tuning
 from pathbench.trace import Trace
 
 #: the long-drive campaign's loop: 10 laps of 235 m, the long-drive layout
@@ -124,7 +124,7 @@ def test_every_heatmap_is_darker_where_better_and_says_so():
                           "zeta": 1.0 - v * d / 10}
                          for v in (10.0, 30.0) for d in (0.0, 0.1)])  # fmt: skip
     figs = {"summary": (plots.summary_heatmap(heat), True),
-            "tune": (plots.tune_heatmap(pd.DataFrame(rows), ["k", "kd"]), True),
+            "tune": (plots_tuning.tune_heatmap(pd.DataFrame(rows), ["k", "kd"]), True),
             "rho": (plots_analysis.stability_map(grid, "extra_steer_delay"), True),
             "zeta": (plots_analysis.stability_map(grid, "extra_steer_delay", color="zeta"),
                      False)}  # fmt: skip
@@ -187,7 +187,7 @@ def test_tuning_history_puts_the_unfinished_evaluations_in_their_own_labelled_st
         "stanley": [1.0, 0.8, np.inf, 0.7, 0.6],
         "lqr": [0.5, 0.4, 0.45, 0.3, 0.35],
     }
-    fig = plots.tuning_history(hist)
+    fig = plots_tuning.tuning_history(hist)
     fig.draw_without_rendering()
     main = fig.axes[0]
     colour = {ln.get_label(): ln.get_color() for ln in main.get_lines() if ln.get_label() in hist}
@@ -215,7 +215,8 @@ def test_the_sensitivity_figure_puts_the_unfinished_gains_in_a_strip_on_their_li
     rows = [{"course": "c", "speed_kmh": 35.0, "tracker.k": k, "tracker.kd": kd,
              "objective": np.inf if k == 4.0 or (k == 2.0 and kd == 1.0) else k * (1 + kd)}
             for k in (0.5, 1.0, 2.0, 4.0) for kd in (0.1, 1.0)]  # fmt: skip
-    fig = plots.sensitivity(pd.DataFrame(rows), ["k", "kd"], ["course", "speed_kmh"], "rms_cte")
+    by = ["course", "speed_kmh"]
+    fig = plots_tuning.sensitivity(pd.DataFrame(rows), ["k", "kd"], by, "rms_cte")
     fig.draw_without_rendering()
     main = fig.axes[0]
     colour = {ln.get_label(): ln.get_color() for ln in main.get_lines()}

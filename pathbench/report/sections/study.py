@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from pathbench.report import plots
+from pathbench.report import plots_tuning
 from pathbench.report.section import section
 
 
@@ -41,7 +41,7 @@ def study(ctx, doc) -> None:
     doc.table("Tuned gains", pd.DataFrame(rows).set_index("tracker"))
     hist = {t: [np.inf if x is None else x for x in v["history"]] for t, v in
             st["tuned"].items()}  # fmt: skip
-    doc.figure("tuning_history", plots.tuning_history(hist),
+    doc.figure("tuning_history", plots_tuning.tuning_history(hist),
                "best objective so far against the evaluations spent (equal budgets)")  # fmt: skip
     _train_vs_test(ctx, doc)
 
