@@ -229,3 +229,26 @@ def test_the_sensitivity_figure_puts_the_unfinished_gains_in_a_strip_on_their_li
         names = {t.get_text(): t.get_position()[1] for t in ln.axes.get_yticklabels()}
         assert names[ln.get_label()] == pytest.approx(ln.get_ydata()[0])
     assert max(main.get_ylim()) < 2.5  # the largest finite objective is 2.2
+
+
+def test_a_tall_strip_leaves_the_title_above_it_clear():
+    """Drawn once, as when saved: with five trackers' rows in the strip, the figure's title
+    overlaps neither the strip's own title nor its rows."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    rng = np.random.default_rng(0)
+    hist = {f"tracker_{i}": list(np.where(rng.random(15) < 0.3, np.inf, rng.normal(-5, 0.5, 15)))
+            for i in range(7)}  # fmt: skip
+    curves = {"plant.delay": pd.DataFrame({f"t{i}": [1.0, 1.5, np.inf] for i in range(6)},
+                                          index=["0", "0.05", "0.1"])}  # fmt: skip
+    for fig in (plots_tuning.tuning_history(hist), plots.degradation(curves)):
+        FigureCanvasAgg(fig).draw()
+        renderer = fig.canvas.get_renderer()
+        title = fig.get_suptitle() and fig._suptitle.get_window_extent(renderer)
+        assert title, "the title is the figure's, above the strip"
+        strip = fig.axes[0].child_axes[0]
+        assert len(strip.get_yticklabels()) >= 5
+        for text in [strip.title, strip._left_title, *strip.get_yticklabels()]:
+            if text.get_text():
+                assert not title.overlaps(text.get_window_extent(renderer)), text.get_text()
+        assert not title.overlaps(strip.get_window_extent(renderer))

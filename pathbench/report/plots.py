@@ -119,6 +119,16 @@ def lost_strip(
     return strip
 
 
+def settle(fig: Figure, passes: int = 2) -> None:
+    """Lay ``fig`` out ``passes`` times before it is drawn (with a constrained layout; else
+    nothing): a strip of :func:`lost_strip` is sized from its axes, which each pass moves,
+    so the one pass of a save alone leaves a tall strip over the title above it."""
+    engine = fig.get_layout_engine()
+    with plt.rc_context(STYLE):
+        for _ in range(passes if engine is not None else 0):
+            engine.execute(fig)
+
+
 def job_figure(trace: Trace, path: Path | None = None, title: str = "") -> Figure:
     """One run: driven line over the path (and its track edges), cte and steering vs
     distance travelled; on a long course the long-drive layout
@@ -479,4 +489,6 @@ def degradation(
         fig.legend(list(handles.values()), list(handles), loc="outside lower center",
                    ncols=min(len(handles), 6))  # fmt: skip
         fig.suptitle(title or f"degradation of {metric}")
+    if losers:
+        settle(fig)
     return fig

@@ -9,7 +9,16 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from pathbench.report.plots import BETTER, STYLE, lost_strip, new_figure, one_axes, plt, score_cmap
+from pathbench.report.plots import (
+    BETTER,
+    STYLE,
+    lost_strip,
+    new_figure,
+    one_axes,
+    plt,
+    score_cmap,
+    settle,
+)
 
 
 def _unit(metric: str) -> str:
@@ -72,6 +81,8 @@ def sensitivity(
             axes[idx // ncols][idx % ncols].set_visible(False)
         if lost_any:
             fig.suptitle("× above a panel: a run did not finish at that gain", fontsize=8)
+    if lost_any:
+        settle(fig)
     return fig
 
 
@@ -122,4 +133,6 @@ def tuning_history(
             ax.set_title(head)
         else:  # the strip sits where the title would: the title goes above it
             fig.suptitle(head, fontsize=9)
+    if strip is not None:
+        settle(fig)
     return fig
