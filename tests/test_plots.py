@@ -252,3 +252,20 @@ def test_a_tall_strip_leaves_the_title_above_it_clear():
             if text.get_text():
                 assert not title.overlaps(text.get_window_extent(renderer)), text.get_text()
         assert not title.overlaps(strip.get_window_extent(renderer))
+
+
+def test_the_numbers_on_a_heatmap_contrast_with_their_cells():
+    """Two outliers stretch the scale: a cell well above the mean is still dark, and its
+    number is white, as on every dark cell (black on every light one)."""
+    cols = pd.MultiIndex.from_tuples([(f"c{j}", 10.0) for j in range(6)])
+    values = [[0.03, 0.04, 0.05, 0.06, 0.04, 0.05], [0.49, 1.99, 0.04, 0.05, 0.03, 1.9]]
+    table = pd.DataFrame(values, index=["a", "b"], columns=cols)
+    fig = plots.summary_heatmap(table)
+    ax = fig.axes[0]
+    im = ax.images[0]
+    texts = ax.texts
+    assert len(texts) == 12
+    for t in texts:
+        j, i = t.get_position()
+        cell = _luminance(im.cmap(im.norm(im.get_array()[int(i), int(j)])))
+        assert abs(_luminance(t.get_color()) - cell) > 0.4, (t.get_text(), cell)

@@ -280,18 +280,11 @@ def summary_heatmap(
             fontsize=7,
         )
         ax.grid(False)
-        for i in range(data.shape[0]):
-            for j in range(data.shape[1]):
-                if np.isfinite(data[i, j]):
-                    ax.text(
-                        j,
-                        i,
-                        f"{data[i, j]:.1f}",
-                        ha="center",
-                        va="center",
-                        fontsize=7,
-                        color="white" if data[i, j] < np.nanmean(data) else "black",
-                    )
+        for (i, j), v in np.ndenumerate(data):
+            if np.isfinite(v):  # white on a dark cell, black on a light one
+                r, g, b, _ = im.cmap(im.norm(v))
+                ink = "white" if 0.2126 * r + 0.7152 * g + 0.0722 * b < 0.45 else "black"
+                ax.text(j, i, f"{v:.1f}", ha="center", va="center", fontsize=7, color=ink)
         fig.colorbar(im, ax=ax, label=f"{label}\n({BETTER})")
         if title:
             ax.set_title(title)
