@@ -35,6 +35,18 @@ STYLE: dict[str, Any] = {
 PATH_STYLE = {"color": "0.55", "lw": 3.0, "alpha": 0.45, "label": "reference path"}
 
 
+#: the convention of every heatmap's colour bar: the better end of the scale is the darker
+BETTER = "darker = better"
+
+
+def score_cmap(lower_is_better: bool = True) -> Any:
+    """The colour map of every heatmap: viridis, darker where better (at the low end when
+    ``lower_is_better``, at the high end otherwise); cells without a value grey. Say so with
+    :data:`BETTER` in the colour bar's label."""
+    name = "viridis" if lower_is_better else "viridis_r"
+    return matplotlib.colormaps[name].with_extremes(bad="0.85")
+
+
 def new_figure(
     nrows: int = 1,
     ncols: int = 1,
@@ -70,6 +82,51 @@ def save(fig: Figure, dest: Any) -> None:
     """Save a figure as PNG with the house style."""
     with plt.rc_context(STYLE):
         fig.savefig(dest)
+
+
+def lost_strip(
+    ax: Any,
+    rows: Sequence[tuple[str, Any, Any]],
+    *,
+    names: bool = True,
+    label: str = "",
+) -> Any:
+    """A strip above ``ax``, on its x axis, with one row per ``(name, colour, xs)``: a ×
+    in the row's colour at each x where that run was lost (did not finish). Rows are named
+    on the left (``names``) in their colours; ``label`` names the strip. Returns the strip's
+    axes (None without rows)."""
+    if not rows:
+        return None
+    with plt.rc_context(STYLE):
+        height = 0.06 * len(rows) + 0.05
+        strip = ax.inset_axes((0.0, 1.02, 1.0, height), sharex=ax)
+        for i, (name, color, xs) in enumerate(rows):
+            xs = np.asarray(xs, dtype=float)
+            if not len(xs):  # a row kept empty, aligned with another panel's strip
+                continue
+            strip.plot(xs, np.full(len(xs), float(i)), "x", color=color, ms=6, mew=1.6,
+                       ls="none", label=name)  # fmt: skip
+        strip.set_ylim(len(rows) - 0.5, -0.5)  # the first row on top
+        strip.set_yticks(range(len(rows)), [n for n, _, _ in rows] if names else [])
+        for tick, (_, color, _) in zip(strip.get_yticklabels(), rows, strict=False):
+            tick.set_color(color)
+        strip.tick_params(axis="y", length=0, labelsize=7)
+        strip.tick_params(axis="x", labelbottom=False)
+        strip.grid(axis="y", visible=False)
+        strip.set_facecolor("0.96")
+        if label:
+            strip.set_title(label, fontsize=8, loc="left")
+    return strip
+
+
+def settle(fig: Figure, passes: int = 2) -> None:
+    """Lay ``fig`` out ``passes`` times before it is drawn (with a constrained layout; else
+    nothing): a strip of :func:`lost_strip` is sized from its axes, which each pass moves,
+    so the one pass of a save alone leaves a tall strip over the title above it."""
+    engine = fig.get_layout_engine()
+    with plt.rc_context(STYLE):
+        for _ in range(passes if engine is not None else 0):
+            engine.execute(fig)
 
 
 def job_figure(trace: Trace, path: Path | None = None, title: str = "") -> Figure:
@@ -213,8 +270,7 @@ def summary_heatmap(
     fig, ax = one_axes(ax, (max(6.0, 0.55 * data.shape[1] + 2.5), 0.55 * data.shape[0] + 1.6))
     with plt.rc_context(STYLE):
         masked = np.ma.masked_invalid(data)
-        cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.85")
-        im = ax.imshow(masked, aspect="auto", cmap=cmap)
+        im = ax.imshow(masked, aspect="auto", cmap=score_cmap())
         ax.set_yticks(range(len(table.index)), [str(i) for i in table.index])
         ax.set_xticks(
             range(len(table.columns)),
@@ -224,55 +280,58 @@ def summary_heatmap(
             fontsize=7,
         )
         ax.grid(False)
-        for i in range(data.shape[0]):
-            for j in range(data.shape[1]):
-                if np.isfinite(data[i, j]):
-                    ax.text(
-                        j,
-                        i,
-                        f"{data[i, j]:.1f}",
-                        ha="center",
-                        va="center",
-                        fontsize=7,
-                        color="white" if data[i, j] < np.nanmean(data) else "black",
-                    )
-        fig.colorbar(im, ax=ax, label=label)
+        for (i, j), v in np.ndenumerate(data):
+            if np.isfinite(v):  # white on a dark cell, black on a light one
+                r, g, b, _ = im.cmap(im.norm(v))
+                ink = "white" if 0.2126 * r + 0.7152 * g + 0.0722 * b < 0.45 else "black"
+                ax.text(j, i, f"{v:.1f}", ha="center", va="center", fontsize=7, color=ink)
+        fig.colorbar(im, ax=ax, label=f"{label}\n({BETTER})")
         if title:
             ax.set_title(title)
     return fig
 
 
 def driven_paths(
-    path: Path, traces: Mapping[str, Trace], *, title: str = "", axes: Any = None
+    path: Path,
+    traces: Mapping[str, Trace],
+    *,
+    title: str = "",
+    axes: Any = None,
+    lost: Mapping[str, str] | None = None,
 ) -> Figure:
-    """Driven CG paths over a course, one per label, with a zoom where the error is largest;
-    on a long course the long-drive layout (:func:`pathbench.report.plots_track.long_drive`)."""
-    from pathbench.report import plots_track
+    """Driven CG paths over a course, one per label, with a zoom where the finished runs'
+    error is largest; on a long course the long-drive layout
+    (:func:`pathbench.report.plots_track.long_drive`).
 
-    if plots_track.is_long(path) and axes is None:
-        return plots_track.long_drive(path, traces, title=title)
+    A run that did not finish (its trace's ``status``) is drawn up to where it was lost,
+    × there, and its legend entry says where; ``lost`` names the runs lost without a trace
+    (label → how and where, e.g. ``"diverged at s = 72 m"``): "not drawn" in the legend.
+    """
+    from pathbench.report import plots_track as pt
+
+    if pt.is_long(path) and axes is None:
+        return pt.long_drive(path, traces, title=title, lost=lost)
     fig, axes = new_figure(1, 2, size=(9.5, 4.0), axes=axes)
     ax, zoom = axes[0][0], axes[0][1]
-    worst = (0.0, 0.0, 0.0)
     for n, a in enumerate((ax, zoom)):
-        plots_track.draw_path(a, path, ds=0.25, label=n == 0)
+        pt.draw_path(a, path, ds=0.25, label=n == 0)
     for n, (label, tr) in enumerate(traces.items()):
-        for a in (ax, zoom):
-            a.plot(tr["x"], tr["y"], color=f"C{n % 10}", lw=1.1, label=label)
-        if len(tr):
-            i = int(np.argmax(np.abs(tr["cte"])))
-            if abs(tr["cte"][i]) > worst[0]:
-                worst = (abs(tr["cte"][i]), tr["x"][i], tr["y"][i])
+        pt.draw_run(ax, tr, f"C{n % 10}", pt.run_label(label, tr))
+        pt.draw_run(zoom, tr, f"C{n % 10}", None)
+    pt.name_undrawn(ax, lost)
+    spots = pt.worst_spots(pt.finished(traces), 1)
+    worst = spots[0] if spots else {"abs": 0.0, "x": 0.0, "y": 0.0}
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.legend(loc="best")
-    half = max(3.0 * worst[0], 1.0)
-    zoom.set_xlim(worst[1] - half, worst[1] + half)
-    zoom.set_ylim(worst[2] - half, worst[2] + half)
+    half = max(3.0 * worst["abs"], 1.0)
+    zoom.set_xlim(worst["x"] - half, worst["x"] + half)
+    zoom.set_ylim(worst["y"] - half, worst["y"] + half)
     zoom.set_aspect("equal", adjustable="box")
     zoom.set_xlabel("x [m]")
-    zoom.set_title(f"zoom where |cte| is largest ({worst[0] * 100:.1f} cm)")
+    zoom.set_ylabel("y [m]")
+    zoom.set_title(f"zoom where |cte| is largest ({worst['abs'] * 100:.1f} cm)")
     if title:
         fig.suptitle(title)
     return fig
@@ -291,75 +350,6 @@ def compute_time(stats: Any, *, title: str = "", ax: Any = None) -> Figure:
     ax.legend()
     if title:
         ax.set_title(title)
-    return fig
-
-
-def _unit(metric: str) -> str:
-    from pathbench.metrics import METRICS
-
-    return METRICS.get(metric).unit if metric in METRICS else "-"
-
-
-def sensitivity(
-    table: Any, gains: Sequence[str], by: Sequence[str], objective: str, axes: Any = None
-) -> Figure:
-    """Objective vs the first swept gain, one panel per group, ✕ where a run did not finish.
-
-    Other swept gains give one line per value combination.
-    """
-    groups = list(table.groupby(list(by)).groups)
-    n = len(groups)
-    ncols = min(n, 3)
-    nrows = int(np.ceil(n / ncols))
-    fig, axes = new_figure(nrows, ncols, size=(3.4 * ncols, 2.5 * nrows), axes=axes)
-    g0 = f"tracker.{gains[0]}"
-    others = [f"tracker.{g}" for g in gains[1:]]
-    for idx, key in enumerate(groups):
-        ax = axes[idx // ncols][idx % ncols]
-        key = key if isinstance(key, tuple) else (key,)
-        sub = table
-        for b, v in zip(by, key, strict=True):
-            sub = sub[sub[b] == v]
-        lines = sub.groupby(others) if others else [((), sub)]
-        finite = sub["objective"][np.isfinite(sub["objective"])]
-        top = float(finite.max()) * 1.15 if len(finite) else 1.0
-        for n_line, (okey, part) in enumerate(lines):
-            part = part.sort_values(g0)
-            good = part[np.isfinite(part["objective"])]
-            label = ", ".join(f"{g}={v:g}" for g, v in zip(gains[1:], okey if isinstance(
-                okey, tuple) else (okey,), strict=False)) or None  # fmt: skip
-            ax.plot(good[g0], good["objective"], "o-", ms=3, color=f"C{n_line % 10}", label=label)
-            bad = part[~np.isfinite(part["objective"])]
-            ax.plot(bad[g0], np.full(len(bad), top), "x", color="C3", ms=6,
-                    label="did not finish" if n_line == 0 and len(bad) else None)  # fmt: skip
-        ax.set_title(", ".join(
-            f"{v:g} km/h" if b == "speed_kmh" else (f"{v:g}" if isinstance(v, float) else str(v))
-            for b, v in zip(by, key, strict=True)))  # fmt: skip
-        ax.set_xlabel(gains[0])
-        ax.set_ylabel(f"{objective} [{_unit(objective)}]")
-        if idx == 0 and (others or (~np.isfinite(sub["objective"])).any()):
-            ax.legend(fontsize=6)
-    for idx in range(n, nrows * ncols):
-        axes[idx // ncols][idx % ncols].set_visible(False)
-    return fig
-
-
-def tune_heatmap(table: Any, gains: Sequence[str], ax: Any = None) -> Figure:
-    """Worst normalised objective over all groups, for two swept gains (∞ shown grey)."""
-    ga, gb = (f"tracker.{g}" for g in gains[:2])
-    worst = table.groupby([ga, gb])["normalised"].max().unstack(gb)
-    data = np.array(worst.to_numpy(dtype=float))
-    data[~np.isfinite(data)] = np.nan
-    fig, ax = one_axes(ax, (5.5, 4.0))
-    with plt.rc_context(STYLE):
-        cmap = matplotlib.colormaps["viridis_r"].with_extremes(bad="0.85")
-        im = ax.imshow(np.ma.masked_invalid(data), aspect="auto", origin="lower", cmap=cmap)
-        ax.set_yticks(range(len(worst.index)), [f"{v:g}" for v in worst.index])
-        ax.set_xticks(range(len(worst.columns)), [f"{v:g}" for v in worst.columns])
-        ax.set_ylabel(gains[0])
-        ax.set_xlabel(gains[1])
-        ax.grid(False)
-        fig.colorbar(im, ax=ax, label="worst objective / group best (grey: did not finish)")
     return fig
 
 
@@ -450,26 +440,31 @@ def degradation(
     """Median degradation (metric / nominal twin's) against each perturbation axis.
 
     ``curves`` maps an axis name to a table (rows: axis values, columns: trackers);
-    values at which the median run was lost (``inf``) are drawn as crosses on the top
-    edge.
+    values at which the median run was lost (``inf``) are crosses in a strip above the
+    panel (:func:`lost_strip`), one row per tracker that lost any, in its colour.
     """
     n = len(curves)
     fig, axes = new_figure(1, n, size=(3.6 * n, 3.0), axes=axes)
+    trackers = list(dict.fromkeys(c for t in curves.values() for c in t.columns))
+    losers = [t for t in trackers
+              if any(t in tb and np.isinf(tb[t].to_numpy(dtype=float)).any()
+                     for tb in curves.values())]  # fmt: skip
+    colour = {t: f"C{i % 10}" for i, t in enumerate(trackers)}  # one colour per tracker
     with plt.rc_context(STYLE):
-        for ax, (axis, table) in zip(axes[0], curves.items(), strict=True):
+        for k, (ax, (axis, table)) in enumerate(zip(axes[0], curves.items(), strict=True)):
             vals = np.asarray(table.to_numpy(dtype=float))
             finite = vals[np.isfinite(vals)]
-            top = max(2.0, float(np.max(finite)) * 1.5) if len(finite) else 2.0
+            top = max(1.5, float(np.max(finite)) * 1.15) if len(finite) else 2.0
             labels = [str(v) for v in table.index]
             x = np.arange(len(labels))
-            for j, trk in enumerate(table.columns):
+            cols = list(table.columns)
+            for j, trk in enumerate(cols):
                 y = vals[:, j]
-                (line,) = ax.plot(x, np.where(np.isfinite(y), y, np.nan), marker="o", ms=4,
-                                  label=trk)  # fmt: skip
-                lost = np.isinf(y)
-                if lost.any():
-                    ax.plot(x[lost], np.full(lost.sum(), top * (0.93 + 0.012 * j)), "x",
-                            color=line.get_color(), ms=8, mew=2)  # fmt: skip
+                ax.plot(x, np.where(np.isfinite(y), y, np.nan), marker="o", ms=4,
+                        color=colour[trk], label=trk)  # fmt: skip
+            lost = [(t, colour[t], x[np.isinf(vals[:, cols.index(t)])] if t in cols else x[:0])
+                    for t in losers]  # fmt: skip
+            lost_strip(ax, lost, names=k == 0, label="× = median run lost" if k == 0 else "")
             ax.set_yscale("log")
             lo = min(0.8, float(np.min(finite)) * 0.9) if len(finite) else 0.8
             ax.set_ylim(lo, top)
@@ -478,37 +473,15 @@ def degradation(
             ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
             ax.axhline(1.0, color="0.4", lw=0.8, ls="--")
             ax.set_xticks(x, labels)
+            ax.set_xlim(-0.4, len(labels) - 0.6)
             unit = (units or {}).get(axis, "")
             ax.set_xlabel(f"{axis} [{unit}]" if unit else axis)
             ax.set_ylabel(f"{metric} / nominal [-]")
-        axes[0][0].legend(loc="upper left")
-        fig.suptitle(title or f"degradation of {metric} (× = median run lost)")
-    return fig
-
-
-def tuning_history(
-    histories: Mapping[str, Sequence[float]], *, title: str = "", ax: Any = None
-) -> Figure:
-    """Best objective found so far against the evaluations spent, one line per tracker
-    (× above the plot: an evaluation at which some training run did not finish)."""
-    with plt.rc_context(STYLE):
-        fig, ax = one_axes(ax, (7.5, 4.0))
-        lost = []
-        for name, hist in histories.items():
-            h = np.asarray(hist, dtype=float)
-            best = np.minimum.accumulate(np.where(np.isfinite(h), h, np.inf))
-            x = np.arange(1, len(h) + 1)
-            (line,) = ax.plot(x, np.where(np.isfinite(best), best, np.nan), lw=2, label=name,
-                              drawstyle="steps-post")  # fmt: skip
-            ax.plot(x, np.where(np.isfinite(h), h, np.nan), ".", color=line.get_color(), alpha=0.5)
-            lost.append((x[~np.isfinite(h)], line.get_color()))
-        top = ax.get_ylim()[1]
-        for i, (xs, color) in enumerate(lost):
-            ax.plot(xs, np.full(len(xs), top + 0.04 * (i + 1) * abs(top)), "x", color=color,
-                    clip_on=False)  # fmt: skip
-        ax.set_xlabel("evaluations spent")
-        ax.set_ylabel("objective J (lower is better)")
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-        ax.set_title(title or "equal-budget tuning: best J so far (dots: every evaluation; "
-                     "× on top: a run did not finish)", pad=18)  # fmt: skip
+        handles = {h.get_label(): h for ax in axes[0] for h in ax.get_lines()
+                   if h.get_label() in colour}  # fmt: skip
+        fig.legend(list(handles.values()), list(handles), loc="outside lower center",
+                   ncols=min(len(handles), 6))  # fmt: skip
+        fig.suptitle(title or f"degradation of {metric}")
+    if losers:
+        settle(fig)
     return fig
