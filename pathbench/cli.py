@@ -434,6 +434,7 @@ app.command()(cli_speed.identify)
 app.command()(cli_speed.match)
 app.command()(cli_analyze.analyze)
 app.command()(cli_init.init)
+app.command()(cli_init.numerics)
 
 
 # ------------------------------------------------------------------ vehicle
@@ -581,22 +582,3 @@ def demo(
     names = [c.strip() for c in courses.split(",") if c.strip()] if courses else None
     summary = run_demo(out, vehicle, kmh, courses=names)
     console.print(summary)
-
-
-# ------------------------------------------------------------------ numerics
-@app.command()
-def numerics(
-    describe: bool = typer.Option(
-        False, "--describe", help="Print what this process runs on (the manifest's numerics)."
-    ),
-) -> None:
-    """Print the pinned floating-point kernels as shell assignments.
-
-    For processes that load NumPy before pathbench can pin its kernels, such as a Dask
-    worker on another machine: ``env $(pathbench numerics) dask worker tcp://HOST:8786``.
-    """
-    import json
-
-    from pathbench import numerics as nm
-
-    typer.echo(json.dumps(nm.describe(), indent=2) if describe else nm.assignments())

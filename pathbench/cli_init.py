@@ -1,5 +1,6 @@
-"""``pathbench init`` and ``pathbench list campaigns``: start a folder of one's own from the
-starter files, and name the built-in campaigns."""
+"""Setting up: ``pathbench init`` (a folder of one's own from the starter files), ``pathbench
+list campaigns`` (the built-in campaigns) and ``pathbench numerics`` (the pinned
+floating-point kernels, for a shell that starts workers)."""
 
 from __future__ import annotations
 
@@ -37,3 +38,20 @@ def list_campaigns(tbl: Table) -> None:
     for name, study, description in builtin_campaigns():
         tbl.add_row(name, f"pathbench {'study' if study else 'run'} {name}", description)
     tbl.caption = f"files in {PACKAGE_CAMPAIGNS}; a file of the same name wins"
+
+
+def numerics(
+    describe: bool = typer.Option(
+        False, "--describe", help="Print what this process runs on (the manifest's numerics)."
+    ),
+) -> None:
+    """Print the pinned floating-point kernels as shell assignments.
+
+    For processes that load NumPy before pathbench can pin its kernels, such as a Dask
+    worker on another machine: ``env $(pathbench numerics) dask worker tcp://HOST:8786``.
+    """
+    import json
+
+    from pathbench import numerics as nm
+
+    typer.echo(json.dumps(nm.describe(), indent=2) if describe else nm.assignments())
