@@ -71,7 +71,7 @@ from typing import Any, NamedTuple
 from pathbench import trace_policy, yamlio
 from pathbench.campaign_files import load_with_includes, located, plain
 from pathbench.campaign_vehicles import vehicle_group
-from pathbench.config import ParamError, build, radians_from_degrees
+from pathbench.config import ParamError, build, doc_unit, radians_from_degrees
 from pathbench.errors import ConfigError
 from pathbench.job import Job
 from pathbench.joblist import AxisValues, Chain, Entry, Variants, expand, job_ids
@@ -394,7 +394,7 @@ def _components(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
             # one column may hold gains of several components (pure pursuit's k [s],
             # Stanley's k [1/s]): then its unit is given per component
             seen = owners.setdefault(f"{col}.{pname}", {})
-            seen[label] = _unit(doc)
+            seen[label] = doc_unit(doc)
             per = ", ".join(f"{u or '-'} ({n})" for n, u in seen.items())
             units[f"{col}.{pname}"] = per if len(set(seen.values())) > 1 else seen[label]
         params = located(node, {}) if params is None else params
@@ -445,7 +445,7 @@ def _settings(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
     cls, deg = sec.cls, sec.deg_keys
     node = _section(raw, key)
     fields = [fl for fl in dataclasses.fields(cls) if fl.name not in deg.values()]
-    units.update({f"{key}.{fl.name}": _unit(fl.metadata.get("doc", "")) for fl in fields})
+    units.update({f"{key}.{fl.name}": doc_unit(fl.metadata.get("doc", "")) for fl in fields})
     units.update({f"{key}.{d}": "deg" for d in deg})
     valid = [fl.name for fl in fields] + list(deg)
     for k in node:
@@ -474,7 +474,7 @@ def _estimators(raw: LocatedDict, units: dict[str, str]) -> Group:
     names = sweep_values(raw.get("estimator", "truth"), "estimator", raw, "estimator")
     node = _section(raw, "sensors")
     for fl in dataclasses.fields(SensorSpec):
-        units[f"sensors.{fl.name}"] = _unit(fl.metadata.get("doc", ""))
+        units[f"sensors.{fl.name}"] = doc_unit(fl.metadata.get("doc", ""))
     noise = raw.get("noise")
     noisy = isinstance(noise, dict) and any(
         any(v for v in sweep_values(val, f"noise.{k}")) for k, val in noise.items()
@@ -538,10 +538,3 @@ def _check_rates(spec: dict[str, Any], raw: LocatedDict) -> None:
             raise error(exc.message, node, exc.field, key=f"sensors.{exc.field}") from None
         at = "sensors" if "sensors" in raw else "estimator"
         raise error(exc.message, raw, at, key=f"sensors.{exc.field}") from None
-
-
-def _unit(doc: str) -> str:
-    """The unit of a field from its doc: the trailing ``[...]``."""
-    if doc.endswith("]") and "[" in doc:
-        return doc[doc.rindex("[") + 1 : -1]
-    return ""

@@ -19,6 +19,7 @@ from pathbench import __version__, cli_analyze, cli_speed
 from pathbench.cli_args import parse_assignments, simulate_spec
 from pathbench.cli_render import (
     RichProgress,
+    TuningLines,
     console,
     evaluations_table,
     fmt,
@@ -26,7 +27,9 @@ from pathbench.cli_render import (
     metrics_table,
     new_table,
     print_summary,
+    say,
     show,
+    show_grid,
     show_study,
     tuned_table,
 )
@@ -129,9 +132,9 @@ def simulate(
     crs = spec.course
     title = f"{tracker} on {crs.name} at {speed_kmh:g} km/h ({veh.name})"
     show(metrics_table(f"{title}: {res.status} — {res.reason}", res.metrics))
-    rate = res.steps / max(res.wall_s, 1e-9)
-    console.print(f"{res.steps} steps in {res.wall_s * 1e3:.1f} ms ({rate:,.0f} steps/s); "
-                  f"job id {spec.job_id} (the same run in a campaign has this id)")  # fmt: skip
+    # no steps/s: one short run's rate holds its warm-up (make bench measures the speed)
+    say(f"{res.steps:,} steps of {spec.sim.dt:g} s ({res.steps * spec.sim.dt:.2f} s simulated); "
+        f"job id {spec.job_id} (the same run in a campaign has this id)")  # fmt: skip
     if out is not None:
         from pathbench.store import write_trace
 
@@ -324,7 +327,7 @@ def tune(
         if sweep:
             raise ConfigError("give --sweep (a grid) or --budget (the optimiser), not both",
                               key="--budget")  # fmt: skip
-        _tune_budget(base, tracker, budget, population, seed, out,
+        _tune_budget(base, tracker, budget, population, seed, out, quiet,
                      executor=executor, workers=jobs, address=address)  # fmt: skip
         return
     if not sweep:
@@ -334,35 +337,7 @@ def tune(
     sel, _dest = run_tune(base, tracker, sweeps, objective=objective, by=groups, out=out,
                          refine=refine, executor=executor, workers=jobs, address=address,
                          progress=RichProgress(quiet))  # fmt: skip
-    tbl = Table(title=f"best {', '.join(sel.gains)} of {tracker} per {' × '.join(groups)} "
-                      f"(objective {objective})")  # fmt: skip
-    multi = bool(len(sel.best)) and bool((sel.best["cells"] > 1).any())
-    shown = f"mean {objective}" if multi else objective
-    for col in [*groups, *sel.gains, shown, *(["worst / cell best", "cells"] if multi else [])]:
-        tbl.add_column(col)
-    for _, row in sel.best.iterrows():
-        cells = [fmt(row[c]) for c in groups] + [fmt(row[f"tracker.{g}"]) for g in sel.gains]
-        extra = [fmt(row["worst_normalised"]), str(int(row["cells"]))] if multi else []
-        tbl.add_row(*cells, fmt(row["objective"]), *extra)
-    show(tbl)
-    if sel.robust is None:
-        console.print(f"[bold red]No robust choice:[/] {sel.message}")
-    else:
-        chosen = ", ".join(f"{k}={v:g}" for k, v in sel.robust.items())
-        console.print(f"robust choice (smallest worst objective / cell best = "
-                      f"{sel.robust_worst:.3f} over {' × '.join(sel.cells)}): {chosen}",
-                      markup=False, highlight=False)  # fmt: skip
-        console.print(sel.margin_text(), markup=False, highlight=False)
-    if sel.refined:
-        r = sel.refined
-        if "gains" in r:
-            console.print(
-                f"refined: {r['gains'] or 'no better point'}; worst normalised "
-                f"{r['worst_normalised']:.4f} vs grid {r['grid_worst_normalised']:.4f} "
-                f"({r['gain_pct']:.2f} % better, {r['evaluations']} evaluations)"
-            )
-        else:
-            console.print(f"refine: {r.get('note')}")
+    show_grid(sel, tracker, groups, objective)
     from pathbench.campaign import variant_fixed
 
     console.print(sel.snippet(tracker, variant_fixed(base, tracker)), markup=False,
@@ -371,13 +346,16 @@ def tune(
 
 
 def _tune_budget(base: Any, tracker: str, budget: int, population: int, seed: int,
-                 out: FsPath | None, **run_kwargs: Any) -> None:  # fmt: skip
+                 out: FsPath | None, quiet: bool, **run_kwargs: Any) -> None:  # fmt: skip
     from pathbench.config import build
     from pathbench.optimise import TuneSettings, tune_budget
 
     settings = build(TuneSettings, {"budget": budget, "population": population, "seed": seed},
                      prefix="-")  # fmt: skip
-    res, dest = tune_budget(base, tracker, settings, out=out, **run_kwargs)
+    if not quiet:
+        say(f"tuning {tracker}: {budget} evaluations, {settings.population} a generation")
+    gen = None if quiet else TuningLines()
+    res, dest = tune_budget(base, tracker, settings, out=out, on_generation=gen, **run_kwargs)
     show(evaluations_table(res))
     best = res.best
     bound = ", ".join(f"{k} at its {v} bound" for k, v in res.at_bound.items())
@@ -409,16 +387,14 @@ def study(
     if jobs is not None and jobs < 1:
         raise ConfigError(f"must be >= 1, got {jobs}", key="-j")
     target = out or FsPath("results") / st.name
-    say = (lambda _m: None) if quiet else (lambda m: console.print(m, markup=False))
-    say(f"study {st.name}: {len(st.trackers)} trackers, each tuned with "
-        f"{st.tuning.budget} evaluations → {target}")  # fmt: skip
-
-    def gen(t: str, g: int, n: int) -> None:
-        say(f"  {t}: generation {g + 1} of {n + 1} evaluated")
+    stage = (lambda _m: None) if quiet else say
+    stage(f"study {st.name}: {len(st.trackers)} trackers, each tuned with "
+          f"{st.tuning.budget} evaluations → {target}")  # fmt: skip
 
     try:
         res = run_study(st, target, executor=executor, workers=jobs, address=address,
-                        progress=RichProgress(quiet), on_stage=say, on_generation=gen)  # fmt: skip
+                        progress=RichProgress(quiet), on_stage=stage,
+                        on_generation=None if quiet else TuningLines())  # fmt: skip
     except KeyboardInterrupt:
         sys.stderr.write("pathbench: interrupted; finished runs are saved, rerun to resume\n")
         raise typer.Exit(130) from None

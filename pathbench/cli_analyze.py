@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import typer
+from rich.table import Table
 
 from pathbench.cli_render import console, fmt, new_table, show
 from pathbench.errors import ConfigError
@@ -125,17 +126,42 @@ def _c(z: complex) -> str:
     return f"{z.real:.4g}" if abs(z.imag) < 1e-12 else f"{z.real:.4g}{z.imag:+.4g}j"
 
 
-def _print_boundary(an) -> None:
+#: the columns of the stability table over speed, and their headers (units from
+#: :data:`pathbench.stability.COLUMNS`, the units of analyze.parquet)
+_SHOWN = {"speed_kmh": "speed", "stable": "stable", "rho": "rho", "zeta": "ζ",
+          "phase_margin_deg": "phase margin", "delay_margin": "delay margin"}  # fmt: skip
+
+
+def _head(col: str, label: str, unit: str) -> str:
+    return f"{label} [{unit}]" if unit and col != "stable" else label
+
+
+def _print_boundary(an: Any) -> None:
+    show(stability_table(an))
+
+
+def stability_table(an: Any) -> Table:
+    """The table of an :class:`~pathbench.stability.Analysis`: per speed its stability,
+    spectral radius, damping and margins, or (with a sweep) the stable range of the swept
+    parameter; every header with its unit."""
+    from pathbench.config import field_unit
+    from pathbench.stability import COLUMNS, DELAY
+    from pathbench.trackers import TRACKERS
+
     if an.sweep is None:
-        tbl = new_table(f"{an.tracker}: stability over speed", "speed [km/h]", "stable",
-                        "rho", "ζ", "phase margin [deg]", "delay margin [s]")  # fmt: skip
+        tbl = new_table(f"{an.tracker}: stability over speed",
+                        *(_head(c, h, COLUMNS[c][0]) for c, h in _SHOWN.items()))  # fmt: skip
         for _, r in an.table.iterrows():
             cells = [fmt(r["speed_kmh"]), "yes" if r["stable"] else "NO", f"{r['rho']:.4f}"]
             cells += [fmt(r[k]) for k in ("zeta", "phase_margin_deg", "delay_margin")]
             tbl.add_row(*cells)
     else:
-        tbl = new_table(f"{an.tracker}: stable range of {an.sweep} per speed", "speed [km/h]",
-                        "stable from", "stable to")  # fmt: skip
+        unit = (COLUMNS[DELAY][0] if an.sweep == DELAY
+                else field_unit(TRACKERS.get(an.tracker).Params, an.sweep))  # fmt: skip
+        tbl = new_table(f"{an.tracker}: stable range of {an.sweep} per speed",
+                        _head("speed_kmh", "speed", COLUMNS["speed_kmh"][0]),
+                        _head(an.sweep, "stable from", unit),
+                        _head(an.sweep, "stable to", unit))  # fmt: skip
         for _, r in an.boundary().iterrows():
             tbl.add_row(fmt(r["speed_kmh"]), fmt(r["stable_from"]), fmt(r["stable_to"]))
-    show(tbl)
+    return tbl

@@ -4,8 +4,10 @@ call the library, render). Registered on the app in :mod:`pathbench.cli`."""
 from __future__ import annotations
 
 from pathlib import Path as FsPath
+from typing import Any
 
 import typer
+from rich.table import Table
 
 from pathbench.cli_render import RichProgress, console, fmt, new_table, print_summary, show
 from pathbench.errors import ConfigError
@@ -98,16 +100,11 @@ def match(
     import yaml
 
     from pathbench.campaign import load_campaign
-    from pathbench.matched import FIGURES, match_speed_controller
+    from pathbench.matched import match_speed_controller
 
     camp = load_campaign(campaign)
     m = match_speed_controller(camp, reference, controller, budget=budget, seed=seed)
-    tbl = new_table(f"{controller} matched to {reference} on the nominal car ({m.budget} "
-                    f"evaluations, J = {fmt(m.objective)}; settling time "
-                    f"{m.relative_error():+.1%})", "", *FIGURES)  # fmt: skip
-    tbl.add_row(reference, *(fmt(m.reference_step[k]) for k in FIGURES))
-    tbl.add_row(label, *(fmt(m.step[k]) for k in FIGURES))
-    show(tbl)
+    show(match_table(m, label))
     for g in m.at_bound():
         lo, hi = m.box[g]
         _say(f"warning: {g} = {m.gains[g]:.4g} is at an end of its range [{lo:g}, {hi:g}]")
@@ -117,6 +114,21 @@ def match(
                f"--label {label} --budget {budget} --seed {seed} --write {write}")  # fmt: skip
         _write_fragment(write, label, m.entry(), cmd)
         _say(f"wrote {write}")
+
+
+def match_table(m: Any, label: str) -> Table:
+    """The reference's nominal step figures beside the matched controller's (``label``), each
+    header with its unit (:data:`pathbench.metrics.METRICS`)."""
+    from pathbench.matched import FIGURES
+    from pathbench.metrics import METRICS
+
+    tbl = new_table(f"{m.controller} matched to {m.reference} on the nominal car ({m.budget} "
+                    f"evaluations, J = {fmt(m.objective)}; settling time "
+                    f"{m.relative_error():+.1%})", "speed controller",
+                    *(f"{k} [{METRICS.get(k).unit}]" for k in FIGURES))  # fmt: skip
+    tbl.add_row(m.reference, *(fmt(m.reference_step[k]) for k in FIGURES))
+    tbl.add_row(label, *(fmt(m.step[k]) for k in FIGURES))
+    return tbl
 
 
 def _write_fragment(path: FsPath, label: str, entry: dict, command: str) -> None:

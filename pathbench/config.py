@@ -221,6 +221,23 @@ def build(
         raise ConfigError(str(exc), file=file, line=line, key=prefix or None) from None
 
 
+def doc_unit(doc: str) -> str:
+    """The unit of a field from its doc: the trailing ``[...]`` (``"cross-track gain
+    [1/s]"`` → ``1/s``; empty if none)."""
+    if doc.endswith("]") and "[" in doc:
+        return doc[doc.rindex("[") + 1 : -1]
+    return ""
+
+
+def field_unit(cls: type, name: str) -> str:
+    """The unit of the field ``name`` of the dataclass ``cls``: its metadata ``unit``, else
+    its doc's (:func:`doc_unit`); empty if it has none or no such field."""
+    for f in dataclasses.fields(cls):
+        if f.name == name:
+            return f.metadata.get("unit") or doc_unit(f.metadata.get("doc", ""))
+    return ""
+
+
 def describe(cls: type) -> list[tuple[str, str, Any, str]]:
     """(name, type, default, doc) of each field, for ``pathbench list``.
 

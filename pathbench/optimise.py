@@ -145,6 +145,24 @@ class Evaluation:
     runs: int
 
 
+@dataclass(frozen=True)
+class Generation:
+    """What a tuning reports after each generation (``on_generation``)."""
+
+    tracker: str
+    #: 0 for the initial population
+    index: int
+    #: generations after the initial one (:attr:`TuneSettings.generations`)
+    generations: int
+    #: evaluations done so far, of ``budget``
+    evaluations: int
+    budget: int
+    #: wall time since this tracker's tuning started [s]
+    elapsed_s: float
+    #: the lowest J so far
+    best: float
+
+
 @dataclass
 class TuneResult:
     """The outcome of tuning one tracker."""
@@ -247,12 +265,13 @@ def tune_tracker(
     objective: Objective,
     out: FsPath,
     run_kwargs: dict[str, Any],
-    on_generation: Callable[[str, int, int], None] | None = None,
+    on_generation: Callable[[Generation], None] | None = None,
 ) -> TuneResult:
     """Tune ``tracker`` on the jobs of ``base`` that use it (the training set).
 
     Every point is evaluated on all of them; the runs are written to ``out`` (a results
-    folder, records without traces) and reused on a rerun.
+    folder, records without traces) and reused on a rerun. ``on_generation`` is told
+    after each generation (a :class:`Generation`).
     """
     from scipy.optimize import differential_evolution
 
@@ -291,7 +310,9 @@ def tune_tracker(
             )
             energies.append(j_val if math.isfinite(j_val) else PENALTY + bad)
         if on_generation:
-            on_generation(tracker, gen, settings.generations)
+            on_generation(Generation(tracker, gen, settings.generations,
+                                     len(result.evaluations), settings.budget,
+                                     time.perf_counter() - t0, result.best.objective))  # fmt: skip
         return energies
 
     differential_evolution(
@@ -351,14 +372,15 @@ def tune_budget(
     settings: TuneSettings,
     objective: Objective | None = None,
     out: str | FsPath | None = None,
+    on_generation: Callable[[Generation], None] | None = None,
     **run_kwargs: Any,
 ) -> tuple[TuneResult, FsPath]:
     """``pathbench tune --budget``: tune ``tracker`` on the courses, speeds and settings of
     ``base`` (its runs of that tracker; swept gains collapse) with the equal-budget
     optimiser; writes ``tune.parquet`` and the evaluation records into ``out`` (default
-    ``results/<name>-tune-<tracker>``)."""
+    ``results/<name>-tune-<tracker>``); ``on_generation`` as in :func:`tune_tracker`."""
     dest = FsPath(out) if out else FsPath("results") / f"{base.name}-tune-{tracker}"
     res = tune_tracker(base, tracker, settings, objective or Objective(), dest,
-                       {**run_kwargs, "progress": None})  # fmt: skip
+                       {**run_kwargs, "progress": None}, on_generation)  # fmt: skip
     write_tuning(dest, {tracker: res})
     return res, dest

@@ -34,9 +34,11 @@ __all__ = ["EXECUTORS", "ProcessPool", "RunSummary", "dask_client", "parse_only"
 
 # --------------------------------------------------------------------------- campaign
 class Progress(Protocol):
-    """What :func:`run_campaign` reports to (the CLI renders it)."""
+    """What :func:`run_campaign` reports to (the CLI renders it): ``start`` before anything
+    runs (``total`` jobs, ``skipped`` of them already done, to run on ``workers`` processes
+    of ``executor``), ``update`` as each job finishes, ``finish`` at the end."""
 
-    def start(self, total: int, skipped: int) -> None: ...
+    def start(self, total: int, skipped: int, workers: int, executor: str) -> None: ...
     def update(self, record: dict[str, Any], counts: Counter[str]) -> None: ...
     def finish(self) -> None: ...
 
@@ -215,7 +217,8 @@ def run_campaign(
     summary.traces = policy.describe(len(all_jobs))
     on_result = _Recorder(res, summary, done, progress)
     if progress:
-        progress.start(len(selected), summary.skipped)
+        pool = 1 if executor == "serial" else max(1, min(n_workers, len(todo)))
+        progress.start(len(selected), summary.skipped, pool, executor)
     t0 = time.perf_counter()
     state = "finished"
     try:

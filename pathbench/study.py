@@ -39,7 +39,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
-from typing import Any
+from typing import Any, Protocol
 
 from pathbench.campaign import Campaign, build_campaign, contestant
 from pathbench.campaign_files import load_with_includes, located, merge, plain
@@ -47,6 +47,7 @@ from pathbench.config import build
 from pathbench.errors import ConfigError
 from pathbench.job import Job
 from pathbench.optimise import (
+    Generation,
     Objective,
     TuneResult,
     TuneSettings,
@@ -55,6 +56,7 @@ from pathbench.optimise import (
     write_tuning,
 )
 from pathbench.registry import suggest
+from pathbench.runner import Progress, run_campaign
 from pathbench.yamlio import LocatedDict, LocatedList, error
 
 STUDY_KEYS = ("starts", "train", "test", "tuning", "uncertainty", "margin", "rank_by")
@@ -305,19 +307,28 @@ class StudyResult:
     stages: dict[str, float] = field(default_factory=dict)
 
 
+class StudyProgress(Progress, Protocol):
+    """What :func:`run_study` reports its evaluation stage to: a campaign's progress, told
+    first how many of the jobs already done it took from the study's own tuning."""
+
+    def reused(self, n: int, source: str) -> None: ...
+
+
 def run_study(
     study: Study,
     out: str | FsPath | None = None,
     *,
-    progress: Any = None,
+    progress: StudyProgress | None = None,
     on_stage: Callable[[str], None] | None = None,
-    on_generation: Callable[[str, int, int], None] | None = None,
+    on_generation: Callable[[Generation], None] | None = None,
     **run_kwargs: Any,
 ) -> StudyResult:
     """Tune every tracker on the training set (equal budgets), then run the tuned gains on
-    train and test, nominal and perturbed (see the module docstring)."""
-    from pathbench.runner import run_campaign
+    train and test, nominal and perturbed (see the module docstring).
 
+    ``on_stage`` is told each stage in words, ``on_generation`` each generation of a
+    tuning (:class:`~pathbench.optimise.Generation`), ``progress`` the evaluation stage's
+    jobs (after :meth:`StudyProgress.reused`: the records copied from the tuning)."""
     dest = FsPath(out) if out else FsPath("results") / study.name
     dest.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -341,6 +352,8 @@ def run_study(
             on_stage(f"evaluating the tuned gains: {len(evaluation)} runs (train and test, "
                      f"{len(study.variants)} plant variants; {reused} nominal training runs "
                      "taken from the tuning)")  # fmt: skip
+        if progress is not None and reused:
+            progress.reused(reused, "this study's tuning")
         t1 = time.perf_counter()
         result.evaluation = run_campaign(evaluation, dest, force=True, progress=progress, **kwargs)
         result.stages["evaluate"] = time.perf_counter() - t1

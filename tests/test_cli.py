@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 
@@ -97,6 +98,15 @@ def test_simulate_writes_trace_and_plot(tmp_path):
     assert "rms_cte" in proc.stdout and "ok" in proc.stdout
     tbl = pq.read_table(out)
     assert tbl.num_rows > 100
+    # no steps/s: one short run's rate holds its warm-up; the steps and simulated time
+    assert "steps/s" not in proc.stdout
+    line = next(ln for ln in proc.stdout.splitlines() if "job id" in ln)
+    m = re.fullmatch(r"([\d,]+) steps of 0\.01 s \(([\d.]+) s simulated\); job id [0-9a-f]{12} "
+                     r"\(the same run in a campaign has this id\)", line)  # fmt: skip
+    assert m, line
+    steps, t_last = int(m[1].replace(",", "")), tbl.column("t").to_pylist()[-1]
+    assert float(m[2]) == pytest.approx(steps * 0.01)
+    assert t_last <= steps * 0.01 <= t_last + 0.02 + 1e-9  # the last sample's control period
     assert tbl.schema.field("cte").metadata[b"unit"] == b"m"
     assert tbl.schema.field("steer").metadata[b"unit"] == b"rad"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -145,9 +155,23 @@ def test_listings_and_show():
     assert "pure_pursuit" in pb("list", "trackers", check=0).stdout
     assert "sinusoid" in pb("list", "courses", check=0).stdout
     assert "rms_cte" in pb("list", "metrics", check=0).stdout
-    assert "bmw320i" in pb("list", "vehicles", check=0).stdout
+    vehicles = pb("list", "vehicles", check=0).stdout
+    assert "bmw320i" in vehicles
+    assert "┃ mass [kg] ┃ wheelbase [m] ┃ K_us [rad/(m/s^2)] ┃" in vehicles  # units kept
     show = pb("vehicle", "show", "e2o", check=0).stdout
     assert "understeer_gradient" in show and "characteristic_speed" in show
     from pathbench import __version__
 
     assert f"pathbench {__version__}" in pb("--version", check=0).stdout
+
+
+def test_tables_in_a_log_are_never_wrapped():
+    """Without a terminal a table is printed at full width: one line per row (rich wrapped
+    it at 80 columns, each tracker over 2-5 lines)."""
+    from pathbench.trackers import TRACKERS
+
+    text = pb("list", "trackers", check=0).stdout
+    rows = [ln for ln in text.splitlines() if ln.startswith("│")]
+    assert [r.split("│")[1].strip() for r in rows] == sorted(TRACKERS.names())
+    assert max(len(r) for r in rows) > 100  # wider than 80 columns, so it could wrap
+    assert "max_iter=100 │" in next(r for r in rows if r.startswith("│ mpc "))

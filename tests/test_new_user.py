@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import os
+import re
 import stat
 import subprocess
 import sys
@@ -105,9 +106,14 @@ def test_progress_without_a_terminal_is_plain_complete_lines(tmp_path):
     camp.write_text(TINY)
     proc = pb("run", str(camp), "--out", str(tmp_path / "r"), "-j", "1", check=0)
     lines = proc.stdout.splitlines()
+    assert "starting 1 worker for 2 jobs" in lines  # said at once, before any job ends
     prog = [ln for ln in lines if ln.startswith("running:")]
     assert prog and prog[-1].startswith("running: 2/2 jobs (100 %) · ok 2 · diverged 0")
-    assert all("jobs/s" in ln and ("eta" in ln or ln.endswith("done")) for ln in prog)
+    whole = re.compile(r"running: \d/2 jobs \(\d+ %\) · ok \d · diverged 0 · timeout 0 · "
+                       r"failed 0 · [\d.]+ s elapsed( · [\d.]+ jobs/s)?"
+                       r"( · eta \S+ \S+| · done)?")  # fmt: skip
+    assert all(whole.fullmatch(ln) for ln in prog), prog
+    assert prog[-1].endswith(" · done")
     assert "running ━" not in proc.stdout and "…" not in proc.stdout  # no bar, nothing cut
     assert all(ln.startswith("running: ") for ln in lines if ln.startswith("running"))
     assert f"{tmp_path / 'r'}: 2 run, 0 already done" in lines
