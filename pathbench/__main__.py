@@ -2,4 +2,4 @@
 
 from pathbench.cli import app
 
-app()
+app(prog_name="pathbench")  # help, errors and the completion script name the installed command

@@ -17,6 +17,7 @@ from rich.table import Table
 
 from pathbench import __version__, cli_analyze, cli_speed
 from pathbench.cli_args import parse_assignments, simulate_spec
+from pathbench.cli_help import KV, HelpedTyper
 from pathbench.cli_render import (
     RichProgress,
     TuningLines,
@@ -38,7 +39,7 @@ from pathbench.errors import ConfigError, PathbenchError
 _STATE = {"debug": False}
 
 
-class _App(typer.Typer):
+class _App(HelpedTyper):
     """Typer app that renders pathbench errors as one line with exit code 2."""
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
@@ -57,12 +58,14 @@ app = _App(
     help="Benchmark path-tracking controllers for Ackermann-steered vehicles.",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
-    add_completion=False,
     # plain click help: rich markup would eat the units in brackets ("[km/h]")
     rich_markup_mode=None,
 )
-vehicle_app = typer.Typer(
-    help="Inspect and exercise vehicle models.", no_args_is_help=True, rich_markup_mode=None
+vehicle_app = HelpedTyper(
+    group="vehicle",
+    help="Inspect and exercise vehicle models.",
+    no_args_is_help=True,
+    rich_markup_mode=None,
 )
 app.add_typer(vehicle_app, name="vehicle")
 
@@ -89,24 +92,31 @@ def simulate(
     course: str = typer.Option(..., "--course", "-c", help="Course name or file."),
     speed_kmh: float = typer.Option(..., "--speed-kmh", "-v", help="Reference speed [km/h]."),
     tracker: str = typer.Option(..., "--tracker", "-t", help="Lateral tracker name."),
-    set_: list[str] = typer.Option(None, "--set", help="Tracker parameter KEY=VALUE."),
+    set_: list[str] = typer.Option(None, "--set", metavar=KV, help="Tracker parameter."),
     vehicle: str = typer.Option("e2o", "--vehicle", help="Vehicle preset or YAML file."),
-    vset: list[str] = typer.Option(None, "--vset", help="Vehicle field KEY=VALUE (SI)."),
+    vset: list[str] = typer.Option(None, "--vset", metavar=KV, help="Vehicle field (SI)."),
     speed_controller: str = typer.Option("pid", "--speed-controller", help="Speed controller."),
-    speed_set: list[str] = typer.Option(None, "--speed-set", help="Speed-controller KEY=VALUE."),
+    speed_set: list[str] = typer.Option(
+        None, "--speed-set", metavar=KV, help="Speed-controller parameter."
+    ),
     sim_set: list[str] = typer.Option(
         None,
         "--sim",
-        help="Simulation setting KEY=VALUE as in a campaign's sim: (dt, control_hz, "
-        "initial_offset, initial_heading_deg, model, start, …).",
+        metavar=KV,
+        help="Simulation setting, as in a campaign's sim: section (e.g. dt=0.005, "
+        "control_hz=25, initial_offset=0.5, initial_heading_deg=5, model=kinematic, "
+        "start=standing).",
     ),
     estimator: str = typer.Option("truth", "--estimator", help="truth or ekf."),
-    sensor_set: list[str] = typer.Option(None, "--sensor", help="Sensor/EKF KEY=VALUE (SI)."),
+    sensor_set: list[str] = typer.Option(
+        None, "--sensor", metavar=KV, help="Sensor or EKF setting (SI)."
+    ),
     road_set: list[str] = typer.Option(
         None,
         "--road",
-        help="Road disturbance KEY=VALUE as in a campaign's road: (bank_deg, "
-        "wind_force_n, gust_std_n, …).",
+        metavar=KV,
+        help="Road disturbance, as in a campaign's road: section (e.g. bank_deg=2, "
+        "wind_force_n=100, gust_std_n=200).",
     ),
     seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and road disturbances."),
     profile: str | None = typer.Option(
@@ -116,7 +126,7 @@ def simulate(
         "as a cap, limited by the path's curvature); default constant.",
     ),
     profile_set: list[str] = typer.Option(
-        None, "--profile-set", help="Speed-profile KEY=VALUE (e.g. a_lat_max=2.5)."
+        None, "--profile-set", metavar=KV, help="Speed-profile parameter (e.g. a_lat_max=2.5)."
     ),
     plot: FsPath | None = typer.Option(None, "--plot", help="Write a PNG of the run."),
     out: FsPath | None = typer.Option(None, "--out", help="Write the trace as Parquet."),
@@ -158,7 +168,10 @@ def score(
     speed_kmh: float | None = typer.Option(None, "--speed-kmh", help="Reference speed [km/h]."),
     yaw_deg: bool = typer.Option(False, "--yaw-deg", help="The yaw column is in degrees."),
     column: list[str] = typer.Option(
-        None, "--column", help="NAME=SOURCE: read the file's column SOURCE as NAME (e.g. yaw=psi)."
+        None,
+        "--column",
+        metavar="NAME=SOURCE",
+        help="Read the file's column SOURCE as NAME (e.g. yaw=psi).",
     ),
     results: FsPath | None = typer.Option(
         None, "--results", help="Append the drive to this results folder (source: external)."
@@ -204,7 +217,9 @@ def run(
     jobs: int | None = typer.Option(None, "-j", "--jobs", help="Workers (default: all cores)."),
     executor: str = typer.Option("process", "--executor", help="serial, process or dask."),
     address: str | None = typer.Option(None, "--address", help="Dask scheduler address."),
-    only: list[str] = typer.Option(None, "--only", help="Run only AXIS=VALUE (repeatable)."),
+    only: list[str] = typer.Option(
+        None, "--only", metavar="AXIS=VALUE", help="Run only these jobs (repeatable)."
+    ),
     rerun_failed: bool = typer.Option(False, "--rerun-failed", help="Run failed jobs again."),
     force: bool = typer.Option(False, "--force", help="Run into a folder of another campaign."),
     job_timeout: float | None = typer.Option(None, "--job-timeout", help="Wall limit per job [s]."),
@@ -216,7 +231,11 @@ def run(
         "(default: the campaign's traces:, else all up to 1000 jobs).",
     ),
 ) -> None:
-    """Run a campaign: expand, run in parallel, write Parquet results (resumable)."""
+    """Run a campaign and write its results (resumable).
+
+    Expands the campaign into jobs, runs them in parallel and writes Parquet metrics and
+    traces; a rerun runs only what is missing.
+    """
     from pathbench.campaign import load_campaign
     from pathbench.runner import parse_only, run_campaign
     from pathbench.trace_policy import parse
@@ -253,7 +272,10 @@ def run(
 
 @app.command()
 def validate(campaign: FsPath = typer.Argument(..., help="Campaign YAML file.")) -> None:
-    """Check a campaign (or a study) and show its job count and axes, without running anything."""
+    """Check a campaign or a study without running it.
+
+    Shows a campaign's job count and axes, or a study's trackers, gain ranges and runs.
+    """
     from pathbench.campaign import load_campaign
 
     if is_study(campaign):
@@ -280,10 +302,16 @@ def report(
         None, "--out", help="Output folder (default RESULTS/report)."
     ),
     claims: list[FsPath] = typer.Option(
-        None, "--claims", help="Claims file to check (default: the campaign's claims:)."
+        None,
+        "--claims",
+        metavar="FILE",
+        help="Claims file to check (default: the campaign's claims:).",
     ),
 ) -> None:
-    """Build the report (figures, tables, findings, claims) of a results folder."""
+    """Build the report of a results folder.
+
+    Figures, tables, findings and claims, as HTML, Markdown or both.
+    """
     from pathbench.report.build import build_report
 
     rep = build_report(results, out, fmt, claims=list(claims or []))
@@ -298,7 +326,9 @@ def report(
 def tune(
     campaign: FsPath = typer.Argument(..., help="Base campaign (courses, speeds, settings)."),
     tracker: str = typer.Option(..., "--tracker", "-t", help="Tracker to tune."),
-    sweep: list[str] = typer.Option(None, "--sweep", help="GAIN=lo:hi:n | a,b,c | lo:hi:n:log."),
+    sweep: list[str] = typer.Option(
+        None, "--sweep", metavar="GAIN=SPEC", help="A grid: GAIN=lo:hi:n | a,b,c | lo:hi:n:log."
+    ),
     budget: int | None = typer.Option(
         None,
         "--budget",
@@ -316,8 +346,11 @@ def tune(
     refine: bool = typer.Option(False, "--refine", help="Bounded optimisation after the grid."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
-    """Sweep a tracker's gains over a campaign's courses and speeds and pick the best (or
-    spend --budget evaluations of the optimiser every tracker gets in a study)."""
+    """Tune a tracker's gains on a campaign's courses and speeds.
+
+    With --sweep: a grid of gains, and the best per cell and the robust choice over all.
+    With --budget: that many evaluations of the optimiser every tracker gets in a study.
+    """
     from pathbench.campaign import load_campaign
     from pathbench.tune import parse_sweep
     from pathbench.tune import tune as run_tune
@@ -379,8 +412,11 @@ def study(
     address: str | None = typer.Option(None, "--address", help="Dask scheduler address."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
-    """Tune every tracker the same way on a training set, then run the tuned gains on
-    held-out courses and speeds, nominal and perturbed (resumable)."""
+    """Tune every tracker alike, then test the tuned gains.
+
+    Tunes each tracker with the same budget on the training set, then runs the tuned gains
+    on held-out courses and speeds, nominal and perturbed (resumable).
+    """
     from pathbench.study import load_study, run_study
 
     st = load_study(file)
@@ -450,7 +486,11 @@ def vehicle_step_steer(
     model: str = typer.Option("dynamic", "--model", help="dynamic or kinematic."),
     dt: float = typer.Option(0.01, "--dt", help="Integration step [s]."),
 ) -> None:
-    """Open-loop step-steer at constant speed; writes the trace in SI units."""
+    """Drive an open-loop steer step at constant speed.
+
+    Writes the trace in SI units and prints the final yaw rate beside linear steady-state
+    theory.
+    """
     from pathbench.config import build
     from pathbench.store import table, write_parquet
     from pathbench.vehicle.maneuvers import STEP_STEER_UNITS, step_steer
@@ -491,7 +531,7 @@ def list_(
         ..., help="trackers, speed-controllers, courses, vehicles or metrics."
     ),
 ) -> None:
-    """List registered components with their parameters and defaults."""
+    """List the registered components and their defaults."""
     from pathbench.config import describe
     from pathbench.courses import COURSES, course_names, load_course
     from pathbench.metrics import METRICS
@@ -542,7 +582,10 @@ def demo(
         None, "--courses", help="Comma-separated course names or files (default: all built in)."
     ),
 ) -> None:
-    """Every tracker on every course at each speed: a cte figure and a metrics table."""
+    """Run every tracker on every course at each speed.
+
+    Writes a cross-track error figure and a metrics table.
+    """
     from pathbench.demo import run_demo
 
     try:

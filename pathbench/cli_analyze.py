@@ -11,6 +11,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
+from pathbench.cli_help import KV
 from pathbench.cli_render import console, fmt, new_table, show
 from pathbench.errors import ConfigError
 
@@ -21,7 +22,9 @@ def _say(line: str) -> None:
 
 def analyze(
     tracker: str = typer.Argument(..., help="Registered tracker name."),
-    set_: list[str] = typer.Option(None, "--set", help="Tracker parameter KEY=VALUE (repeatable)."),
+    set_: list[str] = typer.Option(
+        None, "--set", metavar=KV, help="Tracker parameter (repeatable)."
+    ),
     vehicle: str = typer.Option("e2o", "--vehicle", help="Vehicle preset or file."),
     speeds: str = typer.Option("10:50:9", "--speed-kmh", help="Speeds [km/h]: V, A,B,C or A:B:N."),
     sweep: str | None = typer.Option(
@@ -38,7 +41,11 @@ def analyze(
     every: int = typer.Option(1, "--check-every", help="Simulate every N-th grid point."),
     out: FsPath = typer.Option(FsPath("results/analyze"), "--out", help="Output folder."),
 ) -> None:
-    """Linear closed-loop analysis of a tracker: poles, margins, stability maps."""
+    """Analyse a tracker's linearised closed loop.
+
+    Poles, margins and stability maps over speed (and one swept parameter), with an
+    optional cross-check on the simulator.
+    """
     from pathbench.cli_args import parse_assignments
     from pathbench.stability import agreement, check
     from pathbench.stability import analyze as run_analysis

@@ -56,7 +56,11 @@ def identify(
     jobs: int | None = typer.Option(None, "-j", "--jobs", help="Workers for the comparison."),
     out: FsPath = typer.Option(FsPath("results/identify"), "--out", help="Output folder."),
 ) -> None:
-    """Identify the throttle → speed plant and design PID gains that meet the specs."""
+    """Identify the throttle → speed plant and design PID gains on it.
+
+    Excites the simulator (or reads a measured log), fits the models, says what is not
+    identifiable, designs gains for the wanted rise time and checks them on the simulator.
+    """
     from pathbench.identify import identify_plant
     from pathbench.identify_compare import compare_inputs, parse_inputs
 
@@ -95,8 +99,11 @@ def match(
         None, "--write", help="Write the variant as a campaign fragment (for include:)."
     ),
 ) -> None:
-    """Tune a fixed speed controller to a reference's nominal step response (a matched
-    baseline for a robustness comparison)."""
+    """Tune a fixed speed controller to a reference's step response.
+
+    The matched baseline of a robustness comparison: a fixed controller with the
+    reference's settling and rise time on the nominal car.
+    """
     import yaml
 
     from pathbench.campaign import load_campaign

@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import inspect
 import math
+import os
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
 
 from pathbench.vehicle.params import VEHICLES
+
+ROOT = Path(__file__).parent.parent
 
 
 def pb(*args, check=None):
@@ -175,3 +180,83 @@ def test_tables_in_a_log_are_never_wrapped():
     assert [r.split("│")[1].strip() for r in rows] == sorted(TRACKERS.names())
     assert max(len(r) for r in rows) > 100  # wider than 80 columns, so it could wrap
     assert "max_iter=100 │" in next(r for r in rows if r.startswith("│ mpc "))
+
+
+def test_shell_completion_prints_a_script_that_completes():
+    script = pb("--show-completion", "bash", check=0).stdout
+    assert "complete -o default -F _pathbench_completion pathbench" in script
+    env = {**os.environ, "_PATHBENCH_COMPLETE": "complete_bash"}
+    for words, cword, want in (("pathbench si", "1", ["simulate"]),
+                               ("pathbench simulate --tr", "2", ["--tracker"]),
+                               ("pathbench vehicle s", "2", ["show", "step-steer"])):  # fmt: skip
+        proc = subprocess.run([sys.executable, "-m", "pathbench"], capture_output=True,
+                              text=True, timeout=60,
+                              env={**env, "COMP_WORDS": words, "COMP_CWORD": cword})  # fmt: skip
+        assert proc.stdout.split() == want, (words, proc.stdout, proc.stderr)
+
+
+def _commands():
+    """(path, click command) of the app, its groups and every command."""
+    import click
+    import typer.main
+
+    from pathbench.cli import app
+
+    out = []
+
+    def walk(path, cmd):
+        out.append((path, cmd))
+        if isinstance(cmd, click.Group):
+            for name, sub in cmd.commands.items():
+                walk((*path, name), sub)
+
+    walk((), typer.main.get_command(app))
+    return out
+
+
+def test_help_is_whole_names_its_values_and_ends_with_examples_that_work():
+    """Every ``--help`` (80 columns): no description cut ("..." or "…"), no ``<list[str]>``
+    metavar, each command's first docstring line a whole sentence shown whole in its group's
+    list, and examples whose options are the command's own and whose campaign files exist."""
+    from typer.testing import CliRunner
+
+    from pathbench.cli import app
+
+    runner = CliRunner()
+    problems = []
+    for path, cmd in _commands():
+        name = " ".join(("pathbench", *path))
+        res = runner.invoke(app, [*path, "--help"], env={"COLUMNS": "80"}, prog_name="pathbench")
+        text = res.output
+        assert res.exit_code == 0, (name, text)
+        described = [ln for ln in text.splitlines() if not ln.startswith("Usage:")]
+        if "<list[" in text or "…" in text or any(ln.rstrip().endswith("...") for ln in described):
+            problems.append(f"{name}: a cut or a list metavar:\n{text}")
+        doc = inspect.cleandoc(cmd.help or "").splitlines()
+        if not doc or not doc[0].endswith(".") or (len(doc) > 1 and doc[1].strip()):
+            problems.append(f"{name}: first line not a sentence of its own: {doc[:2]}")
+        if hasattr(cmd, "commands"):  # a group lists each command's first line, whole
+            listed = " ".join(text.split("Commands:")[1].split())
+            for sub in cmd.commands.values():
+                first = inspect.cleandoc(sub.help or "").splitlines()[0]
+                if first not in listed:
+                    problems.append(f"{name}: lists {sub.name} without {first!r}")
+        ex = [ln.strip() for ln in text.split("Examples:")[-1].splitlines() if ln.strip()]
+        if "Examples:" not in text or not ex:
+            problems.append(f"{name}: no examples")
+        opts = {o for p in cmd.params for o in (*p.opts, *p.secondary_opts)}
+        for line in ex:
+            words = line.split()
+            if words[: len(path) + 1] != ["pathbench", *path]:
+                problems.append(f"{name}: example of another command: {line}")
+            if hasattr(cmd, "commands"):
+                if words[len(path) + 1] not in {*cmd.commands, "COMMAND"}:
+                    problems.append(f"{name}: example of no subcommand: {line}")
+                continue
+            for flag in re.findall(r"(?<![\w-])(--?[a-z][\w-]*)", line):
+                if flag not in opts:
+                    problems.append(f"{name}: example uses {flag}, not an option: {line}")
+            for w in words:
+                if w.startswith("campaigns/") and not (ROOT / w).is_file():
+                    problems.append(f"{name}: example names a missing file {w}")
+    assert not problems, "\n".join(problems)

@@ -39,7 +39,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
                        "pathbench.optimise", "pathbench.study")),
     ("report", ("pathbench.report",)),
     ("cli", ("pathbench.cli", "pathbench.cli_render", "pathbench.cli_args", "pathbench.cli_speed",
-             "pathbench.cli_analyze",
+             "pathbench.cli_analyze", "pathbench.cli_help",
              "pathbench.__main__")),
 ]  # fmt: skip
 
