@@ -13,12 +13,13 @@ from pathlib import Path as FsPath
 from typing import Any
 
 import typer
-from rich.table import Table
 
 from pathbench import __version__, cli_analyze, cli_init, cli_speed
 from pathbench.cli_args import parse_assignments, simulate_spec
+from pathbench.cli_help import KV, HelpedTyper
 from pathbench.cli_render import (
     RichProgress,
+    TuningLines,
     console,
     evaluations_table,
     fmt,
@@ -26,7 +27,9 @@ from pathbench.cli_render import (
     metrics_table,
     new_table,
     print_summary,
+    say,
     show,
+    show_grid,
     show_study,
     tuned_table,
 )
@@ -35,7 +38,7 @@ from pathbench.errors import ConfigError, PathbenchError
 _STATE = {"debug": False}
 
 
-class _App(typer.Typer):
+class _App(HelpedTyper):
     """Typer app that renders pathbench errors as one line with exit code 2."""
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
@@ -54,12 +57,14 @@ app = _App(
     help="Benchmark path-tracking controllers for Ackermann-steered vehicles.",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
-    add_completion=False,
     # plain click help: rich markup would eat the units in brackets ("[km/h]")
     rich_markup_mode=None,
 )
-vehicle_app = typer.Typer(
-    help="Inspect and exercise vehicle models.", no_args_is_help=True, rich_markup_mode=None
+vehicle_app = HelpedTyper(
+    group="vehicle",
+    help="Inspect and exercise vehicle models.",
+    no_args_is_help=True,
+    rich_markup_mode=None,
 )
 app.add_typer(vehicle_app, name="vehicle")
 
@@ -86,24 +91,31 @@ def simulate(
     course: str = typer.Option(..., "--course", "-c", help="Course name or file."),
     speed_kmh: float = typer.Option(..., "--speed-kmh", "-v", help="Reference speed [km/h]."),
     tracker: str = typer.Option(..., "--tracker", "-t", help="Lateral tracker name."),
-    set_: list[str] = typer.Option(None, "--set", help="Tracker parameter KEY=VALUE."),
+    set_: list[str] = typer.Option(None, "--set", metavar=KV, help="Tracker parameter."),
     vehicle: str = typer.Option("e2o", "--vehicle", help="Vehicle preset or YAML file."),
-    vset: list[str] = typer.Option(None, "--vset", help="Vehicle field KEY=VALUE (SI)."),
+    vset: list[str] = typer.Option(None, "--vset", metavar=KV, help="Vehicle field (SI)."),
     speed_controller: str = typer.Option("pid", "--speed-controller", help="Speed controller."),
-    speed_set: list[str] = typer.Option(None, "--speed-set", help="Speed-controller KEY=VALUE."),
+    speed_set: list[str] = typer.Option(
+        None, "--speed-set", metavar=KV, help="Speed-controller parameter."
+    ),
     sim_set: list[str] = typer.Option(
         None,
         "--sim",
-        help="Simulation setting KEY=VALUE as in a campaign's sim: (dt, control_hz, "
-        "initial_offset, initial_heading_deg, model, start, …).",
+        metavar=KV,
+        help="Simulation setting, as in a campaign's sim: section (e.g. dt=0.005, "
+        "control_hz=25, initial_offset=0.5, initial_heading_deg=5, model=kinematic, "
+        "start=standing).",
     ),
     estimator: str = typer.Option("truth", "--estimator", help="truth or ekf."),
-    sensor_set: list[str] = typer.Option(None, "--sensor", help="Sensor/EKF KEY=VALUE (SI)."),
+    sensor_set: list[str] = typer.Option(
+        None, "--sensor", metavar=KV, help="Sensor or EKF setting (SI)."
+    ),
     road_set: list[str] = typer.Option(
         None,
         "--road",
-        help="Road disturbance KEY=VALUE as in a campaign's road: (bank_deg, "
-        "wind_force_n, gust_std_n, …).",
+        metavar=KV,
+        help="Road disturbance, as in a campaign's road: section (e.g. bank_deg=2, "
+        "wind_force_n=100, gust_std_n=200).",
     ),
     seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and road disturbances."),
     profile: str | None = typer.Option(
@@ -113,7 +125,7 @@ def simulate(
         "as a cap, limited by the path's curvature); default constant.",
     ),
     profile_set: list[str] = typer.Option(
-        None, "--profile-set", help="Speed-profile KEY=VALUE (e.g. a_lat_max=2.5)."
+        None, "--profile-set", metavar=KV, help="Speed-profile parameter (e.g. a_lat_max=2.5)."
     ),
     plot: FsPath | None = typer.Option(None, "--plot", help="Write a PNG of the run."),
     out: FsPath | None = typer.Option(None, "--out", help="Write the trace as Parquet."),
@@ -129,9 +141,9 @@ def simulate(
     crs = spec.course
     title = f"{tracker} on {crs.name} at {speed_kmh:g} km/h ({veh.name})"
     show(metrics_table(f"{title}: {res.status} — {res.reason}", res.metrics))
-    rate = res.steps / max(res.wall_s, 1e-9)
-    console.print(f"{res.steps} steps in {res.wall_s * 1e3:.1f} ms ({rate:,.0f} steps/s); "
-                  f"job id {spec.job_id} (the same run in a campaign has this id)")  # fmt: skip
+    # no steps/s: one short run's rate holds its warm-up (make bench measures the speed)
+    say(f"{res.steps:,} steps of {spec.sim.dt:g} s ({res.steps * spec.sim.dt:.2f} s simulated); "
+        f"job id {spec.job_id} (the same run in a campaign has this id)")  # fmt: skip
     if out is not None:
         from pathbench.store import write_trace
 
@@ -155,7 +167,10 @@ def score(
     speed_kmh: float | None = typer.Option(None, "--speed-kmh", help="Reference speed [km/h]."),
     yaw_deg: bool = typer.Option(False, "--yaw-deg", help="The yaw column is in degrees."),
     column: list[str] = typer.Option(
-        None, "--column", help="NAME=SOURCE: read the file's column SOURCE as NAME (e.g. yaw=psi)."
+        None,
+        "--column",
+        metavar="NAME=SOURCE",
+        help="Read the file's column SOURCE as NAME (e.g. yaw=psi).",
     ),
     results: FsPath | None = typer.Option(
         None, "--results", help="Append the drive to this results folder (source: external)."
@@ -201,7 +216,9 @@ def run(
     jobs: int | None = typer.Option(None, "-j", "--jobs", help="Workers (default: all cores)."),
     executor: str = typer.Option("process", "--executor", help="serial, process or dask."),
     address: str | None = typer.Option(None, "--address", help="Dask scheduler address."),
-    only: list[str] = typer.Option(None, "--only", help="Run only AXIS=VALUE (repeatable)."),
+    only: list[str] = typer.Option(
+        None, "--only", metavar="AXIS=VALUE", help="Run only these jobs (repeatable)."
+    ),
     rerun_failed: bool = typer.Option(False, "--rerun-failed", help="Run failed jobs again."),
     force: bool = typer.Option(False, "--force", help="Run into a folder of another campaign."),
     job_timeout: float | None = typer.Option(None, "--job-timeout", help="Wall limit per job [s]."),
@@ -213,7 +230,11 @@ def run(
         "(default: the campaign's traces:, else all up to 1000 jobs).",
     ),
 ) -> None:
-    """Run a campaign: expand, run in parallel, write Parquet results (resumable)."""
+    """Run a campaign and write its results (resumable).
+
+    Expands the campaign into jobs, runs them in parallel and writes Parquet metrics and
+    traces; a rerun runs only what is missing.
+    """
     from pathbench.campaign import load_campaign
     from pathbench.runner import parse_only, run_campaign
     from pathbench.trace_policy import parse
@@ -252,7 +273,10 @@ def run(
 def validate(
     campaign: FsPath = typer.Argument(..., help="Campaign YAML file or built-in campaign name."),
 ) -> None:
-    """Check a campaign (or a study) and show its job count and axes, without running anything."""
+    """Check a campaign or a study without running it.
+
+    Shows a campaign's job count and axes, or a study's trackers, gain ranges and runs.
+    """
     from pathbench.campaign import load_campaign
 
     if is_study(campaign):
@@ -279,10 +303,16 @@ def report(
         None, "--out", help="Output folder (default RESULTS/report)."
     ),
     claims: list[FsPath] = typer.Option(
-        None, "--claims", help="Claims file to check (default: the campaign's claims:)."
+        None,
+        "--claims",
+        metavar="FILE",
+        help="Claims file to check (default: the campaign's claims:).",
     ),
 ) -> None:
-    """Build the report (figures, tables, findings, claims) of a results folder."""
+    """Build the report of a results folder.
+
+    Figures, tables, findings and claims, as HTML, Markdown or both.
+    """
     from pathbench.report.build import build_report
 
     rep = build_report(results, out, fmt, claims=list(claims or []))
@@ -297,7 +327,9 @@ def report(
 def tune(
     campaign: FsPath = typer.Argument(..., help="Base campaign (courses, speeds, settings)."),
     tracker: str = typer.Option(..., "--tracker", "-t", help="Tracker to tune."),
-    sweep: list[str] = typer.Option(None, "--sweep", help="GAIN=lo:hi:n | a,b,c | lo:hi:n:log."),
+    sweep: list[str] = typer.Option(
+        None, "--sweep", metavar="GAIN=SPEC", help="A grid: GAIN=lo:hi:n | a,b,c | lo:hi:n:log."
+    ),
     budget: int | None = typer.Option(
         None,
         "--budget",
@@ -315,8 +347,11 @@ def tune(
     refine: bool = typer.Option(False, "--refine", help="Bounded optimisation after the grid."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
-    """Sweep a tracker's gains over a campaign's courses and speeds and pick the best (or
-    spend --budget evaluations of the optimiser every tracker gets in a study)."""
+    """Tune a tracker's gains on a campaign's courses and speeds.
+
+    With --sweep: a grid of gains, and the best per cell and the robust choice over all.
+    With --budget: that many evaluations of the optimiser every tracker gets in a study.
+    """
     from pathbench.campaign import load_campaign
     from pathbench.tune import parse_sweep
     from pathbench.tune import tune as run_tune
@@ -326,7 +361,7 @@ def tune(
         if sweep:
             raise ConfigError("give --sweep (a grid) or --budget (the optimiser), not both",
                               key="--budget")  # fmt: skip
-        _tune_budget(base, tracker, budget, population, seed, out,
+        _tune_budget(base, tracker, budget, population, seed, out, quiet,
                      executor=executor, workers=jobs, address=address)  # fmt: skip
         return
     if not sweep:
@@ -336,35 +371,7 @@ def tune(
     sel, _dest = run_tune(base, tracker, sweeps, objective=objective, by=groups, out=out,
                          refine=refine, executor=executor, workers=jobs, address=address,
                          progress=RichProgress(quiet))  # fmt: skip
-    tbl = Table(title=f"best {', '.join(sel.gains)} of {tracker} per {' × '.join(groups)} "
-                      f"(objective {objective})")  # fmt: skip
-    multi = bool(len(sel.best)) and bool((sel.best["cells"] > 1).any())
-    shown = f"mean {objective}" if multi else objective
-    for col in [*groups, *sel.gains, shown, *(["worst / cell best", "cells"] if multi else [])]:
-        tbl.add_column(col)
-    for _, row in sel.best.iterrows():
-        cells = [fmt(row[c]) for c in groups] + [fmt(row[f"tracker.{g}"]) for g in sel.gains]
-        extra = [fmt(row["worst_normalised"]), str(int(row["cells"]))] if multi else []
-        tbl.add_row(*cells, fmt(row["objective"]), *extra)
-    show(tbl)
-    if sel.robust is None:
-        console.print(f"[bold red]No robust choice:[/] {sel.message}")
-    else:
-        chosen = ", ".join(f"{k}={v:g}" for k, v in sel.robust.items())
-        console.print(f"robust choice (smallest worst objective / cell best = "
-                      f"{sel.robust_worst:.3f} over {' × '.join(sel.cells)}): {chosen}",
-                      markup=False, highlight=False)  # fmt: skip
-        console.print(sel.margin_text(), markup=False, highlight=False)
-    if sel.refined:
-        r = sel.refined
-        if "gains" in r:
-            console.print(
-                f"refined: {r['gains'] or 'no better point'}; worst normalised "
-                f"{r['worst_normalised']:.4f} vs grid {r['grid_worst_normalised']:.4f} "
-                f"({r['gain_pct']:.2f} % better, {r['evaluations']} evaluations)"
-            )
-        else:
-            console.print(f"refine: {r.get('note')}")
+    show_grid(sel, tracker, groups, objective)
     from pathbench.campaign import variant_fixed
 
     console.print(sel.snippet(tracker, variant_fixed(base, tracker)), markup=False,
@@ -373,13 +380,16 @@ def tune(
 
 
 def _tune_budget(base: Any, tracker: str, budget: int, population: int, seed: int,
-                 out: FsPath | None, **run_kwargs: Any) -> None:  # fmt: skip
+                 out: FsPath | None, quiet: bool, **run_kwargs: Any) -> None:  # fmt: skip
     from pathbench.config import build
     from pathbench.optimise import TuneSettings, tune_budget
 
     settings = build(TuneSettings, {"budget": budget, "population": population, "seed": seed},
                      prefix="-")  # fmt: skip
-    res, dest = tune_budget(base, tracker, settings, out=out, **run_kwargs)
+    if not quiet:
+        say(f"tuning {tracker}: {budget} evaluations, {settings.population} a generation")
+    gen = None if quiet else TuningLines()
+    res, dest = tune_budget(base, tracker, settings, out=out, on_generation=gen, **run_kwargs)
     show(evaluations_table(res))
     best = res.best
     bound = ", ".join(f"{k} at its {v} bound" for k, v in res.at_bound.items())
@@ -403,24 +413,25 @@ def study(
     address: str | None = typer.Option(None, "--address", help="Dask scheduler address."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
-    """Tune every tracker the same way on a training set, then run the tuned gains on
-    held-out courses and speeds, nominal and perturbed (resumable)."""
+    """Tune every tracker alike, then test the tuned gains.
+
+    Tunes each tracker with the same budget on the training set, then runs the tuned gains
+    on held-out courses and speeds, nominal and perturbed (resumable).
+    """
     from pathbench.study import load_study, run_study
 
     st = load_study(file)
     if jobs is not None and jobs < 1:
         raise ConfigError(f"must be >= 1, got {jobs}", key="-j")
     target = out or FsPath("results") / st.name
-    say = (lambda _m: None) if quiet else (lambda m: console.print(m, markup=False))
-    say(f"study {st.name}: {len(st.trackers)} trackers, each tuned with "
-        f"{st.tuning.budget} evaluations → {target}")  # fmt: skip
-
-    def gen(t: str, g: int, n: int) -> None:
-        say(f"  {t}: generation {g + 1} of {n + 1} evaluated")
+    stage = (lambda _m: None) if quiet else say
+    stage(f"study {st.name}: {len(st.trackers)} trackers, each tuned with "
+          f"{st.tuning.budget} evaluations → {target}")  # fmt: skip
 
     try:
         res = run_study(st, target, executor=executor, workers=jobs, address=address,
-                        progress=RichProgress(quiet), on_stage=say, on_generation=gen)  # fmt: skip
+                        progress=RichProgress(quiet), on_stage=stage,
+                        on_generation=None if quiet else TuningLines())  # fmt: skip
     except KeyboardInterrupt:
         sys.stderr.write("pathbench: interrupted; finished runs are saved, rerun to resume\n")
         raise typer.Exit(130) from None
@@ -478,7 +489,11 @@ def vehicle_step_steer(
     model: str = typer.Option("dynamic", "--model", help="dynamic or kinematic."),
     dt: float = typer.Option(0.01, "--dt", help="Integration step [s]."),
 ) -> None:
-    """Open-loop step-steer at constant speed; writes the trace in SI units."""
+    """Drive an open-loop steer step at constant speed.
+
+    Writes the trace in SI units and prints the final yaw rate beside linear steady-state
+    theory.
+    """
     from pathbench.config import build
     from pathbench.store import table, write_parquet
     from pathbench.vehicle.maneuvers import STEP_STEER_UNITS, step_steer
@@ -513,53 +528,7 @@ def vehicle_step_steer(
 
 
 # ------------------------------------------------------------------ list
-@app.command("list")
-def list_(
-    what: str = typer.Argument(
-        ..., help="trackers, speed-controllers, courses, vehicles, metrics or campaigns."
-    ),
-) -> None:
-    """List registered components with their parameters and defaults."""
-    from pathbench.config import describe
-    from pathbench.courses import COURSES, course_names, load_course
-    from pathbench.metrics import METRICS
-    from pathbench.registry import suggest
-    from pathbench.speed import SPEED_CONTROLLERS
-    from pathbench.trackers import TRACKERS
-    from pathbench.vehicle.params import VEHICLES
-
-    kinds = ["trackers", "speed-controllers", "courses", "vehicles", "metrics", "campaigns"]
-    if what not in kinds:
-        raise ConfigError(f"cannot list '{what}'", hint=suggest(what, kinds))
-    tbl = Table(title=what)
-    if what in ("trackers", "speed-controllers"):
-        reg = TRACKERS if what == "trackers" else SPEED_CONTROLLERS
-        for col in ("name", "parameters (default)", "description"):
-            tbl.add_column(col)
-        for name, cls in reg.items():
-            params = ", ".join(f"{n}={fmt(d)}" for n, _, d, _ in describe(cls.Params))
-            doc = (cls.__doc__ or "").strip().splitlines()[0]
-            tbl.add_row(name, params, doc)
-    elif what == "courses":
-        for col in ("name", "kind", "length [m]", "description"):
-            tbl.add_column(col)
-        for name in course_names():
-            c = load_course(name)
-            tbl.add_row(name, c.kind, f"{c.length:.1f}", c.description)
-        tbl.caption = "kinds: " + ", ".join(COURSES.names())
-    elif what == "campaigns":
-        cli_init.list_campaigns(tbl)
-    elif what == "vehicles":
-        for col in ("name", "mass [kg]", "wheelbase [m]", "K_us [rad/(m/s^2)]", "tire"):
-            tbl.add_column(col)
-        for name, v in VEHICLES.items():
-            tbl.add_row(name, fmt(v.mass), fmt(v.wheelbase), f"{v.understeer_gradient:.3g}", v.tire)
-    else:
-        for col in ("name", "unit", "description"):
-            tbl.add_column(col)
-        for name, m in METRICS.items():
-            tbl.add_row(name, m.unit, m.description)
-    show(tbl)
+app.command("list")(cli_init.list_)
 
 
 # ------------------------------------------------------------------ demo
@@ -572,7 +541,10 @@ def demo(
         None, "--courses", help="Comma-separated course names or files (default: all built in)."
     ),
 ) -> None:
-    """Every tracker on every course at each speed: a cte figure and a metrics table."""
+    """Run every tracker on every course at each speed.
+
+    Writes a cross-track error figure and a metrics table.
+    """
     from pathbench.demo import run_demo
 
     try:

@@ -9,7 +9,9 @@ from typing import Any
 
 import numpy as np
 import typer
+from rich.table import Table
 
+from pathbench.cli_help import KV
 from pathbench.cli_render import console, fmt, new_table, show
 from pathbench.errors import ConfigError
 
@@ -20,7 +22,9 @@ def _say(line: str) -> None:
 
 def analyze(
     tracker: str = typer.Argument(..., help="Registered tracker name."),
-    set_: list[str] = typer.Option(None, "--set", help="Tracker parameter KEY=VALUE (repeatable)."),
+    set_: list[str] = typer.Option(
+        None, "--set", metavar=KV, help="Tracker parameter (repeatable)."
+    ),
     vehicle: str = typer.Option("e2o", "--vehicle", help="Vehicle preset or file."),
     speeds: str = typer.Option("10:50:9", "--speed-kmh", help="Speeds [km/h]: V, A,B,C or A:B:N."),
     sweep: str | None = typer.Option(
@@ -37,7 +41,11 @@ def analyze(
     every: int = typer.Option(1, "--check-every", help="Simulate every N-th grid point."),
     out: FsPath = typer.Option(FsPath("results/analyze"), "--out", help="Output folder."),
 ) -> None:
-    """Linear closed-loop analysis of a tracker: poles, margins, stability maps."""
+    """Analyse a tracker's linearised closed loop.
+
+    Poles, margins and stability maps over speed (and one swept parameter), with an
+    optional cross-check on the simulator.
+    """
     from pathbench.cli_args import parse_assignments
     from pathbench.stability import agreement, check
     from pathbench.stability import analyze as run_analysis
@@ -125,17 +133,42 @@ def _c(z: complex) -> str:
     return f"{z.real:.4g}" if abs(z.imag) < 1e-12 else f"{z.real:.4g}{z.imag:+.4g}j"
 
 
-def _print_boundary(an) -> None:
+#: the columns of the stability table over speed, and their headers (units from
+#: :data:`pathbench.stability.COLUMNS`, the units of analyze.parquet)
+_SHOWN = {"speed_kmh": "speed", "stable": "stable", "rho": "rho", "zeta": "ζ",
+          "phase_margin_deg": "phase margin", "delay_margin": "delay margin"}  # fmt: skip
+
+
+def _head(col: str, label: str, unit: str) -> str:
+    return f"{label} [{unit}]" if unit and col != "stable" else label
+
+
+def _print_boundary(an: Any) -> None:
+    show(stability_table(an))
+
+
+def stability_table(an: Any) -> Table:
+    """The table of an :class:`~pathbench.stability.Analysis`: per speed its stability,
+    spectral radius, damping and margins, or (with a sweep) the stable range of the swept
+    parameter; every header with its unit."""
+    from pathbench.config import field_unit
+    from pathbench.stability import COLUMNS, DELAY
+    from pathbench.trackers import TRACKERS
+
     if an.sweep is None:
-        tbl = new_table(f"{an.tracker}: stability over speed", "speed [km/h]", "stable",
-                        "rho", "ζ", "phase margin [deg]", "delay margin [s]")  # fmt: skip
+        tbl = new_table(f"{an.tracker}: stability over speed",
+                        *(_head(c, h, COLUMNS[c][0]) for c, h in _SHOWN.items()))  # fmt: skip
         for _, r in an.table.iterrows():
             cells = [fmt(r["speed_kmh"]), "yes" if r["stable"] else "NO", f"{r['rho']:.4f}"]
             cells += [fmt(r[k]) for k in ("zeta", "phase_margin_deg", "delay_margin")]
             tbl.add_row(*cells)
     else:
-        tbl = new_table(f"{an.tracker}: stable range of {an.sweep} per speed", "speed [km/h]",
-                        "stable from", "stable to")  # fmt: skip
+        unit = (COLUMNS[DELAY][0] if an.sweep == DELAY
+                else field_unit(TRACKERS.get(an.tracker).Params, an.sweep))  # fmt: skip
+        tbl = new_table(f"{an.tracker}: stable range of {an.sweep} per speed",
+                        _head("speed_kmh", "speed", COLUMNS["speed_kmh"][0]),
+                        _head(an.sweep, "stable from", unit),
+                        _head(an.sweep, "stable to", unit))  # fmt: skip
         for _, r in an.boundary().iterrows():
             tbl.add_row(fmt(r["speed_kmh"]), fmt(r["stable_from"]), fmt(r["stable_to"]))
-    show(tbl)
+    return tbl

@@ -1,6 +1,7 @@
-"""Setting up: ``pathbench init`` (a folder of one's own from the starter files), ``pathbench
-list campaigns`` (the built-in campaigns) and ``pathbench numerics`` (the pinned
-floating-point kernels, for a shell that starts workers)."""
+"""Finding one's way and setting up: ``pathbench list`` (the registered components and the
+built-in campaigns), ``pathbench init`` (a folder of one's own from the starter files) and
+``pathbench numerics`` (the pinned floating-point kernels, for a shell that starts
+workers)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ from pathlib import Path as FsPath
 import typer
 from rich.table import Table
 
-from pathbench.cli_render import console
+from pathbench.cli_render import console, fmt, show
+from pathbench.errors import ConfigError
 
 
 def init(
@@ -26,6 +28,54 @@ def init(
     results = shlex.quote(str(folder / "results"))
     console.print(f"next: pathbench run {shlex.quote(str(campaign))} --out {results}",
                   markup=False, highlight=False)  # fmt: skip
+
+
+def list_(
+    what: str = typer.Argument(
+        ..., help="trackers, speed-controllers, courses, vehicles, metrics or campaigns."
+    ),
+) -> None:
+    """List the registered components and their defaults."""
+    from pathbench.config import describe
+    from pathbench.courses import COURSES, course_names, load_course
+    from pathbench.metrics import METRICS
+    from pathbench.registry import suggest
+    from pathbench.speed import SPEED_CONTROLLERS
+    from pathbench.trackers import TRACKERS
+    from pathbench.vehicle.params import VEHICLES
+
+    kinds = ["trackers", "speed-controllers", "courses", "vehicles", "metrics", "campaigns"]
+    if what not in kinds:
+        raise ConfigError(f"cannot list '{what}'", hint=suggest(what, kinds))
+    tbl = Table(title=what)
+    if what in ("trackers", "speed-controllers"):
+        reg = TRACKERS if what == "trackers" else SPEED_CONTROLLERS
+        for col in ("name", "parameters (default)", "description"):
+            tbl.add_column(col)
+        for name, cls in reg.items():
+            params = ", ".join(f"{n}={fmt(d)}" for n, _, d, _ in describe(cls.Params))
+            doc = (cls.__doc__ or "").strip().splitlines()[0]
+            tbl.add_row(name, params, doc)
+    elif what == "courses":
+        for col in ("name", "kind", "length [m]", "description"):
+            tbl.add_column(col)
+        for name in course_names():
+            c = load_course(name)
+            tbl.add_row(name, c.kind, f"{c.length:.1f}", c.description)
+        tbl.caption = "kinds: " + ", ".join(COURSES.names())
+    elif what == "campaigns":
+        list_campaigns(tbl)
+    elif what == "vehicles":
+        for col in ("name", "mass [kg]", "wheelbase [m]", "K_us [rad/(m/s^2)]", "tire"):
+            tbl.add_column(col)
+        for name, v in VEHICLES.items():
+            tbl.add_row(name, fmt(v.mass), fmt(v.wheelbase), f"{v.understeer_gradient:.3g}", v.tire)
+    else:
+        for col in ("name", "unit", "description"):
+            tbl.add_column(col)
+        for name, m in METRICS.items():
+            tbl.add_row(name, m.unit, m.description)
+    show(tbl)
 
 
 def list_campaigns(tbl: Table) -> None:
