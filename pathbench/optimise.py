@@ -339,6 +339,7 @@ def write_tuning(dest: FsPath, tuned: dict[str, TuneResult]) -> None:
 
     import pyarrow as pa
 
+    from pathbench import jsonio
     from pathbench.store import table, write_parquet
 
     names = ("tracker", "evaluation", "generation", "objective", "failed", "runs", "gains")
@@ -351,7 +352,7 @@ def write_tuning(dest: FsPath, tuned: dict[str, TuneResult]) -> None:
             rows["objective"].append(e.objective)
             rows["failed"].append(e.failed)
             rows["runs"].append(e.runs)
-            rows["gains"].append(json.dumps(e.gains, sort_keys=True))
+            rows["gains"].append(jsonio.dumps(e.gains))
     gain_cols = sorted({g for r in tuned.values() for b in r.bounds for g in [b.name]})
     arrays = {k: pa.array(v) for k, v in rows.items()}
     for g in gain_cols:

@@ -36,6 +36,8 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from pathbench import jsonio
+
 #: a part is written after this many records …
 FLUSH_N = 500
 #: … or when the oldest unwritten record is this old [s]
@@ -57,14 +59,7 @@ def _num(v: Any) -> float:
 
 
 def _json(obj: Any) -> str:
-    return json.dumps(obj or {}, sort_keys=True, default=_plain)
-
-
-def _plain(obj: Any) -> Any:
-    """A NumPy scalar or array as a plain value (what ``json`` cannot write itself)."""
-    if hasattr(obj, "tolist"):
-        return obj.tolist()
-    raise TypeError(f"not JSON-able: {type(obj).__name__}")
+    return jsonio.dumps(obj or {})
 
 
 def _source(rec: Mapping[str, Any]) -> str:

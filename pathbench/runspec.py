@@ -28,6 +28,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from pathbench import jsonio
 from pathbench.config import ParamError, build
 from pathbench.courses import Course, build_course, course_spec, load_course
 from pathbench.errors import ConfigError
@@ -39,8 +40,9 @@ from pathbench.vehicle.params import VehicleParams
 
 
 def canonical_json(obj: Any) -> str:
-    """Deterministic JSON: sorted keys, no whitespace, floats as repr."""
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    """Deterministic strict JSON: sorted keys, no whitespace, floats as repr, NaN as null
+    (:func:`pathbench.jsonio.dumps`)."""
+    return jsonio.dumps(obj, compact=True)
 
 
 def _digest(spec: Mapping[str, Any]) -> str:

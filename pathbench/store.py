@@ -18,6 +18,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from pathbench import jsonio
 from pathbench.records import release_arrow_memory
 
 #: a per-process tag of temporary names (with the pid and a counter: unique across
@@ -69,16 +70,28 @@ def system_arrow_memory() -> Iterator[None]:
         release_arrow_memory()
 
 
+#: source that cannot change a job's result: the report and its figures, the command line,
+#: the starter files (a job runs through the model, control, sim, campaign and records code)
+PRESENTATION = ("report/", "cli", "__main__.py", "starter.py")
+
+
+def _affects_results(rel: str) -> bool:
+    return not rel.startswith(PRESENTATION)
+
+
 @functools.cache
-def code_digest() -> str:
-    """A short hash of the pathbench package's source (every ``.py`` file). Each record
-    carries it, so that a rerun does not reuse a result that other code made (a job's id
-    names what was run, not the code that ran it)."""
-    root = Path(__file__).resolve().parent
+def code_digest(root: Path | None = None) -> str:
+    """A short hash of the pathbench source that makes results (every ``.py`` file but the
+    :data:`PRESENTATION` ones). Each record carries it, so that a rerun does not reuse a
+    result that other code made (a job's id names what was run, not the code that ran it),
+    while editing a report section or a figure reruns nothing."""
+    root = root or Path(__file__).resolve().parent
     h = hashlib.sha256()
     for p in sorted(root.rglob("*.py")):
-        h.update(str(p.relative_to(root)).encode())
-        h.update(p.read_bytes())
+        rel = p.relative_to(root).as_posix()
+        if _affects_results(rel):
+            h.update(rel.encode())
+            h.update(p.read_bytes())
     return h.hexdigest()[:12]
 
 
@@ -89,20 +102,8 @@ def write_text(dest: str | os.PathLike[str], text: str) -> None:
 
 
 def write_json(dest: str | os.PathLike[str], obj: Any) -> None:
-    """Write JSON atomically (sorted keys, NaN as null)."""
-    write_text(dest, json.dumps(_jsonable(obj), indent=2, sort_keys=True) + "\n")
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, float):
-        return obj if np.isfinite(obj) else None
-    if isinstance(obj, Mapping):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return _jsonable(obj.item())
-    return obj
+    """Write strict JSON atomically (sorted keys, NaN as null: :mod:`pathbench.jsonio`)."""
+    write_text(dest, jsonio.dumps(obj, indent=2) + "\n")
 
 
 def table(
@@ -174,7 +175,7 @@ def write_trace(
     """Write a :class:`~pathbench.trace.Trace` to Parquet with units and descriptions."""
     from pathbench.trace import COLUMNS, EXTRA_COLUMNS
 
-    info = {"pathbench": json.dumps(_jsonable({**trace.meta, **(meta or {})}), sort_keys=True)}
+    info = {"pathbench": jsonio.dumps({**trace.meta, **(meta or {})})}
     known = {**COLUMNS, **EXTRA_COLUMNS}
     tbl = table(
         trace.columns,

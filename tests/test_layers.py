@@ -17,7 +17,7 @@ PKG = Path(__file__).parent.parent / "pathbench"
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("pathbench.errors", "pathbench.registry", "pathbench.config", "pathbench.yamlio",
               "pathbench.csvio", "pathbench.plugins", "pathbench.observation", "pathbench.sweeps",
-              "pathbench.codegen", "pathbench.jit", "pathbench.numerics",
+              "pathbench.codegen", "pathbench.jit", "pathbench.jsonio", "pathbench.numerics",
               "pathbench.resources")),
     ("model", ("pathbench.vehicle", "pathbench.path", "pathbench.courses", "pathbench.trace",
                "pathbench.vehicle_files", "pathbench.settings")),
