@@ -62,6 +62,15 @@ def generated(root: Path, readme: str) -> tuple[str, list[str]]:
     return readme, names
 
 
+#: (figure under results/, its copy under docs/) for the README's figures
+FIGURES = (
+    ("compare/report/heatmap_tracking_test.png", "compare_tracking_test.png"),
+    ("paper/report/cte_stanley.png", "paper_cte_stanley.png"),
+    ("paper/report/summary_heatmap.png", "paper_summary_heatmap.png"),
+    ("robustness/report/robustness.png", "robustness.png"),
+)
+
+
 def _figures(root: Path) -> None:
     """Copy the README's figures from make run's results into docs/."""
     import pandas as pd
@@ -69,9 +78,10 @@ def _figures(root: Path) -> None:
     from pathbench.report.plots import save
     from pathbench.report.plots_analysis import delay_maps
 
-    fig = root / "results/compare/report/heatmap_tracking_test.png"
-    if fig.is_file():  # the comparison's held-out heatmap
-        (root / "docs/compare_tracking_test.png").write_bytes(fig.read_bytes())
+    for src, dest in FIGURES:  # each README figure from the report that draws it
+        fig = root / "results" / src
+        if fig.is_file():
+            (root / "docs" / dest).write_bytes(fig.read_bytes())
     found = sorted((root / "results/analyze").glob("*/analyze.parquet"))
     maps = {p.parent.name: pd.read_parquet(p) for p in found}
     if maps:  # the stability maps of make run's pathbench analyze runs
