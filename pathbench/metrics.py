@@ -288,12 +288,8 @@ def _max_lat_accel(tr: Trace, ctx: MetricContext) -> float:
     return float(np.max(np.abs(tr["lat_accel"]))) if len(tr) else math.nan
 
 
-@metric(
-    "rms_lat_jerk",
-    "m/s^3",
-    "RMS lateral jerk (finite difference at the control rate)",
-    group="comfort",
-)
+@metric("rms_lat_jerk", "m/s^3", "RMS lateral jerk (finite difference at the control rate)",
+        group="comfort")  # fmt: skip
 def _rms_lat_jerk(tr: Trace, ctx: MetricContext) -> float:
     return _rms(_rate(tr, "lat_accel"))
 
@@ -302,12 +298,8 @@ def _abs_percentile(a: np.ndarray, q: float) -> float:
     return float(np.percentile(np.abs(a), q)) if len(a) else math.nan
 
 
-@metric(
-    "lat_accel_p95",
-    "m/s^2",
-    "95th percentile of the absolute lateral acceleration",
-    group="comfort",
-)
+@metric("lat_accel_p95", "m/s^2", "95th percentile of the absolute lateral acceleration",
+        group="comfort")  # fmt: skip
 def _lat_accel_p95(tr: Trace, ctx: MetricContext) -> float:
     return _abs_percentile(tr["lat_accel"], 95.0)
 
@@ -462,12 +454,8 @@ def _completion(tr: Trace, ctx: MetricContext) -> float:
     return float(min(max(np.max(tr["s"]) / ctx.path.length, 0.0), 1.0))
 
 
-@metric(
-    "course_time",
-    "s",
-    "time to reach the end of the course (NaN if the run did not)",
-    group="progress",
-)
+@metric("course_time", "s", "time to reach the end of the course (NaN if the run did not)",
+        group="progress")  # fmt: skip
 def _course_time(tr: Trace, ctx: MetricContext) -> float:
     if not len(tr) or tr.meta.get("reason") != END_OF_COURSE:
         return math.nan
@@ -554,24 +542,28 @@ def _ss_speed_error(tr: Trace, ctx: MetricContext) -> float:
     return float(np.mean(tr["v"][mask] - v1))
 
 
-@metric(
-    "throttle_activity",
-    "-",
-    "RMS change of the throttle command per control step",
-    group="longitudinal",
-)
+@metric("throttle_activity", "-", "RMS change of the throttle command per control step",
+        group="longitudinal")  # fmt: skip
 def _throttle_activity(tr: Trace, ctx: MetricContext) -> float:
     return _rms(np.diff(tr["throttle"])) if len(tr) > 1 else math.nan
 
 
-@metric("ctrl_ms_mean", "ms", "mean wall time of one tracker call", group="timing")
+@metric("ctrl_ms_mean", "ms", "mean wall time of one tracker call over the run's calls after "
+        "the first (the warm-up, in ctrl_ms_first); NaN with one call", group="timing")  # fmt: skip
 def _ctrl_mean(tr: Trace, ctx: MetricContext) -> float:
-    return float(np.mean(tr["ctrl_ms"])) if len(tr) else math.nan
+    return float(np.mean(tr["ctrl_ms"][1:])) if len(tr) > 1 else math.nan
 
 
-@metric("ctrl_ms_p99", "ms", "99th percentile wall time of one tracker call", group="timing")
+@metric("ctrl_ms_p99", "ms", "99th percentile wall time of one tracker call over the run's "
+        "calls after the first (as ctrl_ms_mean)", group="timing")  # fmt: skip
 def _ctrl_p99(tr: Trace, ctx: MetricContext) -> float:
-    return float(np.percentile(tr["ctrl_ms"], 99)) if len(tr) else math.nan
+    return float(np.percentile(tr["ctrl_ms"][1:], 99)) if len(tr) > 1 else math.nan
+
+
+@metric("ctrl_ms_first", "ms", "wall time of the run's first tracker call (the warm-up: "
+        "caches filled, e.g. LQR's first Riccati solution)", group="timing")  # fmt: skip
+def _ctrl_first(tr: Trace, ctx: MetricContext) -> float:
+    return float(tr["ctrl_ms"][0]) if len(tr) else math.nan
 
 
 @metric("sim_time", "s", "simulated time until the run ended", group="timing")

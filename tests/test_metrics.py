@@ -219,3 +219,22 @@ sim: {initial_offset: [0, 0.5], initial_heading_deg: [0, 5]}
     one = loads_campaign("courses: [straight]\nspeeds_kmh: [20]\ntrackers: {stanley: {}}\n"
                          "sim: {initial_offset: 0.5}\n")  # fmt: skip
     assert one.jobs[0].job_id == camp.jobs[2].job_id
+
+
+def test_controller_time_keeps_the_warm_up_call_apart():
+    """The first tracker call (the warm-up: a first Riccati solution, a first solve) is the
+    run's outlier: it has its own metric, and the mean and p99 describe the calls after it
+    (before, one 20 ms first call among 0.02–0.05 ms calls put the mean above the p99)."""
+    path = build_course("straight").path
+    n = 1001
+    ms = np.full(n, 0.02)
+    ms[1::10] = 0.05  # every tenth call is slower: the p99 of the steady calls is 0.05
+    ms[0] = 20.0
+    m = metrics.compute(synthetic(n, ctrl_ms=ms), path)
+    assert m["ctrl_ms_first"] == 20.0
+    assert m["ctrl_ms_mean"] == pytest.approx(0.023, rel=1e-12)  # 900 × 0.02 + 100 × 0.05
+    assert m["ctrl_ms_p99"] == pytest.approx(0.05, rel=1e-12)
+    assert m["ctrl_ms_mean"] < m["ctrl_ms_p99"] < m["ctrl_ms_first"]
+    one = metrics.compute(synthetic(1, ctrl_ms=[3.0]), path)  # only the warm-up call
+    assert one["ctrl_ms_first"] == 3.0 and math.isnan(one["ctrl_ms_mean"])
+    assert "after the first" in metrics.METRICS.get("ctrl_ms_mean").description

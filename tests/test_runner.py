@@ -21,7 +21,7 @@ from pathbench.runner import run_campaign
 from pathbench.store import ResultsDir
 
 HERE = Path(__file__).parent
-TIMING = ["wall_s", "ctrl_ms_mean", "ctrl_ms_p99"]
+TIMING = ["wall_s", "ctrl_ms_mean", "ctrl_ms_p99", "ctrl_ms_first"]
 
 GOOD = """
 name: {name}
