@@ -63,6 +63,7 @@ def build_report(
         ctx = Context(df, res, res.manifest() or {}, claims=[str(c) for c in claims or []])
         del df
         for sec in ordered():
+            doc.position = sec.shown_at
             sec.fn(ctx, doc)
     rep = Report(dest, missing=ctx.missing, failed=ctx.failed)
     rep.figures = list(doc.figures)

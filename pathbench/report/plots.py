@@ -279,12 +279,15 @@ def driven_paths(
 
 
 def compute_time(stats: Any, *, title: str = "", ax: Any = None) -> Figure:
-    """Controller compute time per step [ms] per tracker: ``mean`` and ``p99`` columns (log)."""
+    """Controller compute time per step [ms] per tracker: ``mean`` and ``p99`` columns, and
+    ``first call`` if ``stats`` has it (log scale)."""
     fig, ax = one_axes(ax, (5.5, 3.0))
     names = list(stats.index)
     x = np.arange(len(names))
-    ax.bar(x - 0.2, stats["mean"], 0.4, label="mean")
-    ax.bar(x + 0.2, stats["p99"], 0.4, label="p99")
+    cols = [c for c in ("mean", "p99", "first call") if c in stats]
+    w = 0.8 / len(cols)
+    for i, c in enumerate(cols):
+        ax.bar(x + (i - (len(cols) - 1) / 2) * w, stats[c], w, label=c)
     ax.set_xticks(x, names)
     ax.set_yscale("log")
     ax.set_ylabel("tracker call [ms]")

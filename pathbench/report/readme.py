@@ -15,21 +15,22 @@ END = "<!-- findings:end -->"
 
 #: table rows a part may leave out: the claims a folder cannot test (they are in the report)
 UNTESTABLE = "| not testable here |"
-#: (report, heading, title in the README[, rows containing this left out]) in order; a
+#: (report, heading, title in the README[, rows containing this left out]) in order (a
+#: ``###`` heading is a table under its section's ``##`` heading); a
 #: report name ending in ``?`` marks a part that a report may not have (a study without
 #: named variants)
 PARTS = (
     ("compare", "## Tuned gains", "Tuned gains (equal budgets)"),
     ("compare", "## Train against test (tuned gains, nominal plant)", "Train against test"),
-    ("compare", "## wins and ties (tracking, test set)",
+    ("compare", "### wins and ties (tracking, test set)",
      "Tracking, held-out test set: wins and ties"),
-    ("compare", "## rms_cte per cell (tracking, test set)",
+    ("compare", "### rms_cte per cell (tracking, test set)",
      "Tracking, held-out test set: RMS cte [m] per cell"),
-    ("compare?", "## variant against its base",
+    ("compare?", "### variant against its base",
      "Variants: what MPC's dynamic prediction model is worth"),
-    ("compare", "## wins and ties (recovery, test set)",
+    ("compare", "### wins and ties (recovery, test set)",
      "Recovery, held-out test set: wins and ties"),
-    ("compare", "## recovery_distance per cell (recovery, test set)",
+    ("compare", "### recovery_distance per cell (recovery, test set)",
      "Recovery, held-out test set: recovery distance [m] per cell"),
     ("compare", "## The paper's claims, checked on these results",
      "The paper's claims on the tuned comparison (results/compare)"),
@@ -63,7 +64,7 @@ PARTS = (
 
 
 def section_of(md: str, heading: str) -> str:
-    """The body of the section ``heading`` (to the next ``## ``), without the heading."""
+    """The body under ``heading`` (to the next heading or figure), without the heading."""
     lines = md.splitlines()
     try:
         i = lines.index(heading)
@@ -71,7 +72,7 @@ def section_of(md: str, heading: str) -> str:
         raise KeyError(f"no section {heading!r}") from None
     body = []
     for ln in lines[i + 1 :]:
-        if ln.startswith("## ") or ln.startswith("!["):
+        if ln.startswith(("#", "![")):
             break
         body.append(ln)
     return "\n".join(body).strip()

@@ -14,6 +14,10 @@ Add one by writing a file (in ``pathbench/report/sections/`` or a campaign plugi
 ``ctx`` is a :class:`~pathbench.report.context.Context`, ``doc`` a
 :class:`~pathbench.report.document.Document`. A section with nothing to show writes
 nothing.
+
+Sections run in ``order`` and are shown in ``shown_at`` (default: ``order``): a section
+that reads what the others computed runs after them but may be shown before them (the
+findings run last and are shown after the rankings).
 """
 
 from __future__ import annotations
@@ -27,23 +31,29 @@ from pathbench.registry import Registry
 
 @dataclass(frozen=True)
 class Section:
-    """A registered section: ``fn(ctx, doc)`` runs at position ``order`` (lower first)."""
+    """A registered section: ``fn(ctx, doc)`` runs at position ``order`` (lower first);
+    what it writes is shown at position ``shown_at``."""
 
     name: str
     order: float
     fn: Callable[[Any, Any], None]
     description: str
+    shown_at: float
 
 
 SECTIONS: Registry[Section] = Registry("report section")
 
 
-def section(name: str, order: float) -> Callable[[Callable], Callable]:
-    """Register the decorated ``fn(ctx, doc)`` as report section ``name``."""
+def section(
+    name: str, order: float, shown_at: float | None = None
+) -> Callable[[Callable], Callable]:
+    """Register the decorated ``fn(ctx, doc)`` as report section ``name``, run at
+    ``order`` and shown at ``shown_at`` (default ``order``)."""
 
     def deco(fn: Callable[[Any, Any], None]) -> Callable:
         doc = (fn.__doc__ or name).strip().splitlines()[0]
-        SECTIONS.register(name)(Section(name, float(order), fn, doc))
+        at = float(order if shown_at is None else shown_at)
+        SECTIONS.register(name)(Section(name, float(order), fn, doc, at))
         return fn
 
     return deco

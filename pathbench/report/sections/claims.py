@@ -27,7 +27,7 @@ def claims_files(ctx) -> list[FsPath]:
     return [base / n for n in (named if isinstance(named, list) else [named])]
 
 
-@section("claims", order=88)
+@section("claims", order=33)
 def claims(ctx, doc) -> None:
     """Each claim: verdict (holds / partly / does not hold / not testable here), numbers."""
     from pathbench.claims import NOT, PARTLY, evaluate, load_claims

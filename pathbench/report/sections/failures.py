@@ -1,4 +1,4 @@
-"""The runs that did not finish, with their gains, and the jobs not run yet."""
+"""The runs that did not finish, with the gains each used, and the jobs not run yet."""
 
 from __future__ import annotations
 
@@ -24,8 +24,18 @@ def failures(ctx, doc) -> None:
         )
 
 
+def run_gains(row: pd.Series, swept: list[str]) -> str:
+    """The gains a run used: those its tracker was swept over (the others are the same in
+    every run of it), or, where none was swept (one setting, e.g. a study's tuned gains),
+    every gain the run has; ``default`` if it has none."""
+    if not swept:
+        swept = [c.removeprefix("tracker.") for c, v in row.items()
+                 if str(c).startswith("tracker.") and pd.notna(v)]  # fmt: skip
+    return plots.gain_label(row, swept)
+
+
 def failure_table(df: pd.DataFrame, bad: pd.DataFrame) -> pd.DataFrame:
-    """The runs that did not finish, with the gains each tracker was swept over."""
+    """The runs that did not finish, with the gains each used (:func:`run_gains`)."""
     cols = [c for c in ("course", "speed_kmh", "tracker") if c in bad]
     tbl = bad.set_index("id")[cols].copy()
     if "speed_kmh" in tbl:
@@ -33,11 +43,11 @@ def failure_table(df: pd.DataFrame, bad: pd.DataFrame) -> pd.DataFrame:
     if "tracker" in df:
         swept = {t: swept_gains(df[df["tracker"] == t]) for t in bad["tracker"].dropna().unique()}
         tbl["gains"] = [
-            plots.gain_label(row, swept.get(row["tracker"], [])) if row["tracker"] in swept else ""
+            run_gains(row, swept[row["tracker"]]) if row["tracker"] in swept else ""
             for _, row in bad.iterrows()
         ]
     for c in [c for c in rb.perturbation_axes(df) if c in bad]:
-        tbl[c] = bad[c].to_numpy()
+        tbl[c] = [("–" if v != v else f"{v:g}") if isinstance(v, float) else v for v in bad[c]]
     tbl["status"] = bad["status"].to_numpy()
     tbl["reason"] = bad["reason"].to_numpy()
     return tbl

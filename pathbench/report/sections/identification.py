@@ -58,8 +58,8 @@ def identification(ctx, doc) -> None:
     doc.table(
         "Identification: fitted models",
         pd.DataFrame(rows).set_index("record"),
-        "every structure fitted to each record by least squares; intervals from the fit's "
-        "Jacobian (inflated for residual autocorrelation); the lowest BIC is chosen",
+        "Every structure fitted to each record by least squares; intervals from the fit's "
+        "Jacobian (inflated for residual autocorrelation); the lowest BIC is chosen.",
     )
     truth = next((r["truth"] for r in recs.values() if r.get("truth")), None)
     if truth:
@@ -78,4 +78,4 @@ def identification(ctx, doc) -> None:
                        "warnings": "; ".join(r.get("warnings", [])) or "-"})  # fmt: skip
     doc.table("Identification: designs", pd.DataFrame(design).set_index("record"),
               "PI gains designed on each record's chosen model; the comparison of the designs "
-              "on the simulator is the speed-control step-response table")  # fmt: skip
+              "on the simulator is the speed-control step-response table.")  # fmt: skip

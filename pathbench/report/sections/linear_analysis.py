@@ -41,7 +41,8 @@ def _groups(ctx) -> tuple[dict[bytes, dict], list[str], dict[str, list[str]], in
     df = rows(df, df["course"].notna())  # no copy when every row is kept
     if "estimator" in df:
         df = rows(df, df["estimator"].fillna("truth") == "truth")
-    axes = [c for c in df.columns if c.startswith("plant.") and df[c].nunique() > 1]
+    # a plant axis: several values, or one beside the nominal plant (NaN: a study's variants)
+    axes = [c for c in df.columns if c.startswith("plant.") and df[c].nunique(dropna=False) > 1]
     cols = [c for c in df.columns if c.startswith("tracker.")]
     counts = df.groupby("tracker")[cols].nunique()  # distinct gains per tracker
     gains = {t: [c for c in cols if counts.at[t, c] > 1] for t in counts.index}
@@ -76,7 +77,7 @@ def _groups(ctx) -> tuple[dict[bytes, dict], list[str], dict[str, list[str]], in
 def _intro(agree: int, known: int, bad: pd.DataFrame) -> str:
     """The section's paragraph: what was compared, how often it agrees, and why not."""
     intro = (
-        f"the linear closed loop (dynamic error model, steering lag and delay, the tracker's "
+        f"The linear closed loop (dynamic error model, steering lag and delay, the tracker's "
         f"own law linearised through its steer(); rate limit and tyre saturation not "
         f"modelled) about a straight at each tracker's gains, speed and plant, against the "
         f"runs with perfect state: the prediction (unstable ⇔ some run diverged) agrees at "
@@ -100,7 +101,7 @@ def _intro(agree: int, known: int, bad: pd.DataFrame) -> str:
         intro += (f". Predicted unstable but no run diverged at {len(slow)}: spectral radius "
                   f"at most {slow['rho'].max():.4f}, an oscillation that grows too slowly to "
                   "pass the divergence threshold before the course ends")  # fmt: skip
-    return intro
+    return intro + "."
 
 
 @section("linear_analysis", order=72)

@@ -24,6 +24,11 @@ def _where_lost(reason: Any) -> str:
     return f"at s = {float(m.group(1)):.0f} m" if m else str(reason or "")
 
 
+def _time(t: float) -> str:
+    """A course time [s], or – for a run that ended before the course did (a duration)."""
+    return "–" if pd.isna(t) else f"{t:.1f}"
+
+
 def _cell(rows: pd.DataFrame) -> tuple[pd.Series | None, str]:
     """The best finished run of one tracker and speed (lowest RMS cte), or why none."""
     done = rows[rows["status"] == "ok"]
@@ -52,7 +57,7 @@ def drive_table(runs: pd.DataFrame, speeds: list[float]) -> tuple[pd.DataFrame, 
             else:
                 row |= {f"{head}: rms_cte [m]": float(best["rms_cte"]),
                         f"{head}: margin [m]": float(best["min_margin_to_edge"]),
-                        f"{head}: time [s]": f"{best['course_time']:.1f}"}  # fmt: skip
+                        f"{head}: time [s]": _time(best["course_time"])}  # fmt: skip
         table[str(trk)] = row
     df = pd.DataFrame.from_dict(table, orient="index")
     df.index.name = "tracker"
@@ -63,21 +68,22 @@ def _describe(course: str, path: Any) -> str:
     laps = f", {path.laps} laps of {path.lap_length:.0f} m" if path.laps > 1 else ""
     lane = ("the lane is the track's own edges" if path.has_widths
             else "no track widths: the lane is the 0.5 m band")  # fmt: skip
-    return f"{course}: {path.length / 1000:.2f} km{laps}; {lane}"
+    return f"The course {course} is {path.length / 1000:.2f} km long{laps}; {lane}"
 
 
 @section("long_drives", order=45)
 def long_drives(ctx, doc) -> None:
-    """One table per long course: each tracker at each speed cap (best gains)."""
+    """One table per long course: each tracker at each speed cap it was run at (best
+    gains)."""
     if not len(ctx.lateral):
         return
     from pathbench.report.plots_track import is_long
 
-    speeds = list(ctx.speeds)
     for course, path in course_paths(ctx).items():
         if not is_long(path):
             continue
         runs = ctx.lateral[ctx.lateral["course"] == course]
+        speeds = sorted(runs["speed_kmh"].dropna().unique())  # those this course was run at
         tbl, lost = drive_table(runs, speeds)
         intro = (f"{_describe(course, path)}. Best finished run of each tracker at each speed "
                  "(the cap of a curvature-limited profile, if the campaign has one): RMS cte, "

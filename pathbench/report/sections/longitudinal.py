@@ -55,6 +55,13 @@ def longitudinal(ctx, doc) -> None:
     shown = _only(steps, axes, mass).copy()
     if mass:
         shown["variant"] += shown[mass].map(lambda m: f", +{m:g} kg")
+    nominal = _only(steps, axes)
+    cols = [n for n in names_in("longitudinal") if n in nominal]
+    tbl = nominal.groupby("variant", sort=False)[cols].mean()
+    tbl.columns = [f"{n} [{METRICS.get(n).unit}]" for n in cols]
+    tbl.index.name = "speed controller"
+    doc.table("Speed control: step response", tbl,
+              "On the nominal car." if axes else "")  # fmt: skip
     traces = ctx.traces(shown, lambda row: row["variant"])
     if traces:
         ctl = list(dict.fromkeys(shown["speed_controller"].astype(str)))
@@ -70,13 +77,6 @@ def longitudinal(ctx, doc) -> None:
             + (" on the nominal car (solid) and with the added mass (dashed)" if mass else ""),
         )
     _gains(ctx, doc, shown, traces)
-    nominal = _only(steps, axes)
-    cols = [n for n in names_in("longitudinal") if n in nominal]
-    tbl = nominal.groupby("variant", sort=False)[cols].mean()
-    tbl.columns = [f"{n} [{METRICS.get(n).unit}]" for n in cols]
-    tbl.index.name = "speed controller"
-    doc.table("Speed control: step response", tbl,
-              "on the nominal car" if axes else "")  # fmt: skip
     if axes:
         _changes(ctx, doc, steps, axes)
 
@@ -100,8 +100,8 @@ def _changes(ctx, doc, steps: pd.DataFrame, axes: list[str]) -> None:
                                for i in table.index]  # fmt: skip
         table.index.name = "speed controller"
         doc.table(f"Speed control: {title} under each plant change", table,
-                  "each plant change alone (the others at their nominal values); in brackets "
-                  "the change from the nominal car")  # fmt: skip
+                  "Each plant change alone (the others at their nominal values); in brackets "
+                  "the change from the nominal car.")  # fmt: skip
         if metric == "settling_time":
             for name, d in deltas.items():
                 d = d.dropna()
@@ -132,12 +132,12 @@ def _gains(ctx, doc, steps: pd.DataFrame, traces: dict) -> None:
                      "gain bound [× initial]": f"{g:g}" if bounded else "none",
                      "time at a bound [s]": row.get("time_at_bound"),
                      "final Kp": row.get("kp_final"), "final Ki": row.get("ki_final")})  # fmt: skip
+    if rows:
+        doc.table("Adaptive gains: bounds and time at a bound",
+                  pd.DataFrame(rows).set_index("speed controller"))  # fmt: skip
     doc.figure(
         "adaptive_gains",
         plots.gain_trajectories(adaptive, bounds, title="adaptive speed-controller gains"),
         "Kp and Ki of each adaptive speed controller against time (log scale), its upper "
         "bounds dashed",
     )
-    if rows:
-        doc.table("Adaptive gains: bounds and time at a bound",
-                  pd.DataFrame(rows).set_index("speed controller"))  # fmt: skip

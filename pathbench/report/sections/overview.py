@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pandas as pd
+
 from pathbench.report import robustness
 from pathbench.report.section import section
 
@@ -25,6 +27,18 @@ def overview(ctx, doc) -> None:
     if ctx.perturbed:
         doc.text(
             "Perturbation axes: "
-            + ", ".join(f"`{a}` (nominal {robustness.nominal_value(df, a)})" for a in ctx.perturbed)
+            + "; ".join(f"`{a}`: {axis_values(df, a)}" for a in ctx.perturbed)
             + ". The tracker and gain sections below compare nominal runs only.\n"
         )
+
+
+def axis_values(df: pd.DataFrame, axis: str) -> str:
+    """The values of a perturbation axis, each once, the nominal one first and marked
+    (unless it is the study's variant ``nominal``, which says so itself)."""
+    nominal = "nominal" if axis == "variant" else robustness.nominal_value(df, axis)
+    vals = sorted(dict.fromkeys(df[axis].dropna()), key=lambda v: v != nominal)
+    out = []
+    for v in vals:
+        text = f"{v:g}" if isinstance(v, float) else str(v)
+        out.append(text + (" (nominal)" if v == nominal and text != "nominal" else ""))
+    return ", ".join(out)

@@ -29,12 +29,13 @@ def few_gains(rows: pd.DataFrame, gains: list[str]) -> tuple[pd.DataFrame, int, 
     return rows[rows["id"].isin(keep)], MAX_GAINS, total
 
 
-@section("paper_figures", order=20)
+@section("paper_figures", order=50)
 def paper_figures(ctx, doc) -> None:
     """Cross-track error against distance, one line per gain, per tracker (not for a study:
     its trackers have one gain each; its driven paths and rankings show them)."""
     if ctx.study:
         return
+    head = False
     for trk in ctx.trackers:
         sub = ctx.lateral[ctx.lateral["tracker"] == trk]
         gains = swept_gains(sub)
@@ -53,6 +54,12 @@ def paper_figures(ctx, doc) -> None:
             )
             if shown < total:
                 title += f"\n{shown} of {total} gain settings, evenly spread over the sweep"
+            if not head:
+                doc.text("## Cross-track error against distance, per tracker\n\nThe paper's "
+                         "figures: one grid per tracker (courses × speeds), one line per gain "
+                         f"setting (at most {MAX_GAINS}), dotted where the run did not "
+                         "finish.\n")  # fmt: skip
+                head = True
             doc.figure(
                 f"cte_{trk}",
                 plots.cte_grid(runs, ctx.courses, ctx.speeds, title=title),

@@ -39,21 +39,6 @@ def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margi
     where = f"{scen}" + (f", {split} set" if split else "")
     unit = METRICS.get(metric).unit
     nominal = rows[rows["variant"] == "nominal"] if "variant" in rows else rows
-    ok = nominal[nominal["status"] == "ok"]
-    if len(ok):
-        heat = ok.pivot_table(index="tracker", columns=cells, values=metric, aggfunc="median")
-        order = [t for t in dict.fromkeys(runs["tracker"]) if t in heat.index]
-        cols = [c for c in dict.fromkeys(zip(runs["course"], runs["speed_kmh"], strict=True))
-                if c in heat.columns]  # fmt: skip
-        heat = heat.reindex(index=order, columns=cols)
-        style = {} if metric == "rms_cte" else {"label": f"{metric} [{unit}]", "scale": 1.0}
-        name = "summary_heatmap" if (scen, split) == (ctx.primary, None) else (
-            f"heatmap_{scen}" + (f"_{split}" if split else ""))  # fmt: skip
-        what = "RMS cross-track error" if metric == "rms_cte" else metric
-        doc.figure(name, plots.summary_heatmap(
-            heat, title=f"{what} ({where}), each tracker at its best gain", **style),
-            f"{metric} per tracker, course and speed ({where}; best gain of each; grey: did not "
-            "finish, or never reached what the metric measures)")  # fmt: skip
     trackers = list(dict.fromkeys(rows["tracker"]))
     shown = {(r["course"], r["speed_kmh"], r["tracker"]): _num(r["status"], r[metric])
              for _, r in nominal.iterrows()}  # fmt: skip
@@ -71,10 +56,11 @@ def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margi
         f"uncertainty measured here ({basis}); otherwise it is a tie. A run that did not "
         f"finish, or never reached what the metric measures, ranks last.\n"
     )
-    doc.table(f"{metric} per cell ({where})", tbl)
+    _heatmap(ctx, doc, runs, nominal, metric, (scen, split))
+    doc.table(f"### {metric} per cell ({where})", tbl)
     tl = tally(verdicts)
     if len(tl):
-        doc.table(f"wins and ties ({where})", tl)
+        doc.table(f"### wins and ties ({where})", tl)
     for key, v in verdicts.items():
         label = f"{key[0]} {key[1]:g} km/h ({where})"
         if v.winner:
@@ -82,6 +68,33 @@ def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margi
         elif v.tied:
             ctx.findings.append(f"- {label}: {v.label} (within {100 * margin:g} % or "
                                 "reordered by the uncertainty)")  # fmt: skip
+
+
+def _heatmap(ctx, doc, runs: pd.DataFrame, nominal: pd.DataFrame, metric: str,
+             where_key: tuple[str, str | None]) -> None:  # fmt: skip
+    """The metric per tracker and cell (nominal runs, each tracker at its best gain)."""
+    from pathbench.metrics import METRICS
+
+    scen, split = where_key
+    where = f"{scen}" + (f", {split} set" if split else "")
+    unit = METRICS.get(metric).unit
+    cells = ["course", "speed_kmh"]
+    ok = nominal[nominal["status"] == "ok"]
+    if not len(ok):
+        return
+    heat = ok.pivot_table(index="tracker", columns=cells, values=metric, aggfunc="median")
+    order = [t for t in dict.fromkeys(runs["tracker"]) if t in heat.index]
+    cols = [c for c in dict.fromkeys(zip(runs["course"], runs["speed_kmh"], strict=True))
+            if c in heat.columns]  # fmt: skip
+    heat = heat.reindex(index=order, columns=cols)
+    style = {} if metric == "rms_cte" else {"label": f"{metric} [{unit}]", "scale": 1.0}
+    name = "summary_heatmap" if (scen, split) == (ctx.primary, None) else (
+        f"heatmap_{scen}" + (f"_{split}" if split else ""))  # fmt: skip
+    what = "RMS cross-track error" if metric == "rms_cte" else metric
+    doc.figure(name, plots.summary_heatmap(
+        heat, title=f"{what} ({where}), each tracker at its best gain", **style),
+        f"{metric} per tracker, course and speed ({where}; best gain of each; grey: did not "
+        "finish, or never reached what the metric measures)")  # fmt: skip
 
 
 def _num(status: str, x: float) -> str:

@@ -32,13 +32,6 @@ def robustness(ctx, doc) -> None:
         return  # no perturbed run has a nominal twin with an error to compare with
     curves = {a: rb.one_axis_curves(df, a, deg=deg) for a in rb.perturbation_axes(df)}
     curves = {a: t for a, t in curves.items() if len(t)}
-    if curves:
-        doc.figure(
-            "robustness",
-            plots.degradation(curves, units=field_units(ctx.res.metrics_path)),
-            "RMS cte relative to the nominal twin run against each perturbation (the other "
-            "perturbations at nominal; median over courses and speeds; × = median run lost)",
-        )
     doc.table(
         "Robustness",
         summ,
@@ -48,6 +41,13 @@ def robustness(ctx, doc) -> None:
         "infinitely degraded); medians of RMS cte [m] at nominal and over the finished "
         "perturbed runs.",
     )
+    if curves:
+        doc.figure(
+            "robustness",
+            plots.degradation(curves, units=field_units(ctx.res.metrics_path)),
+            "RMS cte relative to the nominal twin run against each perturbation (the other "
+            "perturbations at nominal; median over courses and speeds; × = median run lost)",
+        )
     for a, t in curves.items():
         doc.table(f"### Median RMS cte / nominal against `{a}`", t)
     comfort = _comfort(df, summ.index)

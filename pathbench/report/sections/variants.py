@@ -45,7 +45,7 @@ def variants(ctx, doc) -> None:
         "variant, ties, cells where it is worse; and the median over cells of the ratio "
         "variant / base of the ranking metric (below 1: the variant is better).\n"
     )
-    doc.table("variant against its base", tbl)
+    doc.table("### variant against its base", tbl)
     for r in rows:
         ctx.findings.append(
             f"- {r['variant']} against {r['base']} ({r['scenario']}"
