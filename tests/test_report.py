@@ -313,6 +313,11 @@ def test_compute_time_shows_the_first_call_apart(tmp_path):
     md = doc.markdown()
     assert "| tracker | mean | p99 | first call |" in md
     assert "| lqr | 0.040 | 0.050 | 5.000 |" in md and "calls after the first" in md
+    assert "above the p99" not in md
+    lat.loc[2, "ctrl_ms_mean"] = 0.03  # pid: a few slow calls lift its mean above its p99
+    odd = _doc(tmp_path)
+    compute_time(SimpleNamespace(lateral=lat), odd)
+    assert "For pid the mean lies above the p99: under 1 % of the calls" in odd.markdown()
     old = _doc(tmp_path / "old")
     (tmp_path / "old").mkdir()
     compute_time(SimpleNamespace(lateral=lat.drop(columns="ctrl_ms_first")), old)

@@ -140,7 +140,7 @@ class Document:
         blk = Block("table", text, self.position, table=md_table(df), rows=len(df))
         if len(df) > FOLD_ROWS:
             blk.head = md_table(df.iloc[:FOLD_HEAD])
-            blk.file = _table_file(self.dest, head.lstrip("#").strip(), self.blocks)
+            blk.file = _table_file(head.lstrip("#").strip(), self.blocks)
         self.blocks.append(blk)
 
     def figure(self, name: str, figure: Any, caption: str) -> None:
@@ -221,7 +221,7 @@ class Document:
         return files
 
 
-def _table_file(dest: FsPath, heading: str, blocks: list[Block]) -> str:
+def _table_file(heading: str, blocks: list[Block]) -> str:
     """A file name for the rows of a folded table: its heading's anchor (made unique)."""
     base = "table-" + (Slugs()(heading)[:60].strip("-") or "rows")
     taken = {b.file for b in blocks}

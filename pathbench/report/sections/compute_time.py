@@ -28,6 +28,12 @@ def compute_time(ctx, doc) -> None:
                  "it).")  # fmt: skip
     ct = ok.groupby("tracker").agg(**agg)
     ct.index.name = "tracker"
+    odd = [str(t) for t in ct.index[ct["mean"] > ct["p99"]]]
+    if odd:  # a handful of slow calls lift the mean, not the p99
+        intro += (f" For {', '.join(odd)} the mean lies above the p99: under 1 % of the calls "
+                  "took far longer than the others (a cache filled later in the run, such as "
+                  "LQR's gain for a new speed band, or the process preempted on a busy "
+                  "machine), so the p99 is the better figure of a typical call.")  # fmt: skip
     doc.table("Compute time per control step [ms]", ct, intro)
     doc.figure(
         "compute_time",
