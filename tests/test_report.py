@@ -221,6 +221,9 @@ def test_failures_show_the_gains_a_tuned_run_used():
     assert tbl.loc["a", "gains"] == "kp=0.1549, kd=0.02"
     assert tbl.loc["d", "gains"] == "k=3"
     assert tbl.loc["a", "speed_kmh"] == "35"
+    # a study names its tuned gains: those are shown (the others are the tracker's defaults)
+    tbl = failure_table(df, df[df["status"] != "ok"], tuned={"pid": ["kp"]})
+    assert tbl.loc["a", "gains"] == "kp=0.1549" and tbl.loc["d", "gains"] == "k=3"
 
 
 def test_long_drive_judges_only_the_speeds_its_course_was_run_at(tmp_path):
