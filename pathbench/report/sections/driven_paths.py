@@ -10,7 +10,7 @@ from pathbench.report import plots
 from pathbench.report.section import section
 
 
-@section("driven_paths", order=50)
+@section("driven_paths", order=55)
 def driven_paths(ctx, doc) -> None:
     """Driven paths on every course at the highest speed, best gains, zoomed where worst;
     a tracker with no finished run there is drawn up to where it was lost, or named."""
@@ -19,6 +19,7 @@ def driven_paths(ctx, doc) -> None:
         return
     vmax = max(ctx.speeds)
     lat = ctx.lateral
+    head = False
     for course in ctx.courses:
         sel = best[(best["course"] == course) & (best["speed_kmh"] == vmax)]
         cell = lat[(lat["course"] == course) & (lat["speed_kmh"] == vmax)]
@@ -29,6 +30,10 @@ def driven_paths(ctx, doc) -> None:
         traces = dict(sorted({**traces, **drawn}.items()))  # by tracker, as ctx.best
         path = ctx.course_path((sel if len(sel) else cell).iloc[0]["id"])
         if path is not None:
+            if not head:
+                doc.text(f"## Driven paths at {vmax:g} km/h\n\nEach tracker at its best gain "
+                         "on every course, zoomed where it strays furthest.\n")  # fmt: skip
+                head = True
             title = f"{course} at {vmax:g} km/h, best gains"
             fig = plots.driven_paths(path, traces, title=title, lost=named)
             doc.figure(f"path_{course}", fig, f"driven path on {course} at {vmax:g} km/h")
