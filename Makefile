@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 PB     := $(VENV)/bin/pathbench
 STAMP  := $(VENV)/.installed
 
-.PHONY: install lock run matched readme readme-check check demo smoke test lint bench clean
+.PHONY: install lock docs run matched readme readme-check check demo smoke test lint bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -55,6 +55,12 @@ matched: install
 ## README's "What the benchmark finds", cut from the reports of make run
 readme: install
 	$(PY) tools/update_readme.py
+
+## the docs site: the generated references (CLI, campaign YAML), then mkdocs build --strict
+## into site/ (open site/index.html)
+docs: install
+	$(PY) tools/make_docs.py
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
 ## the developers' check before a commit: the README's generated blocks equal this machine's
 ## make run and make bench results (not part of make test: a user's machine gives other times)

@@ -38,10 +38,10 @@ from pathlib import Path
 import numpy as np
 
 import pathbench as pb
-from pathbench.courses import build_course
-from pathbench.speed import SPEED_CONTROLLERS
-from pathbench.trackers import TRACKERS
-from pathbench.vehicle.models import BicycleModel
+from pathbench.control.speed import SPEED_CONTROLLERS
+from pathbench.control.trackers import TRACKERS
+from pathbench.model.courses import build_course
+from pathbench.model.vehicle.models import BicycleModel
 
 
 def bare_rk4(veh: pb.VehicleParams, n: int = 200_000, *, python: bool = False) -> float:
@@ -49,7 +49,7 @@ def bare_rk4(veh: pb.VehicleParams, n: int = 200_000, *, python: bool = False) -
     runs, the Python source."""
     import functools
 
-    from pathbench.vehicle import models
+    from pathbench.model.vehicle import models
 
     model = BicycleModel(veh)
     step = model.step
@@ -66,10 +66,10 @@ def bare_rk4(veh: pb.VehicleParams, n: int = 200_000, *, python: bool = False) -
 JIT_LOAD = """
 import json, time
 t0 = time.perf_counter()
-import pathbench.sim
+import pathbench.sim.loop
 t1 = time.perf_counter()
 rss0 = int(open("/proc/self/statm").read().split()[1]) * 4096 / 1e6
-from pathbench.vehicle.models import compiled
+from pathbench.model.vehicle.models import compiled
 compiled()
 t2 = time.perf_counter()
 rss1 = int(open("/proc/self/statm").read().split()[1]) * 4096 / 1e6
@@ -115,8 +115,8 @@ def closed_loop(
 
 def score_rate(veh: pb.VehicleParams) -> float:
     """Samples per second of ``pathbench score`` on a 1 km drive (read, project, metrics)."""
-    from pathbench.score import score_drive
-    from pathbench.store import write_trace
+    from pathbench.results.store import write_trace
+    from pathbench.studies.score import score_drive
 
     course = build_course("sinusoid", {"periods": 20.0})
     trk = TRACKERS.get("stanley")({}, veh)
@@ -139,7 +139,7 @@ def mpc_solve_times(repeats: int = 3) -> dict[str, float]:
 
     import numpy as np
 
-    from pathbench.trackers import mpc
+    from pathbench.control.trackers import mpc
 
     veh = pb.load_vehicle("e2o")
     course = build_course("sinusoid")
@@ -184,9 +184,9 @@ def compile_times() -> dict[str, float]:
     import subprocess
 
     code = {
-        "mpc kinematic": "from pathbench.trackers import mpc; mpc.built('kinematic', 20)",
-        "mpc dynamic": "from pathbench.trackers import mpc; mpc.built('dynamic', 20)",
-        "ekf step": "from pathbench.ekf_fused import filter_step; filter_step()",
+        "mpc kinematic": "from pathbench.control.trackers import mpc; mpc.built('kinematic', 20)",
+        "mpc dynamic": "from pathbench.control.trackers import mpc; mpc.built('dynamic', 20)",
+        "ekf step": "from pathbench.control.ekf_fused import filter_step; filter_step()",
     }
     out: dict[str, float] = {}
     for label, c in code.items():
@@ -205,7 +205,7 @@ def compile_times() -> dict[str, float]:
 def ekf_step_us(veh: pb.VehicleParams) -> dict[str, float]:
     """Microseconds per simulation step of sensors + EKF + estimate (IMU 100 Hz, encoder
     50 Hz, 1 Hz GNSS), fused and NumPy reference, replaying a recorded 20 km/h circle."""
-    from pathbench.sensors import SensorSpec, SensorSuite
+    from pathbench.control.estimation import SensorSpec, SensorSuite
 
     course = build_course("circle")
     trk = TRACKERS.get("stanley")({}, veh, 0.01)
@@ -233,8 +233,8 @@ def campaign_runs(repeats: int) -> dict[str, float]:
     """Wall times [s] of the paper campaign per executor (best of ``repeats``)."""
     from pathlib import Path
 
-    from pathbench.campaign import load_campaign
-    from pathbench.runner import dask_client, run_campaign, run_dask
+    from pathbench.campaign.schema import load_campaign
+    from pathbench.execution.runner import dask_client, run_campaign, run_dask
 
     root = Path(__file__).resolve().parent.parent
     path = root / "campaigns" / "paper.yaml"
@@ -278,7 +278,7 @@ def study_run() -> dict[str, float]:
     """Wall time [s] of the whole compare study (tuning included), from scratch, -j 2."""
     from pathlib import Path
 
-    from pathbench.study import load_study, run_study
+    from pathbench.studies.study import load_study, run_study
 
     root = Path(__file__).resolve().parent.parent
     with tempfile.TemporaryDirectory() as tmp:
@@ -294,7 +294,7 @@ def study_run() -> dict[str, float]:
 
 def _run_on_client(camp, dest, client, run_dask) -> None:
     """The run_campaign loop on an existing Dask client (so start-up is not counted)."""
-    from pathbench.store import ResultsDir
+    from pathbench.results.store import ResultsDir
 
     res = ResultsDir(dest)
     res.prepare()
@@ -310,7 +310,7 @@ def _run_on_client(camp, dest, client, run_dask) -> None:
 def analysis_grid() -> dict[str, float]:
     """``pathbench analyze`` of each tracker over 41 speeds × 21 gains (one core, best of
     two): the issue's target is under 5 s for one tracker."""
-    from pathbench.stability import analyze
+    from pathbench.analysis.stability import analyze
 
     veh = pb.load_vehicle("e2o")
     speeds = list(np.linspace(10, 50, 41))
@@ -332,8 +332,8 @@ def analysis_grid() -> dict[str, float]:
 
 def long_drive_run() -> float:
     """``campaigns/long_drive.yaml`` from scratch at ``-j 2`` [s] (target < 2 min)."""
-    from pathbench.campaign import load_campaign
-    from pathbench.runner import run_campaign
+    from pathbench.campaign.schema import load_campaign
+    from pathbench.execution.runner import run_campaign
 
     camp = load_campaign(Path(__file__).resolve().parent.parent / "campaigns/long_drive.yaml")
     with tempfile.TemporaryDirectory() as tmp:
@@ -369,8 +369,8 @@ def main(argv: list[str] | None = None) -> int:
         rate, steps, status = closed_loop(veh, name, args.repeats)
         out[f"closed_loop_steps_per_s.{name}"] = rate
         print(f"  {name:14s} {rate:10,.0f} steps/s   ({steps} steps per job, status {status})")
-    from pathbench.road import RoadSpec
-    from pathbench.sensors import SensorSpec
+    from pathbench.control.estimation import SensorSpec
+    from pathbench.model.disturbances import RoadSpec
 
     for label, kw in (
         ("stanley + EKF (encoder 50 Hz, IMU 100 Hz)", {"sensors": SensorSpec()}),

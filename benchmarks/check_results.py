@@ -21,7 +21,7 @@ def main(root: str) -> int:
     bad = metrics[metrics["status"] != "ok"]
     for _, row in bad.iterrows():
         problems.append(f"job {row['id']} ({row['tracker']} on {row['course']}): {row['status']}")
-    from pathbench.store import ResultsDir
+    from pathbench.results.store import ResultsDir
 
     have = ResultsDir(r).finished_ids()
     for jid in metrics["id"]:

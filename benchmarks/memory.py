@@ -15,8 +15,8 @@ import tempfile
 
 SCRIPT = """
 import resource, sys, tempfile
-from pathbench.campaign import loads_campaign
-from pathbench.runner import run_campaign
+from pathbench.campaign.schema import loads_campaign
+from pathbench.execution.runner import run_campaign
 n = int(sys.argv[1])
 c = loads_campaign('''
 name: mem

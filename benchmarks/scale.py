@@ -32,9 +32,9 @@ from speed_table import past_startup  # benchmarks/ is on sys.path: run as a scr
 RUN = """
 import json, resource, sys, time
 import pandas as pd
-from pathbench.campaign import loads_campaign
-from pathbench.runner import run_campaign
-from pathbench.trace_policy import parse
+from pathbench.campaign.schema import loads_campaign
+from pathbench.execution.runner import run_campaign
+from pathbench.campaign.trace_policy import parse
 n, out, traces, executor = int(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4]
 c = loads_campaign('''
 name: scale
@@ -49,7 +49,7 @@ wall = time.perf_counter() - t0
 startup = None
 if executor == "process":  # the workers' start-up, again: fork, imports, compiled model
     from multiprocessing.connection import wait
-    from pathbench.executors import ProcessPool
+    from pathbench.execution.executors import ProcessPool
     t1 = time.perf_counter()
     with ProcessPool(2) as pool:
         while not all(w.ready for w in pool.workers):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from pathbench import numerics
+from pathbench.core import numerics
 
 numerics.pin()  # before anything imports NumPy: the same kernels on every CPU
 
@@ -17,20 +17,22 @@ __version__ = "0.2.0"
 
 #: public name -> module that defines it
 _PUBLIC = {
-    "COURSES": "pathbench.courses",
-    "load_course": "pathbench.courses",
-    "METRICS": "pathbench.metrics",
-    "Path": "pathbench.path",
-    "RunSpec": "pathbench.runspec",
-    "SimResult": "pathbench.sim",
-    "simulate": "pathbench.sim",
-    "closed_loop": "pathbench.sim",
-    "SimSettings": "pathbench.settings",
-    "SPEED_CONTROLLERS": "pathbench.speed",
-    "TRACKERS": "pathbench.trackers",
-    "VEHICLES": "pathbench.vehicle.params",
-    "VehicleParams": "pathbench.vehicle.params",
-    "load_vehicle": "pathbench.vehicle_files",
+    "COURSES": "pathbench.model.courses",
+    "load_course": "pathbench.model.courses",
+    "METRICS": "pathbench.sim.metrics",
+    "Path": "pathbench.model.path",
+    "RunSpec": "pathbench.sim.runspec",
+    "SimResult": "pathbench.sim.loop",
+    "simulate": "pathbench.sim.loop",
+    "closed_loop": "pathbench.sim.loop",
+    "SimSettings": "pathbench.sim.settings",
+    "SPEED_CONTROLLERS": "pathbench.control.speed",
+    "TRACKERS": "pathbench.control.trackers",
+    "Tracker": "pathbench.control.trackers.base",
+    "Observation": "pathbench.control.observation",
+    "VEHICLES": "pathbench.model.vehicle.params",
+    "VehicleParams": "pathbench.model.vehicle.params",
+    "load_vehicle": "pathbench.model.vehicle_files",
 }
 
 __all__ = ["__version__", *sorted(_PUBLIC)]

@@ -1,5 +1,5 @@
 """``python -m pathbench``."""
 
-from pathbench.cli import app
+from pathbench.cli.app import app
 
 app(prog_name="pathbench")  # help, errors and the completion script name the installed command

@@ -7,17 +7,13 @@ import sys
 import pytest
 
 import pathbench as pb
-from pathbench.registry import Registry
+from pathbench.core.registry import Registry
 
 
 @pytest.fixture(autouse=True)
 def _isolated_registries():
     """Every test starts from the registries as they were and leaves them so: a plugin a
     test loads (its trackers, courses, metrics, sections) is gone for the next one."""
-    import pathbench.courses
-    import pathbench.metrics
-    import pathbench.speed
-    import pathbench.trackers  # noqa: F401  (the built-in registrations come first)
 
     snaps = [(r, r.snapshot()) for r in Registry.instances()]
     plugins = {m for m in sys.modules if m.startswith("pathbench_plugin_")}

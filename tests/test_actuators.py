@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from pathbench.vehicle.actuators import SteeringActuator
-from pathbench.vehicle.params import VEHICLES
+from pathbench.model.vehicle.actuators import SteeringActuator
+from pathbench.model.vehicle.params import VEHICLES
 
 
 def _run(act, cmds):

@@ -13,9 +13,9 @@ import pyarrow.parquet as pq
 import pytest
 
 import pathbench as pb
-from pathbench.analysis import analyze_point, margins, plant
-from pathbench.errors import ConfigError
-from pathbench.stability import agreement, analyze, check, simulate_converges
+from pathbench.analysis.linear import analyze_point, margins, plant
+from pathbench.analysis.stability import agreement, analyze, check, simulate_converges
+from pathbench.core.errors import ConfigError
 
 VEH = pb.load_vehicle("e2o")
 
@@ -54,7 +54,7 @@ def test_stanley_on_the_kinematic_model_decays_at_k_v_over_v_plus_k_soft():
 def test_lqr_closed_loop_poles_equal_its_own_design():
     """The identified LQR law closes the loop with the poles of Φ − Γ K from its own Riccati
     design (ideal steering, the design's model and period) to 1e-9."""
-    from pathbench.trackers.lqr import LQR, discrete_gain
+    from pathbench.control.trackers.lqr import LQR, discrete_gain
 
     v, T = 5.0, 0.02  # a band centre of the gain schedule: the gain is designed at v
     p = LQR.Params()
@@ -69,7 +69,7 @@ def test_lqr_closed_loop_poles_equal_its_own_design():
 def test_margins_of_a_known_discrete_loop():
     """A pure integrator loop L(z) = g T / (z − 1) (ZOH of g/s): the gain crossover where
     |L| = 1, the phase there, and the −180° crossing at Nyquist give closed forms."""
-    from pathbench.analysis import Law, Loop
+    from pathbench.analysis.linear import Law, Loop
 
     T, g = 0.02, 5.0
     # plant x+ = x + T u, measured x; law u = -g x  → L = g T / (z − 1)
@@ -91,9 +91,9 @@ def test_margins_of_a_known_discrete_loop():
 def test_steady_state_arc_error_matches_the_simulator_at_10_kmh(tracker):
     """On the 20 m circle at 10 km/h the linear prediction of the steady-state cte is
     within 5 % of the simulated one (dynamic bicycle, Fiala tyres, full actuator)."""
-    from pathbench.courses import build_course
-    from pathbench.runspec import RunSpec
-    from pathbench.sim import simulate
+    from pathbench.model.courses import build_course
+    from pathbench.sim.loop import simulate
+    from pathbench.sim.runspec import RunSpec
 
     pred = analyze_point(tracker, {}, VEH, 10 / 3.6, kappa=1 / 20)["ss_cte"]
     res = simulate(RunSpec.create(course=build_course("circle", {"radius": 20.0}),
@@ -146,8 +146,8 @@ def test_the_kinematic_plant_and_bad_input():
 
 
 def test_a_tracker_whose_linearisation_is_not_finite_is_refused():
-    from pathbench.trackers import TRACKERS
-    from pathbench.trackers.stanley import Stanley
+    from pathbench.control.trackers import TRACKERS
+    from pathbench.control.trackers.stanley import Stanley
 
     snap = TRACKERS.snapshot()
     try:
@@ -197,9 +197,9 @@ def test_a_near_boundary_divergence_is_the_steering_rate_limit():
     the run from 0.5 m off a straight diverges with the e2o's 0.5 rad/s rate limit and
     converges with the limit lifted; from 0.1 m it converges either way. The report's
     linear-analysis section names the rate limit for such disagreements."""
-    from pathbench.courses import build_course
-    from pathbench.runspec import RunSpec
-    from pathbench.sim import simulate
+    from pathbench.model.courses import build_course
+    from pathbench.sim.loop import simulate
+    from pathbench.sim.runspec import RunSpec
 
     r = analyze_point("stanley", {}, VEH, 20 / 3.6, extra_delay=0.1)
     assert r["stable"] and r["delay_margin"] < 0.05

@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from pathbench.campaign import load_campaign, loads_campaign, sweep_values
-from pathbench.cli import app
-from pathbench.errors import ConfigError
+from pathbench.campaign.schema import load_campaign, loads_campaign, sweep_values
+from pathbench.cli.app import app
+from pathbench.core.errors import ConfigError
 
 HERE = Path(__file__).parent
 BAD = sorted((HERE / "campaigns" / "bad").glob("*.yaml"))
@@ -152,7 +152,7 @@ def test_waypoint_course_travels_as_points(tmp_path):
 
 
 _ID_SCRIPT = """
-from pathbench.campaign import load_campaign
+from pathbench.campaign.schema import load_campaign
 print(",".join(j.job_id for j in load_campaign({path!r}).jobs))
 """
 
@@ -187,7 +187,7 @@ def test_validate_prints_count_and_axes(capsys):
 def test_smoke_campaign_covers_every_registered_tracker():
     """CI's smoke campaign runs every built-in tracker (the only campaign that must), and
     MPC on both prediction models (the dynamic one as a named variant)."""
-    from pathbench.trackers import TRACKERS
+    from pathbench.control.trackers import TRACKERS
 
     camp = load_campaign(ROOT / "campaigns" / "smoke.yaml")
     assert {j.spec["tracker"]["name"] for j in camp.jobs} == set(TRACKERS.names())

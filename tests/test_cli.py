@@ -13,7 +13,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from pathbench.vehicle.params import VEHICLES
+from pathbench.model.vehicle.params import VEHICLES
 
 ROOT = Path(__file__).parent.parent
 
@@ -173,7 +173,7 @@ def test_listings_and_show():
 def test_tables_in_a_log_are_never_wrapped():
     """Without a terminal a table is printed at full width: one line per row (rich wrapped
     it at 80 columns, each tracker over 2-5 lines)."""
-    from pathbench.trackers import TRACKERS
+    from pathbench.control.trackers import TRACKERS
 
     text = pb("list", "trackers", check=0).stdout
     rows = [ln for ln in text.splitlines() if ln.startswith("│")]
@@ -200,7 +200,7 @@ def _commands():
     import click
     import typer.main
 
-    from pathbench.cli import app
+    from pathbench.cli.app import app
 
     out = []
 
@@ -220,7 +220,7 @@ def test_help_is_whole_names_its_values_and_ends_with_examples_that_work():
     list, and examples whose options are the command's own and whose campaign files exist."""
     from typer.testing import CliRunner
 
-    from pathbench.cli import app
+    from pathbench.cli.app import app
 
     runner = CliRunner()
     problems = []

@@ -9,8 +9,8 @@ from collections import Counter
 import pandas as pd
 import pytest
 
-from pathbench import cli_render
-from pathbench.cli_render import Pace, RichProgress, TuningLines, show
+from pathbench.cli import render as cli_render
+from pathbench.cli.render import Pace, RichProgress, TuningLines, show
 
 
 @pytest.fixture
@@ -107,7 +107,7 @@ def test_what_a_run_says_of_the_jobs_it_does_not_run(out, skipped, reused, said)
 
 
 def test_tuning_lines_give_evaluations_best_elapsed_and_an_eta_past_the_first_generation():
-    from pathbench.optimise import Generation
+    from pathbench.studies.optimiser import Generation
 
     lines: list[str] = []
     show_line = TuningLines(lines.append)
@@ -137,8 +137,8 @@ def test_tables_keep_units_in_brackets_and_are_never_wrapped(out):
 
 
 def _analysis(sweep: str | None) -> object:
-    from pathbench.stability import Analysis
-    from pathbench.vehicle.params import VEHICLES
+    from pathbench.analysis.stability import Analysis
+    from pathbench.model.vehicle.params import VEHICLES
 
     values = [1.0, 3.0] if sweep else [None]
     rows = [{"speed_kmh": v, "stable": True, "rho": 0.97, "zeta": 0.5,
@@ -158,7 +158,7 @@ def _analysis(sweep: str | None) -> object:
     ],
 )  # fmt: skip
 def test_analyze_table_headers_carry_units(out, sweep, header):
-    from pathbench.cli_analyze import stability_table
+    from pathbench.cli.analyze import stability_table
 
     show(stability_table(_analysis(sweep)))
     lines = out.getvalue().splitlines()
@@ -167,8 +167,8 @@ def test_analyze_table_headers_carry_units(out, sweep, header):
 
 
 def test_match_table_headers_carry_units(out):
-    from pathbench.cli_speed import match_table
-    from pathbench.matched import Match
+    from pathbench.cli.speed import match_table
+    from pathbench.longitudinal.matched import Match
 
     ref = {"settling_time": 3.24, "rise_time": 2.42, "overshoot": 1.42}
     m = Match("adaptive_pid", "pid", ref, {"kp": 1.9}, {**ref, "settling_time": 3.2}, 0.0176,

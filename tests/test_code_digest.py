@@ -5,7 +5,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from pathbench.store import PRESENTATION, code_digest
+from pathbench.results.store import PRESENTATION, code_digest
 
 PKG = Path(__file__).parent.parent / "pathbench"
 
@@ -19,7 +19,7 @@ def _copy(tmp_path: Path) -> Path:
 def test_editing_a_report_section_or_a_figure_reruns_nothing(tmp_path):
     root = _copy(tmp_path)
     before = code_digest(root)
-    for rel in ("report/plots.py", "report/sections/failures.py", "cli.py", "cli_render.py"):
+    for rel in ("plots/runs.py", "report/sections/failures.py", "cli/app.py", "cli/render.py"):
         (root / rel).write_text((root / rel).read_text() + "\n# a new caption\n")
     assert code_digest.__wrapped__(root) == before
 
@@ -28,8 +28,8 @@ def test_editing_the_model_a_tracker_a_metric_or_the_expansion_reruns_the_jobs(t
     root = _copy(tmp_path)
     before = code_digest(root)
     seen = {before}
-    for rel in ("vehicle/models.py", "trackers/stanley.py", "metrics.py", "campaign.py",
-                "sim.py", "numerics.py"):  # fmt: skip
+    for rel in ("model/vehicle/models.py", "control/trackers/stanley.py", "sim/metrics.py",
+                "campaign/schema.py", "sim/loop.py", "core/numerics.py"):  # fmt: skip
         (root / rel).write_text((root / rel).read_text() + "\n# changed\n")
         now = code_digest.__wrapped__(root)
         assert now not in seen, rel

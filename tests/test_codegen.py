@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pathbench import codegen
+from pathbench.core import codegen
 
 ROOT = Path(__file__).resolve().parent.parent
 needs_cc = pytest.mark.skipif(codegen.compiler() is None, reason="no C compiler")
@@ -68,7 +68,7 @@ def test_two_processes_compiling_at_once_both_succeed(fresh):
         sys.path.insert(0, {str(ROOT)!r})
         sys.path.insert(0, {str(ROOT / "tests")!r})
         from test_codegen import _function
-        from pathbench import codegen
+        from pathbench.core import codegen
         f = codegen.compiled(_function("pb_race_fn"))
         print(f.is_a("External"), float(f([0.3, 0.2, 0.1], [1.0, 2.0])[0]))
     """)
@@ -125,8 +125,8 @@ def test_lenient_qp_refuses_code_it_does_not_know():
 def test_bound_checks_its_arrays():
     fn = _function()
     with pytest.raises(ValueError, match="input 0 needs 3"):
-        codegen.Bound(fn, [np.zeros(2), np.zeros(2)])
-    b = codegen.Bound(fn)
+        codegen.BufferedCall(fn, [np.zeros(2), np.zeros(2)])
+    b = codegen.BufferedCall(fn)
     b.args[0][:] = (0.3, 0.2, 0.1)
     b.args[1][:] = (1.0, 2.0)
     assert b() == 0

@@ -8,9 +8,9 @@ import math
 import pytest
 
 import pathbench as pb
-from pathbench.courses import course_names
-from pathbench.speed import SPEED_CONTROLLERS
-from pathbench.trackers import TRACKERS
+from pathbench.control.speed import SPEED_CONTROLLERS
+from pathbench.control.trackers import TRACKERS
+from pathbench.model.courses import course_names
 
 
 @pytest.mark.parametrize("vehicle", pb.VEHICLES.names())

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from pathbench.campaign import load_campaign
+from pathbench.campaign.schema import load_campaign
+from pathbench.execution.runner import run_campaign
 from pathbench.report.build import build_report
-from pathbench.runner import run_campaign
 
 PKG = Path(__file__).parent.parent / "pathbench"
 
@@ -19,11 +19,11 @@ PLUGIN = '''
 import math
 from dataclasses import dataclass, field
 
-from pathbench.courses import COURSES
-from pathbench.metrics import metric
-from pathbench.path import Path
+from pathbench.model.courses import COURSES
+from pathbench.sim.metrics import metric
+from pathbench.model.path import Path
 from pathbench.report.section import section
-from pathbench.trackers.base import TRACKERS, Tracker
+from pathbench.control.trackers.base import TRACKERS, Tracker
 
 
 @TRACKERS.register("heading_p")

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 import pathbench as pb
-from pathbench import identify as ident
-from pathbench import plant_models as pm
-from pathbench.errors import ConfigError
-from pathbench.identify import identify_plant
-from pathbench.pid_design import check_on_simulator, design_pid
-from pathbench.plant_models import FOPDT
+from pathbench.core.errors import ConfigError
+from pathbench.longitudinal import identify as ident
+from pathbench.longitudinal import plant_models as pm
+from pathbench.longitudinal.identify import identify_plant
+from pathbench.longitudinal.pid_design import check_on_simulator, design_pid
+from pathbench.longitudinal.plant_models import FOPDT
 
 
 def test_recovers_a_known_first_order_plant():
@@ -191,7 +191,7 @@ def test_square_and_sine_compared_as_a_campaign_with_the_claim(tmp_path):
     """``--input square,sine``: one identification per input, the designs run side by side
     (truth and EKF), the report has the fits with intervals, the designs and the paper's
     square-against-sine claim with a verdict (a tie is a verdict: not "more fluctuation")."""
-    from pathbench.identify_compare import compare_inputs, parse_inputs
+    from pathbench.longitudinal.compare import compare_inputs, parse_inputs
     from pathbench.report.build import build_report
 
     out = tmp_path / "id"

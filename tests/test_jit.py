@@ -10,10 +10,10 @@ import sys
 import numpy as np
 import pytest
 
-from pathbench import jit
-from pathbench.vehicle import models
-from pathbench.vehicle.models import BicycleModel
-from pathbench.vehicle.params import VEHICLES
+from pathbench.core import jit
+from pathbench.model.vehicle import models
+from pathbench.model.vehicle.models import BicycleModel
+from pathbench.model.vehicle.params import VEHICLES
 
 PYTHON = (models._rhs, models._deriv, models._lat_accel, models._step)
 
@@ -72,7 +72,7 @@ def test_the_model_object_holds_external_forces_and_converts_ints():
 
 
 def test_turned_off_it_is_the_python_source_and_the_cache_is_per_user(tmp_path):
-    code = "from pathbench.vehicle import models; print(models.compiled()[3] is models._step)"
+    code = "from pathbench.model.vehicle import models; print(models.compiled()[3] is models._step)"
     env = {**os.environ, "PATHBENCH_JIT": "0", "PATHBENCH_CACHE": str(tmp_path)}
     off = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert off.stdout.strip() == "True", off.stderr

@@ -10,13 +10,13 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from pathbench import metrics_file
-from pathbench.campaign import loads_campaign
-from pathbench.job import Job
-from pathbench.joblist import JobList, JobQueue, Subset, finish, job_ids
-from pathbench.runner import run_campaign
-from pathbench.runspec import spec_id
-from pathbench.store import ResultsDir
+from pathbench.campaign.job import Job
+from pathbench.campaign.joblist import JobList, JobQueue, Subset, finish, job_ids
+from pathbench.campaign.schema import loads_campaign
+from pathbench.execution.runner import run_campaign
+from pathbench.results import metrics_file
+from pathbench.results.store import ResultsDir
+from pathbench.sim.runspec import spec_id
 
 SWEEP = """
 name: lazy

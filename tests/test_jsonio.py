@@ -15,7 +15,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from pathbench import jsonio
+from pathbench.core import jsonio
 
 
 def strict(text: str) -> object:
@@ -50,7 +50,7 @@ def test_ordinary_documents_are_written_as_json_writes_them():
 def test_a_results_folder_is_strict_json_throughout(tmp_path: Path):
     """Regression (issue 27/28): records' spec and axes columns were written with bare NaN.
     A record with NaN in its spec and metrics, then the whole folder read strictly."""
-    from pathbench.records import RecordStore
+    from pathbench.results.records import RecordStore
 
     store = RecordStore(tmp_path)
     store.add({"id": "abc", "code": "x", "status": "ok", "metrics": {"rms_cte": math.nan},

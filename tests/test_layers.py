@@ -1,7 +1,7 @@
 """The layers hold: no module imports one of a higher layer (read from the source, by ast).
 
-The layers are written once, here and in docs/design.md; a module belongs to the
-layer of the longest prefix that names it. Imports inside functions count too.
+The layers are the sub-packages of pathbench (``pathbench/<layer>/``), in the order of
+:data:`LAYERS` (docs/design.md draws the same tree). Imports inside functions count too.
 """
 
 from __future__ import annotations
@@ -13,45 +13,31 @@ from pathlib import Path
 
 PKG = Path(__file__).parent.parent / "pathbench"
 
-#: lowest first; a module may import its own layer and those below
-LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("base", ("pathbench.errors", "pathbench.registry", "pathbench.config", "pathbench.yamlio",
-              "pathbench.csvio", "pathbench.plugins", "pathbench.observation", "pathbench.sweeps",
-              "pathbench.codegen", "pathbench.jit", "pathbench.jsonio", "pathbench.numerics",
-              "pathbench.resources")),
-    ("model", ("pathbench.vehicle", "pathbench.path", "pathbench.courses", "pathbench.trace",
-               "pathbench.vehicle_files", "pathbench.settings")),
-    ("control", ("pathbench.trackers", "pathbench.speed", "pathbench.sensors",
-                 "pathbench.ekf_fused", "pathbench.road",
-                 "pathbench.noise", "pathbench.metrics")),
-    ("run", ("pathbench.runspec", "pathbench.sim")),
-    ("figures", ("pathbench.report.plots", "pathbench.report.plots_analysis",
-                 "pathbench.report.plots_track", "pathbench.report.plots_tuning")),
-    ("records", ("pathbench.job", "pathbench.store", "pathbench.records",
-                 "pathbench.trace_policy", "pathbench.campaign", "pathbench.joblist",
-                 "pathbench.metrics_file",
-                 "pathbench.campaign_files", "pathbench.campaign_vehicles", "pathbench.verdicts",
-                 "pathbench.claims", "pathbench.starter")),
-    ("orchestration", ("pathbench.runner", "pathbench.executors", "pathbench.tune",
-                       "pathbench.score", "pathbench.identify", "pathbench.plant_models",
-                       "pathbench.pid_design", "pathbench.identify_compare", "pathbench.matched",
-                       "pathbench.analysis", "pathbench.stability",
-                       "pathbench.demo",
-                       "pathbench.optimise", "pathbench.study")),
-    ("report", ("pathbench.report",)),
-    ("cli", ("pathbench.cli", "pathbench.cli_render", "pathbench.cli_args", "pathbench.cli_speed",
-             "pathbench.cli_analyze", "pathbench.cli_help", "pathbench.cli_init",
-             "pathbench.__main__")),
+#: the layers, lowest first: the sub-packages of pathbench (a module may import its own
+#: layer and those below); the package root's lazy facade and ``__main__`` stand outside
+LAYERS: list[str] = [
+    "core", "model", "control", "sim", "plots", "campaign", "results",
+    "execution", "studies", "longitudinal", "analysis", "report", "cli",
 ]  # fmt: skip
+#: modules of the package root (everything else lives in a layer's folder)
+ROOT_MODULES = {"pathbench", "pathbench.__main__"}
 
 
 def layer_of(module: str) -> int | None:
-    best, depth = None, -1
-    for i, (_, prefixes) in enumerate(LAYERS):
-        for p in prefixes:
-            if (module == p or module.startswith(p + ".")) and len(p) > depth:
-                best, depth = i, len(p)
-    return best
+    """The layer of a dotted module name: its sub-package's place in LAYERS."""
+    parts = module.split(".")
+    if len(parts) < 2 or parts[0] != "pathbench" or parts[1] not in LAYERS:
+        return None
+    return LAYERS.index(parts[1])
+
+
+def test_the_tree_is_the_layers():
+    """The folders of pathbench are the layers (and its data folders); its root holds only
+    ``__init__.py`` and ``__main__.py``."""
+    at_root = sorted(p.name for p in PKG.glob("*.py"))
+    assert at_root == ["__init__.py", "__main__.py"]
+    folders = {p.name for p in PKG.iterdir() if p.is_dir() and (p / "__init__.py").is_file()}
+    assert folders == set(LAYERS)
 
 
 def module_name(path: Path) -> str:
@@ -83,8 +69,8 @@ def imports(path: Path) -> list[tuple[int, str]]:
 
 
 def test_every_module_has_a_layer():
-    missing = [module_name(p) for p in PKG.rglob("*.py")
-               if module_name(p) != "pathbench" and layer_of(module_name(p)) is None]  # fmt: skip
+    names = [module_name(p) for p in PKG.rglob("*.py")]
+    missing = [m for m in names if m not in ROOT_MODULES and layer_of(m) is None]
     assert not missing, f"add these modules to LAYERS: {missing}"
 
 
@@ -99,26 +85,27 @@ def test_no_module_imports_a_higher_layer():
             theirs = layer_of(target)
             if theirs is not None and mine is not None and theirs > mine:
                 bad.append(
-                    f"{path.relative_to(PKG.parent)}:{line}: {mod} ({LAYERS[mine][0]}) imports "
-                    f"{target} ({LAYERS[theirs][0]})"
+                    f"{path.relative_to(PKG.parent)}:{line}: {mod} ({LAYERS[mine]}) imports "
+                    f"{target} ({LAYERS[theirs]})"
                 )
     assert not bad, "\n".join(bad)
 
 
 def test_the_checker_sees_a_violation(tmp_path):
     """The test above can fail: a model-layer module importing the runner is caught."""
-    f = PKG / "path.py"
+    f = PKG / "model" / "path.py"
     src = tmp_path / "path.py"
-    src.write_text(f.read_text() + "\n\ndef _x():\n    from pathbench.runner import run_campaign\n")
+    lazy = "\n\ndef _x():\n    from pathbench.execution.runner import run_campaign\n"
+    src.write_text(f.read_text() + lazy)
     found = [t for _, t in imports(src)]
-    assert "pathbench.runner" in found
-    assert layer_of("pathbench.runner") > layer_of("pathbench.path")
+    assert "pathbench.execution.runner" in found
+    assert layer_of("pathbench.execution.runner") > layer_of("pathbench.model.path")
 
 
 def test_import_pathbench_loads_nothing_heavy():
     code = (
         "import sys, pathbench; "
-        "heavy = [m for m in ('numpy', 'casadi', 'pandas', 'matplotlib', 'pathbench.sim') "
+        "heavy = [m for m in ('numpy', 'casadi', 'pandas', 'matplotlib', 'pathbench.sim.loop') "
         "if m in sys.modules]; print(heavy, pathbench.__version__)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

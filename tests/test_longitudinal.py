@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 import pathbench as pb
-from pathbench import metrics
-from pathbench.courses import build_course
-from pathbench.job import execute
-from pathbench.observation import Observation
-from pathbench.speed import SPEED_CONTROLLERS
-from pathbench.speed.profiles import make_profile
-from pathbench.trace import COLUMNS, Trace
+from pathbench.campaign.job import execute
+from pathbench.control.observation import Observation
+from pathbench.control.speed import SPEED_CONTROLLERS
+from pathbench.control.speed.profiles import make_profile
+from pathbench.model.courses import build_course
+from pathbench.sim import metrics
+from pathbench.sim.trace import COLUMNS, Trace
 
 
 def test_adaptive_rule_matches_the_papers_equations_step_by_step():
@@ -84,7 +84,7 @@ def test_step_metrics_of_a_first_order_response():
 
 
 def _longitudinal_jobs():
-    from pathbench.campaign import load_campaign
+    from pathbench.campaign.schema import load_campaign
 
     camp = load_campaign(Path(__file__).parent.parent / "campaigns" / "longitudinal.yaml")
     others = ("plant.drive_force_scale", "plant.rolling_resistance_scale", "road.grade_pct")
@@ -140,12 +140,12 @@ def _steady_throttle(plant: dict, road: dict) -> tuple[float, float, pb.VehicleP
     the simulated car, for a plant change and a road."""
     import json
 
-    from pathbench.campaign import loads_campaign
+    from pathbench.campaign.schema import loads_campaign
 
     text = ("name: balance\ncourses: [{kind: straight, length: 300}]\nspeeds_kmh: [20]\n"
             "trackers: {stanley: {}}\n"
             f"plant: {json.dumps(plant)}\nroad: {json.dumps(road)}\n")  # fmt: skip
-    job = loads_campaign(text).expand()[0]
+    job = loads_campaign(text).jobs[0]
     out = execute(job)
     assert out["status"] == "ok", out["reason"]
     car = job.run_spec().car
@@ -163,7 +163,7 @@ def test_plant_changes_obey_the_force_balance(plant, road):
     the grade's gravity component: throttle · min(F_max, P/v) = c_rr m g cos θ + c_d v²
     + m g sin θ, θ = atan(grade / 100) (a weaker motor scales F_max and P; a rolling scale,
     c_rr; added mass, m), within 1 %; downhill the balance needs the brake (−u · F_brake)."""
-    from pathbench.vehicle.params import G as g
+    from pathbench.model.vehicle.params import G as g
 
     e2o = pb.load_vehicle("e2o")
     u, v, car = _steady_throttle(plant, road)
@@ -183,10 +183,10 @@ def test_plant_changes_obey_the_force_balance(plant, road):
 def test_grade_enters_the_job_id_only_when_set():
     """Jobs from before ``grade_pct`` existed keep their ids: a road without a grade writes
     no grade into the spec; a grade does."""
-    from pathbench.campaign import loads_campaign
+    from pathbench.campaign.schema import loads_campaign
 
     base = "name: g\ncourses: [straight]\nspeeds_kmh: [20]\ntrackers: {stanley: {}}\n"
-    flat = loads_campaign(base + "road: {wind_force_n: 100}\n").expand()[0]
-    hill = loads_campaign(base + "road: {wind_force_n: 100, grade_pct: 3}\n").expand()[0]
+    flat = loads_campaign(base + "road: {wind_force_n: 100}\n").jobs[0]
+    hill = loads_campaign(base + "road: {wind_force_n: 100, grade_pct: 3}\n").jobs[0]
     assert "grade_pct" not in flat.spec["road"] and hill.spec["road"]["grade_pct"] == 3.0
     assert flat.job_id != hill.job_id

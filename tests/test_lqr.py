@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pathbench.errors import ConfigError
-from pathbench.trackers import TRACKERS
-from pathbench.trackers.lqr import discrete_gain, error_model
-from pathbench.vehicle.params import VEHICLES
+from pathbench.control.trackers import TRACKERS
+from pathbench.control.trackers.lqr import discrete_gain, error_model
+from pathbench.core.errors import ConfigError
+from pathbench.model.vehicle.params import VEHICLES
 from tests.conftest import run
 
 

@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from pathbench.campaign import load_campaign
-from pathbench.errors import ConfigError
-from pathbench.matched import match_speed_controller, nominal_job, step_of
+from pathbench.campaign.schema import load_campaign
+from pathbench.core.errors import ConfigError
+from pathbench.longitudinal.matched import match_speed_controller, nominal_job, step_of
 
 ROOT = Path(__file__).resolve().parent.parent
 FRAGMENT = ROOT / "campaigns/fragments/longitudinal_matched.yaml"
@@ -58,8 +58,8 @@ def test_the_tuner_finds_a_known_pid():
     lands near its gains (kp to 10 %; ki, which shapes only the slow tail of a fast step,
     to 25 %) with the same nominal settling time; a response against itself costs 0 and
     one that does not settle at least 100."""
-    from pathbench.campaign import loads_campaign
-    from pathbench.matched import mismatch
+    from pathbench.campaign.schema import loads_campaign
+    from pathbench.longitudinal.matched import mismatch
 
     camp = loads_campaign(
         "name: m\nvehicle: e2o\nsim: {duration_s: 40.0}\ncourses: [long_straight]\n"
@@ -90,7 +90,7 @@ def test_match_errors(campaign):
 
 
 def test_write_keeps_the_other_variants(tmp_path):
-    from pathbench.cli_speed import _write_fragment
+    from pathbench.cli.speed import _write_fragment
 
     f = tmp_path / "frag.yaml"
     _write_fragment(
@@ -130,8 +130,8 @@ def test_reused_records_take_the_campaigns_axes(tmp_path):
     record is reused, and its row in metrics.parquet carries the new axis."""
     import pandas as pd
 
-    from pathbench.campaign import loads_campaign
-    from pathbench.runner import run_campaign
+    from pathbench.campaign.schema import loads_campaign
+    from pathbench.execution.runner import run_campaign
 
     base = ("name: r\ncourses: [straight]\nspeeds_kmh: [10]\ntrackers: {stanley: {}}\n"
             "sim: {duration_s: 2.0}\n")  # fmt: skip

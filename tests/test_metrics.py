@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from pathbench import metrics
-from pathbench.courses import build_course
-from pathbench.trace import COLUMNS, Trace
+from pathbench.model.courses import build_course
+from pathbench.sim import metrics
+from pathbench.sim.trace import COLUMNS, Trace
 
 
 def synthetic(n=2001, length=100.0, **cols):
@@ -199,7 +199,7 @@ def test_recovery_metrics_of_a_damped_return():
 
 
 def test_recovery_that_never_settles_is_nan_and_scenarios_are_columns():
-    from pathbench.campaign import loads_campaign
+    from pathbench.campaign.schema import loads_campaign
 
     path = build_course("straight").path
     t = np.linspace(0.0, 40.0, 2001)

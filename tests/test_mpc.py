@@ -7,13 +7,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pathbench import codegen
-from pathbench.courses import build_course
-from pathbench.errors import ConfigError
-from pathbench.observation import Observation
-from pathbench.trackers import TRACKERS
-from pathbench.trackers.mpc import dynamic_model
-from pathbench.vehicle.params import VEHICLES
+from pathbench.control.observation import Observation
+from pathbench.control.trackers import TRACKERS
+from pathbench.control.trackers.mpc import dynamic_model
+from pathbench.core import codegen
+from pathbench.core.errors import ConfigError
+from pathbench.model.courses import build_course
+from pathbench.model.vehicle.params import VEHICLES
 from tests.conftest import run
 
 
@@ -98,7 +98,7 @@ def test_dynamic_model_removes_the_steady_state_error():
 
 def test_dynamic_model_is_the_exact_zero_order_hold():
     """[A_d B_d E_d] against a fine Euler integration of the continuous model (κ held)."""
-    from pathbench.trackers.lqr import error_model
+    from pathbench.control.trackers.lqr import error_model
 
     veh = VEHICLES.get("e2o")
     v, h = 8.0, 0.05
@@ -167,7 +167,7 @@ def test_compiled_and_interpreted_give_the_same_closed_loop(model, monkeypatch):
     veh = VEHICLES.get("e2o")
     fast = run("sinusoid", veh, "mpc", 35.0, {"model": model}, initial_offset=0.5)
     monkeypatch.setenv("PATHBENCH_COMPILE", "0")
-    from pathbench.trackers import mpc
+    from pathbench.control.trackers import mpc
 
     monkeypatch.setattr(mpc, "_BUILT", {})
     slow = run("sinusoid", veh, "mpc", 35.0, {"model": model}, initial_offset=0.5)

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from pathbench import numerics
+from pathbench.core import numerics
 
 ROOT = Path(__file__).parent.parent
 #: the README's bound: every metric on other kernels agrees with the pinned one to this
@@ -33,10 +33,10 @@ TOLERANCE = 2e-2
 #: expm of BLAS products), LQR (a DARE), the EKF on a noisy drive
 SCRIPT = """
 import json, sys
-from pathbench.runspec import RunSpec
-from pathbench.sim import simulate
-from pathbench import numerics
-from pathbench.courses import build_course
+from pathbench.sim.runspec import RunSpec
+from pathbench.sim.loop import simulate
+from pathbench.core import numerics
+from pathbench.model.courses import build_course
 arc = build_course("circle", {"radius": 60, "laps": 0.5}, name="circle_r60")
 cells = {
     "mpc_dynamic u_turn 30": dict(course="u_turn", speed_kmh=30, tracker="mpc",
@@ -126,7 +126,7 @@ def test_a_user_setting_wins_and_is_reported():
 
 
 def test_the_readme_states_the_tested_tolerance():
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    readme = (ROOT / "docs" / "getting-started.md").read_text(encoding="utf-8")
     section = readme[readme.index("## Reproducibility") :]
     section = section[: section.index("\n## ", 3)]
     assert f"{TOLERANCE:.0e}".replace("e-0", "e-") in section  # "2e-2"

@@ -18,7 +18,7 @@ import tomllib
 
 ROOT = Path(__file__).parent.parent
 CONF = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
-#: the folders of files shipped under a package name (pathbench/resources.py finds them)
+#: the folders of files shipped under a package name (pathbench/core/resources.py finds them)
 DATA = dict(CONF["package-dir"])
 
 
@@ -41,7 +41,7 @@ def test_the_package_list_names_every_package_of_the_tree():
 
 def test_built_in_courses_are_found_from_any_folder(tmp_path):
     """No ./courses here: the courses come from the package data."""
-    code = "from pathbench.courses import PACKAGE_COURSES, course_names; print(course_names())"
+    code = "from pathbench.model.courses import course_names; print(course_names())"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=tmp_path, check=True)  # fmt: skip
     names = ast.literal_eval(out.stdout)  # a printed list of str
@@ -49,7 +49,7 @@ def test_built_in_courses_are_found_from_any_folder(tmp_path):
     # a user folder is searched first: its file shadows the built-in one
     (tmp_path / "courses").mkdir()
     (tmp_path / "courses" / "straight.yaml").write_text("kind: straight\nlength: 42\n")
-    code = "from pathbench.courses import load_course; print(load_course('straight').length)"
+    code = "from pathbench.model.courses import load_course; print(load_course('straight').length)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=tmp_path, check=True)  # fmt: skip
     assert float(out.stdout) == 42.0
@@ -107,11 +107,11 @@ def test_builtin_names_resolve_from_the_installed_package(wheel, tmp_path):
         assert proc.returncode == 0, proc.stdout + proc.stderr
         return proc.stdout
 
-    code = "import pathbench.campaign_files as c, pathbench.starter as s; " \
+    code = "import pathbench.campaign.files as c, pathbench.campaign.starter as s; " \
            "print(c.__file__, c.PACKAGE_CAMPAIGNS, s.PACKAGE_STARTER)"  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=work, env=env, check=True).stdout.split()  # fmt: skip
-    assert out == [str(site / "pathbench/campaign_files.py"), str(site / "pathbench/campaign_data"),
+    assert out == [str(site / "pathbench/campaign/files.py"), str(site / "pathbench/campaign_data"),
                    str(site / "pathbench/example_files")]  # fmt: skip
     assert "pathbench run smoke" in pb("list", "campaigns")
     pb("run", "smoke", "--out", "results/smoke")

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pathbench.path import Path, wrap_angle
+from pathbench.model.path import Path, wrap_angle
 
 
 @pytest.mark.parametrize("radius", [5.0, 20.0, 150.0])

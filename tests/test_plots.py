@@ -10,9 +10,11 @@ import pandas as pd
 import pytest
 from matplotlib.colors import to_rgba
 
-from pathbench.courses import build_course
-from pathbench.report import plots, plots_analysis, plots_tuning
-from pathbench.trace import Trace
+from pathbench.model.courses import build_course
+from pathbench.plots import analysis as plots_analysis
+from pathbench.plots import runs as plots
+from pathbench.plots import tuning as plots_tuning
+from pathbench.sim.trace import Trace
 
 #: the long-drive campaign's loop: 10 laps of 235 m, the long-drive layout
 LOOP = ("stadium", {"straight": 70.4, "radius": 15.0, "laps": 10})

@@ -1,4 +1,7 @@
-"""The README stays true: every example in it runs as it says.
+"""The README and the docs stay true: every example in them runs as it says.
+
+The pages are README.md and every page of docs/ (the generated references aside: their
+own test is tests/test_docs.py); below, "the README" is all of them, in that order.
 
 * ``text`` blocks of ``$ pathbench …`` lines are examples: each runs (in a scratch folder
   that sees the checkout's campaigns, courses and test files), exits 0 — or 2 where the
@@ -24,7 +27,12 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).parent.parent
-README = (ROOT / "README.md").read_text(encoding="utf-8")
+#: the README and the docs pages (the generated references aside), in this order
+PAGES = [
+    ROOT / "README.md",
+    *sorted(p for p in (ROOT / "docs").rglob("*.md") if "reference" not in p.parts),
+]
+README = "\n".join(p.read_text(encoding="utf-8") for p in PAGES)
 BLOCKS = re.findall(r"^```(\w*)\n(.*?)^```", README, re.S | re.M)
 
 #: commands in the README that this test does not run, and why
@@ -43,8 +51,8 @@ CAMPAIGN_FIXTURES = {
     "my_track.csv": "x,y\n" + "".join(f"{i * 5.0},{(i * 0.4) ** 2 / 10:.3f}\n" for i in range(25)),
     "base.yaml": "sim: {dt: 0.01}\njob_timeout_s: 60\n",
     "my_trackers.py": (
-        "from pathbench.trackers.base import TRACKERS\n"
-        "from pathbench.trackers.stanley import Stanley\n\n"
+        "from pathbench.control.trackers.base import TRACKERS\n"
+        "from pathbench.control.trackers.stanley import Stanley\n\n"
         "@TRACKERS.register('my_stanley')\n"
         "class MyStanley(Stanley):\n"
         '    """Stanley under another name (a plugin)."""\n'
@@ -159,9 +167,9 @@ def test_readme_synopsis_names_real_options(line):
 
 
 def test_readme_yaml_examples_are_valid(tmp_path):
-    from pathbench.claims import load_claims
-    from pathbench.study import load_study
-    from pathbench.vehicle_files import load_vehicle
+    from pathbench.model.vehicle_files import load_vehicle
+    from pathbench.studies.claims import load_claims
+    from pathbench.studies.study import load_study
 
     yamls = [body for lang, body in BLOCKS if lang == "yaml"]
     assert len(yamls) >= 4
@@ -175,7 +183,7 @@ def test_readme_yaml_examples_are_valid(tmp_path):
         elif body.startswith("claims:"):
             assert load_claims(f)
         elif "\nkind:" in body or body.startswith("kind:"):  # a course file
-            from pathbench.courses import load_course
+            from pathbench.model.courses import load_course
 
             (tmp_path / "circuit.csv").write_text((ROOT / "courses/circuit.csv").read_text())
             course = load_course(f)
@@ -215,6 +223,18 @@ def _speed_table():
     return speed_table
 
 
+def _pages_into(root: Path) -> None:
+    """A copy of the README and the docs pages under *root*."""
+    for p in PAGES:
+        dest = root / p.relative_to(ROOT)
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        dest.write_text(p.read_text(encoding="utf-8"), encoding="utf-8")
+
+
+def _pages_of(root: Path) -> str:
+    return "\n".join((root / p.relative_to(ROOT)).read_text(encoding="utf-8") for p in PAGES)
+
+
 def _update_readme(root: Path, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, str(ROOT / "tools/update_readme.py"),
                            "--root", str(root), *args],
@@ -223,12 +243,15 @@ def _update_readme(root: Path, *args: str) -> subprocess.CompletedProcess:
 
 def test_the_generated_blocks_have_their_markers_once():
     """make readme finds each generated block of the README between its two markers."""
-    from pathbench.report.readme import END, RUN_END, RUN_START, START, TEST_END, TEST_START
+    from pathbench.report import readme as rd
 
     st = _speed_table()
-    for a, b in ((START, END), (RUN_START, RUN_END), (TEST_START, TEST_END), (st.START, st.END)):
+    for a, b in ((rd.START, rd.END), (rd.HEAD_START, rd.HEAD_END), (rd.RUN_START, rd.RUN_END),
+                 (rd.TEST_START, rd.TEST_END), (st.START, st.END)):  # fmt: skip
         assert README.count(a) == 1 and README.count(b) == 1
         assert README.index(a) < README.index(b)
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert rd.HEAD_START in readme and len(readme.splitlines()) <= 150  # the README is short
 
 
 def test_the_suite_does_not_compare_the_readme_with_this_machines_results():
@@ -248,7 +271,7 @@ def test_readme_check_fails_on_another_run_time_and_passes_after_make_readme(tmp
     naming the block; make readme splices it; the check then passes."""
     (tmp_path / "results").mkdir()
     (tmp_path / "campaigns").symlink_to(ROOT / "campaigns")  # the job counts' campaigns
-    (tmp_path / "README.md").write_text(README, encoding="utf-8")
+    _pages_into(tmp_path)
     run = {"wall_s": 1304.0, "study_s": 628.0, "date": "2026-12-18"}
     (tmp_path / "results/run.json").write_text(json.dumps(run), encoding="utf-8")
     from pathbench.report.readme import run_time_text
@@ -258,16 +281,16 @@ def test_readme_check_fails_on_another_run_time_and_passes_after_make_readme(tmp
     bad = _update_readme(tmp_path, "--check")
     assert bad.returncode == 1, bad.stdout + bad.stderr
     assert "make run time (results/run.json)" in bad.stdout and "make readme" in bad.stdout
-    assert (tmp_path / "README.md").read_text(encoding="utf-8") == README  # nothing written
+    assert _pages_of(tmp_path) == README  # nothing written
     done = _update_readme(tmp_path)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert run_time_text(run) in (tmp_path / "README.md").read_text(encoding="utf-8")
+    assert run_time_text(run) in _pages_of(tmp_path)
     assert _update_readme(tmp_path, "--check").returncode == 0
 
 
 def test_readme_check_without_results_says_what_to_run(tmp_path):
     (tmp_path / "campaigns").symlink_to(ROOT / "campaigns")
-    (tmp_path / "README.md").write_text(README, encoding="utf-8")
+    _pages_into(tmp_path)
     out = _update_readme(tmp_path, "--check")
     assert out.returncode == 1 and "run make run" in out.stdout
 
@@ -320,11 +343,21 @@ TYPED = (r"\d[\d,.]* s at `?-j", r"\d[\d,.]* (steps|jobs)/s", r"\(measured",
 
 
 def _prose(text: str) -> str:
-    from pathbench.report.readme import END, RUN_END, RUN_START, START, TEST_END, TEST_START
+    from pathbench.report.readme import (
+        END,
+        HEAD_END,
+        HEAD_START,
+        RUN_END,
+        RUN_START,
+        START,
+        TEST_END,
+        TEST_START,
+    )  # fmt: skip
 
     st = _speed_table()
     text = re.sub(r"^```.*?^```", "", text, flags=re.S | re.M)
-    for a, b in ((START, END), (RUN_START, RUN_END), (TEST_START, TEST_END), (st.START, st.END)):
+    for a, b in ((START, END), (RUN_START, RUN_END), (TEST_START, TEST_END), (st.START, st.END),
+                 (HEAD_START, HEAD_END)):  # fmt: skip
         text = re.sub(re.escape(a) + ".*?" + re.escape(b), "", text, flags=re.S)
     return text
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from pathbench.courses import load_course
-from pathbench.errors import ConfigError
-from pathbench.observation import Observation
-from pathbench.trackers import TRACKERS
+from pathbench.control.observation import Observation
+from pathbench.control.trackers import TRACKERS
+from pathbench.core.errors import ConfigError
+from pathbench.model.courses import load_course
 from tests.conftest import run
 
 RWF = "rear_wheel_feedback"
@@ -73,7 +73,7 @@ def test_law_by_hand(e2o):
 
 
 def test_bounds_are_declared_for_tuning():
-    from pathbench.config import tunable
+    from pathbench.core.config import tunable
 
     bounds = {b.name: (b.low, b.high, b.scale) for b in tunable(TRACKERS.get(RWF).Params)}
     assert bounds == {"k_e": (0.01, 1.0, "log"), "k_theta": (0.063, 6.3, "log")}

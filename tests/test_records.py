@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pandas as pd
 
-from pathbench.records import RecordStore
-from pathbench.store import ResultsDir
+from pathbench.results.records import RecordStore
+from pathbench.results.store import ResultsDir
 
 
 def _rec(jid: str, k: float, status: str = "ok") -> dict:

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from matplotlib import image as mpimg
 
-from pathbench.campaign import load_campaign
-from pathbench.errors import ConfigError
+from pathbench.campaign.schema import load_campaign
+from pathbench.core.errors import ConfigError
+from pathbench.execution.runner import run_campaign
 from pathbench.report.build import build_report
-from pathbench.runner import run_campaign
 
 HERE = Path(__file__).parent
 ROOT = HERE.parent
@@ -156,7 +156,7 @@ def test_single_axes_figures_draw_into_a_given_axes():
     """Figure functions take ax=None (a new figure) or an axes to draw into."""
     import pandas as pd
 
-    from pathbench.report import plots
+    from pathbench.plots import runs as plots
 
     fig, axes = plots.new_figure(1, 2)
     stats = pd.DataFrame({"mean": [0.1, 0.3], "p99": [0.2, 0.9]}, index=["a", "b"])
@@ -169,7 +169,7 @@ def test_multi_panel_figures_draw_into_given_axes():
     import pandas as pd
     import pytest
 
-    from pathbench.report import plots
+    from pathbench.plots import runs as plots
 
     fig, axes = plots.new_figure(2, 2)
     curves = {"plant.x": pd.DataFrame({"a": [1.0, 2.0]}, index=[0.0, 1.0]),
@@ -198,7 +198,7 @@ def test_the_driven_path_figure_names_the_trackers_that_never_finished(tmp_path,
     """At the highest speed one tracker diverges (its trace kept) and one raises (no trace):
     the driven-path figure draws the first up to where it diverged and names both, with
     where and how, beside the tracker that finished."""
-    from pathbench.report import plots
+    from pathbench.plots import runs as plots
 
     camp = tmp_path / "c.yaml"
     camp.write_text(f"plugins: [{HERE / 'plugins' / 'faulty.py'}]\ncourses: [lane_change]\n"
@@ -263,7 +263,7 @@ def test_long_drive_judges_only_the_speeds_its_course_was_run_at(tmp_path):
 
     import pandas as pd
 
-    from pathbench.courses import build_course
+    from pathbench.model.courses import build_course
     from pathbench.report.sections.long_drives import long_drives
 
     rows = []

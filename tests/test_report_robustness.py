@@ -8,10 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pathbench.campaign import loads_campaign
+from pathbench.campaign.schema import loads_campaign
+from pathbench.execution.runner import run_campaign
 from pathbench.report import robustness as rb
 from pathbench.report.build import build_report
-from pathbench.runner import run_campaign
 
 
 def _table() -> pd.DataFrame:
@@ -90,7 +90,7 @@ plant: {extra_steer_delay: [0.0, 0.1]}
     assert list(summ.index) == order
     assert any(p.name == "robustness.png" for p in rep.figures)
     comfort = md.split("### Comfort and effort under the perturbations")[1].split("###")[0]
-    from pathbench.metrics import names_in
+    from pathbench.sim.metrics import names_in
 
     for name in names_in("comfort") + names_in("effort"):  # chosen by group, not by name
         assert f": {name} [" in comfort

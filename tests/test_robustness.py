@@ -7,16 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from pathbench.campaign import loads_campaign
-from pathbench.courses import build_course
-from pathbench.job import execute
-from pathbench.road import RoadSpec
-from pathbench.sim import SimSettings, closed_loop
-from pathbench.speed.pid import PIDSpeed
-from pathbench.trackers.lqr import LQR
-from pathbench.trackers.stanley import Stanley
-from pathbench.vehicle.params import G
-from pathbench.vehicle_files import load_vehicle
+from pathbench.campaign.job import execute
+from pathbench.campaign.schema import loads_campaign
+from pathbench.control.speed.pid import PIDSpeed
+from pathbench.control.trackers.lqr import LQR
+from pathbench.control.trackers.stanley import Stanley
+from pathbench.model.courses import build_course
+from pathbench.model.disturbances import RoadSpec
+from pathbench.model.vehicle.params import G
+from pathbench.model.vehicle_files import load_vehicle
+from pathbench.sim.loop import SimSettings, closed_loop
 
 BASE = """
 courses: [lane_change]
@@ -131,7 +131,7 @@ def test_road_section_in_a_campaign() -> None:
 
 def test_bank_force_is_the_lateral_component_of_gravity() -> None:
     """A positive bank (right side low) pushes the car right with m g sin(φ)."""
-    from pathbench.road import RoadDisturbance
+    from pathbench.model.disturbances import RoadDisturbance
 
     d = RoadDisturbance(RoadSpec(bank=math.radians(3.0)), 1000.0, 0)
     assert d.forces(0.01, 0.1)[1] == pytest.approx(-1000.0 * G * math.sin(math.radians(3.0)))

@@ -15,10 +15,10 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from pathbench.campaign import load_campaign
-from pathbench.errors import ConfigError
-from pathbench.runner import run_campaign
-from pathbench.store import ResultsDir
+from pathbench.campaign.schema import load_campaign
+from pathbench.core.errors import ConfigError
+from pathbench.execution.runner import run_campaign
+from pathbench.results.store import ResultsDir
 
 HERE = Path(__file__).parent
 TIMING = ["wall_s", "ctrl_ms_mean", "ctrl_ms_p99", "ctrl_ms_first"]
@@ -209,8 +209,8 @@ def test_executors_agree(tmp_path):
 
 
 def test_workers_that_cannot_start_abort_the_run(tmp_path):
-    from pathbench.errors import PathbenchError
-    from pathbench.runner import ProcessPool
+    from pathbench.core.errors import PathbenchError
+    from pathbench.execution.runner import ProcessPool
 
     plugin = tmp_path / "dies_in_workers.py"
     plugin.write_text(
@@ -234,7 +234,7 @@ trackers: {{stanley: {{}}}}
         ProcessPool(2, camp.plugins, start_method="spawn") as pool,
         pytest.raises(PathbenchError, match=r"cannot start \(exit code 3\)"),
     ):
-        pool.run(camp.expand(), lambda job, out: got.append(out), timeout=30)
+        pool.run(list(camp.jobs), lambda job, out: got.append(out), timeout=30)
     assert got == []  # no job was blamed for it
 
 
@@ -271,7 +271,7 @@ job_timeout_s: 5
 def test_a_record_made_by_other_code_is_run_again(tmp_path):
     """A job's id names what was run, not the code that ran it: a record whose code digest
     is not this source's is run again on resume (and said so), the others are kept."""
-    from pathbench.store import code_digest
+    from pathbench.results.store import code_digest
 
     camp = load_campaign(write(tmp_path, GOOD.format(name="code")))
     out = tmp_path / "o"
@@ -295,7 +295,7 @@ def test_chunked_dispatch_isolates_the_job_that_kills_or_hangs_its_worker(tmp_pa
     """Short jobs go out in chunks; a job that kills its worker fails alone and one that
     hangs times out alone, each in the middle of a chunk: the rest of both chunks is
     re-queued and runs ok; every job comes back exactly once."""
-    from pathbench.executors import ProcessPool
+    from pathbench.execution.executors import ProcessPool
 
     plugin = HERE / "plugins" / "faulty.py"
     camp = load_campaign(write(tmp_path, f"""
@@ -310,7 +310,7 @@ trackers:
   pure_pursuit: {{k: {{linspace: [0.3, 1, 60]}}}}
 job_timeout_s: 2
 """))  # fmt: skip
-    jobs = camp.expand()
+    jobs = list(camp.jobs)
     got: dict[str, dict] = {}
 
     def on_result(job, out):
@@ -350,7 +350,7 @@ def test_the_trace_policy_keeps_what_it_says_and_metrics_do_not_depend_on_it(
     """traces: all | none | failed | {sample: N} (here from --traces' form), on the process
     pool: the kept traces are exactly the policy's, the records say which have one, and
     metrics.parquet is the same whatever the policy."""
-    from pathbench.trace_policy import parse
+    from pathbench.campaign.trace_policy import parse
 
     camp = load_campaign(write(tmp_path, TRACES.format(extra="")))
     ref = tmp_path / "all"
@@ -385,7 +385,7 @@ def test_a_campaign_trace_policy_and_its_bad_forms(tmp_path):
                         ("traces: [all]", "traces: expected all, failed, none")]:  # fmt: skip
         with pytest.raises(ConfigError, match=needle):
             load_campaign(write(tmp_path, TRACES.format(extra=bad), name="bad.yaml"))
-    from pathbench.trace_policy import TracePolicy
+    from pathbench.campaign.trace_policy import TracePolicy
 
     assert TracePolicy().resolved(1000).mode == "all"
     big = TracePolicy().resolved(1001)
@@ -397,7 +397,7 @@ def test_a_folder_of_the_earlier_layout_loads_and_is_moved_into_parts(tmp_path):
     run moves them into a Parquet part, runs nothing again, and leaves no JSON behind."""
     import shutil
 
-    from pathbench.store import write_json
+    from pathbench.results.store import write_json
 
     camp = load_campaign(write(tmp_path, GOOD.format(name="legacy")))
     out = tmp_path / "o"
@@ -421,8 +421,8 @@ def test_chunks_on_dask_isolate_the_job_that_kills_or_hangs_its_worker(tmp_path)
     worker, and the one holding a hang, have their jobs run again one by one, so the two
     faulty jobs alone fail (after their own retry) or time out, every other job finishes
     once; the outcomes of the other chunks come back a chunk at a time."""
-    from pathbench.executors import dask_client, run_dask
-    from pathbench.job import prepare
+    from pathbench.campaign.job import prepare
+    from pathbench.execution.executors import dask_client, run_dask
 
     plugin = HERE / "plugins" / "faulty.py"
     camp = load_campaign(write(tmp_path, f"""
@@ -436,7 +436,7 @@ trackers:
   hangs: {{}}
   pure_pursuit: {{k: {{linspace: [0.3, 1, 12]}}}}
 """))  # fmt: skip
-    jobs = camp.expand()
+    jobs = list(camp.jobs)
     prepare(jobs)
     got: dict[str, dict] = {}
 
@@ -462,8 +462,8 @@ def test_dask_sends_chunks_as_others_finish(tmp_path, monkeypatch):
     whole campaign), and every job still comes back once."""
     import threading
 
-    from pathbench import executors
-    from pathbench.executors import dask_client, run_dask
+    from pathbench.execution import executors
+    from pathbench.execution.executors import dask_client, run_dask
 
     camp = load_campaign(write(tmp_path, """
 name: flight

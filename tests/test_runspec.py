@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import pathbench as pb
-from pathbench.campaign import load_campaign, loads_campaign
-from pathbench.errors import ConfigError
-from pathbench.job import execute
-from pathbench.runspec import RunSpec
+from pathbench.campaign.job import execute
+from pathbench.campaign.schema import load_campaign, loads_campaign
+from pathbench.core.errors import ConfigError
+from pathbench.sim.runspec import RunSpec
 
 ROOT = Path(__file__).parent.parent
 
@@ -22,7 +22,7 @@ CAMPAIGNS = [f for f in sorted((ROOT / "campaigns").glob("*.yaml"))
 
 @pytest.mark.parametrize("campaign", CAMPAIGNS, ids=str)
 def test_a_jobs_spec_survives_the_round_trip(campaign):
-    jobs = load_campaign(campaign).expand()
+    jobs = list(load_campaign(campaign).jobs)
     for job in jobs[:: max(1, len(jobs) // 60)]:
         spec = RunSpec.from_job(job.spec)
         assert spec.to_job_spec() == job.spec
@@ -36,7 +36,7 @@ def test_a_run_by_hand_is_the_campaign_job():
         "sim: {initial_offset: 0.3}\n",
         file="x.yaml",
     )
-    (job,) = camp.expand()
+    (job,) = list(camp.jobs)
     spec = RunSpec.create(
         course="lane_change", speed_kmh=20, tracker="stanley", tracker_params={"k": 2},
         sim={"initial_offset": 0.3}, estimator="ekf", sensors={"gnss_hz": 1},
@@ -77,3 +77,23 @@ def test_the_plant_differs_from_the_design_vehicle():
     tracker, _ = spec.controllers()
     assert spec.car is heavy and tracker.vehicle == e2o
     assert spec.to_job_spec()["plant"]["mass"] == 1085.0
+
+
+def test_one_rule_says_whether_a_run_draws_random_numbers():
+    """Regression (issue 28): the campaign's seed rule and the simulator's were two functions
+    that disagreed on bank and wind (deterministic, yet 'drawn' for the simulator). Now both
+    ask RunSpec.draws_random_numbers: a banked, windy run is one job whatever its seed; a
+    gusty one draws, and its seed matters."""
+    from pathbench.sim.loop import simulate
+
+    banked = {"bank": 0.035, "wind_force_n": 300}
+    calm = [RunSpec.create(course="straight", speed_kmh=20, tracker="stanley", road=banked,
+                           seed=s) for s in (0, 3)]  # fmt: skip
+    assert not calm[0].draws_random_numbers and calm[0].job_id == calm[1].job_id
+    gusty = [RunSpec.create(course="straight", speed_kmh=20, tracker="stanley",
+                            road={"gust_std_n": 200}, seed=s) for s in (0, 3)]  # fmt: skip
+    assert all(g.draws_random_numbers for g in gusty) and gusty[0].job_id != gusty[1].job_id
+    a, b = (simulate(g).metrics["rms_cte"] for g in gusty)
+    assert a != b
+    src = (Path(__file__).parent.parent / "pathbench/sim/loop.py").read_text()
+    assert "drawn = spec.draws_random_numbers" in src and "or spec.sensors is not None" not in src

@@ -11,16 +11,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pathbench.courses import load_course
-from pathbench.errors import ConfigError
-from pathbench.metrics import METRICS
-from pathbench.score import read_drive, score_drive
-from pathbench.sensors import SensorSpec
-from pathbench.sim import SimSettings, closed_loop
-from pathbench.speed.pid import PIDSpeed
-from pathbench.store import write_trace
-from pathbench.trackers.base import TRACKERS
-from pathbench.vehicle_files import load_vehicle
+from pathbench.control.estimation import SensorSpec
+from pathbench.control.speed.pid import PIDSpeed
+from pathbench.control.trackers.base import TRACKERS
+from pathbench.core.errors import ConfigError
+from pathbench.model.courses import load_course
+from pathbench.model.vehicle_files import load_vehicle
+from pathbench.results.store import write_trace
+from pathbench.sim.loop import SimSettings, closed_loop
+from pathbench.sim.metrics import METRICS
+from pathbench.studies.score import read_drive, score_drive
 
 VEH = load_vehicle("e2o")
 

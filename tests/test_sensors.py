@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from scipy.stats import chi2, norm
 
-from pathbench.courses import build_course, load_course
-from pathbench.sensors import Ekf, SensorSpec, SensorSuite
-from pathbench.sim import SimSettings, closed_loop
-from pathbench.speed.pid import PIDSpeed
-from pathbench.trackers.stanley import Stanley
-from pathbench.vehicle.models import BicycleModel
-from pathbench.vehicle_files import load_vehicle
+from pathbench.control.estimation import Ekf, SensorSpec, SensorSuite
+from pathbench.control.speed.pid import PIDSpeed
+from pathbench.control.trackers.stanley import Stanley
+from pathbench.model.courses import build_course, load_course
+from pathbench.model.vehicle.models import BicycleModel
+from pathbench.model.vehicle_files import load_vehicle
+from pathbench.sim.loop import SimSettings, closed_loop
 
 VEH = load_vehicle("e2o")
 
@@ -136,7 +136,7 @@ def test_sideslip_model_matches_steady_state_cornering(kmh: float) -> None:
 
 
 def test_sensor_rates_must_divide_the_step() -> None:
-    from pathbench.config import ParamError
+    from pathbench.core.config import ParamError
 
     with pytest.raises(ParamError, match="imu_hz"):
         SensorSpec(imu_hz=30.0).periods(0.01)

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 import pathbench as pb
-from pathbench.config import ParamError, build
-from pathbench.errors import ConfigError
-from pathbench.speed import SPEED_CONTROLLERS
-from pathbench.trace import COLUMNS
-from pathbench.trackers.base import Tracker
+from pathbench.control.speed import SPEED_CONTROLLERS
+from pathbench.control.trackers.base import Tracker
+from pathbench.core.config import ParamError, build
+from pathbench.core.errors import ConfigError
+from pathbench.sim.trace import COLUMNS
 from tests.conftest import run
 
 
@@ -99,7 +99,7 @@ def test_settings_validation():
 
 
 def test_speed_pid_anti_windup(e2o):
-    from pathbench.observation import Observation
+    from pathbench.control.observation import Observation
 
     pid = SPEED_CONTROLLERS.get("pid")({"kp": 1.0, "ki": 1.0}, e2o)
     pid.reset(0.0)

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 import pathbench as pb
-from pathbench.campaign import loads_campaign
-from pathbench.courses import build_course
-from pathbench.errors import ConfigError
-from pathbench.path import Path
-from pathbench.runspec import RunSpec
-from pathbench.sim import simulate
-from pathbench.speed.profiles import Curvature, make_profile
+from pathbench.campaign.schema import loads_campaign
+from pathbench.control.speed.profiles import Curvature, make_profile
+from pathbench.core.errors import ConfigError
+from pathbench.model.courses import build_course
+from pathbench.model.path import Path
+from pathbench.sim.loop import simulate
+from pathbench.sim.runspec import RunSpec
 
 P = Curvature.Params(a_lat_max=3.0, a_accel_max=1.5, a_brake_max=3.0, ds=0.5)
 
@@ -106,8 +106,8 @@ def test_the_long_drive_campaign_finishes_every_tracker_at_the_30_kmh_cap(tmp_pa
 
     import pandas as pd
 
-    from pathbench.campaign import load_campaign
-    from pathbench.runner import run_campaign
+    from pathbench.campaign.schema import load_campaign
+    from pathbench.execution.runner import run_campaign
 
     camp = load_campaign(FsPath(__file__).resolve().parent.parent / "campaigns/long_drive.yaml")
     run_campaign(camp, tmp_path, only={"speed_kmh": ["30"]}, workers=2)

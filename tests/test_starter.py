@@ -14,9 +14,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from pathbench.campaign_files import PACKAGE_CAMPAIGNS, builtin_campaigns, campaign_file
-from pathbench.errors import ConfigError
-from pathbench.starter import PACKAGE_STARTER, starter_files
+from pathbench.campaign.files import PACKAGE_CAMPAIGNS, builtin_campaigns, campaign_file
+from pathbench.campaign.starter import PACKAGE_STARTER, starter_files
+from pathbench.core.errors import ConfigError
 
 ROOT = Path(__file__).parent.parent
 
@@ -100,10 +100,10 @@ def test_every_builtin_campaign_is_self_contained(tmp_path, monkeypatch):
     """Copied alone (as the wheel ships it, with no courses/ beside it) and loaded from a
     folder without courses/, every built-in campaign and study loads, and the claims files
     they name are in the copy: a course is named, not reached by ../courses/."""
-    from pathbench.campaign import load_campaign
-    from pathbench.claims import load_claims
-    from pathbench.study import load_study
-    from pathbench.yamlio import load
+    from pathbench.campaign.schema import load_campaign
+    from pathbench.core.yamlio import load
+    from pathbench.studies.claims import load_claims
+    from pathbench.studies.study import load_study
 
     copy = tmp_path / "pkg" / "campaign_data"
     shutil.copytree(PACKAGE_CAMPAIGNS, copy, ignore=shutil.ignore_patterns("__pycache__"))

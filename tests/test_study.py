@@ -16,19 +16,19 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from pathbench.campaign import load_campaign
-from pathbench.config import Bound, tunable
-from pathbench.errors import ConfigError
-from pathbench.optimise import Objective, TuneSettings
-from pathbench.study import load_study, run_study
-from pathbench.trackers import TRACKERS
+from pathbench.campaign.schema import load_campaign
+from pathbench.control.trackers import TRACKERS
+from pathbench.core.config import Bound, tunable
+from pathbench.core.errors import ConfigError
+from pathbench.studies.optimiser import Objective, TuneSettings
+from pathbench.studies.study import load_study, run_study
 
 ROOT = Path(__file__).parent.parent
 
 PLUGIN = '''
 import math
 from dataclasses import dataclass, field
-from pathbench.trackers.base import TRACKERS, Tracker
+from pathbench.control.trackers.base import TRACKERS, Tracker
 
 @TRACKERS.register("heading_p")
 class HeadingP(Tracker):
@@ -168,7 +168,7 @@ def test_equal_budget_tuning_is_reproducible_and_resumes(tiny, tmp_path):
 
 def _finished(root):
     """``(folder, job id) → finished time`` of every record under ``root``."""
-    from pathbench.store import ResultsDir
+    from pathbench.results.store import ResultsDir
 
     out = {}
     for d in {p.parent.parent for p in root.rglob("records/*.parquet")}:
@@ -263,7 +263,7 @@ def test_study_mistakes_are_located(tmp_path, old, new, message, line):
 
 
 def test_compare_study_and_claims_files_load():
-    from pathbench.claims import load_claims
+    from pathbench.studies.claims import load_claims
 
     st = load_study(ROOT / "campaigns" / "compare.yaml")
     # every registered tracker, and MPC on both prediction models
@@ -349,8 +349,8 @@ def test_a_named_variant_is_tuned_and_reported_as_its_own_tracker(tmp_path):
     """``mpc_dynamic: {tracker: mpc, model: dynamic}``: its jobs run the registered tracker
     with the fixed parameter, carry the label in the ``tracker`` column, and are tuned apart
     from the plain entry (each on its own jobs only)."""
-    from pathbench.campaign import contestant, loads_campaign
-    from pathbench.optimise import with_params
+    from pathbench.campaign.schema import contestant, loads_campaign
+    from pathbench.studies.optimiser import with_params
 
     camp = loads_campaign(
         textwrap.dedent("""
@@ -374,8 +374,8 @@ def test_a_named_variant_is_tuned_and_reported_as_its_own_tracker(tmp_path):
     assert contestant(tuned) == "mpc_dynamic"
     # a campaign of the variant alone (its units are its own), and the tuned snippet keeps
     # the variant's entries so that it can be pasted back
-    from pathbench.campaign import variant_fixed
-    from pathbench.tune import Selection
+    from pathbench.campaign.schema import variant_fixed
+    from pathbench.studies.grid import Selection
 
     alone = loads_campaign(
         "name: x\ncourses: [straight]\nspeeds_kmh: [20]\n"

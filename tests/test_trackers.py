@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from pathbench.config import ParamError
-from pathbench.courses import load_course
-from pathbench.errors import ConfigError
-from pathbench.trackers import TRACKERS
+from pathbench.control.trackers import TRACKERS
+from pathbench.core.config import ParamError
+from pathbench.core.errors import ConfigError
+from pathbench.model.courses import load_course
 from tests.conftest import run
 
 # reference point of each tracker, as an offset along the body axis from the CG
@@ -87,7 +87,7 @@ def test_saturated_command_and_params(e2o):
 
 
 def test_pure_pursuit_goal_point_is_at_lookahead_distance():
-    from pathbench.trackers.pure_pursuit import PurePursuit
+    from pathbench.control.trackers.pure_pursuit import PurePursuit
 
     path = load_course("sinusoid").path
     for s0 in (5.0, 40.0, 90.0):
@@ -99,8 +99,8 @@ def test_pure_pursuit_goal_point_is_at_lookahead_distance():
 
 def test_stanley_law_by_hand(e2o):
     """δ = θ_e + atan(k e / (k_soft + v)) with e = −cte at the front axle."""
-    from pathbench.courses import build_course
-    from pathbench.observation import Observation
+    from pathbench.control.observation import Observation
+    from pathbench.model.courses import build_course
 
     path = build_course("straight").path
     trk = TRACKERS.get("stanley")({"k": 2.0, "k_soft": 1.0}, e2o)

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 import pathbench as pb
-from pathbench.courses import build_course, course_spec, load_course, read_track_csv
-from pathbench.errors import ConfigError
-from pathbench.metrics import METRICS, MetricContext
-from pathbench.path import Path, WaypointError, wrap_angle
-from pathbench.runspec import RunSpec
-from pathbench.sim import simulate
-from pathbench.trace import END_OF_COURSE, Trace
+from pathbench.core.errors import ConfigError
+from pathbench.model.courses import build_course, course_spec, load_course, read_track_csv
+from pathbench.model.path import Path, WaypointError, wrap_angle
+from pathbench.sim.loop import simulate
+from pathbench.sim.metrics import METRICS, MetricContext
+from pathbench.sim.runspec import RunSpec
+from pathbench.sim.trace import END_OF_COURSE, Trace
 
 
 def _track_points(n: int = 72, spacing_glitch: bool = False) -> np.ndarray:
@@ -190,7 +190,8 @@ def test_the_long_drive_figures_show_the_worst_places_apart_and_distance_in_km(t
     """On a long closed track of three laps with widths: the overview, cte against km, and
     three zooms at the three worst places, each at least 40 m from the others, the worst
     first; the edges are drawn; a short course keeps the plain two-panel figure."""
-    from pathbench.report import plots, plots_track
+    from pathbench.plots import runs as plots
+    from pathbench.plots import track as plots_track
 
     pts = _track_points(n=400) * 4.0  # ~1.2 km a lap
     f = _write_track(tmp_path, pts)

@@ -11,10 +11,10 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from pathbench.campaign import loads_campaign
-from pathbench.errors import ConfigError
-from pathbench.runner import run_campaign
-from pathbench.tune import parse_sweep, select, tune
+from pathbench.campaign.schema import loads_campaign
+from pathbench.core.errors import ConfigError
+from pathbench.execution.runner import run_campaign
+from pathbench.studies.grid import parse_sweep, select, tune
 
 ROOT = Path(__file__).parent.parent
 
@@ -94,7 +94,7 @@ trackers: {stanley: {k: [1.0, 2.0], k_soft: 1.0}}
     )
     out = tmp_path / "tune"
     # the campaign itself ran into the same folder first: its two k values are reused
-    from pathbench.tune import tune_campaign
+    from pathbench.studies.grid import tune_campaign
 
     grid = tune_campaign(base, "stanley", {"k": [1.0, 2.0, 3.0]})
     assert {j.job_id for j in base.jobs} <= {j.job_id for j in grid.jobs}
@@ -103,7 +103,7 @@ trackers: {stanley: {k: [1.0, 2.0], k_soft: 1.0}}
                      reuse_from=tmp_path / "base")  # fmt: skip
     assert dest == out
     reused = {j.job_id for j in base.jobs}
-    from pathbench.store import ResultsDir
+    from pathbench.results.store import ResultsDir
 
     for jid in reused:  # copied, not re-run: the record is the base run's own
         mine, theirs = ResultsDir(out).record(jid), ResultsDir(tmp_path / "base").record(jid)

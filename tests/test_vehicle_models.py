@@ -8,9 +8,9 @@ import warnings
 import numpy as np
 import pytest
 
-from pathbench.vehicle.maneuvers import step_steer
-from pathbench.vehicle.models import BLEND_V_HI, BicycleModel, fiala_force
-from pathbench.vehicle.params import VEHICLES
+from pathbench.model.vehicle.maneuvers import step_steer
+from pathbench.model.vehicle.models import BLEND_V_HI, BicycleModel, fiala_force
+from pathbench.model.vehicle.params import VEHICLES
 
 
 @pytest.mark.parametrize("preset", ["e2o", "bmw320i"])
@@ -123,7 +123,7 @@ def test_blend_is_continuous_across_speeds():
 
 
 def test_power_cap_and_brake_stop():
-    from pathbench.vehicle.actuators import Powertrain
+    from pathbench.model.vehicle.actuators import Powertrain
 
     veh = VEHICLES.get("e2o")
     pt = Powertrain(veh, 0.01)

@@ -6,10 +6,10 @@ import math
 
 import pytest
 
-from pathbench.config import ParamError
-from pathbench.errors import ConfigError
-from pathbench.vehicle.params import VEHICLES, VehicleParams
-from pathbench.vehicle_files import load_vehicle
+from pathbench.core.config import ParamError
+from pathbench.core.errors import ConfigError
+from pathbench.model.vehicle.params import VEHICLES, VehicleParams
+from pathbench.model.vehicle_files import load_vehicle
 
 
 def test_validation():

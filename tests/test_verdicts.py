@@ -9,9 +9,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pathbench.claims import HOLDS, NOT, PARTLY, UNTESTABLE, evaluate, load_claims
-from pathbench.errors import ConfigError
-from pathbench.verdicts import judge, judge_cells, median_interval, tally
+from pathbench.core.errors import ConfigError
+from pathbench.studies.claims import HOLDS, NOT, PARTLY, UNTESTABLE, evaluate, load_claims
+from pathbench.studies.verdicts import judge, judge_cells, median_interval, tally
 
 
 def cell(values: dict[str, float], variants: dict[str, dict[str, float]] | None = None):

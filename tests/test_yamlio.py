@@ -7,8 +7,8 @@ import sys
 
 import pytest
 
-from pathbench.errors import ConfigError
-from pathbench.yamlio import loads, scalar
+from pathbench.core.errors import ConfigError
+from pathbench.core.yamlio import loads, scalar
 
 
 @pytest.mark.parametrize(
@@ -38,14 +38,14 @@ def test_strings_stay_strings(text):
 
 
 def test_campaign_and_cli_accept_exponents(tmp_path):
-    from pathbench.campaign import loads_campaign
+    from pathbench.campaign.schema import loads_campaign
 
     camp = loads_campaign(
         "courses: [straight]\nspeeds_kmh: [20]\ntrackers: {stanley: {k: 3e0}}\n"
         "estimator: ekf\nsensors: {gyro_bias: 3e-4}\n",
         file="x.yaml",
     )
-    job = camp.expand()[0]
+    job = camp.jobs[0]
     assert job.spec["sensors"]["gyro_bias"] == pytest.approx(3e-4)
     assert job.spec["tracker"]["params"]["k"] == 3.0
     proc = subprocess.run(
@@ -58,7 +58,7 @@ def test_campaign_and_cli_accept_exponents(tmp_path):
     assert proc.returncode == 0, proc.stderr
     car = tmp_path / "car.yaml"
     car.write_text("base: e2o\nmass: 9.05e2\n")
-    from pathbench.vehicle_files import load_vehicle
+    from pathbench.model.vehicle_files import load_vehicle
 
     assert load_vehicle(str(car)).mass == 905.0
 

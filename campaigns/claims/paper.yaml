@@ -1,5 +1,5 @@
 # The paper's claims, each as a checkable statement over a results folder (grammar:
-# pathbench.claims). `pathbench report` evaluates them on the folder it reports: the
+# pathbench.studies.claims). `pathbench report` evaluates them on the folder it reports: the
 # grid claims (gains swept) on results/paper, the fair comparison on results/compare;
 # a claim whose runs a folder lacks is "not testable here".
 # Speeds, as the paper uses them: low 10 km/h, medium 15-30 km/h, high 35-50 km/h.

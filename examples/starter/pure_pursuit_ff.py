@@ -34,11 +34,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from pathbench.config import require
-from pathbench.observation import Observation
-from pathbench.path import Path
-from pathbench.trackers.base import TRACKERS, Tracker
-from pathbench.trackers.pure_pursuit import PurePursuit
+from pathbench.control.observation import Observation
+from pathbench.control.trackers.base import TRACKERS, Tracker
+from pathbench.control.trackers.pure_pursuit import PurePursuit
+from pathbench.core.config import require
+from pathbench.model.path import Path
 
 
 @TRACKERS.register("pure_pursuit_ff")

@@ -9,13 +9,13 @@ from pathlib import Path as FsPath
 
 import pandas as pd
 
-from pathbench.errors import ConfigError
-from pathbench.records import release_arrow_memory
+from pathbench.core.errors import ConfigError
 from pathbench.report import sections as _sections  # noqa: F401  (registration)
 from pathbench.report.context import Context
 from pathbench.report.document import FORMATS, Document, Report
 from pathbench.report.section import ordered
-from pathbench.store import ResultsDir, system_arrow_memory
+from pathbench.results.records import release_arrow_memory
+from pathbench.results.store import ResultsDir, system_arrow_memory
 
 
 def build_report(
@@ -38,7 +38,7 @@ def build_report(
         Claims files to check (default: the campaign's ``claims:``).
     """
     if fmt not in FORMATS:
-        from pathbench.registry import suggest
+        from pathbench.core.registry import suggest
 
         raise ConfigError(
             f"unknown format '{fmt}'", key="--format", hint=suggest(fmt, list(FORMATS))
@@ -52,7 +52,7 @@ def build_report(
     dest = FsPath(out) if out else res.root / "report"
     dest.mkdir(parents=True, exist_ok=True)
     if claims:
-        from pathbench.claims import load_claims
+        from pathbench.studies.claims import load_claims
 
         for f in claims:
             load_claims(f)  # a bad claims file is refused before any figure is drawn
@@ -74,8 +74,8 @@ def build_report(
 def _load_plugins(res: ResultsDir) -> None:
     """Load the plugins of the campaign that made the folder (their sections and metrics
     then appear in its report)."""
-    from pathbench import yamlio
-    from pathbench.plugins import load_plugin, read_plugin
+    from pathbench.core import yamlio
+    from pathbench.core.plugins import load_plugin, read_plugin
 
     f = res.root / "campaign.yaml"
     if not f.is_file():

@@ -12,9 +12,9 @@ import pandas as pd
 import pyarrow.parquet as pq
 
 from pathbench.report import robustness
-from pathbench.settings import SCENARIOS, scenario_of
-from pathbench.store import ResultsDir
-from pathbench.trace import Trace
+from pathbench.results.store import ResultsDir
+from pathbench.sim.settings import SCENARIOS, scenario_of
+from pathbench.sim.trace import Trace
 
 
 def swept_gains(df: pd.DataFrame) -> list[str]:
@@ -89,7 +89,7 @@ class Context:
     @cached_property
     def study(self) -> dict[str, Any] | None:
         """The folder's ``study.json`` (tuned gains, budgets), None if not a study's."""
-        from pathbench.study import read_summary
+        from pathbench.studies.study import read_summary
 
         return read_summary(self.res.root)
 
@@ -192,14 +192,14 @@ class Context:
         return best_runs(self.lateral)
 
     def course_path(self, job_id: str) -> Any:
-        """The :class:`~pathbench.path.Path` of a job's course, rebuilt from its record's
+        """The :class:`~pathbench.model.path.Path` of a job's course, rebuilt from its record's
         spec (None without one), once per course."""
         spec = (self.res.record(job_id) or {}).get("spec", {}).get("course")
         if not spec:
             return None
         key = json.dumps(spec, sort_keys=True)
         if key not in self._paths:
-            from pathbench.courses import build_course
+            from pathbench.model.courses import build_course
 
             self._paths[key] = build_course(spec["kind"], spec["params"]).path
         return self._paths[key]

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from pathbench.report import plots
-from pathbench.store import write_text
+from pathbench.plots import runs as plots
+from pathbench.results.store import write_text
 
 FORMATS = ("html", "md", "both")
 #: a table of more rows than this is folded

@@ -26,7 +26,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from pathbench.registry import Registry
+from pathbench.core.registry import Registry
 
 
 @dataclass(frozen=True)

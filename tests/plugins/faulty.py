@@ -9,8 +9,8 @@ import os
 import time
 from dataclasses import dataclass
 
-from pathbench.trackers.base import TRACKERS
-from pathbench.trackers.stanley import Stanley
+from pathbench.control.trackers.base import TRACKERS
+from pathbench.control.trackers.stanley import Stanley
 
 
 class _Faulty(Stanley):

@@ -14,7 +14,7 @@ def claims_files(ctx) -> list[FsPath]:
     ``claims:`` key (relative to the campaign file)."""
     if ctx.claims:
         return [FsPath(c) for c in ctx.claims]
-    from pathbench import yamlio
+    from pathbench.core import yamlio
 
     f = ctx.res.root / "campaign.yaml"
     if not f.is_file():
@@ -30,8 +30,8 @@ def claims_files(ctx) -> list[FsPath]:
 @section("claims", order=33)
 def claims(ctx, doc) -> None:
     """Each claim: verdict (holds / partly / does not hold / not testable here), numbers."""
-    from pathbench.claims import NOT, PARTLY, evaluate, load_claims
-    from pathbench.verdicts import MARGIN
+    from pathbench.studies.claims import NOT, PARTLY, evaluate, load_claims
+    from pathbench.studies.verdicts import MARGIN
 
     files = claims_files(ctx)
     if not files:
@@ -59,7 +59,7 @@ def claims(ctx, doc) -> None:
         + ", ".join(f.name for f in files)
         + "). Ties are called by the ranking's rule.",
     )
-    from pathbench.store import write_text
+    from pathbench.results.store import write_text
 
     write_text(doc.dest / "claims.md",
         "| # | claim | verdict | numbers | known reason |\n|---|---|---|---|---|\n"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pathbench.report import plots
+from pathbench.plots import runs as plots
 from pathbench.report.section import section
 
 

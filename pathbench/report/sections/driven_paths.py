@@ -6,7 +6,7 @@ from typing import Any
 
 import pandas as pd
 
-from pathbench.report import plots
+from pathbench.plots import runs as plots
 from pathbench.report.section import section
 
 
@@ -43,7 +43,7 @@ def lost_runs(ctx: Any, runs: pd.DataFrame) -> tuple[dict[str, Any], dict[str, s
     """Of each tracker in ``runs`` (none of which finished): its first run that kept a
     trace (tagged with its status and reason), or, when none did, how and where its first
     run was lost."""
-    from pathbench.report.plots_track import where_lost
+    from pathbench.plots.track import where_lost
 
     drawn: dict[str, Any] = {}
     named: dict[str, str] = {}

@@ -9,7 +9,7 @@ import math
 
 import pandas as pd
 
-from pathbench.identify import SYMBOL, plain
+from pathbench.longitudinal.identify import SYMBOL, plain
 from pathbench.report.section import section
 
 

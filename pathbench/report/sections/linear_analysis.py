@@ -1,5 +1,5 @@
 """The linear analysis of each tracker at the campaign's gains, speeds and plants
-(:mod:`pathbench.analysis`), set against what the runs did: the stability the linear model
+(:mod:`pathbench.analysis.linear`), set against what the runs did: the stability the linear model
 predicts about a straight, and whether the runs diverged."""
 
 from __future__ import annotations
@@ -108,8 +108,8 @@ def _intro(agree: int, known: int, bad: pd.DataFrame) -> str:
 def linear_analysis(ctx, doc) -> None:
     """Predicted stability (spectral radius, delay margin) per tracker, speed and plant, and
     the runs' divergence beside it."""
-    from pathbench.analysis import analyze_point
-    from pathbench.vehicle.params import VehicleParams
+    from pathbench.analysis.linear import analyze_point
+    from pathbench.model.vehicle.params import VehicleParams
 
     found = _groups(ctx)
     if found is None:

@@ -13,7 +13,7 @@ from pathbench.report.section import section
 
 
 def course_paths(ctx: Any) -> dict[str, Any]:
-    """Course name → its :class:`~pathbench.path.Path` (:meth:`ReportContext.course_path`)."""
+    """Course name → its :class:`~pathbench.model.path.Path` (:meth:`ReportContext.course_path`)."""
     lat = ctx.lateral
     paths = {c: ctx.course_path(lat[lat["course"] == c].iloc[0]["id"]) for c in ctx.courses}
     return {c: p for c, p in paths.items() if p is not None}
@@ -77,7 +77,7 @@ def long_drives(ctx, doc) -> None:
     gains)."""
     if not len(ctx.lateral):
         return
-    from pathbench.report.plots_track import is_long
+    from pathbench.plots.track import is_long
 
     for course, path in course_paths(ctx).items():
         if not is_long(path):

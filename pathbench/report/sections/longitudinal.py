@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pandas as pd
 
-from pathbench.metrics import METRICS, names_in
-from pathbench.report import plots
+from pathbench.plots import runs as plots
 from pathbench.report.section import section
+from pathbench.sim.metrics import METRICS, names_in
 
 #: plant and road axes, how a change of each reads in a column heading
 CHANGES = {

@@ -3,8 +3,8 @@ gains."""
 
 from __future__ import annotations
 
-from pathbench.metrics import METRICS, names_in
 from pathbench.report.section import section
+from pathbench.sim.metrics import METRICS, names_in
 
 #: (metric group, heading); the columns are the group's metrics, found by group
 TABLES = (

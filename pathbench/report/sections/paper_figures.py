@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from pathbench.report import plots
+from pathbench.plots import runs as plots
 from pathbench.report.context import swept_gains
 from pathbench.report.section import section
 

@@ -1,19 +1,20 @@
 """Per scenario (tracking, recovery) and split (train, test): the heatmap and the ranking
-of the trackers, each at its best gain per cell, with ties called by :mod:`pathbench.verdicts`."""
+of the trackers, each at its best gain per cell, with ties called by
+:mod:`pathbench.studies.verdicts`."""
 
 from __future__ import annotations
 
 import pandas as pd
 
-from pathbench.report import plots
+from pathbench.plots import runs as plots
 from pathbench.report.section import section
 
 
 @section("ranking", order=30)
 def ranking(ctx, doc) -> None:
     """Per scenario (and split): heatmap and ranking, ties called by one rule."""
-    from pathbench.study import RANK_BY
-    from pathbench.verdicts import MARGIN
+    from pathbench.studies.study import RANK_BY
+    from pathbench.studies.verdicts import MARGIN
 
     study = ctx.study or {}
     rank_by = {**RANK_BY, **study.get("rank_by", {})}
@@ -25,8 +26,8 @@ def ranking(ctx, doc) -> None:
 
 
 def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margin: float) -> None:
-    from pathbench.metrics import METRICS
-    from pathbench.verdicts import best_gain, judge_cells, tally
+    from pathbench.sim.metrics import METRICS
+    from pathbench.studies.verdicts import best_gain, judge_cells, tally
 
     runs = ctx.df[(ctx.df["scenario"] == scen) & ctx.df["course"].notna()]
     if split is not None:
@@ -73,7 +74,7 @@ def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margi
 def _heatmap(ctx, doc, runs: pd.DataFrame, nominal: pd.DataFrame, metric: str,
              where_key: tuple[str, str | None]) -> None:  # fmt: skip
     """The metric per tracker and cell (nominal runs, each tracker at its best gain)."""
-    from pathbench.metrics import METRICS
+    from pathbench.sim.metrics import METRICS
 
     scen, split = where_key
     where = f"{scen}" + (f", {split} set" if split else "")

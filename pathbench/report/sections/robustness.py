@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from pathbench.metrics import METRICS, names_in
-from pathbench.report import plots
+from pathbench.plots import runs as plots
 from pathbench.report import robustness as rb
 from pathbench.report.section import section
+from pathbench.sim.metrics import METRICS, names_in
 
 
 @section("robustness", order=70)
@@ -24,7 +24,7 @@ def robustness(ctx, doc) -> None:
     ):
         return
     df = ctx.df[ctx.df["course"].notna()]
-    from pathbench.store import field_units
+    from pathbench.results.store import field_units
 
     deg = rb.degradation(df)
     summ = rb.summary(df, deg=deg)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from pathbench.report import plots_tuning
+from pathbench.plots import tuning as plots_tuning
 from pathbench.report.section import section
 
 
@@ -51,7 +51,7 @@ def _train_vs_test(ctx, doc) -> None:
     df = ctx.nominal
     if "split" not in df or "scenario" not in df:
         return
-    from pathbench.study import RANK_BY
+    from pathbench.studies.study import RANK_BY
 
     rank_by = {**RANK_BY, **(ctx.study or {}).get("rank_by", {})}
     out = {}

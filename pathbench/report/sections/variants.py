@@ -1,6 +1,6 @@
 """Variants of one tracker against each other (e.g. MPC on the kinematic and on the dynamic
 prediction model): per scenario and split, cell by cell, with ties called by
-:mod:`pathbench.verdicts`, and the median ratio of the ranking metric."""
+:mod:`pathbench.studies.verdicts`, and the median ratio of the ranking metric."""
 
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ from pathbench.report.section import section
 @section("variants", order=31)
 def variants(ctx, doc) -> None:
     """What a variant of a tracker is worth against the plain one, cell by cell."""
-    from pathbench.study import RANK_BY
-    from pathbench.verdicts import MARGIN
+    from pathbench.studies.study import RANK_BY
+    from pathbench.studies.verdicts import MARGIN
 
     if not ctx.variants or "course" not in ctx.df:
         return
@@ -57,7 +57,7 @@ def variants(ctx, doc) -> None:
 
 def _pair(ctx, base: str, label: str, scen: str, split: str | None, metric: str,
           margin: float) -> dict | None:  # fmt: skip
-    from pathbench.verdicts import best_gain, judge_cells
+    from pathbench.studies.verdicts import best_gain, judge_cells
 
     runs = ctx.df[(ctx.df["scenario"] == scen) & ctx.df["course"].notna()
                   & ctx.df["tracker"].isin([base, label])]  # fmt: skip

@@ -1,0 +1,1 @@
+"""Linear analysis: the closed loop of each tracker, stability maps."""

@@ -1,0 +1,172 @@
+"""One job: a fully resolved, hashable run specification, and its execution.
+
+A :class:`Job` holds everything needed to run one closed loop — the course
+geometry parameters, the nominal vehicle, the plant, the controllers with all
+their parameters, the simulation settings, noise and seed — as plain JSON-able
+values, so a worker on another machine needs no files. Its :attr:`Job.job_id` is
+a short hash of that canonical JSON plus the pathbench version: the same job has
+the same id on every machine, whatever the worker count.
+
+:func:`execute` runs a job and never raises: an exception becomes a ``failed``
+outcome with its traceback text.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from pathbench import __version__
+from pathbench.sim.runspec import RunSpec, canonical_json, spec_id, spec_seed
+
+# trace columns kept in float64 in files (positions and times); the rest go float32
+FLOAT64_COLUMNS = ("t", "s", "dist", "x", "y")
+
+
+@dataclass(frozen=True, slots=True)
+class Job:
+    """A fully resolved job.
+
+    Attributes
+    ----------
+    spec : dict
+        ``course`` (name, kind, params), ``speed_kmh``, ``tracker`` (name,
+        params), ``speed_controller`` (name, params), ``vehicle`` (nominal
+        :class:`~pathbench.model.vehicle.params.VehicleParams` fields), ``plant``
+        (the simulated car's fields), ``sim`` (SimSettings fields), ``noise``
+        and ``seed``; and only when used (so that older jobs keep their ids)
+        ``speed_profile``, ``sensors`` (SensorSpec fields: the controllers see
+        the EKF estimate) and ``road`` (RoadSpec fields). JSON-able.
+    axes : dict
+        The user-facing coordinates of the job in its campaign (course name,
+        speed, tracker, every gain as ``tracker.<gain>``, …): the columns of
+        ``metrics.parquet``. Not part of the id.
+    """
+
+    spec: dict[str, Any]
+    axes: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
+    # the id, computed once (a campaign of 10⁵ jobs asks for each id several times);
+    # slots: a job is ~150 bytes lighter than with an instance dict
+    _id: str | None = field(default=None, init=False, repr=False, compare=False, hash=False)
+
+    @property
+    def canonical(self) -> str:
+        """Canonical JSON of the spec and the pathbench version."""
+        return canonical_json({"pathbench": __version__, "spec": self.spec})
+
+    @property
+    def job_id(self) -> str:
+        """12 hex digits of SHA-256 over :attr:`canonical`
+        (:func:`~pathbench.sim.runspec.spec_id`)."""
+        if self._id is None:
+            object.__setattr__(self, "_id", spec_id(self.spec))
+        return self._id  # type: ignore[return-value]
+
+    @property
+    def rng_seed(self) -> int:
+        """The job's random seed, derived from its spec (not from order or worker)."""
+        return spec_seed(self.spec)
+
+    def run_spec(self) -> RunSpec:
+        """The :class:`~pathbench.sim.runspec.RunSpec` of this job (not for external drives)."""
+        return RunSpec.from_job(self.spec)
+
+    def __hash__(self) -> int:
+        return hash(self.job_id)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Job):
+            return False
+        return self.job_id == other.job_id and self.canonical == other.canonical
+
+
+def execute(job: Job) -> dict[str, Any]:
+    """Run one job; never raises.
+
+    Returns
+    -------
+    dict
+        ``id``, ``status`` (ok | diverged | timeout | failed), ``reason``,
+        ``error`` (traceback text or None), ``metrics`` (dict), ``steps``,
+        ``wall_s`` and ``trace`` (dict of NumPy arrays, or None if it failed).
+    """
+    from pathbench.sim.loop import simulate
+
+    t0 = time.perf_counter()
+    try:
+        res = simulate(job.run_spec())
+        trace = {
+            k: (v if k in FLOAT64_COLUMNS else v.astype(np.float32))
+            for k, v in res.trace.columns.items()
+        }
+        return {
+            "id": job.job_id,
+            "status": res.status,
+            "reason": res.reason,
+            "error": None,
+            "metrics": {k: float(v) for k, v in res.metrics.items()},
+            "steps": res.steps,
+            "wall_s": time.perf_counter() - t0,
+            "trace": trace,
+        }
+    except Exception as exc:  # isolation: any error in a job becomes its record
+        return failed(
+            job, f"{type(exc).__name__}: {exc}", traceback.format_exc(), time.perf_counter() - t0
+        )
+
+
+#: distinct controller settings built by :func:`prepare` (beyond, workers build their own)
+PREPARE_MAX = 64
+
+
+def prepare(jobs: list[Job]) -> None:
+    """Build, in this process and before dispatch, what the jobs' controllers share.
+
+    The first job of each distinct tracker setting (up to :data:`PREPARE_MAX`) builds its
+    tracker and, with the EKF, its filter: a solver that compiles to C is compiled here,
+    once, into the per-user cache (:mod:`pathbench.core.codegen`), so that workers load it
+    instead of compiling it side by side, and a missing compiler is reported once, by
+    this process (workers stay silent). Errors are left to the jobs themselves.
+    """
+    seen: set[str] = set()
+    ekf = False
+    for job in jobs:
+        key = canonical_json(job.spec.get("tracker"))
+        if key in seen or "course" not in job.spec:
+            continue
+        seen.add(key)
+        try:
+            spec = job.run_spec()
+            spec.controllers()
+            if spec.sensors is not None and not ekf:
+                from pathbench.control.ekf_fused import filter_step
+
+                filter_step()  # built (and compiled) once, here
+                ekf = True
+        except Exception:  # the job records its own error
+            continue
+        if len(seen) >= PREPARE_MAX:
+            break
+
+
+def failed(
+    job: Job, reason: str, error: str | None, wall_s: float = math.nan, status: str = "failed"
+) -> dict[str, Any]:
+    """An outcome for a job that produced no result (exception, dead worker, timeout)."""
+    from pathbench.sim.metrics import METRICS
+
+    return {
+        "id": job.job_id,
+        "status": status,
+        "reason": reason,
+        "error": error,
+        "metrics": {name: math.nan for name in METRICS.names()},
+        "steps": 0,
+        "wall_s": wall_s,
+        "trace": None,
+    }

@@ -1,0 +1,1 @@
+"""What drives: the observation, lateral trackers, speed controllers, state estimation."""

@@ -1,0 +1,172 @@
+r"""LQR on the dynamic lateral-error model, with curvature feed-forward.
+
+Reference point: the CG. State ``x = [e1, ė1, e2, ė2]``: ``e1`` the CG's
+cross-track error (positive left), ``e2 = ψ − ψ_path`` the heading error.
+Model (Rajamani, *Vehicle Dynamics and Control*, 2nd ed., eq. 2.45; Snider 2009,
+eq. 4.6), written with the **per-axle** cornering stiffness ``cf, cr`` of
+:class:`~pathbench.model.vehicle.params.VehicleParams` (Rajamani's ``2 C_αf = cf``), at
+forward speed ``v``::
+
+    ẋ = A x + B δ + B_r ψ̇_des,   ψ̇_des = v κ
+
+        ⎡0        1                 0              0                 ⎤
+    A = ⎢0   −(cf+cr)/(m v)     (cf+cr)/m     (cr lr − cf lf)/(m v)  ⎥
+        ⎢0        0                 0              1                 ⎥
+        ⎣0  (cr lr − cf lf)/(Iz v) (cf lf − cr lr)/Iz  −(cf lf² + cr lr²)/(Iz v)⎦
+
+    B = [0, cf/m, 0, cf lf/Iz]ᵀ
+
+The paper prints ``lf cf / m`` in the last row of ``B``: it is ``lf cf / Iz``.
+
+``(A, B)`` is discretised with a zero-order hold at the control period (the
+matrix exponential of ``[[A, B], [0, 0]] Δt``) and the discrete algebraic Riccati
+equation solved for ``Q = diag(q1..q4)``, ``R = r``
+(``scipy.linalg.solve_discrete_are``); ``K = (R + BᵀPB)⁻¹ BᵀPA`` and ``δ_fb = −K x``.
+The gain depends on speed, so it is scheduled: recomputed for each 0.25 m/s band
+of forward speed (and cached), never reused across bands; below 1 m/s the 1 m/s
+gain is used (the model is singular at v = 0).
+
+Feed-forward for constant curvature κ (Rajamani eq. 3.12; the same form as
+Apollo's lateral controller)::
+
+    δ_ff = L κ + K_us v² κ + k3 e2_ss,   e2_ss = −lr κ + lf m v² κ / (cr L)
+
+where ``e2_ss`` is the steady-state heading error (minus the body sideslip) on
+the curve; with ``δ = −K x + δ_ff`` this makes the steady-state ``e1`` of the
+linear model zero. (The issue text and Apollo write ``− k3 (lr κ − lf m v² κ/(cr L))``,
+the same thing; printed versions with ``− k3 e2_ss`` have the sign of ``e2`` the
+other way round.) ``feedforward:
+false`` leaves it out, reproducing the paper's observation that a steady-state
+error then remains on curves. Because the steering reaches the wheels only after
+the actuator's lag and delay, the feed-forward curvature is read ``preview_s``
+ahead along the path (default: ``steer_tau + steer_delay`` of the vehicle, 0.14 s
+on the e2o); on constant curvature this changes nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pathbench.control.trackers.base import TRACKERS, Observation, Tracker
+from pathbench.core.config import ParamError, require
+from pathbench.model.path import Path, wrap_angle
+from pathbench.model.vehicle.params import VehicleParams
+
+SPEED_BAND = 0.25  #: width of the speed bands of the gain schedule [m/s]
+V_MIN = 1.0  #: lowest design speed [m/s]
+
+
+def error_model(vehicle: VehicleParams, v: float) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous ``(A, B)`` of the lateral-error model at speed ``v`` [m/s]."""
+    m, iz, lf, lr, cf, cr = vehicle.mass, vehicle.iz, vehicle.lf, vehicle.lr, vehicle.cf, vehicle.cr
+    a = np.array(
+        [
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, -(cf + cr) / (m * v), (cf + cr) / m, (cr * lr - cf * lf) / (m * v)],
+            [0.0, 0.0, 0.0, 1.0],
+            [0.0, (cr * lr - cf * lf) / (iz * v), (cf * lf - cr * lr) / iz,
+             -(cf * lf * lf + cr * lr * lr) / (iz * v)],
+        ]
+    )  # fmt: skip
+    b = np.array([[0.0], [cf / m], [0.0], [cf * lf / iz]])
+    return a, b
+
+
+def path_rate_input(vehicle: VehicleParams, v: float) -> np.ndarray:
+    """Rajamani's ``B₂`` (eq. 2.45): the column (4,) through which the path's yaw rate
+    ``ψ̇_des = v κ`` [rad/s] enters the error model at speed ``v`` [m/s]."""
+    m, iz, lf, lr, cf, cr = vehicle.mass, vehicle.iz, vehicle.lf, vehicle.lr, vehicle.cf, vehicle.cr
+    return np.array(
+        [0.0, (cr * lr - cf * lf) / (m * v) - v, 0.0, -(cf * lf**2 + cr * lr**2) / (iz * v)]
+    )
+
+
+def discrete_gain(
+    vehicle: VehicleParams, v: float, dt: float, q: np.ndarray, r: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(K, Ad, Bd)``: discrete LQR gain (1×4) and the ZOH model at speed ``v``."""
+    from scipy.linalg import expm, solve_discrete_are  # deferred: a slow import
+
+    a, b = error_model(vehicle, v)
+    # zero-order hold: expm([[A, B], [0, 0]] dt) = [[Ad, Bd], [0, I]]
+    m = np.zeros((5, 5))
+    m[:4, :4], m[:4, 4:] = a * dt, b * dt
+    em = expm(m)
+    ad, bd = em[:4, :4], em[:4, 4:]
+    p = solve_discrete_are(ad, bd, q, np.array([[r]]))
+    k = np.linalg.solve(np.array([[r]]) + bd.T @ p @ bd, bd.T @ p @ ad)
+    return k, ad, bd
+
+
+@TRACKERS.register("lqr")
+class LQR(Tracker):
+    """Discrete LQR on the dynamic error model, speed-scheduled, with feed-forward."""
+
+    @dataclass(frozen=True)
+    class Params:
+        q1: float = field(
+            default=1.0, metadata={"doc": "weight on e1 [1/m^2]", "tune": (0.1, 10.0, "log")}
+        )
+        q2: float = field(default=0.0, metadata={"doc": "weight on de1/dt [s^2/m^2]"})
+        q3: float = field(
+            default=0.0, metadata={"doc": "weight on e2 [1/rad^2]", "tune": (0.001, 10.0, "log")}
+        )
+        q4: float = field(default=0.0, metadata={"doc": "weight on de2/dt [s^2/rad^2]"})
+        r: float = field(default=10.0, metadata={"doc": "weight on steering [1/rad^2]"})
+        feedforward: bool = field(default=True, metadata={"doc": "curvature feed-forward"})
+        preview_s: float = field(
+            default=-1.0,
+            metadata={"doc": "feed-forward curvature taken this far ahead; "
+                             "-1 = the steering lag plus delay of the vehicle [s]"},
+        )  # fmt: skip
+
+        def __post_init__(self) -> None:
+            require(self, positive=("r",), non_negative=("q1", "q2", "q3", "q4"))
+            if self.preview_s < 0 and self.preview_s != -1.0:
+                raise ParamError("preview_s", f"must be >= 0 or -1, got {self.preview_s}")
+            if not self.q1 > 0:
+                raise ParamError("q1", f"must be > 0 (the cross-track error must be weighted), "
+                                       f"got {self.q1}")  # fmt: skip
+
+    def __init__(self, params: object, vehicle: VehicleParams, dt: float = 0.02) -> None:
+        super().__init__(params, vehicle, dt)
+        p = self.params
+        self._q = np.diag([p.q1, p.q2, p.q3, p.q4])
+        self._gains: dict[int, tuple[float, float, float, float]] = {}
+        veh = vehicle
+        self._kus = veh.understeer_gradient
+        self._ss_k = veh.lf * veh.mass / (veh.cr * veh.wheelbase)
+        pre = p.preview_s
+        self._preview = veh.steer_tau + veh.steer_delay if pre == -1.0 else pre
+
+    def gain(self, v: float) -> tuple[float, float, float, float]:
+        """Scheduled gain ``(k1, k2, k3, k4)`` for forward speed ``v`` [m/s]."""
+        band = int(max(v, V_MIN) / SPEED_BAND + 0.5)
+        k = self._gains.get(band)
+        if k is None:
+            kk, _, _ = discrete_gain(self.vehicle, max(band * SPEED_BAND, V_MIN), self.dt, self._q,
+                                     self.params.r)  # fmt: skip
+            k = (float(kk[0, 0]), float(kk[0, 1]), float(kk[0, 2]), float(kk[0, 3]))
+            self._gains[band] = k
+        return k
+
+    def steer(self, obs: Observation, path: Path) -> float:
+        ref = self.project(obs.x, obs.y, path)
+        v = obs.vx if obs.vx > 0.0 else 0.0
+        kappa = ref.curvature
+        e1 = ref.cte
+        e2 = wrap_angle(obs.yaw - ref.heading)
+        de1 = obs.vy * math.cos(e2) + v * math.sin(e2)
+        de2 = obs.yaw_rate - v * kappa
+        k1, k2, k3, k4 = self.gain(v)
+        delta = -(k1 * e1 + k2 * de1 + k3 * e2 + k4 * de2)
+        if self.params.feedforward:
+            veh = self.vehicle
+            if self._preview > 0.0:
+                kappa = path.curvature(ref.s + v * self._preview)
+            e2_ss = -veh.lr * kappa + self._ss_k * v * v * kappa
+            delta += veh.wheelbase * kappa + self._kus * v * v * kappa + k3 * e2_ss
+        return delta

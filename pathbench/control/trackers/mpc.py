@@ -1,0 +1,535 @@
+r"""Model predictive control in path coordinates (CasADi), on a kinematic or a dynamic model.
+
+Reference point: the CG. Two prediction models (``model:``, sweepable):
+
+``kinematic`` (default; the paper's) — the kinematic bicycle (Rajamani §2.2) in Frenet
+coordinates along the path, ``β = atan(lr tan δ / L)`` the CG sideslip::
+
+    ṡ    = v cos(e_ψ + β) / (1 − κ(s) e_y)
+    ė_y  = v sin(e_ψ + β)
+    ė_ψ  = v cos β tan δ / L − κ(s) ṡ
+    δ̇    = (u − δ) / τ          (steering state: the actual angle follows the command u)
+
+integrated with the explicit midpoint rule (RK2) over each step ``h``, the steering lag
+taken exactly at the stage times. (RK4 changes the closed-loop RMS cte by 0.4 % on the
+sinusoid at 35 km/h and costs 40 % more per solve.) It knows the geometry only: on the
+20 m circle at 35 km/h (0.48 g) it leaves a −0.13 m steady-state cross-track error with
+linear tyres, the understeer it cannot predict (a test asserts it).
+
+``dynamic`` — the linear-tyre lateral error dynamics, the model LQR uses (Rajamani,
+*Vehicle Dynamics and Control*, 2nd ed., eq. 2.45, with per-axle cornering stiffness
+``cf, cr``; see :mod:`pathbench.control.trackers.lqr` for ``A`` and ``B``), the steering state
+appended, and the path's yaw rate ``ψ̇_des = v κ`` as the known disturbance::
+
+    ż = A_z z + B_z u + E_z κ,    z = [e_1, ė_1, e_2, ė_2, δ]
+
+          ⎡A   B    ⎤         ⎡0  ⎤         ⎡B_2 v⎤
+    A_z = ⎣0  −1/τ  ⎦,  B_z = ⎣1/τ⎦,  E_z = ⎣  0  ⎦,
+
+    B_2 = [0, (cr lr − cf lf)/(m v) − v, 0, −(cf lf² + cr lr²)/(Iz v)]ᵀ
+
+(Rajamani's ``B_2``, eq. 2.45). It is discretised exactly over ``h`` with ``κ`` held
+(zero-order hold: the matrix exponential of ``[[A_z, B_z, E_z], [0, 0, 0]] h``), per
+0.25 m/s band of speed like the LQR's gain schedule (below 1 m/s the 1 m/s model: it is
+singular at v = 0); ``(A_d, B_d, E_d)`` enter the built problem as parameters, so one
+problem serves every speed and vehicle. The state is measured as LQR measures it:
+``ė_1 = v_y cos e_2 + v sin e_2``, ``ė_2 = r − v κ``. With ``τ = 0`` the command acts at
+once (the 4-state model, ``δ`` following ``u``).
+
+In both models ``τ = steer_tau + steer_delay`` of the nominal vehicle (the transport delay
+folded into the lag), ``δ_0`` the measured road-wheel angle, and the curvature ``κ_k``
+previewed at ``s + v (k + ½) h`` along the horizon. Without the steering state the paper's
+MPC, which assumes the command acts at once, is poorly damped and diverges at 20 km/h on
+the e2o's actuators (measured: RMS cte 0.31 m on the kinematic plant, divergence on the
+dynamic one).
+
+Decision variables: the commands ``u_0 … u_{N−1}``; the states are rolled out from them
+(single shooting: each SQP iteration's QP has only N variables). Cost (the paper's, on the
+commands; the same for both models)::
+
+    Σ_{k=1..N} (w_cte e_y,k² + w_psi e_ψ,k²) + Σ_k w_delta u_k² + Σ_k w_ddelta (u_k − u_{k−1})²
+
+with ``u_{−1}`` the previous command; hard constraints ``|u_k| ≤ δ_max`` and
+``|u_k − u_{k−1}| ≤ rate · Δ`` (``Δ`` the control period for the first step, the
+horizon step ``h`` after), so the issued commands respect the steering rate.
+
+The problem is built **once** per process and shape (model and horizon): the state,
+previous command, speed, weights, vehicle figures, previewed curvature and the bounds
+are all inputs. It is solved every control period, warm-started in primal and dual
+variables from the previous solution shifted by one control period. Two solvers:
+
+* ``solver: sqp`` (default) — a Gauss–Newton SQP: the cost is a sum of squared
+  residuals ``r(u)``, so ``H = 2 JᵀJ`` (positive semi-definite, no
+  convexification needed) and ``∇f = 2 Jᵀ r``, and each iteration solves one
+  N-variable QP with CasADi's ``qrqp`` active-set solver, warm-started. The
+  iterations (two for ``kinematic``; one for ``dynamic``, whose residuals are linear
+  in ``u``, so one QP is the exact solution), the warm-start shift, the stationarity
+  residual and the constraint violation are one CasADi Function, **compiled to C**
+  (:mod:`pathbench.core.codegen`: once per user and shape, cached; interpreted when no C
+  compiler is found) and called through its buffer, with no argument conversion. The
+  kinematic result is accepted once the last step is below 1e-5 rad (up to four calls,
+  each continuing from the last; measured median first step 2.5e-3 rad, second 6e-7
+  rad on the sinusoid at 35 km/h); for both, the QP's stationarity residual must be
+  below 1e-4 and the result finite and feasible, else the step counts as
+  non-converged.
+* ``solver: ipopt`` — interior point (IPOPT), the paper's choice; the reference.
+
+Tuning ranges (``Params`` metadata, used by ``pathbench study``): w_cte and w_psi 1–100,
+w_ddelta 5–500, a factor 10 around the defaults like every tracker's. That box is also where
+the fast solver converges: beyond it (e.g. w_cte 476, w_psi 183, w_ddelta 0.18) the full-step
+Gauss–Newton iteration oscillates (median last step 0.03 rad), nearly every step falls back
+to IPOPT, and a run costs 10× more for an RMS cte within 0.2 % (measured on the 20 m circle
+at 35 km/h).
+
+A failed or non-converged solve never stops the run: in ``sqp`` mode the step
+is solved again with IPOPT (counted in ``solver_fallbacks``); if that fails
+too, the previous plan shifted to the current time is applied (counted in
+``solver_failures``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from pathbench.control.trackers.base import TRACKERS, Observation, Tracker
+from pathbench.control.trackers.lqr import SPEED_BAND, V_MIN, error_model, path_rate_input
+from pathbench.core import codegen
+from pathbench.core.config import ParamError, require
+from pathbench.model.path import Path, wrap_angle
+from pathbench.model.vehicle.params import VehicleParams
+
+MODELS = ("kinematic", "dynamic")
+
+#: the parameter vector ``p``: a common head, then the model's figures, then κ_0 … κ_{N−1}
+#: (the weights enter as their square roots, the factors of the residuals: a weight of 0
+#: then has a finite derivative, which IPOPT's parameter sensitivities need)
+HEAD = ("e_y", "e_psi", "u_prev", "v", "sqrt_w_cte", "sqrt_w_psi", "sqrt_w_delta",
+        "sqrt_w_ddelta", "delta")  # fmt: skip
+MODEL_P = {
+    "kinematic": ("lr", "wheelbase", "h", "decay", "half"),
+    # ė_1, ė_2, then A_d (5×5, column-major), B_d (5), E_d (5)
+    "dynamic": ("de_y", "de_psi", *(f"ad{i}" for i in range(25)), *(f"bd{i}" for i in range(5)),
+                *(f"ed{i}" for i in range(5))),
+}  # fmt: skip
+GN_ITERS = {"kinematic": 2, "dynamic": 1}  #: Gauss–Newton iterations per call
+GN_CALLS = 4  #: calls before falling back to IPOPT (active-set changes need more)
+GN_TOL = 1e-5  #: the last step must be below this [rad] for the solution to be accepted
+FEAS_TOL = 1e-6  #: constraint violation accepted from a QP solution [rad] (then clipped)
+KKT_TOL = 1e-4  #: stationarity residual accepted (a failed QP inside the step shows here)
+
+
+def n_params(model: str, n: int) -> int:
+    """Length of the parameter vector ``p`` for ``model`` and horizon ``n``."""
+    return len(HEAD) + len(MODEL_P[model]) + n
+
+
+def _build_problem(model: str, n: int) -> dict[str, Any]:
+    """The NLP ``{x, p, f, g, r}`` of ``model`` for horizon ``n`` (single shooting).
+
+    ``x = u`` (the ``n`` commands); ``p`` as :data:`HEAD` + :data:`MODEL_P` + κ;
+    ``g = [u_k − u_{k−1}]`` (rate constraints); ``r`` the residuals, ``f = Σ r²``. The
+    states are eliminated (rolled out), which keeps the QP of each SQP iteration at ``n``
+    variables — about 10x faster with qrqp than multiple shooting here.
+    """
+    import casadi as ca  # deferred: a slow import, needed only by MPC jobs
+
+    u = ca.SX.sym("u", n)  # steering commands
+    p = ca.SX.sym("p", n_params(model, n))
+    ey, ep, u_prev, v = p[0], p[1], p[2], p[3]
+    s_cte, s_psi, s_d, s_dd = p[4], p[5], p[6], p[7]  # square roots of the weights
+    da = p[8]
+    m0 = len(HEAD)
+    kap = p[m0 + len(MODEL_P[model]) :]
+    g = []
+    res = []  # least-squares residuals: cost = sum(res**2)
+    c_prev = u_prev
+    if model == "kinematic":
+        lr, wb, h, decay, half = (p[m0 + i] for i in range(5))
+
+        def f(e_y: Any, e_p: Any, delta: Any, k: Any) -> tuple[Any, Any]:
+            beta = ca.atan(lr * ca.tan(delta) / wb)
+            sdot = v * ca.cos(e_p + beta) / (1 - k * e_y)
+            return v * ca.sin(e_p + beta), v * ca.cos(beta) * ca.tan(delta) / wb - k * sdot
+
+        for k in range(n):
+            # midpoint rule over one step; the actual angle follows the command with the lag
+            d_mid = u[k] + (da - u[k]) * half
+            d_end = u[k] + (da - u[k]) * decay
+            k1 = f(ey, ep, da, kap[k])
+            k2 = f(ey + h / 2 * k1[0], ep + h / 2 * k1[1], d_mid, kap[k])
+            ey = ey + h * k2[0]
+            ep = ep + h * k2[1]
+            da = d_end
+            g.append(u[k] - c_prev)
+            res += [s_cte * ey, s_psi * ep, s_d * u[k], s_dd * (u[k] - c_prev)]
+            c_prev = u[k]
+    else:
+        dey, dep = p[m0], p[m0 + 1]
+        ad = ca.reshape(p[m0 + 2 : m0 + 27], 5, 5)
+        bd = p[m0 + 27 : m0 + 32]
+        ed = p[m0 + 32 : m0 + 37]
+        z = ca.vertcat(ey, dey, ep, dep, da)
+        for k in range(n):
+            z = ca.mtimes(ad, z) + bd * u[k] + ed * kap[k]
+            g.append(u[k] - c_prev)
+            res += [s_cte * z[0], s_psi * z[2], s_d * u[k], s_dd * (u[k] - c_prev)]
+            c_prev = u[k]
+    r = ca.vertcat(*res)
+    return {"x": u, "p": p, "f": ca.sumsqr(r), "g": ca.vertcat(*g), "r": r}
+
+
+def _build_step(model: str, n: int, nlp: dict[str, Any]) -> Any:
+    """The Gauss–Newton SQP step as one CasADi Function (one call per control period).
+
+    Inputs ``(w, lam_x, lam_a, p, lbx, ubx, lbg, ubg, shift)``: the previous solution and
+    multipliers (shifted inside by ``shift`` of a step: linear interpolation, the last
+    value held), the parameters and the bounds. Outputs ``(u, lam_x, lam_a, last, kkt,
+    viol)``: the new solution and multipliers, the largest component of the last step,
+    the stationarity residual ``max|H Δ + g + λx + Aᵀλa|`` of the last QP (a QP that
+    failed inside the step shows here) and the largest constraint violation (NaN if any
+    command is not finite).
+    """
+    import casadi as ca
+
+    x, p, r, g = nlp["x"], nlp["p"], nlp["r"], nlp["g"]
+    # residuals and their (sparse) Jacobian in SX; JᵀJ is formed at run time in MX,
+    # a sparse product — forming it symbolically costs ~4x more instructions
+    jr = ca.Function("mpc_jr", [x, p], [ca.jacobian(r, x), r, g])
+    a = ca.DM(ca.Function("a", [x, p], [ca.jacobian(g, x)])(np.zeros(n), np.zeros(p.numel())))
+    qp = ca.conic("mpc_qp", "qrqp", {"h": ca.Sparsity.dense(n, n), "a": a.sparsity()},
+                  {"print_iter": False, "print_header": False, "print_info": False,
+                   "error_on_fail": False, "max_iter": 100})  # fmt: skip
+    sym = {k: ca.MX.sym(k, n) for k in ("w", "lam_x", "lam_a", "lbx", "ubx", "lbg", "ubg")}
+    pm = ca.MX.sym("p", p.numel())
+    shift = ca.MX.sym("shift")
+
+    def warm(v: Any) -> Any:
+        if n == 1:
+            return v
+        return ca.vertcat(v[:-1] + shift * (v[1:] - v[:-1]), v[-1])
+
+    u, lam_x, lam_a = warm(sym["w"]), warm(sym["lam_x"]), warm(sym["lam_a"])
+    step = kkt = None
+    for _ in range(GN_ITERS[model]):
+        jj, rr, gv = jr(u, pm)
+        hh = ca.densify(2 * ca.mtimes(jj.T, jj))
+        gg = 2 * ca.mtimes(jj.T, rr)
+        sol = qp(h=hh, g=gg, a=a, lbx=sym["lbx"] - u, ubx=sym["ubx"] - u,
+                 lba=sym["lbg"] - gv, uba=sym["ubg"] - gv, lam_x0=lam_x, lam_a0=lam_a)  # fmt: skip
+        step = sol["x"]
+        u = u + step
+        lam_x, lam_a = sol["lam_x"], sol["lam_a"]
+        kkt = ca.mmax(ca.fabs(ca.mtimes(hh, step) + gg + lam_x + ca.mtimes(a.T, lam_a)))
+    du = u - ca.vertcat(pm[2], u[:-1]) if n > 1 else u - pm[2]
+    viol = ca.mmax(ca.vertcat(ca.fabs(u) - sym["ubx"], du - sym["ubg"], sym["lbg"] - du))
+    viol = viol + 0 * ca.sum1(u)  # a NaN or inf anywhere in u makes viol NaN
+    names = ("w", "lam_x", "lam_a")
+    ins = [sym[k] for k in names] + [pm] + [sym[k] for k in ("lbx", "ubx", "lbg", "ubg")]
+    return ca.Function(f"mpc_{model}_sqp{n}", [*ins, shift],
+                       [u, lam_x, lam_a, ca.mmax(ca.fabs(step)), kkt, viol],
+                       [*names, "p", "lbx", "ubx", "lbg", "ubg", "shift"],
+                       ["u", "lam_x_out", "lam_a_out", "last", "kkt", "viol"])  # fmt: skip
+
+
+#: problems and solvers built in this process, by model and horizon (everything else is
+#: an input): a worker reuses them for every job
+_BUILT: dict[tuple[str, int], dict[str, Any]] = {}
+
+
+def built(model: str, n: int) -> dict[str, Any]:
+    """The problem (``nlp``) and fast step (``step``: compiled if possible) of a shape."""
+    b = _BUILT.get((model, n))
+    if b is None:
+        nlp = _build_problem(model, n)
+        step = _build_step(model, n, nlp)
+        b = {"nlp": nlp, "interpreted": step, "step": codegen.compiled(step, codegen.lenient_qp)}
+        _BUILT[(model, n)] = b
+    return b
+
+
+def dynamic_model(vehicle: VehicleParams, v: float, h: float) -> np.ndarray:
+    """``[A_d, B_d, E_d]`` (5 × 7) of the dynamic prediction model at ``v`` [m/s], step ``h``."""
+    from scipy.linalg import expm  # deferred: a slow import
+
+    a, b = error_model(vehicle, v)
+    b2 = path_rate_input(vehicle, v)
+    tau = vehicle.steer_tau + vehicle.steer_delay
+    big = np.zeros((7, 7))
+    if tau > 0:
+        big[:4, :4], big[:4, 4] = a, b[:, 0]
+        big[4, 4], big[4, 5] = -1.0 / tau, 1.0 / tau
+        big[:4, 6] = b2 * v
+        em = expm(big * h)
+        return em[:5, :]
+    # no lag: the command acts at once; δ only remembers the last command
+    big[:4, :4], big[:4, 5], big[:4, 6] = a, b[:, 0], b2 * v
+    em = expm(big * h)
+    out = np.zeros((5, 7))
+    out[:4, :4], out[:4, 5:] = em[:4, :4], em[:4, 5:]
+    out[4, 5] = 1.0
+    return out
+
+
+@TRACKERS.register("mpc")
+class MPC(Tracker):
+    """MPC in path coordinates on the kinematic or dynamic bicycle, CasADi, built once."""
+
+    relative_cost = 4.0  # a QP per control step (compiled: ~4x a closed-form law)
+
+    @dataclass(frozen=True)
+    class Params:
+        w_cte: float = field(
+            default=10.0,
+            metadata={"doc": "weight on cross-track error [1/m^2]", "tune": (1.0, 100.0, "log")},
+        )
+        w_psi: float = field(
+            default=10.0,
+            metadata={"doc": "weight on heading error [1/rad^2]", "tune": (1.0, 100.0, "log")},
+        )
+        w_delta: float = field(default=0.1, metadata={"doc": "weight on steering [1/rad^2]"})
+        w_ddelta: float = field(
+            default=50.0,
+            metadata={
+                "doc": "weight on steering change per step [1/rad^2]",
+                "tune": (5.0, 500.0, "log"),
+            },
+        )
+        horizon: int = field(default=20, metadata={"doc": "prediction steps N"})
+        step: float = field(default=0.05, metadata={"doc": "prediction step h [s]"})
+        model: Literal["kinematic", "dynamic"] = field(
+            default="kinematic",
+            metadata={"doc": "prediction model: kinematic (the paper's) or dynamic "
+                             "(linear tyres, LQR's model)"},
+        )  # fmt: skip
+        solver: Literal["sqp", "ipopt"] = field(
+            default="sqp", metadata={"doc": "sqp (fast, qrqp) or ipopt (reference)"}
+        )
+        max_iter: int = field(default=100, metadata={"doc": "IPOPT iteration limit"})
+
+        def __post_init__(self) -> None:
+            require(self, positive=("step",), non_negative=("w_cte", "w_psi", "w_delta",
+                                                              "w_ddelta"))  # fmt: skip
+            if not 1 <= self.horizon <= 200:
+                raise ParamError("horizon", f"must be between 1 and 200, got {self.horizon}")
+            if self.max_iter < 1:
+                raise ParamError("max_iter", f"must be >= 1, got {self.max_iter}")
+            if self.w_cte == 0 and self.w_psi == 0:
+                raise ParamError("w_cte", "w_cte and w_psi cannot both be 0")
+
+    def __init__(self, params: object, vehicle: VehicleParams, dt: float = 0.02) -> None:
+        super().__init__(params, vehicle, dt)
+        p = self.params
+        n = self.n = p.horizon
+        self.model = p.model
+        b = built(p.model, n)
+        self._nlp = b["nlp"]
+        self._step = codegen.BufferedCall(b["step"])
+        self._ipopt: Any = None
+        if p.solver == "ipopt":
+            self._solver_ipopt()
+        dmax = vehicle.max_steer
+        self._lbx = np.full(n, -dmax)
+        self._ubx = np.full(n, dmax)
+        rate = vehicle.max_steer_rate
+        self._ubg = np.array([rate * (dt if k == 0 else p.step) for k in range(n)])
+        self._lbg = -self._ubg
+        args = self._step.args
+        bounds = (self._lbx, self._ubx, self._lbg, self._ubg)
+        for i, bound in zip((4, 5, 6, 7), bounds, strict=True):
+            args[i][:] = bound
+        self._pvec = args[3]  # written in place every step
+        self._pvec[4:8] = np.sqrt((p.w_cte, p.w_psi, p.w_delta, p.w_ddelta))
+        m0 = len(HEAD)
+        self._k0 = m0 + len(MODEL_P[p.model])
+        tau = vehicle.steer_tau + vehicle.steer_delay
+        if p.model == "kinematic":
+            h = p.step
+            self._pvec[m0 : m0 + 5] = (vehicle.lr, vehicle.wheelbase, h,
+                                       math.exp(-h / tau) if tau > 0 else 0.0,
+                                       math.exp(-h / (2 * tau)) if tau > 0 else 0.0)  # fmt: skip
+        self._models: dict[int, np.ndarray] = {}  # dynamic: [A_d B_d E_d] by speed band
+        self._band = -1
+        self._shift = min(dt / p.step, 1.0)
+        self._preview_k = np.arange(n) + 0.5  # curvature at the middle of each step
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the fast step runs compiled C (False: CasADi's virtual machine)."""
+        return self._step.fn is not built(self.model, self.n)["interpreted"]
+
+    def _solver_ipopt(self) -> Any:
+        """The IPOPT solver (built on first use: it is the reference and the fall-back)."""
+        key = ("ipopt", self.params.max_iter)
+        b = built(self.model, self.n)
+        s = b.get(key)
+        if s is None:
+            import casadi as ca
+
+            # warm-started interior point: small initial barrier, adaptive barrier update,
+            # and little push away from the bounds (measured 3.9 → 2.0 ms per solve, same
+            # closed loop to 1e-5 m)
+            opts = {
+                "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                "ipopt.max_iter": self.params.max_iter, "ipopt.tol": 1e-7,
+                "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4,
+                "ipopt.mu_strategy": "adaptive", "ipopt.warm_start_bound_push": 1e-6,
+                "ipopt.warm_start_mult_bound_push": 1e-6,
+                "ipopt.warm_start_slack_bound_push": 1e-6, "error_on_fail": False,
+            }  # fmt: skip
+            nlp = {k: self._nlp[k] for k in ("x", "p", "f", "g")}
+            s = b[key] = ca.nlpsol("mpc_ipopt", "ipopt", nlp, opts)
+        return s
+
+    def reset(self) -> None:
+        super().reset()
+        # the last accepted solution and multipliers live in the fast step's own input
+        # arrays: the next call warm-starts from them (shifted inside) without a copy
+        args = self._step.args
+        self._w, self._lam_x, self._lam_g = args[0], args[1], args[2]
+        for a in (self._w, self._lam_x, self._lam_g):
+            a[:] = 0.0
+        self._d_prev = 0.0
+        self._plan: np.ndarray | None = None
+        self._plan_age = 0.0
+        self.fallbacks = 0
+        self.failures = 0
+        self.solves = 0
+
+    def _warm(self, a: np.ndarray) -> np.ndarray:
+        """Shift a plan by ``dt/h`` of a step (linear interpolation; the last value held)."""
+        out = np.empty_like(a)
+        out[:-1] = a[:-1] + self._shift * (a[1:] - a[:-1])
+        out[-1] = a[-1]
+        return out
+
+    def _set_dynamic(self, v: float) -> None:
+        """Write the dynamic model of speed ``v``'s band into the parameters."""
+        band = int(max(v, V_MIN) / SPEED_BAND + 0.5)
+        if band == self._band:
+            return
+        mat = self._models.get(band)
+        if mat is None:
+            mat = dynamic_model(self.vehicle, max(band * SPEED_BAND, V_MIN), self.params.step)
+            self._models[band] = mat
+        m0 = len(HEAD) + 2
+        pv = self._pvec
+        pv[m0 : m0 + 25] = mat[:, :5].ravel(order="F")
+        pv[m0 + 25 : m0 + 30] = mat[:, 5]
+        pv[m0 + 30 : m0 + 35] = mat[:, 6]
+        self._band = band
+
+    def steer(self, obs: Observation, path: Path) -> float:
+        p = self.params
+        ref = self.project(obs.x, obs.y, path)
+        pv = self._pvec
+        e_psi = wrap_angle(obs.yaw - ref.heading)
+        pv[0] = ref.cte
+        pv[1] = e_psi
+        pv[2] = self._d_prev
+        pv[8] = obs.steer
+        if self.model == "kinematic":
+            v = obs.vx if obs.vx > 0.1 else 0.1
+        else:
+            v = obs.vx if obs.vx > 0.0 else 0.0
+            self._set_dynamic(v)
+            pv[9] = obs.vy * math.cos(e_psi) + v * math.sin(e_psi)
+            pv[10] = obs.yaw_rate - v * ref.curvature
+            v = v if v > 0.1 else 0.1
+        pv[3] = v
+        pv[self._k0 :] = path.curvature_preview(ref.s + v * p.step * self._preview_k)
+        sol = self._solve(p.solver)
+        if sol is None and p.solver == "sqp":
+            self.fallbacks += 1
+            sol = self._solve("ipopt")
+            if sol is not None:
+                # interior-point multipliers are never exactly zero: drop the tiny ones,
+                # or the active-set QP would start with every constraint active
+                for lam in sol[1:]:
+                    lam[np.abs(lam) < 1e-6] = 0.0
+        if sol is None:
+            self.failures += 1
+            self._plan_age += self.dt
+            delta = self._from_plan()
+        else:
+            self._w[:], self._lam_x[:], self._lam_g[:] = sol
+            self._plan = self._w
+            self._plan_age = 0.0
+            delta = float(self._w[0])
+        # issue exactly within the hard constraints (solvers meet them to ~1e-8)
+        lim = self._ubg[0]
+        delta = min(max(delta, self._d_prev - lim), self._d_prev + lim)
+        delta = min(max(delta, self._lbx[0]), self._ubx[0])
+        self._d_prev = delta
+        return delta
+
+    def _solve(self, kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Solve from the warm start; ``None`` if the solver failed or did not converge."""
+        self.solves += 1
+        if kind == "ipopt":
+            solver = self._solver_ipopt()
+            res = solver(x0=self._warm(self._w), p=self._pvec, lbx=self._lbx, ubx=self._ubx,
+                         lbg=self._lbg, ubg=self._ubg, lam_x0=self._warm(self._lam_x),
+                         lam_g0=self._warm(self._lam_g))  # fmt: skip
+            ok = bool(solver.stats().get("success", False))
+            w = np.asarray(res["x"]).ravel()
+            if not ok or not np.all(np.isfinite(w)):
+                return None
+            return w, np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()
+        # Gauss–Newton SQP: up to GN_CALLS calls, the first from the shifted previous
+        # solution, each next one continuing from the last (with the multipliers reset
+        # when the last QP did not reach stationarity: measured once in a 1310-step run on
+        # the 20 m circle, qrqp stopping with a zero step at a residual of 1.1)
+        fn = self._step
+        args, out = fn.args, fn.out  # args[0:3] hold the last accepted solution
+        args[8][0] = self._shift
+        linear = self.model == "dynamic"
+        saved = None
+        for _ in range(GN_CALLS):
+            if fn():
+                return self._restore(saved)
+            u_out, last, kkt, viol = out[0], out[3][0], out[4][0], out[5][0]
+            if not (math.isfinite(last) and math.isfinite(kkt) and math.isfinite(viol)):
+                return self._restore(saved)
+            if (linear or last < GN_TOL) and kkt < KKT_TOL:
+                break
+            if saved is None:  # continuing overwrites the warm start: keep it for IPOPT
+                saved = (args[0].copy(), args[1].copy(), args[2].copy())
+            args[0][:] = u_out
+            if kkt < KKT_TOL:  # converging: continue with the active set reached
+                args[1][:], args[2][:] = out[1], out[2]
+            else:  # the warm-started active set led the QP astray: start it cold
+                args[1][:] = 0.0
+                args[2][:] = 0.0
+            args[8][0] = 0.0
+        else:
+            return self._restore(saved)
+        if viol > FEAS_TOL:
+            return self._restore(saved)
+        return u_out, out[1], out[2]
+
+    def _restore(self, saved: tuple[np.ndarray, ...] | None) -> None:
+        """Put back the last accepted solution (if continuing overwrote it); ``None``."""
+        if saved is not None:
+            self._w[:], self._lam_x[:], self._lam_g[:] = saved
+        return None
+
+    def _from_plan(self) -> float:
+        """The previous plan's steering at the current time (last value past its end)."""
+        if self._plan is None:
+            return self._d_prev
+        idx = self._plan_age / self.params.step
+        i = int(idx)
+        if i >= self.n - 1:
+            return float(self._plan[-1])
+        frac = idx - i
+        val = self._plan[i] + frac * (self._plan[i + 1] - self._plan[i])
+        # respect the rate limit relative to the previous command
+        lim = self.vehicle.max_steer_rate * self.dt
+        return float(min(max(val, self._d_prev - lim), self._d_prev + lim))
+
+    def stats(self) -> dict[str, float]:
+        return {"solver_fallbacks": float(self.fallbacks), "solver_failures": float(self.failures)}

@@ -1,0 +1,3 @@
+"""The base layer: errors, registries, parameter dataclasses, file formats, plugins, compiled
+code, numerics.
+"""

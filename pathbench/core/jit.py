@@ -1,0 +1,113 @@
+"""Scalar hot functions compiled to machine code with numba, cached per user.
+
+:func:`kernels` compiles plain Python functions of floats (the vehicle model's right-hand
+side and its RK4 step, :mod:`pathbench.model.vehicle.models`) with ``numba.njit``. The compiled
+function computes what its Python source computes, bit for bit: numba's default is IEEE
+arithmetic in source order (no fast-math, no fused multiply-add contraction) and the same
+C maths library, and ``tests/test_jit.py`` checks it on random inputs. It is faster only
+because no Python objects are made between the operations (``make bench`` measures the RK4
+step of the dynamic bicycle both ways).
+
+Compilation is lazy: importing this module (or the vehicle models) does not import numba.
+The first :func:`kernels` call does, and compiles the functions for their declared
+signatures, or loads them from the cache; ``make bench`` measures both, and the memory
+numba adds to a process. Arguments are converted to the declared types (an ``int`` becomes
+a float), so no call compiles again. A process that never simulates (the campaign runner's
+parent, the report) never imports numba (a tuning process does, so that the pool of each of
+its generations forks workers that have it).
+
+Cache
+    Machine code is kept in ``cache_dir()/numba`` (:func:`pathbench.core.codegen.cache_dir`: the
+    same per-user folder as the compiled solvers; a user's own ``NUMBA_CACHE_DIR`` wins),
+    keyed by numba on a hash of the source file and the signature. Forked worker processes
+    inherit what their parent loaded. Where no cache folder is writable, each process
+    compiles for itself.
+Turning it off
+    ``PATHBENCH_JIT=0`` (or ``off``/``no``/``false``) returns the Python functions
+    themselves: the same results, slower. Without numba installed the same happens; if
+    numba cannot compile, a warning says so and the same happens.
+"""
+
+from __future__ import annotations
+
+import os
+import types
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+from pathbench.core.codegen import cache_dir
+
+_OFF = {"0", "off", "no", "false"}
+Kernel = tuple[Callable[..., Any], str]
+_BUILT: dict[tuple[Kernel, ...], tuple[Callable[..., Any], ...]] = {}
+
+
+def enabled() -> bool:
+    """False when ``PATHBENCH_JIT`` turns the compilation off or numba is not installed."""
+    if os.environ.get("PATHBENCH_JIT", "auto").strip().lower() in _OFF:
+        return False
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def kernels(*fns: Kernel) -> tuple[Callable[..., Any], ...]:
+    """The functions compiled, once per process.
+
+    A function may call the ones before it by their module-global names: in the compiled
+    code those names are the compiled functions. When the JIT is off (:func:`enabled`),
+    the Python functions themselves.
+
+    Parameters
+    ----------
+    fns
+        ``(function, signature)`` pairs: module-level functions of floats, ints, bools,
+        tuples and NumPy arrays only (what numba's ``nopython`` mode accepts), and numba
+        signature strings such as ``"float64(float64[::1], float64)"``.
+    """
+    got = _BUILT.get(fns)
+    if got is None:
+        python = tuple(f for f, _ in fns)
+        try:
+            got = _compile(fns) if enabled() else python
+        except Exception as exc:  # numba is installed but cannot compile here: say so once
+            warnings.warn(
+                f"pathbench: {', '.join(f.__name__ for f in python)} run as Python, slower "
+                f"(numba could not compile them: {type(exc).__name__}: {exc})",
+                stacklevel=2,
+            )
+            got = python
+        _BUILT[fns] = got
+    return got
+
+
+def _compile(fns: tuple[Kernel, ...]) -> tuple[Callable[..., Any], ...]:
+    import numba
+    from numba.core import config
+
+    done: dict[str, Any] = {}
+    out = []
+    saved = config.CACHE_DIR
+    if not saved:  # a user's own NUMBA_CACHE_DIR wins
+        config.CACHE_DIR = str(cache_dir() / "numba")
+    try:
+        for fn, signature in fns:
+            # a copy of fn that sees the compiled versions of the earlier functions
+            env = {**fn.__globals__, **done}
+            copy = types.FunctionType(fn.__code__, env, fn.__name__, fn.__defaults__)
+            copy.__qualname__ = fn.__qualname__
+            copy.__module__ = fn.__module__
+            copy.__doc__ = fn.__doc__
+            # compiled (or loaded from the cache, whose folder is fixed here) at once
+            try:
+                compiled = numba.njit(signature, cache=True)(copy)
+            except RuntimeError:  # no writable cache folder: compile for this process only
+                compiled = numba.njit(signature)(copy)
+            done[fn.__name__] = compiled
+            out.append(compiled)
+    finally:
+        config.CACHE_DIR = saved
+    return tuple(out)

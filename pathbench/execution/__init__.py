@@ -1,0 +1,1 @@
+"""Running jobs: the campaign runner and its executors (serial, process pool, Dask)."""

@@ -1,0 +1,1 @@
+"""Speed control: plant identification, plant models, PID design, matched baselines."""

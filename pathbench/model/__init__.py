@@ -1,0 +1,1 @@
+"""The world: vehicle parameters and models, paths, courses, road disturbances, sensor noise."""

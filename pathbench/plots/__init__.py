@@ -1,0 +1,1 @@
+"""Figures: pure functions of data (fn(..., ax=None) -> Figure)."""

@@ -1,0 +1,1 @@
+"""Results folders: the store, the records, metrics.parquet."""

@@ -1,0 +1,276 @@
+"""The records of a results folder: append-only Parquet part files.
+
+``<root>/records/part-<seq>-<random>.parquet`` holds a batch of finished jobs, written atomically by
+the one process that writes the folder (the runner's parent, or ``score``), every
+:data:`FLUSH_N` records or :data:`FLUSH_S` seconds and at the end of a run. A record lost in
+a kill is only a job that runs again on resume. A rerun of a job appends a new record: the
+latest part wins. Columns:
+
+``id, code, pathbench, status, reason, error, steps, wall_s, has_trace, finished, source``
+    as in a record (``source`` is ``external`` for a scored drive, else empty);
+``axes, spec``
+    JSON text (the job's coordinates and its full spec);
+``m:<name>``
+    one float64 column per metric.
+
+Readers scan only the columns they need (resume reads ``id, code, status, error``;
+``metrics.parquet`` is built from the metric columns), and one record is found through
+an index of the parts' ``id`` columns, so nothing ever parses every record. Folders of the
+earlier layout (one ``jobs/<id>.json`` per job) are read as they are; the first run into
+one moves its records into a part first (:meth:`RecordStore.adopt_legacy`), so a folder
+never mixes the two.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+import uuid
+from collections.abc import Iterable, Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from pathbench.core import jsonio
+
+#: a part is written after this many records …
+FLUSH_N = 500
+#: … or when the oldest unwritten record is this old [s]
+FLUSH_S = 2.0
+FIXED = ("id", "code", "pathbench", "status", "reason", "error", "steps", "wall_s",
+         "has_trace", "finished", "source", "axes", "spec")  # fmt: skip
+M = "m:"
+
+
+def _text(v: Any) -> str | None:
+    return None if v is None else str(v)
+
+
+def _num(v: Any) -> float:
+    try:
+        return math.nan if v is None else float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _json(obj: Any) -> str:
+    return jsonio.dumps(obj or {})
+
+
+def _source(rec: Mapping[str, Any]) -> str:
+    return str((rec.get("spec") or {}).get("source") or "")
+
+
+def to_table(recs: list[Mapping[str, Any]]) -> pa.Table:
+    """A part's table from record dicts."""
+    names: list[str] = []
+    for r in recs:
+        for k in r.get("metrics") or {}:
+            if k not in names:
+                names.append(k)
+    cols: dict[str, pa.Array] = {
+        "id": pa.array([r["id"] for r in recs], pa.string()),
+        "code": pa.array([_text(r.get("code")) for r in recs], pa.string()),
+        "pathbench": pa.array([_text(r.get("pathbench")) for r in recs], pa.string()),
+        "status": pa.array([r["status"] for r in recs], pa.string()),
+        "reason": pa.array([r.get("reason") or "" for r in recs], pa.string()),
+        "error": pa.array([_text(r.get("error")) for r in recs], pa.string()),
+        "steps": pa.array([int(r.get("steps") or 0) for r in recs], pa.int64()),
+        "wall_s": pa.array([_num(r.get("wall_s")) for r in recs], pa.float64()),
+        "has_trace": pa.array([bool(r.get("has_trace")) for r in recs], pa.bool_()),
+        "finished": pa.array([_text(r.get("finished")) for r in recs], pa.string()),
+        "source": pa.array([_source(r) for r in recs], pa.string()),
+        "axes": pa.array([_json(r.get("axes")) for r in recs], pa.string()),
+        "spec": pa.array([_json(r.get("spec")) for r in recs], pa.string()),
+    }
+    for k in names:
+        cols[M + k] = pa.array([_num((r.get("metrics") or {}).get(k)) for r in recs],
+                               pa.float64())  # fmt: skip
+    return pa.table(cols)
+
+
+def release_arrow_memory() -> None:
+    """Give the system allocator's free pages back to the operating system (after a large
+    read inside :func:`pathbench.results.store.system_arrow_memory`)."""
+    pa.system_memory_pool().release_unused()
+
+
+def from_row(row: Mapping[str, Any]) -> dict[str, Any]:
+    """A record dict (the shape :meth:`RecordStore.get` returns) from one table row."""
+    rec = {k: row.get(k) for k in FIXED if k not in ("axes", "spec", "source")}
+    rec["axes"] = json.loads(row.get("axes") or "{}")
+    rec["spec"] = json.loads(row.get("spec") or "{}")
+    rec["metrics"] = {k[len(M):]: (math.nan if v is None else v)
+                      for k, v in row.items() if k.startswith(M) and v is not None}  # fmt: skip
+    return rec
+
+
+class RecordStore:
+    """The part files of one folder, with the records not yet written (see module doc)."""
+
+    def __init__(self, root: str | Path) -> None:
+        self.dir = Path(root) / "records"
+        # the write interval; the environment may shorten it (tests that kill a run)
+        self.flush_s = float(os.environ.get("PATHBENCH_RECORDS_FLUSH_S", FLUSH_S))
+        self._buf: dict[str, dict[str, Any]] = {}
+        self._oldest = 0.0
+        self._index: dict[str, tuple[str, int]] = {}
+        self._indexed: set[str] = set()
+        self._cache: dict[str, pa.Table] = {}
+
+    # -- writing
+    def add(self, rec: dict[str, Any]) -> None:
+        """Take a finished record; it is written with the next part."""
+        if not self._buf:
+            self._oldest = time.monotonic()
+        self._buf[rec["id"]] = rec
+        if len(self._buf) >= FLUSH_N or time.monotonic() - self._oldest >= self.flush_s:
+            self.flush()
+
+    def add_many(self, recs: Iterable[dict[str, Any]]) -> int:
+        """Take records and write them at once; returns how many."""
+        n = 0
+        for rec in recs:
+            self._buf[rec["id"]] = rec
+            n += 1
+        self.flush()
+        return n
+
+    def flush(self) -> None:
+        """Write the records taken so far as one part (atomically)."""
+        if not self._buf:
+            return
+        from pathbench.results.store import write_parquet
+
+        # the next number from the names alone (no part is read: a run of 10⁵ jobs never
+        # builds the id index, which only lookups need)
+        seq = max((int(p.stem.split("-")[1]) for p in self._parts()), default=0) + 1
+        # the random tail: two writers that picked the same number never replace a part
+        dest = self.dir / f"part-{seq:06d}-{uuid.uuid4().hex[:8]}.parquet"
+        write_parquet(dest, to_table(list(self._buf.values())))
+        self._buf.clear()
+
+    # -- reading
+    def _parts(self) -> list[Path]:
+        return sorted(self.dir.glob("part-*.parquet")) if self.dir.is_dir() else []
+
+    def _refresh(self) -> None:
+        """Index the parts written since the last look (a later part's record wins)."""
+        for p in self._parts():
+            if p.name in self._indexed:
+                continue
+            ids = pq.read_table(p, columns=["id"]).column("id").to_pylist()
+            for i, jid in enumerate(ids):
+                self._index[jid] = (p.name, i)
+            self._indexed.add(p.name)
+
+    def ids(self) -> set[str]:
+        """Every id with a record (written or not yet)."""
+        self._refresh()
+        return set(self._index) | set(self._buf)
+
+    def get(self, job_id: str) -> dict[str, Any] | None:
+        """One record, or None."""
+        if job_id in self._buf:
+            return self._buf[job_id]
+        self._refresh()
+        where = self._index.get(job_id)
+        if where is None:
+            return None
+        name, row = where
+        tbl = self._cache.get(name)
+        if tbl is None:
+            tbl = pq.read_table(self.dir / name)
+            self._cache = {name: tbl}  # one part at a time: memory stays flat
+        return from_row(tbl.slice(row, 1).to_pylist()[0])
+
+    def specs(self, job_ids: Iterable[str]) -> Iterator[tuple[str, dict[str, Any]]]:
+        """``(id, spec)`` of the latest record of each of ``job_ids`` that has one, read a
+        part at a time (its ``id`` column, then only the wanted rows of its ``spec``), so
+        memory stays flat however many: no index of every id is built."""
+        wanted = dict.fromkeys(job_ids)
+        for jid in [j for j in wanted if j in self._buf]:
+            wanted.pop(jid)
+            yield jid, self._buf[jid].get("spec") or {}
+        parts = self._parts()
+        if not parts or not wanted:
+            return
+        id_cols = [pq.read_table(p, columns=["id"]).column("id") for p in parts]
+        every = pa.chunked_array(id_cols, pa.string())
+        if pc.count_distinct(every).as_py() < len(every):  # some id ran twice: latest wins
+            yield from self._specs_indexed(list(wanted))
+            return
+        # one look-up over every part (the set's hash table is built once), a mask a part
+        found = pc.is_in(every, value_set=pa.array(list(wanted), pa.string()))
+        start = 0
+        for p, ids in zip(parts, id_cols, strict=True):
+            mask = found.slice(start, len(ids))
+            start += len(ids)
+            if not pc.any(mask).as_py():
+                continue
+            col = pq.read_table(p, columns=["spec"]).column("spec").filter(mask)
+            for jid, text in zip(ids.filter(mask).to_pylist(), col.to_pylist(), strict=True):
+                yield jid, json.loads(text or "{}")
+            release_arrow_memory()
+
+    def _specs_indexed(self, job_ids: list[str]) -> Iterator[tuple[str, dict[str, Any]]]:
+        """:meth:`specs` through the id index (a folder where some job ran twice)."""
+        self._refresh()
+        by_part: dict[str, list[tuple[int, str]]] = {}
+        for jid in job_ids:
+            if jid in self._index:
+                name, row = self._index[jid]
+                by_part.setdefault(name, []).append((row, jid))
+        for name, rows in by_part.items():
+            col = pq.read_table(self.dir / name, columns=["spec"]).column("spec")
+            for row, jid in rows:
+                yield jid, json.loads(col[row].as_py() or "{}")
+
+    def metric_names(self) -> list[str]:
+        """The metric names of every written part, in order of appearance."""
+        out: list[str] = []
+        for p in self._parts():
+            for n in pq.read_schema(p).names:
+                if n.startswith(M) and n[len(M) :] not in out:
+                    out.append(n[len(M) :])
+        return out
+
+    def table(self, columns: list[str] | None = None) -> pa.Table:
+        """The latest record of every id, as one table of ``columns`` (all by default;
+        absent metric columns are null). Written parts only: call :meth:`flush` first."""
+        parts = self._parts()
+        if not parts:
+            return to_table([]).select(["id"] + [c for c in (columns or []) if c in FIXED])
+        tables = []
+        for p in parts:
+            have = pq.read_schema(p).names
+            want = have if columns is None else ["id"] + [c for c in columns
+                                                         if c in have and c != "id"]  # fmt: skip
+            tables.append(pq.read_table(p, columns=want))
+        tbl = pa.concat_tables(tables, promote_options="default")
+        if pc.count_distinct(tbl.column("id")).as_py() == tbl.num_rows:
+            return tbl  # no id ran twice: no Python list of 10⁵ ids
+        last: dict[str, int] = {}
+        for i, jid in enumerate(tbl.column("id").to_pylist()):
+            last[jid] = i
+        return tbl.take(sorted(last.values()))
+
+    def adopt_legacy(self, jobs_dir: Path) -> int:
+        """Move a folder's ``jobs/<id>.json`` records (the earlier layout) into a part, then
+        remove the JSON files; returns how many."""
+        files = sorted(jobs_dir.glob("*.json")) if jobs_dir.is_dir() else []
+        recs = []
+        for f in files:
+            try:
+                recs.append(json.loads(f.read_text(encoding="utf-8")))
+            except (OSError, ValueError):
+                continue
+        n = self.add_many(recs)
+        for f in files:
+            f.unlink(missing_ok=True)
+        return n

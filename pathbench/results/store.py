@@ -1,0 +1,488 @@
+"""Files: atomic writes and Parquet tables with units in the field metadata."""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import hashlib
+import itertools
+import json
+import os
+import uuid
+from collections import Counter
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from pathbench.core import jsonio
+from pathbench.results.records import release_arrow_memory
+
+#: a per-process tag of temporary names (with the pid and a counter: unique across
+#: processes and machines writing one shared folder)
+_TMP_TAG = uuid.uuid4().hex[:8]
+_tmp_count = itertools.count()
+
+
+@contextlib.contextmanager
+def atomic_path(dest: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a temporary path beside ``dest``; rename it onto ``dest`` on success.
+
+    A crash while writing never leaves a half-written ``dest`` (only a ``.<name>.….tmp``
+    file, which :meth:`ResultsDir.clean_temporaries` removes). The temporary file is not
+    created here: the writer creates it, with the mode a plain ``open()`` gives.
+    """
+    dest = Path(dest)
+    parent = dest.parent
+    if not parent.is_dir():
+        parent.mkdir(parents=True, exist_ok=True)
+    tmp_path = parent / f".{dest.name}.{os.getpid()}-{_TMP_TAG}-{next(_tmp_count)}.tmp"
+    try:
+        yield tmp_path
+        os.replace(tmp_path, dest)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp_path.unlink()
+        raise
+
+
+@contextlib.contextmanager
+def system_arrow_memory() -> Iterator[None]:
+    """Inside, Arrow allocates from the system allocator, and what is freed goes back to
+    the operating system on leaving (``release_unused``).
+
+    pyarrow's default allocator (mimalloc) keeps the pages of freed decode buffers: reading
+    the 100,000 records of a large run, or its ``metrics.parquet`` for the report, left the
+    resident memory ~50 MB higher than the system allocator did. Buffers made inside keep
+    their allocator when freed outside. (:func:`~pathbench.results.records.release_arrow_memory`
+    gives the pages back in the middle of a long read.)
+    """
+    prev = pa.default_memory_pool()
+    pool = pa.system_memory_pool()
+    pa.set_memory_pool(pool)
+    try:
+        yield
+    finally:
+        pa.set_memory_pool(prev)
+        release_arrow_memory()
+
+
+#: source that cannot change a job's result: the report and its figures, the command line,
+#: the starter files (a job runs through the model, control, sim, campaign and records code)
+PRESENTATION = ("report/", "plots/", "cli/", "__main__.py", "campaign/starter.py")
+
+
+def _affects_results(rel: str) -> bool:
+    return not rel.startswith(PRESENTATION)
+
+
+@functools.cache
+def code_digest(root: Path | None = None) -> str:
+    """A short hash of the pathbench source that makes results (every ``.py`` file but the
+    :data:`PRESENTATION` ones). Each record carries it, so that a rerun does not reuse a
+    result that other code made (a job's id names what was run, not the code that ran it),
+    while editing a report section or a figure reruns nothing."""
+    root = root or Path(__file__).resolve().parents[1]  # the package: pathbench/results/..
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*.py")):
+        rel = p.relative_to(root).as_posix()
+        if _affects_results(rel):
+            h.update(rel.encode())
+            h.update(p.read_bytes())
+    return h.hexdigest()[:12]
+
+
+def write_text(dest: str | os.PathLike[str], text: str) -> None:
+    """Write a text file atomically."""
+    with atomic_path(dest) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+def write_json(dest: str | os.PathLike[str], obj: Any) -> None:
+    """Write strict JSON atomically (sorted keys, NaN as null: :mod:`pathbench.core.jsonio`)."""
+    write_text(dest, jsonio.dumps(obj, indent=2) + "\n")
+
+
+def table(
+    columns: Mapping[str, Any],
+    units: Mapping[str, str] | None = None,
+    descriptions: Mapping[str, str] | None = None,
+    *,
+    metadata: Mapping[str, str] | None = None,
+    float32: tuple[str, ...] = (),
+) -> pa.Table:
+    """A pyarrow table whose fields carry ``unit`` and ``description`` metadata.
+
+    Parameters
+    ----------
+    columns
+        ``name -> array-like``.
+    units, descriptions
+        Per-column unit and meaning (stored as field metadata).
+    metadata
+        Table-level key/value metadata.
+    float32
+        Columns to store as float32.
+    """
+    units = units or {}
+    descriptions = descriptions or {}
+    arrays = []
+    fields = []
+    for name, values in columns.items():
+        arr = pa.array(np.asarray(values) if not isinstance(values, pa.Array) else values)
+        if name in float32 and pa.types.is_floating(arr.type):
+            arr = arr.cast(pa.float32())
+        meta = {}
+        if units.get(name) is not None:
+            meta["unit"] = units[name]
+        if descriptions.get(name):
+            meta["description"] = descriptions[name]
+        fields.append(pa.field(name, arr.type, metadata=meta or None))
+        arrays.append(arr)
+    schema = pa.schema(fields, metadata=dict(metadata or {}) or None)
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def write_parquet(dest: str | os.PathLike[str], tbl: pa.Table, **options: Any) -> None:
+    """Write a Parquet file atomically (``options`` go to ``pyarrow.parquet.write_table``)."""
+    with atomic_path(dest) as tmp:
+        pq.write_table(tbl, tmp, **options)
+
+
+#: how a job's trace is written: it is always read whole, so no column statistics, and
+#: no dictionary (sampled floats rarely repeat): 40 % less time, 13 % less disk than the
+#: defaults (0.40 against 0.70 ms, 23 against 26.5 kB for a 515-sample trace)
+TRACE_OPTIONS: dict[str, Any] = {"use_dictionary": False, "write_statistics": False}
+
+
+def write_job_trace(dest: str | os.PathLike[str], columns: Mapping[str, Any], job_id: str) -> None:
+    """Write a job's trace columns (the outcome's ``trace``) atomically to ``dest``, with
+    the units and descriptions of :data:`pathbench.sim.trace.COLUMNS` (a worker calls it)."""
+    from pathbench.sim.trace import COLUMNS
+
+    units = {k: COLUMNS.get(k, ("", ""))[0] for k in columns}
+    descriptions = {k: COLUMNS.get(k, ("", ""))[1] for k in columns}
+    tbl = table(columns, units, descriptions, metadata={"job_id": job_id})
+    write_parquet(dest, tbl, **TRACE_OPTIONS)
+
+
+def write_trace(
+    dest: str | os.PathLike[str], trace: Any, meta: Mapping[str, Any] | None = None
+) -> None:
+    """Write a :class:`~pathbench.sim.trace.Trace` to Parquet with units and descriptions."""
+    from pathbench.sim.trace import COLUMNS, EXTRA_COLUMNS
+
+    info = {"pathbench": jsonio.dumps({**trace.meta, **(meta or {})})}
+    known = {**COLUMNS, **EXTRA_COLUMNS}
+    tbl = table(
+        trace.columns,
+        {k: known.get(k, ("", ""))[0] for k in trace.columns},
+        {k: known.get(k, ("", ""))[1] for k in trace.columns},
+        metadata=info,
+    )
+    write_parquet(dest, tbl, **TRACE_OPTIONS)
+
+
+def field_units(path: str | os.PathLike[str]) -> dict[str, str]:
+    """``column -> unit`` read back from a Parquet file's field metadata."""
+    schema = pq.read_schema(path)
+    out = {}
+    for f in schema:
+        md = f.metadata or {}
+        out[f.name] = md.get(b"unit", b"").decode()
+    return out
+
+
+# --------------------------------------------------------------------------- results folder
+def _package_versions() -> dict[str, str]:
+    from importlib import metadata
+
+    out = {}
+    for name in (
+        "numpy",
+        "scipy",
+        "casadi",
+        "pandas",
+        "pyarrow",
+        "matplotlib",
+        "pyyaml",
+        "typer",
+        "distributed",
+        "numba",
+        "llvmlite",
+    ):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    return out
+
+
+def _git_commit() -> str | None:
+    import subprocess
+
+    try:
+        here = Path(__file__).resolve().parent
+        res = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return res.stdout.strip() or None if res.returncode == 0 else None
+
+
+class ResultsDir:
+    """The results layout of one campaign::
+
+        <root>/campaign.yaml              the resolved campaign as run
+        <root>/manifest.json              versions, campaign hash, counts, times
+        <root>/records/part-<seq>.parquet the finished jobs, a batch per part
+                                          (:mod:`pathbench.results.records`)
+        <root>/traces/<id>.parquet        a job's trace at the control rate (as the
+                                          trace policy keeps them)
+        <root>/metrics.parquet            one row per job, built from the records
+
+    Every file is written atomically; a job's trace is written before its record, so a
+    record on disk means the job is complete. Folders of the earlier layout
+    (``jobs/<id>.json``) are read as they are and moved to parts by the next run.
+    """
+
+    def __init__(self, root: str | os.PathLike[str]) -> None:
+        from pathbench.results.records import RecordStore
+
+        self.root = Path(root)
+        self.jobs_dir = self.root / "jobs"  # the earlier layout, read only
+        self.traces_dir = self.root / "traces"
+        self.records = RecordStore(self.root)
+
+    # -- paths
+    def job_path(self, job_id: str) -> Path:
+        """A record's file in the earlier layout (one JSON per job)."""
+        return self.jobs_dir / f"{job_id}.json"
+
+    def trace_path(self, job_id: str) -> Path:
+        return self.traces_dir / f"{job_id}.parquet"
+
+    @property
+    def manifest_path(self) -> Path:
+        return self.root / "manifest.json"
+
+    @property
+    def metrics_path(self) -> Path:
+        return self.root / "metrics.parquet"
+
+    # -- state
+    def manifest(self) -> dict[str, Any] | None:
+        """The manifest, or None if there is none yet."""
+        try:
+            return json.loads(self.manifest_path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None
+
+    def record(self, job_id: str) -> dict[str, Any] | None:
+        """A finished job's record, or None (missing or unreadable)."""
+        rec = self.records.get(job_id)
+        if rec is not None:
+            return rec
+        try:
+            return json.loads(self.job_path(job_id).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None
+
+    def specs(self, job_ids: list[str]) -> Iterator[tuple[str, dict[str, Any]]]:
+        """``(id, spec)`` of each of ``job_ids`` with a record, a part at a time (records of
+        the earlier layout one by one)."""
+        ids = list(job_ids)
+        if not self.jobs_dir.is_dir():
+            yield from self.records.specs(ids)
+            return
+        seen = set()
+        for jid, spec in self.records.specs(ids):
+            seen.add(jid)
+            yield jid, spec
+        for jid in ids:
+            if jid not in seen and (rec := self.record(jid)) is not None:
+                yield jid, rec.get("spec") or {}
+
+    def finished_ids(self) -> set[str]:
+        """Ids of every job with a record."""
+        legacy = {p.stem for p in self.jobs_dir.glob("*.json")} if self.jobs_dir.is_dir() else set()
+        return self.records.ids() | legacy
+
+    def states(self) -> dict[str, dict[str, Any]]:
+        """``id → {status, error, code, source}`` of every record, from a scan of those
+        columns (what resume and the counts need, without reading whole records)."""
+        self.flush()
+        cols = ["status", "error", "code", "source"]
+        tbl = self.records.table(cols)
+        out = {jid: dict(zip(cols, vals, strict=True)) for jid, *vals in
+               zip(*(tbl.column(c).to_pylist() for c in ["id", *cols]), strict=True)}  # fmt: skip
+        if self.jobs_dir.is_dir():  # a folder of the earlier layout, not yet moved
+            for p in self.jobs_dir.glob("*.json"):
+                rec = self.record(p.stem)
+                if rec is not None and p.stem not in out:
+                    src = (rec.get("spec") or {}).get("source") or ""
+                    out[p.stem] = {"status": rec["status"], "error": rec.get("error"),
+                                   "code": rec.get("code"), "source": src}  # fmt: skip
+        return out
+
+    def clean_temporaries(self) -> int:
+        """Remove half-written temporary files left by a killed run."""
+        n = 0
+        for d in (self.root, self.jobs_dir, self.traces_dir, self.records.dir):
+            if d.is_dir():
+                for p in d.glob(".*.tmp"):
+                    p.unlink(missing_ok=True)
+                    n += 1
+        return n
+
+    # -- writing
+    def prepare(self) -> int:
+        """Make the folders; move records of the earlier layout into a part (returns how
+        many were moved), so that a folder never mixes the two."""
+        self.traces_dir.mkdir(parents=True, exist_ok=True)
+        self.records.dir.mkdir(parents=True, exist_ok=True)
+        moved = self.records.adopt_legacy(self.jobs_dir)
+        if self.jobs_dir.is_dir() and not any(self.jobs_dir.iterdir()):
+            self.jobs_dir.rmdir()
+        return moved
+
+    def flush(self) -> None:
+        """Write the records taken so far (the runner calls it at the end of a run)."""
+        self.records.flush()
+
+    def write_outcome(self, job: Any, outcome: Mapping[str, Any]) -> dict[str, Any]:
+        """Write a job's trace (if any), then take its record; returns the record."""
+        from pathbench import __version__
+
+        jid = job.job_id
+        trace = outcome.get("trace")
+        if trace is not None:
+            write_job_trace(self.trace_path(jid), trace, jid)
+        elif not outcome.get("trace_written"):  # none kept: no older or orphaned trace stays
+            self.trace_path(jid).unlink(missing_ok=True)
+        rec = {
+            "id": jid,
+            "pathbench": __version__,
+            "code": code_digest(),
+            "axes": job.axes,
+            "spec": job.spec,
+            "status": outcome["status"],
+            "reason": outcome.get("reason", ""),
+            "error": outcome.get("error"),
+            "metrics": outcome.get("metrics", {}),
+            "steps": outcome.get("steps", 0),
+            "wall_s": outcome.get("wall_s"),
+            "has_trace": trace is not None or bool(outcome.get("trace_written")),
+            "finished": now_iso(),
+        }
+        self.records.add(rec)  # plain values already; the part's columns convert them
+        return rec
+
+    def adopt(self, src: ResultsDir, job_ids: list[str]) -> int:
+        """Copy the finished records (and traces, where kept) of ``job_ids`` from ``src``
+        that this folder lacks, trace first; returns how many were copied."""
+        import shutil
+
+        if src.root.resolve() == self.root.resolve():
+            return 0
+        have, mine = src.finished_ids(), self.finished_ids()
+        recs = []
+        for jid in job_ids:
+            if jid in have and jid not in mine:
+                rec = src.record(jid)
+                if rec is None:
+                    continue
+                self.prepare()
+                if src.trace_path(jid).exists():
+                    with atomic_path(self.trace_path(jid)) as tmp:
+                        shutil.copyfile(src.trace_path(jid), tmp)
+                recs.append(rec)
+        return self.records.add_many(recs) if recs else 0
+
+    def external_records(self) -> list[dict[str, Any]]:
+        """Records of scored external drives (``source: external``), oldest first."""
+        ids = [jid for jid, st in self.states().items() if st.get("source") == "external"]
+        out = [r for r in (self.record(j) for j in ids) if r is not None]
+        return sorted(out, key=lambda r: (r.get("finished") or "", r["id"]))
+
+    def write_metrics(self, jobs: Sequence[Any], units: Mapping[str, str],
+                      axes: Mapping[str, Sequence[Any]] | None = None) -> int:  # fmt: skip
+        """Build ``metrics.parquet`` from the records of ``jobs`` (in their order), followed
+        by every scored external drive in the folder, in slices
+        (:func:`~pathbench.results.metrics_file.write_metrics_file`); returns the number of rows."""
+        from pathbench.results.metrics_file import write_metrics_file
+
+        with system_arrow_memory():  # it reads every record's metric columns
+            return write_metrics_file(self, jobs, units, axes)
+
+    def status_counts(self, job_ids: Iterable[str]) -> Counter[str]:
+        """How many of ``job_ids`` have a record of each status (a scan of two columns)."""
+        if self.jobs_dir.is_dir():  # a folder of the earlier layout, not yet moved
+            states = self.states()
+            return Counter(states[j]["status"] for j in job_ids if j in states)
+        self.flush()
+        import pyarrow.compute as pc
+
+        tbl = self.records.table(["status"])
+        wanted = pa.array(list(dict.fromkeys(job_ids)), pa.string())
+        status = tbl.column("status").filter(pc.is_in(tbl.column("id"), value_set=wanted))
+        return Counter({d["values"]: d["counts"] for d in pc.value_counts(status).to_pylist()})
+
+    def write_manifest(self, info: Mapping[str, Any]) -> None:
+        import platform
+
+        from pathbench import __version__
+        from pathbench.core import numerics
+
+        data = {
+            "pathbench": __version__,
+            "git_commit": _git_commit(),
+            "python": platform.python_version(),
+            "platform": platform.platform(),
+            "packages": _package_versions(),
+            "numerics": numerics.describe(),
+            **info,
+        }
+        write_json(self.manifest_path, data)
+
+
+def now_iso() -> str:
+    """The time now, UTC, to the second (ISO 8601): every time stamp a folder carries."""
+    import datetime
+
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+
+
+def add_external(res: ResultsDir, job: Any, scored: Any) -> int:
+    """Write a scored drive (:class:`~pathbench.studies.score.ScoreResult`) into a results folder
+    as a job with ``source: external`` and rebuild ``metrics.parquet`` (the folder's jobs
+    in their order, then the external drives). Returns the number of rows."""
+    from types import SimpleNamespace
+
+    import pyarrow.parquet as pq
+
+    res.prepare()
+    trace = scored.trace
+    outcome = {
+        "status": trace.meta["status"],
+        "reason": trace.meta["reason"],
+        "metrics": {k: float(v) for k, v in scored.metrics.items()},
+        "steps": len(trace),
+        "wall_s": None,
+        "trace": trace.columns,
+    }
+    res.write_outcome(job, outcome)
+    jobs: list[Any] = []
+    units: dict[str, str] = {}
+    if res.metrics_path.is_file():
+        units = field_units(res.metrics_path)
+        for jid in pq.read_table(res.metrics_path, columns=["id"]).column("id").to_pylist():
+            rec = res.record(jid)
+            if rec is not None and rec.get("spec", {}).get("source") != "external":
+                jobs.append(SimpleNamespace(job_id=jid, axes=rec.get("axes", {})))
+    units.setdefault("speed_kmh", "km/h")
+    return res.write_metrics(jobs, units)

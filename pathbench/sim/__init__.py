@@ -1,0 +1,3 @@
+"""One run: its settings, its full description (RunSpec), the closed loop, the trace, the
+metrics.
+"""

@@ -1,0 +1,592 @@
+"""Metrics of one run: every metric declared once, with unit and description.
+
+Add a metric by writing one function::
+
+    @metric("rms_cte", unit="m", description="RMS cross-track error of the CG")
+    def _rms_cte(tr: Trace, ctx: MetricContext) -> float: ...
+
+It then appears in every metrics table and ``pathbench list metrics``. A metric
+that does not apply to a run (e.g. steady-state error on a sinusoid) is NaN.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pathbench.core.registry import Registry
+from pathbench.model.path import Path
+from pathbench.sim.trace import END_OF_COURSE, Trace
+
+
+@dataclass(frozen=True)
+class MetricContext:
+    """What metrics may need besides the trace.
+
+    Attributes
+    ----------
+    path : Path
+        The course geometry.
+    settle_band : float
+        Band [m] within which |cte| must stay for ``settle_distance``.
+    ss_fraction : float
+        Final fraction of the path used for the steady-state window.
+    ss_end_margin : float
+        Metres before the end excluded from that window (trackers looking ahead
+        see the path end and the straight extension beyond it).
+    lane_half_width : float
+        |cte| [m] beyond which the car counts as out of its lane.
+    reversal_gap : float
+        Smallest road-wheel angle change [rad] that counts as a steering reversal
+        (0.125° ≈ 2° at the steering wheel with a 16:1 ratio).
+    recovery_hold : float
+        Time [s] |cte| must stay within the settle band for a recovery to count.
+    """
+
+    path: Path
+    settle_band: float = 0.1
+    ss_fraction: float = 0.25
+    ss_end_margin: float = 10.0
+    lane_half_width: float = 0.5
+    reversal_gap: float = math.radians(0.125)
+    recovery_hold: float = 2.0
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A declared metric."""
+
+    name: str
+    unit: str
+    description: str
+    fn: Callable[[Trace, MetricContext], float]
+    group: str = "accuracy"
+
+
+METRICS: Registry[Metric] = Registry("metric")
+
+#: what a metric measures; report tables select metrics by group, not by name
+GROUPS = (
+    "accuracy",
+    "recovery",
+    "comfort",
+    "effort",
+    "localisation",
+    "longitudinal",
+    "timing",
+    "progress",
+)
+
+
+def metric(
+    name: str, unit: str, description: str, group: str = "accuracy"
+) -> Callable[[Callable], Callable]:
+    """Declare a metric computed by the decorated ``fn(trace, ctx) -> float``; ``group``
+    is one of :data:`GROUPS`."""
+    if group not in GROUPS:
+        raise ValueError(f"metric {name}: group must be one of {GROUPS}, got {group!r}")
+
+    def deco(fn: Callable[[Trace, MetricContext], float]) -> Callable:
+        METRICS.register(name)(Metric(name, unit, description, fn, group))
+        return fn
+
+    return deco
+
+
+def names_in(group: str) -> list[str]:
+    """Names of the metrics of ``group``, in declaration order."""
+    return [n for n, m in METRICS.items() if m.group == group]
+
+
+def _rms(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(a)))) if len(a) else math.nan
+
+
+def settled_after(x: np.ndarray, outside: np.ndarray) -> float:
+    """How far along ``x`` (time or distance, from ``x[0]``) the last sample ``outside``
+    a band lies, i.e. where the signal enters the band for good; 0 if it never leaves,
+    NaN if it ends outside."""
+    if not len(outside) or outside[-1]:
+        return math.nan
+    idx = np.flatnonzero(outside)
+    return float(x[idx[-1] + 1] - x[0]) if len(idx) else 0.0
+
+
+def rise_time_of(t: np.ndarray, frac: np.ndarray) -> float:
+    """10–90 % rise time [s] of a response given as a fraction of its step (NaN: not reached)."""
+    a, b = np.flatnonzero(frac >= 0.1), np.flatnonzero(frac >= 0.9)
+    return float(t[b[0]] - t[a[0]]) if len(a) and len(b) else math.nan
+
+
+def overshoot_of(frac: np.ndarray) -> float:
+    """Peak overshoot [%] of a response given as the fraction of its step."""
+    return float(max(0.0, (np.max(frac) - 1.0) * 100.0))
+
+
+def _rate(tr: Trace, col: str) -> np.ndarray:
+    t = tr["t"]
+    if len(t) < 2:
+        return np.zeros(0)
+    return np.diff(tr[col]) / np.diff(t)
+
+
+@metric("rms_cte", "m", "RMS cross-track error of the CG over the run")
+def _rms_cte(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(tr["cte"])
+
+
+@metric("max_abs_cte", "m", "largest absolute cross-track error of the CG")
+def _max_abs_cte(tr: Trace, ctx: MetricContext) -> float:
+    return float(np.max(np.abs(tr["cte"]))) if len(tr) else math.nan
+
+
+@metric("mean_abs_cte", "m", "mean absolute cross-track error of the CG")
+def _mean_abs_cte(tr: Trace, ctx: MetricContext) -> float:
+    return float(np.mean(np.abs(tr["cte"]))) if len(tr) else math.nan
+
+
+def steady_state_mask(tr: Trace, ctx: MetricContext) -> np.ndarray | None:
+    """Samples in the final ``ss_fraction`` of the path (less ``ss_end_margin``), if its
+    curvature is constant there.
+
+    Returns ``None`` when the final stretch has varying curvature (no steady state)
+    or the run did not reach it.
+    """
+    length = ctx.path.length
+    s0 = length * (1.0 - ctx.ss_fraction)
+    s1 = max(length - ctx.ss_end_margin, 0.5 * (s0 + length))
+    ks = [ctx.path.curvature(s) for s in np.linspace(s0, length, 41)]
+    if max(ks) - min(ks) > 1e-6 * (1.0 + abs(ks[0])):
+        return None
+    s = tr["s"]
+    mask = (s >= s0) & (s <= s1)
+    return mask if mask.sum() >= 5 else None
+
+
+@metric(
+    "ss_cte",
+    "m",
+    "mean signed cte over the last 25 % of the path (less its final 10 m) when the "
+    "curvature is constant there (NaN otherwise); positive = left of the path",
+)
+def _ss_cte(tr: Trace, ctx: MetricContext) -> float:
+    mask = steady_state_mask(tr, ctx)
+    return math.nan if mask is None else float(np.mean(tr["cte"][mask]))
+
+
+@metric("rms_heading_err", "rad", "RMS heading error (yaw minus path heading)")
+def _rms_heading(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(tr["heading_err"])
+
+
+@metric(
+    "settle_distance",
+    "m",
+    "distance travelled until |cte| enters the settle band (0.1 m) and stays in it; "
+    "NaN if it never does",
+)
+def _settle_distance(tr: Trace, ctx: MetricContext) -> float:
+    return settled_after(tr["dist"], np.abs(tr["cte"]) > ctx.settle_band)
+
+
+#: |cte| [m] and |heading error| [rad] at the start below which a run is a tracking run
+ON_PATH = 1e-3
+
+
+@dataclass(frozen=True)
+class Recovery:
+    """How a recovery run (one that starts off the path) came back.
+
+    Attributes
+    ----------
+    index : int | None
+        Sample from which |cte| is within the settle band and stays there for
+        ``recovery_hold`` (or to the end of the run); None if it never does.
+    end : int
+        End (exclusive) of the recovery window: ``recovery_hold`` after ``index``, or the
+        end of the run.
+    side : float
+        +1 if the start displaces the car to the left of the path (offset, or heading
+        error when there is no offset), −1 to the right.
+    """
+
+    index: int | None
+    end: int
+    side: float
+
+
+def recovery_of(tr: Trace, ctx: MetricContext) -> Recovery | None:
+    """The recovery of a run that starts off the path; None for a tracking run."""
+    if len(tr) < 2:
+        return None
+    cte, t = tr["cte"], tr["t"]
+    c0, h0 = float(cte[0]), float(tr["heading_err"][0])
+    if abs(c0) <= ON_PATH and abs(h0) <= ON_PATH:
+        return None
+    side = math.copysign(1.0, c0 if abs(c0) > ON_PATH else h0)
+    inside = np.abs(cte) <= ctx.settle_band
+    # runs of consecutive samples inside the band: [starts[k], stops[k])
+    edges = np.diff(np.concatenate([[0], inside.astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    for a, b in zip(starts, stops, strict=True):
+        if b == len(t) or t[b - 1] - t[a] >= ctx.recovery_hold:
+            end = int(np.searchsorted(t, t[a] + ctx.recovery_hold, side="right"))
+            return Recovery(int(a), min(end, len(t)), side)
+    return Recovery(None, len(t), side)
+
+
+def _recovery_metric(tr: Trace, ctx: MetricContext, fn: Callable[[Recovery], float]) -> float:
+    rec = recovery_of(tr, ctx)
+    return math.nan if rec is None else fn(rec)
+
+
+@metric("recovery_time", "s", "recovery runs: time until |cte| enters the settle band (0.1 m) "
+        "and stays in it for 2 s; NaN for tracking runs and if it never does",
+        group="recovery")  # fmt: skip
+def _recovery_time(tr: Trace, ctx: MetricContext) -> float:
+    t = tr["t"]
+    return _recovery_metric(
+        tr, ctx, lambda r: math.nan if r.index is None else float(t[r.index] - t[0])
+    )
+
+
+@metric("recovery_distance", "m", "recovery runs: distance travelled until |cte| enters the "
+        "settle band and stays in it for 2 s", group="recovery")  # fmt: skip
+def _recovery_distance(tr: Trace, ctx: MetricContext) -> float:
+    d = tr["dist"]
+    return _recovery_metric(
+        tr, ctx, lambda r: math.nan if r.index is None else float(d[r.index] - d[0])
+    )
+
+
+@metric("recovery_overshoot", "m", "recovery runs: largest excursion past the path, to the side "
+        "opposite the start, until 2 s after the recovery (0 if it never crosses)",
+        group="recovery")  # fmt: skip
+def _recovery_overshoot(tr: Trace, ctx: MetricContext) -> float:
+    cte = tr["cte"]
+    return _recovery_metric(tr, ctx, lambda r: float(max(0.0, np.max(-r.side * cte[: r.end]))))
+
+
+@metric("recovery_peak_steer_rate", "rad/s", "recovery runs: largest |rate| of the actual "
+        "road-wheel angle until 2 s after the recovery", group="recovery")  # fmt: skip
+def _recovery_peak_steer_rate(tr: Trace, ctx: MetricContext) -> float:
+    rate = _rate(tr, "steer")
+    return _recovery_metric(tr, ctx, lambda r: float(np.max(np.abs(rate[: max(r.end - 1, 1)]))))
+
+
+@metric("rms_steer_rate", "rad/s", "RMS rate of the actual road-wheel angle", group="effort")
+def _rms_steer_rate(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(_rate(tr, "steer"))
+
+
+@metric("max_lat_accel", "m/s^2", "largest absolute lateral acceleration", group="comfort")
+def _max_lat_accel(tr: Trace, ctx: MetricContext) -> float:
+    return float(np.max(np.abs(tr["lat_accel"]))) if len(tr) else math.nan
+
+
+@metric("rms_lat_jerk", "m/s^3", "RMS lateral jerk (finite difference at the control rate)",
+        group="comfort")  # fmt: skip
+def _rms_lat_jerk(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(_rate(tr, "lat_accel"))
+
+
+def _abs_percentile(a: np.ndarray, q: float) -> float:
+    return float(np.percentile(np.abs(a), q)) if len(a) else math.nan
+
+
+@metric("lat_accel_p95", "m/s^2", "95th percentile of the absolute lateral acceleration",
+        group="comfort")  # fmt: skip
+def _lat_accel_p95(tr: Trace, ctx: MetricContext) -> float:
+    return _abs_percentile(tr["lat_accel"], 95.0)
+
+
+@metric("lat_jerk_p95", "m/s^3", "95th percentile of the absolute lateral jerk", group="comfort")
+def _lat_jerk_p95(tr: Trace, ctx: MetricContext) -> float:
+    return _abs_percentile(_rate(tr, "lat_accel"), 95.0)
+
+
+def count_reversals(a: np.ndarray, gap: float) -> int:
+    """Reversals of a signal: direction changes after a swing of at least ``gap``
+    (the hysteresis count of steering reversal rate, after Macdonald & Hoffmann 1980)."""
+    count = 0
+    direction = 0
+    lo = hi = ext = float(a[0]) if len(a) else 0.0
+    for v in a.tolist():
+        if direction == 0:
+            lo, hi = min(lo, v), max(hi, v)
+            if v - lo >= gap:
+                direction, ext = 1, v
+            elif hi - v >= gap:
+                direction, ext = -1, v
+        elif direction > 0:
+            if v > ext:
+                ext = v
+            elif ext - v >= gap:
+                count, direction, ext = count + 1, -1, v
+        else:
+            if v < ext:
+                ext = v
+            elif v - ext >= gap:
+                count, direction, ext = count + 1, 1, v
+    return count
+
+
+@metric("steer_reversal_rate", "1/min", "steering reversals per minute: road-wheel angle "
+        "direction changes after a swing >= 0.125° (≈ 2° at the steering wheel)",
+        group="effort")  # fmt: skip
+def _steer_reversal_rate(tr: Trace, ctx: MetricContext) -> float:
+    t, d = tr["t"], tr["steer"]
+    if len(t) < 2 or not np.all(np.isfinite(d)):
+        return math.nan
+    return count_reversals(d, ctx.reversal_gap) / ((t[-1] - t[0]) / 60.0)
+
+
+def iso2631_wd(f: np.ndarray) -> np.ndarray:
+    """Gain of the ISO 2631-1 (1997) ``W_d`` weighting (horizontal acceleration) at
+    frequencies ``f`` [Hz].
+
+    ``W_d = H_h H_l H_t`` with band limits f1 = 0.4 Hz, f2 = 100 Hz (Q = 1/√2) and the
+    acceleration–velocity transition f3 = f4 = 2 Hz, Q4 = 0.63 (ISO 2631-1 Annex A)::
+
+        H_h = s² / (s² + ω1 s/Q1 + ω1²)        H_l = ω2² / (s² + ω2 s/Q1 + ω2²)
+        H_t = (1 + s/ω3) / (1 + s/(Q4 ω4) + s²/ω4²)
+    """
+    w1, w2, w3, w4 = (2.0 * math.pi * fc for fc in (0.4, 100.0, 2.0, 2.0))
+    q1, q4 = 1.0 / math.sqrt(2.0), 0.63
+    s = 2j * math.pi * np.asarray(f, dtype=float)
+    hh = s * s / (s * s + w1 / q1 * s + w1 * w1)
+    hl = w2 * w2 / (s * s + w2 / q1 * s + w2 * w2)
+    ht = (1.0 + s / w3) / (1.0 + s / (q4 * w4) + s * s / (w4 * w4))
+    return np.abs(hh * hl * ht)
+
+
+def uniform(t: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, float]:
+    """``a`` on a uniform time base (resampled linearly if ``t`` is not) and its step."""
+    dt = np.diff(t)
+    h = float(np.median(dt))
+    if np.max(np.abs(dt - h)) <= 0.01 * h:
+        return a, h
+    grid = np.arange(t[0], t[-1] + 0.5 * h, h)
+    return np.interp(grid, t, a), h
+
+
+def weighted_rms(t: np.ndarray, a: np.ndarray) -> float:
+    """ISO 2631-1 ``W_d``-weighted RMS of ``a`` sampled at times ``t``.
+
+    The weighting is applied in the frequency domain with the exact analogue gain
+    (a bilinear-transformed filter at a 50 Hz control rate is 9 % low at 8 Hz), to the
+    signal followed by its mirror image, so the periodic extension has no jump.
+    """
+    a, h = uniform(t, a)
+    x = np.concatenate([a, a[::-1]])
+    spec = np.fft.rfft(x) * iso2631_wd(np.fft.rfftfreq(len(x), h))
+    return _rms(np.fft.irfft(spec, n=len(x))[: len(a)])
+
+
+@metric("iso_wd_lat_accel", "m/s^2", "ISO 2631-1 W_d frequency-weighted RMS lateral "
+        "acceleration (sway; steady cornering is weighted out)", group="comfort")  # fmt: skip
+def _iso_wd(tr: Trace, ctx: MetricContext) -> float:
+    t, a = tr["t"], tr["lat_accel"]
+    if len(t) < 10 or not np.all(np.isfinite(a)):
+        return math.nan
+    return weighted_rms(t, a)
+
+
+def lane_edges(tr: Trace, ctx: MetricContext) -> tuple[np.ndarray, np.ndarray]:
+    """``(left, right)`` [m] at every sample: the distances from the centre line to the
+    track edges where the course has widths (:meth:`Path.widths` at the sample's ``s``),
+    else the fixed band ``±lane_half_width``."""
+    band = np.full(len(tr), ctx.lane_half_width)
+    return ctx.path.widths(tr["s"]) or (band, band)
+
+
+@metric("time_beyond_lane", "s", "time with the CG beyond the lane: the track edges where "
+        "the course has widths, else |cte| beyond the half-width (0.5 m)")  # fmt: skip
+def _time_beyond_lane(tr: Trace, ctx: MetricContext) -> float:
+    t = tr["t"]
+    if len(t) < 2:
+        return 0.0
+    left, right = lane_edges(tr, ctx)
+    cte = tr["cte"][:-1]
+    out = (cte > left[:-1]) | (cte < -right[:-1])
+    return float(np.sum(np.diff(t)[out]))
+
+
+@metric("min_margin_to_edge", "m", "smallest distance from the CG to the nearer lane edge "
+        "(the track edges where the course has widths, else the 0.5 m band); negative: "
+        "beyond it")  # fmt: skip
+def _min_margin_to_edge(tr: Trace, ctx: MetricContext) -> float:
+    if not len(tr):
+        return math.nan
+    left, right = lane_edges(tr, ctx)
+    cte = tr["cte"]
+    return float(np.min(np.minimum(left - cte, right + cte)))
+
+
+@metric("rms_loc_error", "m", "RMS distance between the position the controllers saw and "
+        "the true one (0 with estimator truth; NaN when not recorded)",
+        group="localisation")  # fmt: skip
+def _rms_loc_error(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(tr["loc_err"]) if "loc_err" in tr else math.nan
+
+
+@metric("final_loc_error", "m", "localisation error at the end of the run (dead-reckoning "
+        "drift on a closed loop)", group="localisation")  # fmt: skip
+def _final_loc_error(tr: Trace, ctx: MetricContext) -> float:
+    return float(tr["loc_err"][-1]) if "loc_err" in tr and len(tr) else math.nan
+
+
+@metric("rms_speed_error", "m/s", "RMS of speed minus reference speed", group="longitudinal")
+def _rms_speed_error(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(tr["v"] - tr["v_ref"])
+
+
+@metric("completion", "-", "fraction of the course length reached (0..1)")
+def _completion(tr: Trace, ctx: MetricContext) -> float:
+    if not len(tr):
+        return 0.0
+    if tr.meta.get("reason") == END_OF_COURSE:
+        return 1.0
+    return float(min(max(np.max(tr["s"]) / ctx.path.length, 0.0), 1.0))
+
+
+@metric("course_time", "s", "time to reach the end of the course (NaN if the run did not)",
+        group="progress")  # fmt: skip
+def _course_time(tr: Trace, ctx: MetricContext) -> float:
+    if not len(tr) or tr.meta.get("reason") != END_OF_COURSE:
+        return math.nan
+    return float(tr["t"][-1])
+
+
+@metric("mean_speed", "m/s", "distance travelled over time taken", group="progress")
+def _mean_speed(tr: Trace, ctx: MetricContext) -> float:
+    if len(tr) < 2 or not tr["t"][-1] > 0:
+        return math.nan
+    return float(tr["dist"][-1] / tr["t"][-1])
+
+
+def _step(tr: Trace) -> tuple[int, float, float] | None:
+    """(index of the step, initial, final reference) if v_ref is one held step: constant,
+    one jump, then held (a profile that varies otherwise, such as the curvature-limited
+    one, has no step response)."""
+    vr = tr["v_ref"]
+    if len(vr) < 10:
+        return None
+    v0, v1 = float(vr[0]), float(vr[-1])
+    if abs(v1 - v0) < 0.5:
+        return None
+    held = np.flatnonzero(np.abs(vr - v1) > 1e-9)
+    i0 = int(held[-1]) + 1 if len(held) else 0
+    if i0 >= len(vr) - 5 or np.any(np.abs(vr[:i0] - v0) > 1e-9):
+        return None
+    return i0, v0, v1
+
+
+def _step_response(tr: Trace) -> tuple[np.ndarray, np.ndarray] | None:
+    """(time, fraction of the step reached) from the step on, or None without a step."""
+    st = _step(tr)
+    if st is None:
+        return None
+    i0, v0, v1 = st
+    return tr["t"][i0:], (tr["v"][i0:] - v0) / (v1 - v0)
+
+
+@metric(
+    "rise_time",
+    "s",
+    "speed step response: 10 % to 90 % rise time (NaN without a step)",
+    group="longitudinal",
+)
+def _rise_time(tr: Trace, ctx: MetricContext) -> float:
+    sr = _step_response(tr)
+    if sr is None:
+        return math.nan
+    return rise_time_of(*sr)
+
+
+@metric(
+    "overshoot",
+    "%",
+    "speed step response: peak overshoot beyond the final reference",
+    group="longitudinal",
+)
+def _overshoot(tr: Trace, ctx: MetricContext) -> float:
+    sr = _step_response(tr)
+    return math.nan if sr is None else overshoot_of(sr[1])
+
+
+@metric("settling_time", "s", "speed step response: time from the step until |v − v_ref| stays "
+        "within 2 % of the step (NaN if it never does)", group="longitudinal")  # fmt: skip
+def _settling_time(tr: Trace, ctx: MetricContext) -> float:
+    sr = _step_response(tr)
+    if sr is None:
+        return math.nan
+    t, frac = sr
+    return settled_after(t, np.abs(frac - 1.0) > 0.02)
+
+
+@metric("ss_speed_error", "m/s", "speed step response: mean v − v_ref over the last 10 % "
+        "(at least 1 s) after the step", group="longitudinal")  # fmt: skip
+def _ss_speed_error(tr: Trace, ctx: MetricContext) -> float:
+    st = _step(tr)
+    if st is None:
+        return math.nan
+    i0, _, v1 = st
+    t = tr["t"]
+    span = max(0.1 * (t[-1] - t[i0]), 1.0)
+    mask = t >= t[-1] - span
+    return float(np.mean(tr["v"][mask] - v1))
+
+
+@metric("throttle_activity", "-", "RMS change of the throttle command per control step",
+        group="longitudinal")  # fmt: skip
+def _throttle_activity(tr: Trace, ctx: MetricContext) -> float:
+    return _rms(np.diff(tr["throttle"])) if len(tr) > 1 else math.nan
+
+
+@metric("ctrl_ms_mean", "ms", "mean wall time of one tracker call over the run's calls after "
+        "the first (the warm-up, in ctrl_ms_first); NaN with one call", group="timing")  # fmt: skip
+def _ctrl_mean(tr: Trace, ctx: MetricContext) -> float:
+    return float(np.mean(tr["ctrl_ms"][1:])) if len(tr) > 1 else math.nan
+
+
+@metric("ctrl_ms_p99", "ms", "99th percentile wall time of one tracker call over the run's "
+        "calls after the first (as ctrl_ms_mean)", group="timing")  # fmt: skip
+def _ctrl_p99(tr: Trace, ctx: MetricContext) -> float:
+    return float(np.percentile(tr["ctrl_ms"][1:], 99)) if len(tr) > 1 else math.nan
+
+
+@metric("ctrl_ms_first", "ms", "wall time of the run's first tracker call (the warm-up: "
+        "caches filled, e.g. LQR's first Riccati solution)", group="timing")  # fmt: skip
+def _ctrl_first(tr: Trace, ctx: MetricContext) -> float:
+    return float(tr["ctrl_ms"][0]) if len(tr) else math.nan
+
+
+@metric("sim_time", "s", "simulated time until the run ended", group="timing")
+def _sim_time(tr: Trace, ctx: MetricContext) -> float:
+    return float(tr["t"][-1]) if len(tr) else 0.0
+
+
+def compute(trace: Trace, path: Path, **context: Any) -> dict[str, float]:
+    """Every declared metric of ``trace`` on ``path``.
+
+    Parameters
+    ----------
+    trace
+        The run.
+    path
+        The course geometry.
+    **context
+        Overrides of :class:`MetricContext` fields (``settle_band``, ``ss_fraction``).
+
+    Returns
+    -------
+    dict
+        ``metric name -> value`` in declaration order.
+    """
+    ctx = MetricContext(path, **context)
+    return {name: m.fn(trace, ctx) for name, m in METRICS.items()}

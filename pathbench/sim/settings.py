@@ -1,0 +1,71 @@
+"""Settings of one closed-loop run: :class:`SimSettings` (SI units)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from pathbench.core.config import ParamError, whole_steps
+
+#: the two kinds of run: start on the path, or start off it
+SCENARIOS = ("tracking", "recovery")
+
+
+def scenario_of(initial_offset: float, initial_heading: float) -> str:
+    """The scenario of a start ``initial_offset`` [m] and ``initial_heading`` [rad] off the
+    path: ``tracking`` when both are zero, else ``recovery``."""
+    return "recovery" if initial_offset != 0.0 or initial_heading != 0.0 else "tracking"
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Settings of one closed-loop run (SI units)."""
+
+    dt: float = field(default=0.01, metadata={"doc": "integration step [s]"})
+    control_hz: float = field(default=50.0, metadata={"doc": "control (and record) rate [Hz]"})
+    max_time_s: float | None = field(
+        default=None,
+        metadata={"doc": "simulated time limit; default 2x the nominal time + 20 s [s]"},
+    )
+    divergence_cte: float = field(default=5.0, metadata={"doc": "|cte| that ends a run [m]"})
+    start: Literal["rolling", "standing"] = field(
+        default="rolling", metadata={"doc": "rolling: start at the reference speed"}
+    )
+    initial_offset: float = field(default=0.0, metadata={"doc": "initial lateral offset [m]"})
+    initial_heading: float = field(
+        default=0.0, metadata={"doc": "initial heading relative to the path [rad]"}
+    )
+    model: Literal["dynamic", "kinematic"] = field(
+        default="dynamic", metadata={"doc": "vehicle model"}
+    )
+    ideal_steer: bool = field(
+        default=False, metadata={"doc": "steering follows the command at once"}
+    )
+    duration_s: float | None = field(
+        default=None,
+        metadata={"doc": "end the run (ok) at this time; None = at the course end [s]"},
+    )
+
+    def __post_init__(self) -> None:
+        if not self.dt > 0:
+            raise ParamError("dt", f"must be > 0, got {self.dt}")
+        if not self.control_hz > 0:
+            raise ParamError("control_hz", f"must be > 0, got {self.control_hz}")
+        whole_steps("control_hz", self.control_hz, self.dt)
+        if self.duration_s is not None and not self.duration_s > 0:
+            raise ParamError("duration_s", f"must be > 0, got {self.duration_s}")
+        if self.max_time_s is not None and not self.max_time_s > 0:
+            raise ParamError("max_time_s", f"must be > 0, got {self.max_time_s}")
+        if not self.divergence_cte > 0:
+            raise ParamError("divergence_cte", f"must be > 0, got {self.divergence_cte}")
+
+    @property
+    def scenario(self) -> str:
+        """``tracking`` (the run starts on the path, on its heading) or ``recovery``
+        (it starts off the path: an initial offset or heading error)."""
+        return scenario_of(self.initial_offset, self.initial_heading)
+
+    @property
+    def steps_per_control(self) -> int:
+        """Simulation steps per control period."""
+        return whole_steps("control_hz", self.control_hz, self.dt)

@@ -1,6 +1,0 @@
-"""Speed controllers. Each module registers itself in :data:`SPEED_CONTROLLERS`."""
-
-from pathbench.speed import adaptive_pid, pid  # noqa: F401  (registration)
-from pathbench.speed.base import SPEED_CONTROLLERS, SpeedController
-
-__all__ = ["SPEED_CONTROLLERS", "SpeedController"]

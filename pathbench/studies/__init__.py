@@ -1,0 +1,3 @@
+"""Above the runner: gain grids, the equal-budget optimiser, studies, verdicts, claims,
+scoring, the demo.
+"""

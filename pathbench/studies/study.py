@@ -1,0 +1,466 @@
+"""Two-stage comparison studies: tune every tracker the same way on a training set, then
+run the tuned gains on a held-out test set, nominal and perturbed.
+
+A study file is a campaign file (vehicle, sim, trackers with their fixed parameters,
+speed controller, …) without ``courses``/``speeds_kmh`` and with a ``study`` section::
+
+    study:
+      starts:                         # how a run starts; the column ``scenario`` says
+        on_path: {}                   #   tracking (on the path) or recovery (off it)
+        offset: {initial_offset: 0.5, initial_heading_deg: 0}
+      train:                          # blocks: courses × speeds × starts
+        - {courses: [straight, lane_change, circle, sinusoid], speeds_kmh: [10, 20, 35],
+           starts: [on_path]}
+        - {courses: [straight], speeds_kmh: [10, 20, 35], starts: [offset]}
+      test:
+        - {courses: [figure_eight, u_turn, loop], speeds_kmh: [15, 30]}   # every start
+      tuning: {budget: 40, population: 8, seed: 0,
+               objective: {accuracy: rms_cte, comfort: rms_steer_rate, comfort_weight: 0.5}}
+      uncertainty:                    # plant variants every tuned gain also runs on
+        - {name: "Cα ×0.9", plant: {cornering_stiffness_scale: 0.9}}
+        - {name: "mass +10 %", plant: {mass_delta_kg: 141}}
+      margin: 0.05                    # relative margin below which two trackers tie
+      rank_by: {tracking: rms_cte, recovery: recovery_distance}
+
+``pathbench study FILE`` tunes each tracker (:mod:`pathbench.studies.optimiser`: same optimiser,
+budget, seed and objective for all; every evaluation an ordinary job in
+``<out>/tune/<tracker>/``), then runs the tuned gains on every train and test block ×
+start × (nominal + each variant) into ``<out>`` itself — an ordinary results folder whose
+``metrics.parquet`` has the columns ``split`` (train | test) and ``variant`` — and writes
+``study.json`` (tuned gains, budgets, objective) and ``tune.parquet`` (every evaluation).
+Every stage resumes: a rerun runs only what is missing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+from typing import Any, Protocol
+
+from pathbench.campaign.files import campaign_file, load_with_includes, located, merge, plain
+from pathbench.campaign.job import Job
+from pathbench.campaign.schema import Campaign, build_campaign, contestant
+from pathbench.core.config import build
+from pathbench.core.errors import ConfigError
+from pathbench.core.registry import suggest
+from pathbench.core.yamlio import LocatedDict, LocatedList, error
+from pathbench.execution.runner import Progress, run_campaign
+from pathbench.studies.optimiser import (
+    Generation,
+    Objective,
+    TuneResult,
+    TuneSettings,
+    as_campaign,
+    tune_tracker,
+    write_tuning,
+)
+
+STUDY_KEYS = ("starts", "train", "test", "tuning", "uncertainty", "margin", "rank_by")
+BLOCK_KEYS = ("courses", "speeds_kmh", "starts", "speed_profile")
+START_KEYS = ("initial_offset", "initial_heading_deg")
+NOMINAL = "nominal"
+
+
+@dataclass(frozen=True)
+class Block:
+    """One block of a split: courses × speeds × starts, as located campaign nodes, and the
+    block's own ``speed_profile`` (``None``: the campaign's)."""
+
+    split: str
+    courses: Any
+    speeds: Any
+    starts: tuple[str, ...]
+    profile: Any = None
+
+
+@dataclass(frozen=True)
+class Study:
+    """A loaded study file.
+
+    Attributes
+    ----------
+    name : str
+    base : LocatedDict
+        The campaign part of the file (everything but ``study``).
+    blocks : list of Block
+        Train blocks first.
+    starts : dict
+        Start name → sim settings (located).
+    tuning : TuneSettings
+    objective : Objective
+    variants : list of (name, plant mapping)
+        The plant variants (the nominal plant first, as ``nominal``).
+    margin : float
+    rank_by : dict
+        Scenario → metric the ranking tables use.
+    """
+
+    name: str
+    file: str
+    base: LocatedDict
+    blocks: tuple[Block, ...]
+    starts: dict[str, LocatedDict]
+    tuning: TuneSettings
+    objective: Objective
+    variants: tuple[tuple[str, Any], ...]
+    margin: float
+    rank_by: dict[str, str]
+    trackers: tuple[str, ...] = field(default=())
+
+    def campaign(self, blocks: list[Block], variant: tuple[str, Any] | None = None) -> Campaign:
+        """The jobs of ``blocks`` (each with ``split``, ``variant`` and ``start`` columns)."""
+        jobs: list[Job] = []
+        first: Campaign | None = None
+        vname, plant = variant or (NOMINAL, None)
+        for b in blocks:
+            for s in b.starts:
+                over = located(self.base, {"courses": b.courses, "speeds_kmh": b.speeds,
+                                           "sim": self.starts[s]})  # fmt: skip
+                if plant is not None:
+                    over["plant"] = plant
+                if b.profile is not None:
+                    over["speed_profile"] = b.profile
+                camp = build_campaign(merge(self.base, over), self.file)
+                first = first or camp
+                jobs += [
+                    Job(j.spec, {**j.axes, "split": b.split, "start": s, "variant": vname})
+                    for j in camp.jobs
+                ]
+        assert first is not None
+        return as_campaign(first, self.name, jobs)
+
+    @property
+    def train(self) -> list[Block]:
+        return [b for b in self.blocks if b.split == "train"]
+
+    @property
+    def test(self) -> list[Block]:
+        return [b for b in self.blocks if b.split == "test"]
+
+
+def load_study(path: str | FsPath) -> Study:
+    """Load and validate a study file, or a built-in study by name (every mistake as
+    ``file:line: key: message``)."""
+    path = campaign_file(path)
+    raw = load_with_includes(path)
+    file = str(path)
+    if "study" not in raw:
+        raise error("missing required key 'study' (a study file is a campaign with a study "
+                    "section)", file=raw.file or file, line=1)  # fmt: skip
+    node = raw["study"]
+    if not isinstance(node, dict):
+        raise error("expected a mapping", raw, "study", key="study")
+    for k in node:
+        if k not in STUDY_KEYS:
+            raise error("unknown key", node, k, key=f"study.{k}", hint=suggest(str(k), STUDY_KEYS))
+    for k in ("courses", "speeds_kmh"):
+        if k in raw:
+            raise error(f"a study gives '{k}' per block (study.train, study.test)", raw, k, key=k)
+    base = located(raw, {k: v for k, v in raw.items() if k != "study"})
+    if "name" not in base:
+        base["name"] = path.stem
+    starts = _starts(node)
+    blocks = [*_blocks(node, "train", starts), *_blocks(node, "test", starts)]
+    tuning_node = node.get("tuning") or located(node, {})
+    if not isinstance(tuning_node, dict):
+        raise error("expected a mapping", node, "tuning", key="study.tuning")
+    obj_node = tuning_node.get("objective") or located(tuning_node, {})
+    settings_node = located(tuning_node, {k: v for k, v in tuning_node.items()
+                                          if k != "objective"})  # fmt: skip
+    tuning = build(TuneSettings, settings_node, prefix="study.tuning")
+    objective = build(Objective, obj_node, prefix="study.tuning.objective")
+    margin = node.get("margin", 0.05)
+    if isinstance(margin, bool) or not isinstance(margin, int | float) or not 0 <= margin < 1:
+        raise error(f"expected a fraction in [0, 1), got {margin!r}", node, "margin",
+                    key="study.margin")  # fmt: skip
+    study = Study(str(base["name"]), file, base, tuple(blocks), starts, tuning, objective,
+                  ((NOMINAL, None), *_variants(node)), float(margin), _rank_by(node))  # fmt: skip
+    # build every campaign once now, so that any mistake in them shows before a run
+    camp = study.campaign(study.train)
+    trackers = tuple(dict.fromkeys(contestant(j) for j in camp.jobs))
+    registered = {contestant(j): j.spec["tracker"]["name"] for j in camp.jobs}
+    from pathbench.studies.optimiser import bounds_of
+
+    for t in trackers:
+        try:
+            bounds_of(registered[t])
+        except ConfigError as exc:
+            raise error(exc.message, base["trackers"], t, key=f"trackers.{t}",
+                        hint=exc.hint) from None  # fmt: skip
+    study.campaign(study.test)
+    for v in study.variants[1:]:
+        study.campaign(study.blocks[:1], v)
+    return dataclasses.replace(study, trackers=trackers)
+
+
+def _starts(node: LocatedDict) -> dict[str, LocatedDict]:
+    st = node.get("starts")
+    if st is None:
+        st = located(node, {"on_path": located(node, {})})
+    if not isinstance(st, dict) or not st:
+        raise error("expected a mapping of start names to sim settings", node, "starts",
+                    key="study.starts")  # fmt: skip
+    out = {}
+    for name, val in st.items():
+        val = located(st, {}) if val is None else val
+        if not isinstance(val, dict):
+            raise error("expected a mapping (initial_offset, initial_heading_deg)", st, name,
+                        key=f"study.starts.{name}")  # fmt: skip
+        for k, v in val.items():
+            if k not in START_KEYS:
+                raise error("unknown start setting", val, k, key=f"study.starts.{name}.{k}",
+                            hint=suggest(str(k), START_KEYS))  # fmt: skip
+            if isinstance(v, list | dict):
+                raise error("a start is one value (give several starts instead)", val, k,
+                            key=f"study.starts.{name}.{k}")  # fmt: skip
+        full = located(val, {"initial_offset": 0.0, "initial_heading_deg": 0.0, **val})
+        out[str(name)] = full
+    return out
+
+
+def _blocks(node: LocatedDict, split: str, starts: dict[str, Any]) -> list[Block]:
+    items = node.get(split)
+    if items is None:
+        raise error(f"missing required key '{split}'", node, None, key=f"study.{split}")
+    items = items if isinstance(items, list) else [items]
+    out = []
+    for i, b in enumerate(items):
+        key = f"study.{split}[{i}]"
+        at = (node[split], i) if isinstance(node[split], LocatedList) else (node, split)
+        if not isinstance(b, dict):
+            raise error("expected a mapping (courses, speeds_kmh, starts)", *at, key=key)
+        for k in b:
+            if k not in BLOCK_KEYS:
+                raise error("unknown key", b, k, key=f"{key}.{k}", hint=suggest(str(k), BLOCK_KEYS))
+        for need in ("courses", "speeds_kmh"):
+            if need not in b:
+                raise error(f"missing required key '{need}'", *at, key=key)
+        names = b.get("starts", list(starts))
+        names = names if isinstance(names, list) else [names]
+        for n in names:
+            if n not in starts:
+                raise error(f"unknown start '{n}'", b, "starts", key=f"{key}.starts",
+                            hint=suggest(str(n), list(starts)))  # fmt: skip
+        out.append(Block(split, b["courses"], b["speeds_kmh"], tuple(map(str, names)),
+                         b.get("speed_profile")))  # fmt: skip
+    if not out:
+        raise error("give at least one block", node, split, key=f"study.{split}")
+    return out
+
+
+def _variants(node: LocatedDict) -> list[tuple[str, Any]]:
+    items = node.get("uncertainty") or []
+    if not isinstance(items, list):
+        raise error("expected a list of {name, plant}", node, "uncertainty",
+                    key="study.uncertainty")  # fmt: skip
+    out = []
+    for i, v in enumerate(items):
+        key = f"study.uncertainty[{i}]"
+        if not isinstance(v, dict) or set(v) != {"name", "plant"}:
+            raise error("expected {name: ..., plant: {...}}", items, i, key=key)
+        if not isinstance(v["plant"], dict) or any(isinstance(x, list | dict)
+                                                     for x in v["plant"].values()):  # fmt: skip
+            raise error("a variant is one plant (scalar values)", v, "plant", key=f"{key}.plant")
+        if str(v["name"]) == NOMINAL or str(v["name"]) in [n for n, _ in out]:
+            raise error(f"duplicate variant name '{v['name']}'", v, "name", key=f"{key}.name")
+        out.append((str(v["name"]), v["plant"]))
+    return out
+
+
+#: the metric each scenario is ranked by, unless a study says otherwise
+RANK_BY = {"tracking": "rms_cte", "recovery": "recovery_distance"}
+
+
+def _rank_by(node: LocatedDict) -> dict[str, str]:
+    from pathbench.sim.metrics import METRICS
+
+    out = dict(RANK_BY)
+    rb = node.get("rank_by")
+    if rb is None:
+        return out
+    if not isinstance(rb, dict):
+        raise error("expected {tracking: METRIC, recovery: METRIC}", node, "rank_by",
+                    key="study.rank_by")  # fmt: skip
+    for k, v in rb.items():
+        if k not in out:
+            raise error("unknown scenario", rb, k, key=f"study.rank_by.{k}",
+                        hint=suggest(str(k), list(out)))  # fmt: skip
+        if v not in METRICS:
+            raise error(f"unknown metric '{v}'", rb, k, key=f"study.rank_by.{k}",
+                        hint=suggest(str(v), METRICS.names()))  # fmt: skip
+        out[str(k)] = str(v)
+    return out
+
+
+# --------------------------------------------------------------------------- running
+@dataclass
+class StudyResult:
+    """What a study did: the tuning of each tracker and the evaluation folder."""
+
+    out: FsPath
+    tuned: dict[str, TuneResult]
+    evaluation: Any = None
+    wall_s: float = 0.0
+    stages: dict[str, float] = field(default_factory=dict)
+
+
+class StudyProgress(Progress, Protocol):
+    """What :func:`run_study` reports its evaluation stage to: a campaign's progress, told
+    first how many of the jobs already done it took from the study's own tuning."""
+
+    def reused(self, n: int, source: str) -> None: ...
+
+
+def run_study(
+    study: Study,
+    out: str | FsPath | None = None,
+    *,
+    progress: StudyProgress | None = None,
+    on_stage: Callable[[str], None] | None = None,
+    on_generation: Callable[[Generation], None] | None = None,
+    **run_kwargs: Any,
+) -> StudyResult:
+    """Tune every tracker on the training set (equal budgets), then run the tuned gains on
+    train and test, nominal and perturbed (see the module docstring).
+
+    ``on_stage`` is told each stage in words, ``on_generation`` each generation of a
+    tuning (:class:`~pathbench.studies.optimiser.Generation`), ``progress`` the evaluation stage's
+    jobs (after :meth:`StudyProgress.reused`: the records copied from the tuning)."""
+    dest = FsPath(out) if out else FsPath("results") / study.name
+    dest.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    result = StudyResult(dest, {})
+    with _shared_cluster(run_kwargs) as kwargs:
+        train = study.campaign(study.train)
+        for trk in study.trackers:
+            if on_stage:
+                on_stage(f"tuning {trk}: {study.tuning.budget} evaluations of "
+                         f"{sum(1 for j in train.jobs if contestant(j) == trk)} "
+                         "training runs")  # fmt: skip
+            t1 = time.perf_counter()
+            result.tuned[trk] = tune_tracker(train, trk, study.tuning, study.objective,
+                                             dest / "tune" / trk, {**kwargs, "progress": None},
+                                             on_generation)  # fmt: skip
+            result.stages[f"tune {trk}"] = time.perf_counter() - t1
+        write_tuning(dest, result.tuned)
+        evaluation = evaluation_campaign(study, {t: r.best.gains for t, r in result.tuned.items()})
+        reused = _reuse_tuning_runs(dest, evaluation)
+        if on_stage:
+            on_stage(f"evaluating the tuned gains: {len(evaluation)} runs (train and test, "
+                     f"{len(study.variants)} plant variants; {reused} nominal training runs "
+                     "taken from the tuning)")  # fmt: skip
+        if progress is not None and reused:
+            progress.reused(reused, "this study's tuning")
+        t1 = time.perf_counter()
+        result.evaluation = run_campaign(evaluation, dest, force=True, progress=progress, **kwargs)
+        result.stages["evaluate"] = time.perf_counter() - t1
+    result.wall_s = time.perf_counter() - t0
+    _write_summary(dest, study, result)
+    return result
+
+
+def _reuse_tuning_runs(dest: FsPath, evaluation: Campaign) -> int:
+    """Copy into ``dest`` the records of evaluation jobs the tuning already ran (the tuned
+    point on the nominal training set: same job ids), so no job runs twice. They have no
+    trace (tuning keeps none); the report's figures use the other runs."""
+    from pathbench.results.store import ResultsDir
+
+    res = ResultsDir(dest)
+    ids = [j.job_id for j in evaluation.jobs]
+    return sum(res.adopt(ResultsDir(p), ids) for p in sorted((dest / "tune").glob("*"))
+               if p.is_dir())  # fmt: skip
+
+
+def evaluation_campaign(study: Study, gains: dict[str, dict[str, float]]) -> Campaign:
+    """Every tracker at its tuned ``gains`` on every block, start and plant variant."""
+    from pathbench.studies.optimiser import with_params
+
+    jobs: list[Job] = []
+    first = None
+    for variant in study.variants:
+        camp = study.campaign(list(study.blocks), variant)
+        first = first or camp
+        for trk, g in gains.items():
+            jobs += with_params([j for j in camp.jobs if contestant(j) == trk], trk, g)
+    assert first is not None
+    return as_campaign(first, study.name, jobs)
+
+
+class _shared_cluster:
+    """With ``executor: dask`` and no address, one local cluster for every stage (instead
+    of one per generation); otherwise the run arguments as they are."""
+
+    def __init__(self, kwargs: dict[str, Any]) -> None:
+        self.kwargs = dict(kwargs)
+        self._ctx: Any = None
+
+    def __enter__(self) -> dict[str, Any]:
+        if self.kwargs.get("executor") == "dask" and not self.kwargs.get("address"):
+            import os
+
+            from pathbench.execution.executors import dask_client
+
+            self._ctx = dask_client(None, self.kwargs.get("workers") or os.cpu_count() or 1)
+            client = self._ctx.__enter__()
+            self.kwargs["address"] = client.scheduler.address
+        return self.kwargs
+
+    def __exit__(self, *exc: object) -> None:
+        if self._ctx is not None:
+            self._ctx.__exit__(*exc)
+
+
+def _write_summary(dest: FsPath, study: Study, result: StudyResult) -> None:
+    from pathbench.results.store import write_json
+
+    tuned = {}
+    for trk, r in result.tuned.items():
+        best = r.best
+        tuned[trk] = {
+            "gains": best.gains,
+            "objective": best.objective,
+            "evaluations": len(r.evaluations),
+            "bounds": {b.name: [b.low, b.high, b.scale] for b in r.bounds},
+            "at_bound": r.at_bound,
+            "history": [e.objective for e in r.evaluations],
+            "wall_s": r.wall_s,
+        }
+    write_json(dest / "study.json", {
+        "study": study.name,
+        "file": study.file,
+        "budget": study.tuning.budget,
+        "tuning": dataclasses.asdict(study.tuning),
+        "objective": dataclasses.asdict(study.objective),
+        "margin": study.margin,
+        "rank_by": study.rank_by,
+        "variants": [n for n, _ in study.variants],
+        "starts": {k: plain(v) for k, v in study.starts.items()},
+        "train": [_block_text(b) for b in study.train],
+        "test": [_block_text(b) for b in study.test],
+        "tuned": tuned,
+        "wall_s": result.wall_s,
+        "stages": result.stages,
+    })  # fmt: skip
+
+
+def _block_text(b: Block) -> dict[str, Any]:
+    courses = [c if isinstance(c, str) else c.get("name", c.get("kind"))
+               for c in (b.courses if isinstance(b.courses, list) else [b.courses])]  # fmt: skip
+    speeds = plain(b.speeds)
+    out = {"courses": courses, "speeds_kmh": speeds, "starts": list(b.starts)}
+    if b.profile is not None:
+        out["speed_profile"] = plain(b.profile)
+    return out
+
+
+def read_summary(folder: str | FsPath) -> dict[str, Any] | None:
+    """A study folder's ``study.json`` (None if the folder is not a study's)."""
+    p = FsPath(folder) / "study.json"
+    try:
+        return json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
