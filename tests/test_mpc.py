@@ -53,7 +53,7 @@ def test_failures_fall_back_and_are_counted(monkeypatch):
             o[:] = np.nan
         return 0
 
-    monkeypatch.setattr(codegen.Bound, "__call__", broken)
+    monkeypatch.setattr(codegen.BufferedCall, "__call__", broken)
     res = run("lane_change", veh, "mpc", 20.0)
     assert res.status == "ok"
     n_ctrl = len(res.trace)
