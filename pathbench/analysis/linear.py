@@ -76,8 +76,14 @@ class Plant:
     lag: bool  # whether δ is a state (first-order actuator lag)
 
 
-def plant(vehicle: VehicleParams, v: float, model: str = "dynamic", *, ideal: bool = False,
-          extra_delay: float = 0.0) -> Plant:  # fmt: skip
+def plant(
+    vehicle: VehicleParams,
+    v: float,
+    model: str = "dynamic",
+    *,
+    ideal: bool = False,
+    extra_delay: float = 0.0,
+) -> Plant:
     """The error model at speed ``v`` [m/s] with the steering actuator (unless ``ideal``)."""
     if not v > 0:
         raise ConfigError(f"speed must be > 0, got {v * 3.6:g} km/h", key="--speed-kmh")
@@ -148,8 +154,16 @@ def discretise(p: Plant, T: float) -> Discrete:
 
 
 # --------------------------------------------------------------------------- tracker
-def _observe(obs: Observation, x: np.ndarray, names: tuple[str, ...], path: Path, s: float,
-             v: float, delta: float, vehicle: VehicleParams) -> None:  # fmt: skip
+def _observe(
+    obs: Observation,
+    x: np.ndarray,
+    names: tuple[str, ...],
+    path: Path,
+    s: float,
+    v: float,
+    delta: float,
+    vehicle: VehicleParams,
+) -> None:
     """Fill ``obs`` with the vehicle state whose errors are ``x`` at arc length ``s``."""
     st = dict(zip(names, x, strict=True))
     e1, e2 = st["e1"], st["e2"]
@@ -191,8 +205,16 @@ def _path(kappa: float, length: float) -> Path:
     return _line_or_arc(kappa, 1000.0 * math.ceil(length / 1000.0))
 
 
-def identify_law(tracker: Any, vehicle: VehicleParams, names: tuple[str, ...], v: float,
-                 kappa: float, T: float, lag: bool, seed: int = 0) -> Law:  # fmt: skip
+def identify_law(
+    tracker: Any,
+    vehicle: VehicleParams,
+    names: tuple[str, ...],
+    v: float,
+    kappa: float,
+    T: float,
+    lag: bool,
+    seed: int = 0,
+) -> Law:
     """Fit the tracker's law near the equilibrium on a path of curvature ``kappa``: first
     zero errors with the wheel at the last command until the output settles (``u0``), then
     small random errors (and, with an actuator lag, a random wheel angle about ``u0``)."""
@@ -214,17 +236,23 @@ def identify_law(tracker: Any, vehicle: VehicleParams, names: tuple[str, ...], v
         k += 1
         u = float(tracker.steer(obs, path))
         if not math.isfinite(u):
-            raise ConfigError(f"{tracker.registry_name}: steer() is not finite near the "
-                              f"equilibrium at {v * 3.6:g} km/h", key="tracker")  # fmt: skip
+            raise ConfigError(
+                f"{tracker.registry_name}: steer() is not finite near the "
+                f"equilibrium at {v * 3.6:g} km/h",
+                key="tracker",
+            )
         return u
 
     # warm-up at the equilibrium (the wheel at the last command) until the output settles
     settled = 0
     while settled < 3:
         if k >= WARMUP_MAX:
-            raise ConfigError(f"{tracker.registry_name}: the steering does not settle at the "
-                              f"equilibrium within {WARMUP_MAX} steps, so it has no "
-                              "linearisation there", key="tracker")  # fmt: skip
+            raise ConfigError(
+                f"{tracker.registry_name}: the steering does not settle at the "
+                f"equilibrium within {WARMUP_MAX} steps, so it has no "
+                "linearisation there",
+                key="tracker",
+            )
         x = np.zeros(p)
         if i_d is not None:
             x[i_d] = u_prev
@@ -393,8 +421,9 @@ def response_of(loop: Loop) -> Any:
 
     def f(w: np.ndarray) -> np.ndarray:
         z = np.exp(1j * np.asarray(w, float) * loop.T)
-        x = np.linalg.solve(z[:, None, None] * eye[None] - H[None],
-                            np.broadcast_to(Bq, (len(z), *Bq.shape)))  # fmt: skip
+        x = np.linalg.solve(
+            z[:, None, None] * eye[None] - H[None], np.broadcast_to(Bq, (len(z), *Bq.shape))
+        )
         return (Cq[None] @ x)[:, 0, 0]
 
     return f
@@ -467,9 +496,13 @@ def margins(loop: Loop, n: int = 300) -> dict[str, float]:
     end = (ph[-1] + math.pi) % (2 * math.pi)
     if min(end, 2 * math.pi - end) < 1e-6 and mag[-1] > 0:
         cross(float(mag[-1]))
-    return {"gain_margin": float(gm), "gain_margin_low": float(low),
-            "phase_margin_deg": float(pm), "delay_margin": float(dm),
-            "crossover": float(wc)}  # fmt: skip
+    return {
+        "gain_margin": float(gm),
+        "gain_margin_low": float(low),
+        "phase_margin_deg": float(pm),
+        "delay_margin": float(dm),
+        "crossover": float(wc),
+    }
 
 
 def analyze_point(
@@ -504,14 +537,25 @@ def analyze_point(
     poles = np.linalg.eigvals(loop.A)
     rho = float(np.max(np.abs(poles)))
     zeta, wn, s_dom = dominant(poles, control_period)
-    out: dict[str, Any] = {"rho": rho, "stable": rho < 1.0, "zeta": zeta, "wn": wn,
-                           "s_dom": s_dom, "fit_residual": law.residual,
-                           "poles": poles, "loop": loop}  # fmt: skip
+    out: dict[str, Any] = {
+        "rho": rho,
+        "stable": rho < 1.0,
+        "zeta": zeta,
+        "wn": wn,
+        "s_dom": s_dom,
+        "fit_residual": law.residual,
+        "poles": poles,
+        "loop": loop,
+    }
     try:
         out.update(margins(loop))
     except Exception:
-        out.update(gain_margin=math.nan, phase_margin_deg=math.nan, delay_margin=math.nan,
-                   crossover=math.nan)  # fmt: skip
+        out.update(
+            gain_margin=math.nan,
+            phase_margin_deg=math.nan,
+            delay_margin=math.nan,
+            crossover=math.nan,
+        )
     if rho < 1.0:
         x = np.linalg.solve(np.eye(len(loop.A)) - loop.A, loop.c)
         out["ss_cte"] = float(x[loop.e1])

@@ -85,16 +85,22 @@ class Analysis:
         rows = []
         for v, g in self.table.groupby("speed_kmh"):
             st = g[g["stable"]][self.sweep]
-            rows.append({"speed_kmh": v, "stable_from": st.min() if len(st) else math.nan,
-                         "stable_to": st.max() if len(st) else math.nan})  # fmt: skip
+            rows.append(
+                {
+                    "speed_kmh": v,
+                    "stable_from": st.min() if len(st) else math.nan,
+                    "stable_to": st.max() if len(st) else math.nan,
+                }
+            )
         return pd.DataFrame(rows)
 
     def plot(self, color: str = "rho") -> Any:
         """The stability map figure (:func:`pathbench.plots.analysis.stability_map`)."""
         from pathbench.plots.analysis import stability_map
 
-        return stability_map(self.table, self.sweep, color=color,
-                             title=f"{self.tracker} on {self.vehicle.name}")  # fmt: skip
+        return stability_map(
+            self.table, self.sweep, color=color, title=f"{self.tracker} on {self.vehicle.name}"
+        )
 
     def write(self, out: str | FsPath, color: str = "rho") -> list[FsPath]:
         """``analyze.parquet`` and ``stability_map.png`` into ``out``."""
@@ -107,9 +113,14 @@ class Analysis:
         cols = {c: df[c].to_numpy() for c in df.columns}
         units = {c: COLUMNS.get(c, ("-", ""))[0] for c in cols}
         desc = {c: COLUMNS.get(c, ("", f"tracker parameter {c}"))[1] for c in cols}
-        meta = {"tracker": self.tracker, "vehicle": self.vehicle.name, "model": self.model,
-                "kappa": f"{self.kappa:g}", "control_period": f"{self.control_period:g}",
-                "params": repr(self.params)}  # fmt: skip
+        meta = {
+            "tracker": self.tracker,
+            "vehicle": self.vehicle.name,
+            "model": self.model,
+            "kappa": f"{self.kappa:g}",
+            "control_period": f"{self.control_period:g}",
+            "params": repr(self.params),
+        }
         write_parquet(dest / "analyze.parquet", table(cols, units, desc, metadata=meta))
         save(self.plot(color), dest / "stability_map.png")
         self.files = [dest / "analyze.parquet", dest / "stability_map.png"]
@@ -124,8 +135,11 @@ def _checked_sweep(tracker: str, sweep: str | None) -> None:
         return
     names = list(TRACKERS.get(tracker).Params.__dataclass_fields__)
     if sweep not in names:
-        raise ConfigError(f"{tracker} has no parameter '{sweep}'", key="--sweep",
-                          hint=suggest(sweep, [*names, DELAY]))  # fmt: skip
+        raise ConfigError(
+            f"{tracker} has no parameter '{sweep}'",
+            key="--sweep",
+            hint=suggest(sweep, [*names, DELAY]),
+        )
 
 
 def analyze(
@@ -153,8 +167,16 @@ def analyze(
                 extra = float(val)
             elif name is not None:
                 p[name] = val
-            r = analyze_point(tracker, p, vehicle, v / 3.6, kappa=kappa, model=model,
-                              control_period=control_period, extra_delay=extra)  # fmt: skip
+            r = analyze_point(
+                tracker,
+                p,
+                vehicle,
+                v / 3.6,
+                kappa=kappa,
+                model=model,
+                control_period=control_period,
+                extra_delay=extra,
+            )
             row = {"speed_kmh": float(v)}
             if name is not None:
                 row[name] = float(val)
@@ -177,15 +199,23 @@ def _near(an: Analysis) -> np.ndarray:
         i = speeds.index(r["speed_kmh"])
         j = vals.index(r[an.sweep]) if an.sweep else 0
         me = grid[(speeds[i], vals[j])]
-        nb = [(speeds[a], vals[b]) for a, b in ((i - 1, j), (i + 1, j), (i, j - 1), (i, j + 1))
-              if 0 <= a < len(speeds) and 0 <= b < len(vals)]  # fmt: skip
+        nb = [
+            (speeds[a], vals[b])
+            for a, b in ((i - 1, j), (i + 1, j), (i, j - 1), (i, j + 1))
+            if 0 <= a < len(speeds) and 0 <= b < len(vals)
+        ]
         out.append(any(grid[k] != me for k in nb))
     return np.array(out)
 
 
-def simulate_converges(tracker: str, params: dict[str, Any], vehicle: VehicleParams,
-                       speed_kmh: float, extra_delay: float = 0.0,
-                       offset: float = 0.1) -> tuple[bool, float]:  # fmt: skip
+def simulate_converges(
+    tracker: str,
+    params: dict[str, Any],
+    vehicle: VehicleParams,
+    speed_kmh: float,
+    extra_delay: float = 0.0,
+    offset: float = 0.1,
+) -> tuple[bool, float]:
     """Whether the nonlinear closed loop from ``offset`` [m] on a straight converges, and
     its largest |cte| [m] over the last 5 s (∞ if it diverged)."""
     from pathbench.model.courses import build_course
@@ -193,10 +223,15 @@ def simulate_converges(tracker: str, params: dict[str, Any], vehicle: VehiclePar
     from pathbench.sim.runspec import RunSpec
 
     plant = dataclasses.replace(vehicle, steer_delay=vehicle.steer_delay + extra_delay)
-    spec = RunSpec.create(course=build_course("straight", {"length": 2000.0}),
-                          speed_kmh=speed_kmh, tracker=tracker, tracker_params=params,
-                          vehicle=vehicle, plant=plant,
-                          sim={"initial_offset": offset, "duration_s": 40.0})  # fmt: skip
+    spec = RunSpec.create(
+        course=build_course("straight", {"length": 2000.0}),
+        speed_kmh=speed_kmh,
+        tracker=tracker,
+        tracker_params=params,
+        vehicle=vehicle,
+        plant=plant,
+        sim={"initial_offset": offset, "duration_s": 40.0},
+    )
     res = simulate(spec)
     if res.status == "diverged":
         return False, math.inf
@@ -211,8 +246,9 @@ def check(an: Analysis, every: int = 1) -> Analysis:
     ``near_boundary``. Only straight-line maps are checked (the simulation starts off a
     straight)."""
     if an.kappa != 0.0:
-        raise ConfigError("the simulator check runs on a straight: use --curvature 0",
-                          key="--check")  # fmt: skip
+        raise ConfigError(
+            "the simulator check runs on a straight: use --curvature 0", key="--check"
+        )
     df = an.table
     near = _near(an)
     conv = np.full(len(df), np.nan)

@@ -48,8 +48,9 @@ def campaign_file(spec: str | FsPath) -> FsPath:
         raise ConfigError("file not found", file=text, hint=hint)
     if text in names:
         return PACKAGE_CAMPAIGNS / f"{text}.yaml"
-    raise UnknownNameError(f"no campaign file or built-in campaign named '{text}'",
-                           hint=suggest(text, names))  # fmt: skip
+    raise UnknownNameError(
+        f"no campaign file or built-in campaign named '{text}'", hint=suggest(text, names)
+    )
 
 
 def located(src: Any, values: dict[str, Any]) -> LocatedDict:
@@ -66,8 +67,9 @@ def load_with_includes(path: FsPath, stack: list[FsPath] | None = None) -> Locat
     stack = stack or []
     raw = yamlio.load(path)
     if not isinstance(raw, LocatedDict):
-        raise error("a campaign must be a mapping of keys (name, courses, …)", file=str(path),
-                    line=1)  # fmt: skip
+        raise error(
+            "a campaign must be a mapping of keys (name, courses, …)", file=str(path), line=1
+        )
     inc = raw.get("include")
     if inc is None:
         return raw

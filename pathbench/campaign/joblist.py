@@ -57,8 +57,9 @@ class Variants(_Built[Entry]):
         ``[(parameter, values), …]``, the first outermost.
     """
 
-    def __init__(self, make: Callable[[dict[str, Any]], Entry],
-                 axes: list[tuple[str, list[Any]]]) -> None:  # fmt: skip
+    def __init__(
+        self, make: Callable[[dict[str, Any]], Entry], axes: list[tuple[str, list[Any]]]
+    ) -> None:
         self._make = make
         self._axes = axes
         self._n = math.prod(len(v) for _, v in axes)

@@ -50,13 +50,17 @@ def fields_table(cls: type, degrees: dict[str, str] | None = None) -> list[str]:
             default = math.degrees(default) if isinstance(default, float) else default
         meaning = doc[: doc.rindex("[")].rstrip() if doc.endswith("]") and "[" in doc else doc
         field = in_deg.get(name, name)
-        tune = next((f.metadata.get("tune") for f in dataclasses.fields(cls)
-                     if f.name in (name, field)), None)  # fmt: skip
+        tune = next(
+            (f.metadata.get("tune") for f in dataclasses.fields(cls) if f.name in (name, field)),
+            None,
+        )
         if tune:
             scale = tune[2] if len(tune) > 2 else "linear"
             meaning += f" (tuned in {tune[0]:g}–{tune[1]:g}, {scale})"
-        rows.append(f"| `{name}` | {_cell(tname)} | {_cell(_default(default))} | "
-                    f"{_cell(unit) or '–'} | {_cell(meaning)} |")  # fmt: skip
+        rows.append(
+            f"| `{name}` | {_cell(tname)} | {_cell(_default(default))} | "
+            f"{_cell(unit) or '–'} | {_cell(meaning)} |"
+        )
     return rows
 
 
@@ -66,8 +70,9 @@ def _registry(title: str, key: str, registry: Any) -> list[str]:
         doc = (cls.__doc__ or "").strip().splitlines()
         out += [f"### `{name}`", "", doc[0] if doc else "", ""]
         params = getattr(cls, "Params", None)
-        out += (fields_table(params) if params and dataclasses.fields(params) else
-                ["(no parameters)"]) + [""]  # fmt: skip
+        out += (
+            fields_table(params) if params and dataclasses.fields(params) else ["(no parameters)"]
+        ) + [""]
     return out
 
 

@@ -199,8 +199,12 @@ def build_campaign(raw: LocatedDict, file: str) -> Campaign:
 
 def _build(raw: LocatedDict, file: str) -> Campaign:
     if "study" in raw:
-        raise error("this is a study file (it has a study section): run it with "
-                    "`pathbench study FILE`", raw, "study", key="study")  # fmt: skip
+        raise error(
+            "this is a study file (it has a study section): run it with `pathbench study FILE`",
+            raw,
+            "study",
+            key="study",
+        )
     for key in raw:
         if key not in TOP_KEYS:
             raise error("unknown key", raw, key, key=str(key), hint=suggest(str(key), TOP_KEYS))
@@ -217,8 +221,12 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
     plugins = _plugins(raw, src_dir)  # first: they may register what the sections name
     timeout = raw.get("job_timeout_s", 120.0)
     if isinstance(timeout, bool) or not isinstance(timeout, int | float) or not timeout > 0:
-        raise error(f"expected a number of seconds > 0, got {timeout!r}", raw, "job_timeout_s",
-                    key="job_timeout_s")  # fmt: skip
+        raise error(
+            f"expected a number of seconds > 0, got {timeout!r}",
+            raw,
+            "job_timeout_s",
+            key="job_timeout_s",
+        )
     try:
         traces = trace_policy.parse(raw.get("traces"))
     except ConfigError as exc:
@@ -238,8 +246,19 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
             _check_rates(spec, raw)
 
     jobs, dup, axes = expand(groups, check)
-    return Campaign(name, description, file, jobs, axes, units,
-                    float(timeout), tuple(plugins), plain(raw), dup, traces)  # fmt: skip
+    return Campaign(
+        name,
+        description,
+        file,
+        jobs,
+        axes,
+        units,
+        float(timeout),
+        tuple(plugins),
+        plain(raw),
+        dup,
+        traces,
+    )
 
 
 def axis_values(jobs: Sequence[Job]) -> dict[str, tuple[Any, ...]]:
@@ -253,8 +272,9 @@ def axis_values(jobs: Sequence[Job]) -> dict[str, tuple[Any, ...]]:
 def _plugins(raw: LocatedDict, src_dir: FsPath) -> list[PluginSource]:
     pl = raw.get("plugins", [])
     if not isinstance(pl, list) or not all(isinstance(p, str) for p in pl):
-        raise error("expected a list of plugin files or module names", raw, "plugins",
-                    key="plugins")  # fmt: skip
+        raise error(
+            "expected a list of plugin files or module names", raw, "plugins", key="plugins"
+        )
     out = []
     for i, p in enumerate(pl):
         try:
@@ -305,8 +325,13 @@ def _courses(raw: LocatedDict, src_dir: FsPath) -> Group:
             if kind is None:
                 raise error("a course mapping needs 'kind'", at, at_name, key=key)
             if kind not in COURSES:
-                raise error(f"unknown course kind '{kind}'", item, "kind", key=f"{key}.kind",
-                            hint=suggest(str(kind), COURSES.names()))  # fmt: skip
+                raise error(
+                    f"unknown course kind '{kind}'",
+                    item,
+                    "kind",
+                    key=f"{key}.kind",
+                    hint=suggest(str(kind), COURSES.names()),
+                )
             cname = item.get("name")
             params = located(item, {k: v for k, v in item.items() if k not in ("kind", "name")})
             courses = []
@@ -322,8 +347,9 @@ def _courses(raw: LocatedDict, src_dir: FsPath) -> Group:
                     prefix = None if exc.key else f"{key}.kind"
                     raise referenced(exc, at, at_name, key, prefix) from None
         else:
-            raise error(f"expected a course name, file or mapping, got {item!r}", at, at_name,
-                        key=key)  # fmt: skip
+            raise error(
+                f"expected a course name, file or mapping, got {item!r}", at, at_name, key=key
+            )
         out += [({"course": c.name}, {"course": course_spec(c)}) for c in courses]
     return out
 
@@ -365,8 +391,7 @@ def _components(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
         node = located(raw, {node: {}})
         node.lines = {next(iter(node)): raw.line_of(key) or 0}
     if not isinstance(node, dict) or not node:
-        raise error(f"expected a mapping of {registry.kind} names to parameters", raw, key,
-                    key=key)  # fmt: skip
+        raise error(f"expected a mapping of {registry.kind} names to parameters", raw, key, key=key)
     parts: list[Variants] = []
     owners: dict[str, dict[str, str]] = {}  # column → {component name: unit}
     for label, params in node.items():
@@ -378,15 +403,21 @@ def _components(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
             name = params[axis]
             params = located(params, {k: v for k, v in params.items() if k != axis})
             if label in registry and name != label:
-                raise error(f"'{label}' is a registered {registry.kind}: a variant needs its "
-                            "own name", node, label, key=f"{key}.{label}")  # fmt: skip
+                raise error(
+                    f"'{label}' is a registered {registry.kind}: a variant needs its own name",
+                    node,
+                    label,
+                    key=f"{key}.{label}",
+                )
         try:
             cls = registry.get(name)
         except ConfigError as exc:
             f, ln = yamlio.where(node, label)
             if name == label and not exc.hint:
-                exc = ConfigError(exc.message, hint=f"a named variant says which {registry.kind} "
-                                  f"it is: {{{axis}: NAME, …}}")  # fmt: skip
+                exc = ConfigError(
+                    exc.message,
+                    hint=f"a named variant says which {registry.kind} it is: {{{axis}: NAME, …}}",
+                )
             raise exc.located(file=f, line=ln, prefix=f"{key}.{label}") from None
         prefix = f"{key}.{label}"
         for pname, _, _, doc in describe(cls.Params):
@@ -397,13 +428,15 @@ def _components(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
             per = ", ".join(f"{u or '-'} ({n})" for n, u in seen.items())
             units[f"{col}.{pname}"] = per if len(set(seen.values())) > 1 else seen[label]
         params = located(node, {}) if params is None else params
-        parts.append(Variants(_variant(axis, col, label, name, cls, params, prefix),
-                              axes_of(params, prefix)))  # fmt: skip
+        parts.append(
+            Variants(_variant(axis, col, label, name, cls, params, prefix), axes_of(params, prefix))
+        )
     return Chain(parts)
 
 
-def _variant(axis: str, col: str, label: str, name: str, cls: type, params: LocatedDict,
-             prefix: str) -> Callable[[dict[str, Any]], Entry]:  # fmt: skip
+def _variant(
+    axis: str, col: str, label: str, name: str, cls: type, params: LocatedDict, prefix: str
+) -> Callable[[dict[str, Any]], Entry]:
     """How one combination of a component entry's swept parameters becomes its entry
     (the checks of :func:`~pathbench.core.config.build` run on each, when the jobs expand)."""
     keys = {f.name: sys.intern(f"{col}.{f.name}") for f in dataclasses.fields(cls.Params)}

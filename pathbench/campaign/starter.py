@@ -50,8 +50,11 @@ def init_folder(dest: str | os.PathLike[str], *, force: bool = False) -> list[Fs
     taken = [f.name for f in sources if (folder / f.name).exists()]
     if taken and not force:
         them = "it" if len(taken) == 1 else "them"
-        raise ConfigError(f"would overwrite {', '.join(taken)}", file=str(dest),
-                          hint=f"give --force to replace {them}")  # fmt: skip
+        raise ConfigError(
+            f"would overwrite {', '.join(taken)}",
+            file=str(dest),
+            hint=f"give --force to replace {them}",
+        )
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     for src in sources:

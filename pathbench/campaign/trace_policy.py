@@ -67,10 +67,13 @@ class TracePolicy:
     def describe(self, n_jobs: int) -> str:
         """One line for the run's summary."""
         pol = self.resolved(n_jobs)
-        text = {"all": "every trace", "failed": "the traces of runs that did not end ok",
-                "none": "no traces",
-                "sample": f"the traces of {min(pol.sample, n_jobs)} runs spread over the "
-                          "campaign and of every run that did not end ok"}[pol.mode]  # fmt: skip
+        text = {
+            "all": "every trace",
+            "failed": "the traces of runs that did not end ok",
+            "none": "no traces",
+            "sample": f"the traces of {min(pol.sample, n_jobs)} runs spread over the "
+            "campaign and of every run that did not end ok",
+        }[pol.mode]
         return text + (" (the default for this size)" if self.mode == "auto" else "")
 
     def to_plain(self) -> Any:
@@ -95,8 +98,11 @@ def parse(value: Any, where: str = "traces") -> TracePolicy:
     if isinstance(value, str):
         if value in MODES and value != "sample":
             return TracePolicy(value)  # type: ignore[arg-type]
-        raise ConfigError(f"unknown trace policy '{value}' (all, failed, none, {{sample: N}})",
-                          key=where, hint=suggest(value, list(MODES)))  # fmt: skip
+        raise ConfigError(
+            f"unknown trace policy '{value}' (all, failed, none, {{sample: N}})",
+            key=where,
+            hint=suggest(value, list(MODES)),
+        )
     if isinstance(value, dict) and list(value) == ["sample"]:
         n = value["sample"]
         try:
@@ -104,7 +110,8 @@ def parse(value: Any, where: str = "traces") -> TracePolicy:
         except (TypeError, ValueError):
             n = None
         if n is None or n < 1:
-            raise ConfigError(f"expected a whole number ≥ 1, got {value['sample']!r}",
-                              key=f"{where}.sample")  # fmt: skip
+            raise ConfigError(
+                f"expected a whole number ≥ 1, got {value['sample']!r}", key=f"{where}.sample"
+            )
         return TracePolicy("sample", n)
     raise ConfigError(f"expected all, failed, none or {{sample: N}}, got {value!r}", key=where)

@@ -53,8 +53,12 @@ def apply_overrides(base: Any, overrides: dict[str, Any], node: Any, prefix: str
             raise bad("mass_delta_kg", f"the mass would be {veh.mass + dm:g} kg")
         # added load at the CG: mass grows, yaw inertia in proportion (same radius of gyration)
         veh = veh.replace(mass=veh.mass + dm, iz=veh.iz * (veh.mass + dm) / veh.mass)
-    for key in ("cornering_stiffness_scale", "iz_scale", "drive_force_scale",
-                "rolling_resistance_scale"):  # fmt: skip
+    for key in (
+        "cornering_stiffness_scale",
+        "iz_scale",
+        "drive_force_scale",
+        "rolling_resistance_scale",
+    ):
         k = overrides.get(key, 1.0)
         if not (_number(k) and k > 0):
             raise bad(key, f"expected a factor > 0, got {k!r}")
@@ -65,8 +69,9 @@ def apply_overrides(base: Any, overrides: dict[str, Any], node: Any, prefix: str
         elif key == "cornering_stiffness_scale":
             veh = veh.replace(cf=veh.cf * k, cr=veh.cr * k)
         elif key == "drive_force_scale":
-            veh = veh.replace(max_drive_force=veh.max_drive_force * k,
-                              max_drive_power=veh.max_drive_power * k)  # fmt: skip
+            veh = veh.replace(
+                max_drive_force=veh.max_drive_force * k, max_drive_power=veh.max_drive_power * k
+            )
         else:
             veh = veh.replace(c_rr=veh.c_rr * k)
     d = overrides.get("extra_steer_delay", 0.0)
@@ -89,12 +94,14 @@ def vehicle_group(raw: LocatedDict, src_dir: FsPath, units: dict[str, str]) -> G
         node = located(raw, {"name": node})
         node.lines = {"name": raw.line_of("vehicle") or 0}
     if not isinstance(node, dict):
-        raise error("expected a preset name, a file or a mapping with 'name'", raw, "vehicle",
-                    key="vehicle")  # fmt: skip
+        raise error(
+            "expected a preset name, a file or a mapping with 'name'", raw, "vehicle", key="vehicle"
+        )
     vname = node.get("name", "e2o")
     if not isinstance(vname, str):
-        raise error(f"expected a preset name or file, got {vname!r}", node, "name",
-                    key="vehicle.name")  # fmt: skip
+        raise error(
+            f"expected a preset name or file, got {vname!r}", node, "name", key="vehicle.name"
+        )
     spec = vname
     if (vname.endswith((".yaml", ".yml")) or "/" in vname) and (src_dir / vname).is_file():
         spec = str(src_dir / vname)
@@ -112,8 +119,9 @@ def vehicle_group(raw: LocatedDict, src_dir: FsPath, units: dict[str, str]) -> G
             raise error("expected a mapping", raw, sect, key=sect)
         for k in mapping:
             if k not in valid:
-                raise error("unknown parameter", mapping, k, key=f"{sect}.{k}",
-                            hint=suggest(str(k), valid))  # fmt: skip
+                raise error(
+                    "unknown parameter", mapping, k, key=f"{sect}.{k}", hint=suggest(str(k), valid)
+                )
             units[f"{sect}.{k}"] = VEHICLE_EXTRA[k][0] if k in VEHICLE_EXTRA else fu.get(k, "")
     out: Group = []
     plant_combos = list(combos(axes_of(plant, "plant")))

@@ -60,11 +60,20 @@ def analyze(
     if not control_hz > 0:
         raise ConfigError(f"must be > 0, got {control_hz:g}", key="--control-hz")
     if color not in ("rho", "zeta", "delay_margin"):
-        raise ConfigError(f"unknown colour '{color}'", key="--color",
-                          hint="rho, zeta or delay_margin")  # fmt: skip
+        raise ConfigError(
+            f"unknown colour '{color}'", key="--color", hint="rho, zeta or delay_margin"
+        )
     sw = parse_sweep(sweep) if sweep else None
-    an = run_analysis(tracker, params=params, vehicle=veh, speeds_kmh=vs, sweep=sw,
-                      kappa=curvature, model=model, control_period=1.0 / control_hz)  # fmt: skip
+    an = run_analysis(
+        tracker,
+        params=params,
+        vehicle=veh,
+        speeds_kmh=vs,
+        sweep=sw,
+        kappa=curvature,
+        model=model,
+        control_period=1.0 / control_hz,
+    )
     if check_:
         an = check(an, every=max(every, 1))
     files = an.write(out, color=color)
@@ -72,8 +81,10 @@ def analyze(
     files += _details(tracker, params, veh, vs, sw, at, curvature, model, control_hz, out)
     if check_:
         ok, n = agreement(an)
-        _say(f"simulator check: {ok} of {n} simulated points away from the boundary fall on "
-             "the predicted side" + (f" ({ok / n:.1%})" if n else ""))  # fmt: skip
+        _say(
+            f"simulator check: {ok} of {n} simulated points away from the boundary fall on "
+            "the predicted side" + (f" ({ok / n:.1%})" if n else "")
+        )
     _say(
         "not modelled: the steering rate limit and angle limit, tyre saturation, MPC's "
         "constraints (the linear model is about the equilibrium)"
@@ -81,9 +92,18 @@ def analyze(
     _say("wrote " + ", ".join(str(f) for f in files))
 
 
-def _details(tracker: str, params: dict, veh: Any, vs: list[float], sw: Any, at: str | None,
-             curvature: float, model: str, control_hz: float,
-             out: FsPath) -> list[FsPath]:  # fmt: skip
+def _details(
+    tracker: str,
+    params: dict,
+    veh: Any,
+    vs: list[float],
+    sw: Any,
+    at: str | None,
+    curvature: float,
+    model: str,
+    control_hz: float,
+    out: FsPath,
+) -> list[FsPath]:
     """Print the analysis at one point (``--at``, default the middle of the grid) and draw
     its loop's Bode plot; the files written."""
     from pathbench.analysis.linear import analyze_point, frequency_response
@@ -103,27 +123,47 @@ def _details(tracker: str, params: dict, veh: Any, vs: list[float], sw: Any, at:
         extra = float(val)
     elif sw:
         p[sw[0]] = val
-    r = analyze_point(tracker, p, veh, v_at / 3.6, kappa=curvature, model=model,
-                      control_period=1.0 / control_hz, extra_delay=extra)  # fmt: skip
+    r = analyze_point(
+        tracker,
+        p,
+        veh,
+        v_at / 3.6,
+        kappa=curvature,
+        model=model,
+        control_period=1.0 / control_hz,
+        extra_delay=extra,
+    )
     where = f"{v_at:g} km/h" + (f", {sw[0]} = {val:g}" if sw else "")
     if r["stable"]:
-        detail = (f"gain margin {fmt(r['gain_margin'])}, phase margin "
-                  f"{fmt(r['phase_margin_deg'])}°, delay margin {fmt(r['delay_margin'])} s; "
-                  f"linear steady-state cte {fmt(r['ss_cte'])} m")  # fmt: skip
+        detail = (
+            f"gain margin {fmt(r['gain_margin'])}, phase margin "
+            f"{fmt(r['phase_margin_deg'])}°, delay margin {fmt(r['delay_margin'])} s; "
+            f"linear steady-state cte {fmt(r['ss_cte'])} m"
+        )
     else:
         detail = f"phase margin {fmt(r['phase_margin_deg'])}° (an unstable loop)"
-    _say(f"at {where}: {'stable' if r['stable'] else 'UNSTABLE'} (spectral radius "
-         f"{r['rho']:.4f}); dominant pole ζ = {fmt(r['zeta'])}, ωn = {fmt(r['wn'])} rad/s; "
-         f"{detail}; law fit residual {r['fit_residual']:.1e}")  # fmt: skip
+    _say(
+        f"at {where}: {'stable' if r['stable'] else 'UNSTABLE'} (spectral radius "
+        f"{r['rho']:.4f}); dominant pole ζ = {fmt(r['zeta'])}, ωn = {fmt(r['wn'])} rad/s; "
+        f"{detail}; law fit residual {r['fit_residual']:.1e}"
+    )
     z = sorted((p_ for p_ in r["poles"] if abs(p_) > 1e-9), key=abs, reverse=True)
-    _say("closed-loop poles (discrete, largest first; continuous equivalents ln z / T in "
-         "brackets): " + ", ".join(f"{_c(p_)} ({_c(np.log(complex(p_)) * control_hz)})"
-                                   for p_ in z[:8]) + (" …" if len(z) > 8 else ""))  # fmt: skip
+    _say(
+        "closed-loop poles (discrete, largest first; continuous equivalents ln z / T in "
+        "brackets): "
+        + ", ".join(f"{_c(p_)} ({_c(np.log(complex(p_)) * control_hz)})" for p_ in z[:8])
+        + (" …" if len(z) > 8 else "")
+    )
     if r["loop"] is not None:
         w = np.logspace(-2, math.log10(math.pi * control_hz * 0.999), 600)
-        save(loop_response(w, frequency_response(r["loop"], w),
-                           title=f"{tracker}, loop at the steering command, {where}"),
-             FsPath(out) / "loop_bode.png")  # fmt: skip
+        save(
+            loop_response(
+                w,
+                frequency_response(r["loop"], w),
+                title=f"{tracker}, loop at the steering command, {where}",
+            ),
+            FsPath(out) / "loop_bode.png",
+        )
         files.append(FsPath(out) / "loop_bode.png")
     return files
 
@@ -135,8 +175,14 @@ def _c(z: complex) -> str:
 
 #: the columns of the stability table over speed, and their headers (units from
 #: :data:`pathbench.analysis.stability.COLUMNS`, the units of analyze.parquet)
-_SHOWN = {"speed_kmh": "speed", "stable": "stable", "rho": "rho", "zeta": "ζ",
-          "phase_margin_deg": "phase margin", "delay_margin": "delay margin"}  # fmt: skip
+_SHOWN = {
+    "speed_kmh": "speed",
+    "stable": "stable",
+    "rho": "rho",
+    "zeta": "ζ",
+    "phase_margin_deg": "phase margin",
+    "delay_margin": "delay margin",
+}
 
 
 def _head(col: str, label: str, unit: str) -> str:
@@ -156,19 +202,26 @@ def stability_table(an: Any) -> Table:
     from pathbench.core.config import field_unit
 
     if an.sweep is None:
-        tbl = new_table(f"{an.tracker}: stability over speed",
-                        *(_head(c, h, COLUMNS[c][0]) for c, h in _SHOWN.items()))  # fmt: skip
+        tbl = new_table(
+            f"{an.tracker}: stability over speed",
+            *(_head(c, h, COLUMNS[c][0]) for c, h in _SHOWN.items()),
+        )
         for _, r in an.table.iterrows():
             cells = [fmt(r["speed_kmh"]), "yes" if r["stable"] else "NO", f"{r['rho']:.4f}"]
             cells += [fmt(r[k]) for k in ("zeta", "phase_margin_deg", "delay_margin")]
             tbl.add_row(*cells)
     else:
-        unit = (COLUMNS[DELAY][0] if an.sweep == DELAY
-                else field_unit(TRACKERS.get(an.tracker).Params, an.sweep))  # fmt: skip
-        tbl = new_table(f"{an.tracker}: stable range of {an.sweep} per speed",
-                        _head("speed_kmh", "speed", COLUMNS["speed_kmh"][0]),
-                        _head(an.sweep, "stable from", unit),
-                        _head(an.sweep, "stable to", unit))  # fmt: skip
+        unit = (
+            COLUMNS[DELAY][0]
+            if an.sweep == DELAY
+            else field_unit(TRACKERS.get(an.tracker).Params, an.sweep)
+        )
+        tbl = new_table(
+            f"{an.tracker}: stable range of {an.sweep} per speed",
+            _head("speed_kmh", "speed", COLUMNS["speed_kmh"][0]),
+            _head(an.sweep, "stable from", unit),
+            _head(an.sweep, "stable to", unit),
+        )
         for _, r in an.boundary().iterrows():
             tbl.add_row(fmt(r["speed_kmh"]), fmt(r["stable_from"]), fmt(r["stable_to"]))
     return tbl

@@ -159,8 +159,10 @@ def simulate(
     title = f"{tracker} on {crs.name} at {speed_kmh:g} km/h ({veh.name})"
     show(metrics_table(f"{title}: {res.status} — {res.reason}", res.metrics))
     # no steps/s: one short run's rate holds its warm-up (make bench measures the speed)
-    say(f"{res.steps:,} steps of {spec.sim.dt:g} s ({res.steps * spec.sim.dt:.2f} s simulated); "
-        f"job id {spec.job_id} (the same run in a campaign has this id)")  # fmt: skip
+    say(
+        f"{res.steps:,} steps of {spec.sim.dt:g} s ({res.steps * spec.sim.dt:.2f} s simulated); "
+        f"job id {spec.job_id} (the same run in a campaign has this id)"
+    )
     if out is not None:
         from pathbench.results.store import write_trace
 
@@ -206,9 +208,10 @@ def score(
     crs = load_course(course)
     if results is not None and not (results / "manifest.json").is_file():
         raise ConfigError(
-            "not a results folder (no manifest.json)", file=str(results),
+            "not a results folder (no manifest.json)",
+            file=str(results),
             hint="run a campaign into it first, e.g. pathbench run campaigns/paper.yaml",
-        )  # fmt: skip
+        )
     mapping = {k: str(v) for k, v in parse_assignments(column, "--column").items()}
     res = score_drive(drive, crs, speed_kmh=speed_kmh, yaw_deg=yaw_deg, columns=mapping)
     show(metrics_table(f"{drive} on {crs.name}: {res.trace.meta['reason']}", res.metrics))
@@ -376,33 +379,62 @@ def tune(
     base = load_campaign(campaign)
     if budget is not None:
         if sweep:
-            raise ConfigError("give --sweep (a grid) or --budget (the optimiser), not both",
-                              key="--budget")  # fmt: skip
-        _tune_budget(base, tracker, budget, population, seed, out, quiet,
-                     executor=executor, workers=jobs, address=address)  # fmt: skip
+            raise ConfigError(
+                "give --sweep (a grid) or --budget (the optimiser), not both", key="--budget"
+            )
+        _tune_budget(
+            base,
+            tracker,
+            budget,
+            population,
+            seed,
+            out,
+            quiet,
+            executor=executor,
+            workers=jobs,
+            address=address,
+        )
         return
     if not sweep:
         raise ConfigError("give at least one --sweep GAIN=SPEC, or --budget N", key="--sweep")
     sweeps = dict(parse_sweep(s) for s in sweep)
     groups = [b.strip() for b in by.split(",") if b.strip()]
-    sel, _dest = run_tune(base, tracker, sweeps, objective=objective, by=groups, out=out,
-                         refine=refine, executor=executor, workers=jobs, address=address,
-                         progress=RichProgress(quiet))  # fmt: skip
+    sel, _dest = run_tune(
+        base,
+        tracker,
+        sweeps,
+        objective=objective,
+        by=groups,
+        out=out,
+        refine=refine,
+        executor=executor,
+        workers=jobs,
+        address=address,
+        progress=RichProgress(quiet),
+    )
     show_grid(sel, tracker, groups, objective)
     from pathbench.campaign.schema import variant_fixed
 
-    console.print(sel.snippet(tracker, variant_fixed(base, tracker)), markup=False,
-                  highlight=False)  # fmt: skip
+    console.print(sel.snippet(tracker, variant_fixed(base, tracker)), markup=False, highlight=False)
     console.print("wrote " + ", ".join(str(f) for f in sel.files))
 
 
-def _tune_budget(base: Any, tracker: str, budget: int, population: int, seed: int,
-                 out: FsPath | None, quiet: bool, **run_kwargs: Any) -> None:  # fmt: skip
+def _tune_budget(
+    base: Any,
+    tracker: str,
+    budget: int,
+    population: int,
+    seed: int,
+    out: FsPath | None,
+    quiet: bool,
+    **run_kwargs: Any,
+) -> None:
     from pathbench.core.config import build
     from pathbench.studies.optimiser import TuneSettings, tune_budget
 
-    settings = build(TuneSettings, {"budget": budget, "population": population, "seed": seed},
-                     prefix="-")  # fmt: skip
+    settings = build(
+        TuneSettings, {"budget": budget, "population": population, "seed": seed}, prefix="-"
+    )
     if not quiet:
         say(f"tuning {tracker}: {budget} evaluations, {settings.population} a generation")
     gen = None if quiet else TuningLines()
@@ -410,14 +442,18 @@ def _tune_budget(base: Any, tracker: str, budget: int, population: int, seed: in
     show(evaluations_table(res))
     best = res.best
     bound = ", ".join(f"{k} at its {v} bound" for k, v in res.at_bound.items())
-    console.print(f"best: {', '.join(f'{k}={v:g}' for k, v in best.gains.items())}"
-                  + (f" ({bound})" if bound else ""), markup=False)  # fmt: skip
+    console.print(
+        f"best: {', '.join(f'{k}={v:g}' for k, v in best.gains.items())}"
+        + (f" ({bound})" if bound else ""),
+        markup=False,
+    )
     from pathbench.campaign.schema import variant_fixed
 
     entry = [f"{k}: {v}" for k, v in variant_fixed(base, tracker).items()]
     entry += [f"{k}: {v:g}" for k, v in best.gains.items()]
-    console.print(f"trackers:\n  {tracker}: {{" + ", ".join(entry) + "}", markup=False,
-                  highlight=False)  # fmt: skip
+    console.print(
+        f"trackers:\n  {tracker}: {{" + ", ".join(entry) + "}", markup=False, highlight=False
+    )
     console.print(f"wrote {dest / 'tune.parquet'}", markup=False)
 
 
@@ -442,19 +478,31 @@ def study(
         raise ConfigError(f"must be >= 1, got {jobs}", key="-j")
     target = out or FsPath("results") / st.name
     stage = (lambda _m: None) if quiet else say
-    stage(f"study {st.name}: {len(st.trackers)} trackers, each tuned with "
-          f"{st.tuning.budget} evaluations → {target}")  # fmt: skip
+    stage(
+        f"study {st.name}: {len(st.trackers)} trackers, each tuned with "
+        f"{st.tuning.budget} evaluations → {target}"
+    )
 
     try:
-        res = run_study(st, target, executor=executor, workers=jobs, address=address,
-                        progress=RichProgress(quiet), on_stage=stage,
-                        on_generation=None if quiet else TuningLines())  # fmt: skip
+        res = run_study(
+            st,
+            target,
+            executor=executor,
+            workers=jobs,
+            address=address,
+            progress=RichProgress(quiet),
+            on_stage=stage,
+            on_generation=None if quiet else TuningLines(),
+        )
     except KeyboardInterrupt:
         sys.stderr.write("pathbench: interrupted; finished runs are saved, rerun to resume\n")
         raise typer.Exit(130) from None
     show(tuned_table(res.tuned, st.tuning.budget))
-    console.print(f"study took {res.wall_s:.1f} s; wrote {target}/study.json, "
-                  f"{target}/tune.parquet, {target}/metrics.parquet", markup=False)  # fmt: skip
+    console.print(
+        f"study took {res.wall_s:.1f} s; wrote {target}/study.json, "
+        f"{target}/tune.parquet, {target}/metrics.parquet",
+        markup=False,
+    )
     raise typer.Exit(res.evaluation.exit_code if res.evaluation else 0)
 
 

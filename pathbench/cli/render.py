@@ -210,8 +210,9 @@ class RichProgress:
             transient=False,
         )
         self._bar.start()
-        self._task = self._bar.add_task("jobs", total=total, completed=skipped, counts="",
-                                        pace="", phase="starting")  # fmt: skip
+        self._task = self._bar.add_task(
+            "jobs", total=total, completed=skipped, counts="", pace="", phase="starting"
+        )
 
     @staticmethod
     def _counts(counts: Any, short: bool = False) -> str:
@@ -237,8 +238,13 @@ class RichProgress:
         self._done += 1
         self.pace.tick(now)
         if self._bar is not None:
-            self._bar.update(self._task, advance=1, counts=self._counts(counts, short=True),
-                             pace=self._pace_text(), phase="running")  # fmt: skip
+            self._bar.update(
+                self._task,
+                advance=1,
+                counts=self._counts(counts, short=True),
+                pace=self._pace_text(),
+                phase="running",
+            )
             return
         if self.quiet:
             return
@@ -247,8 +253,12 @@ class RichProgress:
             return
         self._last, self._tenth = now, tenth
         pct = 100 * self._done / max(self.total, 1)
-        parts = [f"running: {self._done}/{self.total} jobs ({pct:.0f} %)", self._counts(counts),
-                 f"{duration(now - self._t0)} elapsed", self._pace_text()]  # fmt: skip
+        parts = [
+            f"running: {self._done}/{self.total} jobs ({pct:.0f} %)",
+            self._counts(counts),
+            f"{duration(now - self._t0)} elapsed",
+            self._pace_text(),
+        ]
         say(" · ".join(p for p in parts if p))
 
     def finish(self) -> None:
@@ -269,9 +279,12 @@ class TuningLines:
 
     def __call__(self, g: Any) -> None:
         n0, t0 = self._first.setdefault(g.tracker, (g.evaluations, g.elapsed_s))
-        parts = [f"  {g.tracker}: {g.evaluations}/{g.budget} evaluations (generation "
-                 f"{g.index + 1} of {g.generations + 1})", f"best J {g.best:.3f}",
-                 f"{duration(g.elapsed_s)} elapsed"]  # fmt: skip
+        parts = [
+            f"  {g.tracker}: {g.evaluations}/{g.budget} evaluations (generation "
+            f"{g.index + 1} of {g.generations + 1})",
+            f"best J {g.best:.3f}",
+            f"{duration(g.elapsed_s)} elapsed",
+        ]
         left = g.budget - g.evaluations
         if left <= 0:
             parts.append("done")
@@ -307,18 +320,24 @@ def print_summary(summary: Any, quiet: bool) -> None:
     if summary.traces and not quiet_traces(summary):
         console.print(f"traces kept: {summary.traces}")
     if getattr(summary, "moved", 0):
-        console.print(f"{summary.moved} records of the earlier layout (jobs/<id>.json) were "
-                      "moved into records/ (Parquet parts)")  # fmt: skip
+        console.print(
+            f"{summary.moved} records of the earlier layout (jobs/<id>.json) were "
+            "moved into records/ (Parquet parts)"
+        )
     if summary.outdated:
-        console.print(f"{summary.outdated} records made by other code (another pathbench "
-                      "version or a changed source) were run again")  # fmt: skip
+        console.print(
+            f"{summary.outdated} records made by other code (another pathbench "
+            "version or a changed source) were run again"
+        )
 
 
 def show_grid(sel: Any, tracker: str, groups: list[str], objective: str) -> None:
     """``pathbench tune --sweep``: the best gains per cell, the robust choice over the cells
     and the refinement (:class:`pathbench.studies.grid.Selection`)."""
-    tbl = Table(title=f"best {', '.join(sel.gains)} of {tracker} per {' × '.join(groups)} "
-                      f"(objective {objective})")  # fmt: skip
+    tbl = Table(
+        title=f"best {', '.join(sel.gains)} of {tracker} per {' × '.join(groups)} "
+        f"(objective {objective})"
+    )
     multi = bool(len(sel.best)) and bool((sel.best["cells"] > 1).any())
     shown = f"mean {objective}" if multi else objective
     for col in [*groups, *sel.gains, shown, *(["worst / cell best", "cells"] if multi else [])]:
@@ -332,9 +351,12 @@ def show_grid(sel: Any, tracker: str, groups: list[str], objective: str) -> None
         console.print(f"No robust choice: {sel.message}", style="bold red")
     else:
         chosen = ", ".join(f"{k}={v:g}" for k, v in sel.robust.items())
-        console.print(f"robust choice (smallest worst objective / cell best = "
-                      f"{sel.robust_worst:.3f} over {' × '.join(sel.cells)}): {chosen}",
-                      markup=False, highlight=False)  # fmt: skip
+        console.print(
+            f"robust choice (smallest worst objective / cell best = "
+            f"{sel.robust_worst:.3f} over {' × '.join(sel.cells)}): {chosen}",
+            markup=False,
+            highlight=False,
+        )
         console.print(sel.margin_text(), markup=False, highlight=False)
     if sel.refined:
         r = sel.refined
@@ -350,8 +372,14 @@ def show_grid(sel: Any, tracker: str, groups: list[str], objective: str) -> None
 
 def tuned_table(tuned: dict[str, Any], budget: int) -> Table:
     """Each tracker's tuned gains, J and the gains at a bound."""
-    tbl = new_table(f"tuned gains (budget {budget} evaluations each, objective J)",
-                    "tracker", "evaluations", "gains", "J", "at a bound")  # fmt: skip
+    tbl = new_table(
+        f"tuned gains (budget {budget} evaluations each, objective J)",
+        "tracker",
+        "evaluations",
+        "gains",
+        "J",
+        "at a bound",
+    )
     for trk, r in tuned.items():
         gains = ", ".join(f"{k}={v:g}" for k, v in r.best.gains.items())
         bound = ", ".join(f"{k} ({v})" for k, v in r.at_bound.items()) or "-"
@@ -361,11 +389,20 @@ def tuned_table(tuned: dict[str, Any], budget: int) -> Table:
 
 def evaluations_table(res: Any, n: int = 5) -> Table:
     """The ``n`` best evaluations of one tuning."""
-    tbl = new_table(f"{res.tracker}: {len(res.evaluations)} evaluations (objective J)",
-                    "evaluation", *[b.name for b in res.bounds], "J", "runs lost")  # fmt: skip
+    tbl = new_table(
+        f"{res.tracker}: {len(res.evaluations)} evaluations (objective J)",
+        "evaluation",
+        *[b.name for b in res.bounds],
+        "J",
+        "runs lost",
+    )
     for e in sorted(res.evaluations, key=lambda e: (e.objective, e.index))[:n]:
-        tbl.add_row(str(e.index), *[f"{e.gains[b.name]:g}" for b in res.bounds],
-                    f"{e.objective:.3f}", str(e.failed))  # fmt: skip
+        tbl.add_row(
+            str(e.index),
+            *[f"{e.gains[b.name]:g}" for b in res.bounds],
+            f"{e.objective:.3f}",
+            str(e.failed),
+        )
     return tbl
 
 
@@ -389,19 +426,27 @@ def show_study(path: Any) -> None:
     st = load_study(path)
     train = st.campaign(st.train)
     ev = evaluation_campaign(st, {t: {} for t in st.trackers})
-    tbl = new_table(f"study {st.name}: {len(st.trackers)} trackers, {st.tuning.budget} "
-                    "evaluations each", "tracker", "tuned gains (ranges)", "training runs",
-                    "tuning runs")  # fmt: skip
+    tbl = new_table(
+        f"study {st.name}: {len(st.trackers)} trackers, {st.tuning.budget} evaluations each",
+        "tracker",
+        "tuned gains (ranges)",
+        "training runs",
+        "tuning runs",
+    )
     from pathbench.campaign.schema import contestant
     from pathbench.studies.optimiser import bounds_of
 
     for t in st.trackers:
         mine = [j for j in train.jobs if contestant(j) == t]
         n = len(mine)
-        ranges = ", ".join(f"{b.name} {b.low:g}–{b.high:g}"
-                           for b in bounds_of(mine[0].spec["tracker"]["name"]))  # fmt: skip
+        ranges = ", ".join(
+            f"{b.name} {b.low:g}–{b.high:g}" for b in bounds_of(mine[0].spec["tracker"]["name"])
+        )
         tbl.add_row(t, ranges, str(n), str(n * st.tuning.budget))
     show(tbl)
-    console.print(f"then {len(ev)} evaluation runs: train and test × starts "
-                  f"({', '.join(st.starts)}) × plant variants "
-                  f"({', '.join(n for n, _ in st.variants)})", markup=False)  # fmt: skip
+    console.print(
+        f"then {len(ev)} evaluation runs: train and test × starts "
+        f"({', '.join(st.starts)}) × plant variants "
+        f"({', '.join(n for n, _ in st.variants)})",
+        markup=False,
+    )

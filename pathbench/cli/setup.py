@@ -26,8 +26,11 @@ def init(
         console.print(f"wrote {f}", markup=False, highlight=False)
     campaign = folder / STARTER_CAMPAIGN
     results = shlex.quote(str(folder / "results"))
-    console.print(f"next: pathbench run {shlex.quote(str(campaign))} --out {results}",
-                  markup=False, highlight=False)  # fmt: skip
+    console.print(
+        f"next: pathbench run {shlex.quote(str(campaign))} --out {results}",
+        markup=False,
+        highlight=False,
+    )
 
 
 def list_(

@@ -18,8 +18,14 @@ def _say(line: str) -> None:
 
 
 def _show_identification(res) -> None:
-    tbl = new_table(f"identified throttle → speed ({res.source})", "model",
-                    "parameters (± 95 % half-width)", "R²", "BIC", "")  # fmt: skip
+    tbl = new_table(
+        f"identified throttle → speed ({res.source})",
+        "model",
+        "parameters (± 95 % half-width)",
+        "R²",
+        "BIC",
+        "",
+    )
     for row in res.model_rows():
         tbl.add_row(*row)
     show(tbl)
@@ -64,27 +70,42 @@ def identify(
     from pathbench.longitudinal.compare import compare_inputs, parse_inputs
     from pathbench.longitudinal.identify import identify_plant
 
-    for name, val in (("--period", period), ("--duration", duration),
-                      ("--rise-time", rise_time), ("--target-kmh", target_kmh)):  # fmt: skip
+    for name, val in (
+        ("--period", period),
+        ("--duration", duration),
+        ("--rise-time", rise_time),
+        ("--target-kmh", target_kmh),
+    ):
         if not val > 0:
             raise ConfigError(f"must be > 0, got {val:g}", key=name)
     if noise < 0:
         raise ConfigError(f"must be >= 0, got {noise:g}", key="--noise")
     inputs = parse_inputs(input_)
-    kw = {"amplitude": amplitude, "period": period, "duration": duration, "v0_kmh": v0_kmh,
-          "noise": noise, "target_kmh": target_kmh, "rise_time": rise_time}  # fmt: skip
+    kw = {
+        "amplitude": amplitude,
+        "period": period,
+        "duration": duration,
+        "v0_kmh": v0_kmh,
+        "noise": noise,
+        "target_kmh": target_kmh,
+        "rise_time": rise_time,
+    }
     if len(inputs) == 1:
-        _show_identification(identify_plant(vehicle=vehicle, input_=inputs[0], csv=csv,
-                                            out=out, **kw))  # fmt: skip
+        _show_identification(
+            identify_plant(vehicle=vehicle, input_=inputs[0], csv=csv, out=out, **kw)
+        )
         return
     run_kwargs = {"workers": jobs, "progress": RichProgress(True)}
-    res = compare_inputs(inputs, out, vehicle=vehicle, claims=claims, csv=csv,
-                         run_kwargs=run_kwargs, **kw)  # fmt: skip
+    res = compare_inputs(
+        inputs, out, vehicle=vehicle, claims=claims, csv=csv, run_kwargs=run_kwargs, **kw
+    )
     for r in res.designs.values():
         _show_identification(r)
     print_summary(res.summary, True)
-    _say(f"ran the designs ({res.campaign_file}) into {out}; `pathbench report {out}` "
-         "compares them (rise, settling, overshoot, throttle activity)")  # fmt: skip
+    _say(
+        f"ran the designs ({res.campaign_file}) into {out}; `pathbench report {out}` "
+        "compares them (rise, settling, overshoot, throttle activity)"
+    )
     raise typer.Exit(res.summary.exit_code)
 
 
@@ -117,8 +138,10 @@ def match(
         _say(f"warning: {g} = {m.gains[g]:.4g} is at an end of its range [{lo:g}, {hi:g}]")
     _say(yaml.safe_dump({"speed_controller": {label: m.entry()}}, sort_keys=False).rstrip())
     if write is not None:
-        cmd = (f"pathbench match {campaign} --reference {reference} --controller {controller} "
-               f"--label {label} --budget {budget} --seed {seed} --write {write}")  # fmt: skip
+        cmd = (
+            f"pathbench match {campaign} --reference {reference} --controller {controller} "
+            f"--label {label} --budget {budget} --seed {seed} --write {write}"
+        )
         _write_fragment(write, label, m.entry(), cmd)
         _say(f"wrote {write}")
 
@@ -129,10 +152,13 @@ def match_table(m: Any, label: str) -> Table:
     from pathbench.longitudinal.matched import FIGURES
     from pathbench.sim.metrics import METRICS
 
-    tbl = new_table(f"{m.controller} matched to {m.reference} on the nominal car ({m.budget} "
-                    f"evaluations, J = {fmt(m.objective)}; settling time "
-                    f"{m.relative_error():+.1%})", "speed controller",
-                    *(f"{k} [{METRICS.get(k).unit}]" for k in FIGURES))  # fmt: skip
+    tbl = new_table(
+        f"{m.controller} matched to {m.reference} on the nominal car ({m.budget} "
+        f"evaluations, J = {fmt(m.objective)}; settling time "
+        f"{m.relative_error():+.1%})",
+        "speed controller",
+        *(f"{k} [{METRICS.get(k).unit}]" for k in FIGURES),
+    )
     tbl.add_row(m.reference, *(fmt(m.reference_step[k]) for k in FIGURES))
     tbl.add_row(label, *(fmt(m.step[k]) for k in FIGURES))
     return tbl

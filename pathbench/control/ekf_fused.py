@@ -111,9 +111,13 @@ def filter_step() -> Any:
     x, P = gain(x, P, ph, ph[0] + r_gnss, z_x - x[0], f_gnss)
     ph = P[:, 1]
     x, P = gain(x, P, ph, ph[1] + r_gnss, z_y - x[1], f_gnss)
-    interpreted = ca.Function("pathbench_ekf_step", [xs, ca.vec(ps), m, c],
-                              [ca.vertcat(*x), ca.vec(P)], ["x", "P", "m", "c"],
-                              ["x_next", "P_next"])  # fmt: skip
+    interpreted = ca.Function(
+        "pathbench_ekf_step",
+        [xs, ca.vec(ps), m, c],
+        [ca.vertcat(*x), ca.vec(P)],
+        ["x", "P", "m", "c"],
+        ["x_next", "P_next"],
+    )
     fn = _STEP["fn"] = codegen.compiled(interpreted)
     _STEP["interpreted"] = interpreted
     return fn

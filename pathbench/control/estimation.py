@@ -412,12 +412,15 @@ class SensorSuite:
         fn = filter_step() if fast else None
         self._fast = fn is not None
         if fn is not None:
-            pairs = [(np.array(ekf.x), np.array(ekf.P).ravel(order="F")),
-                     (np.zeros(7), np.zeros(49))]  # fmt: skip
+            pairs = [
+                (np.array(ekf.x), np.array(ekf.P).ravel(order="F")),
+                (np.zeros(7), np.zeros(49)),
+            ]
             self._m = np.zeros(len(STEP_M))
             self._m[0] = self.n_imu * dt  # the prediction interval
-            consts = np.array([ekf.lr, ekf.c_beta, ekf._qa, ekf._qr, ekf.r_enc, ekf.r_gyro,
-                               ekf.r_acc, ekf.r_gnss])  # fmt: skip
+            consts = np.array(
+                [ekf.lr, ekf.c_beta, ekf._qa, ekf._qr, ekf.r_enc, ekf.r_gyro, ekf.r_acc, ekf.r_gnss]
+            )
             self._pairs = pairs
             self._bound = [
                 codegen.BufferedCall(fn, [*pairs[i], self._m, consts], list(pairs[1 - i]))

@@ -88,8 +88,11 @@ def _notice(why: str) -> None:
     if _state["noticed"] or _state["quiet"]:
         return
     _state["noticed"] = True
-    print(f"pathbench: {why}; solvers run interpreted (same results, slower). "
-          "Set PATHBENCH_COMPILE=0 to silence this.", file=sys.stderr)  # fmt: skip
+    print(
+        f"pathbench: {why}; solvers run interpreted (same results, slower). "
+        "Set PATHBENCH_COMPILE=0 to silence this.",
+        file=sys.stderr,
+    )
 
 
 def compiled(fn: Any, patch: Callable[[str], str] | None = None) -> Any:

@@ -62,8 +62,10 @@ def dumps(obj: Any, *, compact: bool = False, indent: int | None = None) -> str:
     """
     seps = (",", ":") if compact else None
     try:  # the common case: nothing to replace, one pass in C
-        return json.dumps(obj, sort_keys=True, separators=seps, indent=indent,
-                          allow_nan=False, default=_plain)  # fmt: skip
+        return json.dumps(
+            obj, sort_keys=True, separators=seps, indent=indent, allow_nan=False, default=_plain
+        )
     except ValueError:  # a NaN or infinity somewhere
-        return json.dumps(finite(obj), sort_keys=True, separators=seps, indent=indent,
-                          allow_nan=False)  # fmt: skip
+        return json.dumps(
+            finite(obj), sort_keys=True, separators=seps, indent=indent, allow_nan=False
+        )

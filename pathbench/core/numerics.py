@@ -99,8 +99,12 @@ def _openblas_cores() -> dict[str, str]:
             handle = ctypes.CDLL(lib)
         except OSError:
             continue
-        for sym in ("scipy_openblas_get_corename64_", "scipy_openblas_get_corename",
-                    "openblas_get_corename64_", "openblas_get_corename"):  # fmt: skip
+        for sym in (
+            "scipy_openblas_get_corename64_",
+            "scipy_openblas_get_corename",
+            "openblas_get_corename64_",
+            "openblas_get_corename",
+        ):
             fn = getattr(handle, sym, None)
             if fn is not None:
                 fn.restype = ctypes.c_char_p

@@ -114,8 +114,11 @@ def parse_sweep(text: str) -> tuple[str, list[float]]:
     name, sep, spec = text.partition("=")
     name = name.strip()
     if not sep or not name or not spec.strip():
-        raise ConfigError(f"expected GAIN=SPEC, got {text!r}", key="--sweep",
-                          hint="e.g. k=0.5:8:16, k=0.1,1,5 or k=0.1:10:5:log")  # fmt: skip
+        raise ConfigError(
+            f"expected GAIN=SPEC, got {text!r}",
+            key="--sweep",
+            hint="e.g. k=0.5:8:16, k=0.1,1,5 or k=0.1:10:5:log",
+        )
     try:
         if ":" in spec:
             parts = spec.split(":")
@@ -128,8 +131,11 @@ def parse_sweep(text: str) -> tuple[str, list[float]]:
         else:
             value = [float(v) for v in spec.split(",") if v.strip()]
     except ValueError:
-        raise ConfigError(f"cannot read sweep {spec!r}", key=f"--sweep {name}",
-                          hint="lo:hi:n, lo:hi:n:log or a,b,c") from None  # fmt: skip
+        raise ConfigError(
+            f"cannot read sweep {spec!r}",
+            key=f"--sweep {name}",
+            hint="lo:hi:n, lo:hi:n:log or a,b,c",
+        ) from None
     try:
         return name, [float(v) for v in sweep_values(value, f"--sweep {name}")]
     except ConfigError as exc:

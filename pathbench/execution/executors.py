@@ -236,8 +236,9 @@ class ProcessPool:
         From :meth:`run`, if workers die before they are ready (they cannot start).
     """
 
-    def __init__(self, n: int, plugins: Sequence[PluginSource] = (),
-                 start_method: str | None = None) -> None:  # fmt: skip
+    def __init__(
+        self, n: int, plugins: Sequence[PluginSource] = (), start_method: str | None = None
+    ) -> None:
         self.n = max(1, int(n))
         self.plugins = list(plugins)
         self.ctx = mp.get_context(start_method or default_start_method())
@@ -326,8 +327,15 @@ class ProcessPool:
             for w in busy:
                 self._collect(w, ready, pending, on_result, timeout, walls)
 
-    def _collect(self, w: _Worker, ready: set[Any], pending: JobQueue, on_result: OnResult,
-                 timeout: float, walls: deque[float]) -> None:  # fmt: skip
+    def _collect(
+        self,
+        w: _Worker,
+        ready: set[Any],
+        pending: JobQueue,
+        on_result: OnResult,
+        timeout: float,
+        walls: deque[float],
+    ) -> None:
         """Take what a busy worker has sent; handle its death or its running job's
         timeout (the rest of its chunk goes back to the front of the queue)."""
         while w.chunk and w.conn in ready and w.conn.poll():
@@ -350,9 +358,15 @@ class ProcessPool:
             rest = list(w.chunk)
             self._replace(w)
             pending.extendleft(reversed(rest))
-            on_result(job, failed(job, f"worker process died ({why})",
-                                  f"the worker running this job died: {why}",
-                                  now - w.started))  # fmt: skip
+            on_result(
+                job,
+                failed(
+                    job,
+                    f"worker process died ({why})",
+                    f"the worker running this job died: {why}",
+                    now - w.started,
+                ),
+            )
         elif now - w.started > timeout:
             rest = list(w.chunk)
             self._replace(w)
@@ -394,8 +408,9 @@ def _exit_text(code: int | None) -> str:
 
 
 # --------------------------------------------------------------------------- dask
-def _dask_job(spec: dict[str, Any], plugins: list[PluginSource],
-              keep: str = "always") -> dict[str, Any]:  # fmt: skip
+def _dask_job(
+    spec: dict[str, Any], plugins: list[PluginSource], keep: str = "always"
+) -> dict[str, Any]:
     codegen.quiet()  # the client reports a missing compiler, once
     for p in plugins:
         load_plugin(p)
@@ -452,8 +467,9 @@ def dask_client(address: str | None, workers: int) -> Iterator[Any]:
 RETRIED = ("KilledWorker", "CancelledError", "CommClosedError")
 
 
-def _dask_chunk(tasks: list[tuple[dict[str, Any], str]],
-                plugins: list[PluginSource]) -> list[dict[str, Any]]:  # fmt: skip
+def _dask_chunk(
+    tasks: list[tuple[dict[str, Any], str]], plugins: list[PluginSource]
+) -> list[dict[str, Any]]:
     """A chunk of jobs in one Dask task: their outcomes, in order."""
     return [_dask_job(spec, plugins, keep) for spec, keep in tasks]
 
@@ -462,8 +478,14 @@ class _DaskRun:
     """One :func:`run_dask`: the futures in flight (a job alone, or a chunk of them), the
     retries and the wall-clock limits."""
 
-    def __init__(self, client: Any, on_result: OnResult, timeout: float,
-                 plugins: list[PluginSource], keep: Mapping[str, str] | None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        client: Any,
+        on_result: OnResult,
+        timeout: float,
+        plugins: list[PluginSource],
+        keep: Mapping[str, str] | None,
+    ) -> None:
         self.client, self.on_result, self.timeout = client, on_result, timeout
         self.plugins, self.keep = plugins, keep or {}
         self.futures: dict[Any, list[Job]] = {}
@@ -479,8 +501,9 @@ class _DaskRun:
         self.attempts[job.job_id] = n + 1
         key = f"pathbench-{job.job_id}" + (f"-retry{n}" if n else "")
         kept = self.keep.get(job.job_id, "always")
-        fut = self.client.submit(_dask_job, job.spec, self.plugins, kept, key=key, pure=False,
-                                 retries=0)  # fmt: skip
+        fut = self.client.submit(
+            _dask_job, job.spec, self.plugins, kept, key=key, pure=False, retries=0
+        )
         self.futures[fut] = [job]
         self.single.add(fut)
 
@@ -492,8 +515,7 @@ class _DaskRun:
             return
         tasks = [(j.spec, self.keep.get(j.job_id, "always")) for j in chunk]
         key = f"pathbench-chunk-{chunk[0].job_id}-{len(chunk)}"
-        fut = self.client.submit(_dask_chunk, tasks, self.plugins, key=key, pure=False,
-                                 retries=0)  # fmt: skip
+        fut = self.client.submit(_dask_chunk, tasks, self.plugins, key=key, pure=False, retries=0)
         self.futures[fut] = chunk
         self.chunks += 1
 
@@ -516,10 +538,14 @@ class _DaskRun:
                 # once more; a job that kills its worker kills the second one too
                 self.submit(jobs[0])
             else:
-                why = "worker process died (KilledWorker)" if name == "KilledWorker" else (
-                    f"{name}: {exc}")  # fmt: skip
-                self.on_result(jobs[0], failed(jobs[0], why, f"the Dask task failed: {name}: "
-                                               f"{exc}"))  # fmt: skip
+                why = (
+                    "worker process died (KilledWorker)"
+                    if name == "KilledWorker"
+                    else (f"{name}: {exc}")
+                )
+                self.on_result(
+                    jobs[0], failed(jobs[0], why, f"the Dask task failed: {name}: {exc}")
+                )
             fut.release()
             return
         for job, out in zip(jobs, outs, strict=True):

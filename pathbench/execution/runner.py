@@ -28,8 +28,16 @@ from pathbench.execution.executors import (
 )
 from pathbench.results.store import ResultsDir, now_iso, write_text
 
-__all__ = ["EXECUTORS", "ProcessPool", "RunSummary", "dask_client", "parse_only", "run_campaign",
-           "run_dask", "run_serial"]  # fmt: skip
+__all__ = [
+    "EXECUTORS",
+    "ProcessPool",
+    "RunSummary",
+    "dask_client",
+    "parse_only",
+    "run_campaign",
+    "run_dask",
+    "run_serial",
+]
 
 
 # --------------------------------------------------------------------------- campaign
@@ -185,8 +193,11 @@ def run_campaign(
     if executor not in EXECUTORS:
         from pathbench.core.registry import suggest
 
-        raise ConfigError(f"unknown executor '{executor}'", key="--executor",
-                          hint=suggest(executor, list(EXECUTORS)))  # fmt: skip
+        raise ConfigError(
+            f"unknown executor '{executor}'",
+            key="--executor",
+            hint=suggest(executor, list(EXECUTORS)),
+        )
     only = only or {}
     check_only(campaign, only)
     res = ResultsDir(out or Path("results") / campaign.name)
@@ -205,10 +216,16 @@ def run_campaign(
     summary.outdated, summary.moved = outdated, moved
     summary.stale = _stale(states, set(all_ids))
     n_workers = max(1, workers or os.cpu_count() or 1)
-    info = {"campaign": campaign.name, "campaign_hash": campaign.campaign_hash,
-            "traces": (traces or campaign.traces).to_plain() if keep_traces else "none",
-            "campaign_file": campaign.source, "jobs": len(all_jobs), "started": now_iso(),
-            "executor": executor, "workers": n_workers if executor != "serial" else 1}  # fmt: skip
+    info = {
+        "campaign": campaign.name,
+        "campaign_hash": campaign.campaign_hash,
+        "traces": (traces or campaign.traces).to_plain() if keep_traces else "none",
+        "campaign_file": campaign.source,
+        "jobs": len(all_jobs),
+        "started": now_iso(),
+        "executor": executor,
+        "workers": n_workers if executor != "serial" else 1,
+    }
     res.write_manifest({**info, "finished": None, "state": "running"})
     todo_ids = set(job_ids(todo))
     done = _status_counts(states, [j for j in job_ids(selected) if j not in todo_ids])
@@ -224,8 +241,17 @@ def run_campaign(
     state = "finished"
     try:
         timeout = float(job_timeout_s or campaign.job_timeout_s)
-        _dispatch(executor, todo, on_result, timeout, n_workers, address, campaign, keep,
-                  str(res.traces_dir))  # fmt: skip
+        _dispatch(
+            executor,
+            todo,
+            on_result,
+            timeout,
+            n_workers,
+            address,
+            campaign,
+            keep,
+            str(res.traces_dir),
+        )
     except KeyboardInterrupt:
         state = "interrupted"
         raise
@@ -238,10 +264,17 @@ def run_campaign(
             progress.finish()
         # writes the last records first
         rows = res.write_metrics(all_jobs, campaign.units, axes=campaign.axes)
-        res.write_manifest({**info, "finished": now_iso(), "state": state,
-                            "wall_s": summary.wall_s, "rows": rows,
-                            "counts": dict(res.status_counts(all_ids)),
-                            "missing": len(all_jobs) - rows})  # fmt: skip
+        res.write_manifest(
+            {
+                **info,
+                "finished": now_iso(),
+                "state": state,
+                "wall_s": summary.wall_s,
+                "rows": rows,
+                "counts": dict(res.status_counts(all_ids)),
+                "missing": len(all_jobs) - rows,
+            }
+        )
     return summary
 
 
@@ -342,8 +375,14 @@ def _dispatch(
     if executor != "serial":
         prepare(todo)  # compile shared solvers once, here, before the workers start
     if executor == "serial":
-        run_serial(todo, on_result, timeout=timeout, plugins=campaign.plugins, keep=keep,
-                   trace_dir=trace_dir)  # fmt: skip
+        run_serial(
+            todo,
+            on_result,
+            timeout=timeout,
+            plugins=campaign.plugins,
+            keep=keep,
+            trace_dir=trace_dir,
+        )
     elif executor == "process":
         with ProcessPool(min(n_workers, len(todo)), campaign.plugins) as pool:
             pool.run(todo, on_result, timeout=timeout, keep=keep, trace_dir=trace_dir)
@@ -352,8 +391,15 @@ def _dispatch(
         # simulated time per unit of tracker cost: conservative, so chunks stay small)
         est = sum(estimated_cost(j) for j in todo) / len(todo) / 500.0
         with dask_client(address, n_workers) as client:
-            run_dask(todo, on_result, timeout=timeout, client=client, plugins=campaign.plugins,
-                     keep=keep, chunk=chunk_size(est, len(todo), n_workers))  # fmt: skip
+            run_dask(
+                todo,
+                on_result,
+                timeout=timeout,
+                client=client,
+                plugins=campaign.plugins,
+                keep=keep,
+                chunk=chunk_size(est, len(todo), n_workers),
+            )
 
 
 _LENGTHS: dict[str, float] = {}

@@ -33,8 +33,16 @@ from pathbench.longitudinal.plant_models import Fit, choose, fit_all, linearised
 from pathbench.model.vehicle.params import VehicleParams
 
 #: the symbols the messages use for the parameters
-SYMBOL = {"k": "k", "K": "K", "tau": "τ", "tau1": "τ1", "tau2": "τ2", "theta": "θ", "b": "b",
-          "c": "c"}  # fmt: skip
+SYMBOL = {
+    "k": "k",
+    "K": "K",
+    "tau": "τ",
+    "tau1": "τ1",
+    "tau2": "τ2",
+    "theta": "θ",
+    "b": "b",
+    "c": "c",
+}
 #: the display names of the structures
 TITLE = {"integrator": "integrator + dead time", "fopdt": "FOPDT", "second_order": "2nd order"}
 
@@ -172,8 +180,15 @@ class Identification:
                 unit = {"theta": " s", "tau": " s", "tau1": " s", "tau2": " s"}.get(p, "")
                 mark = " (not identifiable)" if p in f.unidentifiable() else ""
                 parts.append(f"{SYMBOL[p]}={plain(val)} ± {plain((hi - lo) / 2, 2)}{unit}{mark}")
-            rows.append((TITLE[name], ", ".join(parts), f"{f.r2:.5f}", f"{f.bic:.1f}",
-                         "chosen" if name == self.chosen else ""))  # fmt: skip
+            rows.append(
+                (
+                    TITLE[name],
+                    ", ".join(parts),
+                    f"{f.r2:.5f}",
+                    f"{f.bic:.1f}",
+                    "chosen" if name == self.chosen else "",
+                )
+            )
         return rows
 
     def warnings(self) -> list[str]:
@@ -183,15 +198,19 @@ class Identification:
         k, ks = f.slope()
         slope = f"{k:.4g} ± {1.96 * ks:.2g} m/s² per unit throttle"
         if self.chosen == "integrator":
-            out.append(f"no time constant is visible in the {dur} record (BIC chooses an "
-                       f"integrator): τ is much longer than the record; only the initial "
-                       f"slope K/τ = {slope} is identified")  # fmt: skip
+            out.append(
+                f"no time constant is visible in the {dur} record (BIC chooses an "
+                f"integrator): τ is much longer than the record; only the initial "
+                f"slope K/τ = {slope} is identified"
+            )
         bad = [p for p in f.unidentifiable() if p != "tau2"]
         if bad:
             tau = "τ" if self.chosen == "fopdt" else "τ1"
-            out.append(f"{', '.join(SYMBOL[p] for p in bad)} not identifiable from a {dur} "
-                       f"record (95 % interval wider than the value): only K/{tau} = "
-                       f"{slope} is")  # fmt: skip
+            out.append(
+                f"{', '.join(SYMBOL[p] for p in bad)} not identifiable from a {dur} "
+                f"record (95 % interval wider than the value): only K/{tau} = "
+                f"{slope} is"
+            )
         if "tau2" in f.unidentifiable():
             out.append("the second lag τ2 is not identifiable from this record")
         hint = self.suggestion()
@@ -212,11 +231,12 @@ class Identification:
         tau = min(max(tau, f.duration), 20.0 * f.duration)
         period = _rounded(tau / 2, 10.0)
         slope = max(abs(f.slope()[0]), 1e-6)
-        amp = min(self.experiment["amplitude"],
-                  0.1 * self.experiment["v0_kmh"] / 3.6 / (slope * period / 2))  # fmt: skip
+        amp = min(
+            self.experiment["amplitude"],
+            0.1 * self.experiment["v0_kmh"] / 3.6 / (slope * period / 2),
+        )
         amp = float(f"{amp:.2g}")
-        return (f"--duration {_rounded(4 * tau, 50.0):g} --period {period:g} "
-                f"--amplitude {amp:g}")  # fmt: skip
+        return f"--duration {_rounded(4 * tau, 50.0):g} --period {period:g} --amplitude {amp:g}"
 
     def summary_lines(self) -> list[str]:
         """The choice, the warnings, the design and the check, in words."""
@@ -253,11 +273,25 @@ class Identification:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able record (``ident.json``)."""
-        return {"source": self.source, "experiment": self.experiment, "chosen": self.chosen,
-                "fits": {n: f.to_dict() for n, f in self.fits.items()},
-                "warnings": self.warnings(), "suggestion": self.suggestion(),
-                "truth": self.truth, "design": self.design, "check": self.check,
-                "check_vehicle": self.check_vehicle, "target_kmh": self.target_kmh}  # fmt: skip
+        return {
+            "source": self.source,
+            "experiment": self.experiment,
+            "chosen": self.chosen,
+            "fits": {n: f.to_dict() for n, f in self.fits.items()},
+            "warnings": self.warnings(),
+            "suggestion": self.suggestion(),
+            "truth": self.truth,
+            "design": self.design,
+            "check": self.check,
+            "check_vehicle": self.check_vehicle,
+            "target_kmh": self.target_kmh,
+        }
+
+
+def _fit_label(name: str, fit: Fit, chosen: str) -> str:
+    """The legend label of one fitted model: its title, R², BIC and whether BIC chose it."""
+    mark = ", chosen" if name == chosen else ""
+    return f"{TITLE[name]} (R² {fit.r2:.4f}, BIC {fit.bic:.0f}{mark})"
 
 
 def identify_plant(
@@ -294,27 +328,46 @@ def identify_plant(
         source = str(csv)
     else:
         assert veh is not None
-        t, u, v = excite(veh, input_, amplitude=amplitude, period=period, duration=duration,
-                         v0_kmh=v0_kmh, noise=noise)  # fmt: skip
+        t, u, v = excite(
+            veh,
+            input_,
+            amplitude=amplitude,
+            period=period,
+            duration=duration,
+            v0_kmh=v0_kmh,
+            noise=noise,
+        )
         source = f"simulated {veh.name}, {input_} input"
-        experiment = {"input": input_, "amplitude": amplitude, "period": period,
-                      "duration": duration, "v0_kmh": v0_kmh, "noise": noise}  # fmt: skip
+        experiment = {
+            "input": input_,
+            "amplitude": amplitude,
+            "period": period,
+            "duration": duration,
+            "v0_kmh": v0_kmh,
+            "noise": noise,
+        }
     fits = fit_all(t, u, v)
     chosen = choose(fits)
     design = design_pid(fits[chosen].model, target_kmh / 3.6, rise_time=rise_time)
     check = check_on_simulator(veh, design, target_kmh) if veh is not None else None
     truth = linearised(veh, float(np.mean(v))) if (veh is not None and csv is None) else None
     res = Identification(
-        source, fits, chosen, design, check,
+        source,
+        fits,
+        chosen,
+        design,
+        check,
         veh.name if (veh is not None and check is not None) else None,
-        target_kmh, experiment, truth, str(csv) if csv is not None else None,
-    )  # fmt: skip
+        target_kmh,
+        experiment,
+        truth,
+        str(csv) if csv is not None else None,
+    )
     if out is None:
         return res
     dest = FsPath(out)
     dest.mkdir(parents=True, exist_ok=True)
-    curves = {f"{TITLE[n]} (R² {f.r2:.4f}, BIC {f.bic:.0f}{', chosen' if n == chosen else ''})":
-              f.model.simulate(t, u, f.v0) for n, f in fits.items()}  # fmt: skip
+    curves = {_fit_label(n, f, chosen): f.model.simulate(t, u, f.v0) for n, f in fits.items()}
     save(identification_fit(t, u, v, curves), dest / "fit.png")
     write_json(dest / "ident.json", res.to_dict())
     write_text(dest / "pid.yaml", res.snippet() + "\n")

@@ -56,14 +56,18 @@ def nominal_job(campaign: Campaign, label: str) -> Job:
     for job in campaign.jobs:
         lbl = job.axes.get("speed_controller")
         labels.append(lbl)
-        if lbl == label and all(neutral(k, v) for k, v in job.axes.items()
-                                if k.startswith(("plant.", "road."))):  # fmt: skip
+        if lbl == label and all(
+            neutral(k, v) for k, v in job.axes.items() if k.startswith(("plant.", "road."))
+        ):
             return job
     from pathbench.core.registry import suggest
 
     known = sorted({str(x) for x in labels if x})
-    raise ConfigError(f"no nominal job of speed controller '{label}' in {campaign.name}",
-                      key="--reference", hint=suggest(label, known))  # fmt: skip
+    raise ConfigError(
+        f"no nominal job of speed controller '{label}' in {campaign.name}",
+        key="--reference",
+        hint=suggest(label, known),
+    )
 
 
 def with_speed_controller(job: Job, name: str, params: dict[str, float]) -> Job:
@@ -82,8 +86,9 @@ def step_of(job: Job) -> tuple[dict[str, float], np.ndarray]:
     return {k: float(res.metrics[k]) for k in FIGURES}, np.asarray(res.trace["v"], float)
 
 
-def mismatch(fig: dict[str, float], ref: dict[str, float], v: np.ndarray, v_ref: np.ndarray,
-             target: float) -> float:  # fmt: skip
+def mismatch(
+    fig: dict[str, float], ref: dict[str, float], v: np.ndarray, v_ref: np.ndarray, target: float
+) -> float:
     """``J`` of the module docstring (0 for an identical response); ``target`` [m/s]."""
     bad = [k for k in ("settling_time", "rise_time") if not math.isfinite(fig[k])]
     if bad:
@@ -126,8 +131,10 @@ class Match:
 
     def entry(self) -> dict[str, Any]:
         """The campaign entry of the matched variant."""
-        return {"speed_controller": self.controller,
-                **{k: float(f"{v:.6g}") for k, v in self.gains.items()}}  # fmt: skip
+        return {
+            "speed_controller": self.controller,
+            **{k: float(f"{v:.6g}") for k, v in self.gains.items()},
+        }
 
     def at_bound(self) -> list[str]:
         """Tuned gains within 1 % (on the log scale of the search box) of an end of their
@@ -163,8 +170,11 @@ def match_speed_controller(
     from pathbench.control.speed import SPEED_CONTROLLERS
 
     if budget < 2 * population or budget % population:
-        raise ConfigError(f"must be a multiple of the population ({population}), at least "
-                          f"{2 * population}; got {budget}", key="--budget")  # fmt: skip
+        raise ConfigError(
+            f"must be a multiple of the population ({population}), at least "
+            f"{2 * population}; got {budget}",
+            key="--budget",
+        )
     cls = SPEED_CONTROLLERS.get(controller)
     defaults = asdict(cls.Params())
     for g in tuned:
@@ -174,8 +184,10 @@ def match_speed_controller(
     ref, v_ref = step_of(ref_job)
     target = float(ref_job.spec["speed_kmh"]) / 3.6
     if not all(math.isfinite(ref[k]) for k in ("settling_time", "rise_time")):
-        raise ConfigError(f"the reference '{reference}' does not settle on the nominal car: "
-                          "nothing to match", key="--reference")  # fmt: skip
+        raise ConfigError(
+            f"the reference '{reference}' does not settle on the nominal car: nothing to match",
+            key="--reference",
+        )
     box = {g: (defaults[g] / 10, defaults[g] * 10) for g in tuned}
     lo = np.log([defaults[g] / 10 for g in tuned])
     hi = np.log([defaults[g] * 10 for g in tuned])
@@ -194,11 +206,28 @@ def match_speed_controller(
         evals.append({**{g: p[g] for g in tuned}, **fig, "J": j})
         return j
 
-    differential_evolution(cost, list(zip(lo, hi, strict=True)), init=init,
-                           maxiter=budget // population - 1, tol=0.0, atol=-1.0, polish=False,
-                           rng=seed)  # fmt: skip
+    differential_evolution(
+        cost,
+        list(zip(lo, hi, strict=True)),
+        init=init,
+        maxiter=budget // population - 1,
+        tol=0.0,
+        atol=-1.0,
+        polish=False,
+        rng=seed,
+    )
     best = min(evals, key=lambda e: e["J"])
     gains = {k: float(v) for k, v in defaults.items() if isinstance(v, int | float)}
     gains.update({g: best[g] for g in tuned})
-    return Match(reference, controller, ref, gains, {k: best[k] for k in FIGURES}, best["J"],
-                 len(evals), seed, box, evals)  # fmt: skip
+    return Match(
+        reference,
+        controller,
+        ref,
+        gains,
+        {k: best[k] for k in FIGURES},
+        best["J"],
+        len(evals),
+        seed,
+        box,
+        evals,
+    )

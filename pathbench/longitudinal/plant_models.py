@@ -260,16 +260,36 @@ class Fit:
         params = {}
         for name, val in self.values.items():
             lo, hi = self.interval(name)
-            params[name] = {"value": val, "unit": units[name], "stderr": self.stderr[name],
-                            "ci95": [lo, hi]}  # fmt: skip
+            params[name] = {
+                "value": val,
+                "unit": units[name],
+                "stderr": self.stderr[name],
+                "ci95": [lo, hi],
+            }
         k, ks = self.slope()
-        return {"structure": self.structure, "params": params, "slope": [k, ks],
-                "rss": self.rss, "r2": self.r2, "aic": self.aic, "bic": self.bic, "n": self.n,
-                "rho": self.rho, "unidentifiable": self.unidentifiable()}  # fmt: skip
+        return {
+            "structure": self.structure,
+            "params": params,
+            "slope": [k, ks],
+            "rss": self.rss,
+            "r2": self.r2,
+            "aic": self.aic,
+            "bic": self.bic,
+            "n": self.n,
+            "rho": self.rho,
+            "unidentifiable": self.unidentifiable(),
+        }
 
 
-def _fit(structure: str, t: np.ndarray, u: np.ndarray, v: np.ndarray, starts: list[list[float]],
-         lo: list[float], hi: list[float]) -> Fit:  # fmt: skip
+def _fit(
+    structure: str,
+    t: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    starts: list[list[float]],
+    lo: list[float],
+    hi: list[float],
+) -> Fit:
     """Least squares from each start, best kept. The initial speed is estimated with the
     model's parameters (a nuisance parameter): started from the first noisy sample, an
     integrating plant would carry that sample's error through the whole record."""
@@ -298,11 +318,22 @@ def _fit(structure: str, t: np.ndarray, u: np.ndarray, v: np.ndarray, starts: li
         cov = np.full((p, p), math.nan)
     cov = cov[:-1, :-1]
     names = [f.name for f in fields(cls)]
-    se = {nm: math.sqrt(cov[i, i]) if cov[i, i] >= 0 else math.nan
-          for i, nm in enumerate(names)}  # fmt: skip
+    se = {nm: math.sqrt(cov[i, i]) if cov[i, i] >= 0 else math.nan for i, nm in enumerate(names)}
     ll = n * math.log(max(rss, 1e-300) / n)
-    return Fit(structure, model, se, cov, rss, r_squared(v, v + e), ll + 2 * p,
-               ll + p * math.log(n), n, float(t[-1] - t[0]), rho, float(best.x[-1]))  # fmt: skip
+    return Fit(
+        structure,
+        model,
+        se,
+        cov,
+        rss,
+        r_squared(v, v + e),
+        ll + 2 * p,
+        ll + p * math.log(n),
+        n,
+        float(t[-1] - t[0]),
+        rho,
+        float(best.x[-1]),
+    )
 
 
 def fit_integrator(t: np.ndarray, u: np.ndarray, v: np.ndarray) -> Fit:
@@ -310,8 +341,9 @@ def fit_integrator(t: np.ndarray, u: np.ndarray, v: np.ndarray) -> Fit:
     a = np.vstack([u - np.mean(u), np.ones_like(u)]).T
     k0, c0 = np.linalg.lstsq(a, np.gradient(v, t), rcond=None)[0]
     c0 = c0 - k0 * float(np.mean(u))
-    return _fit("integrator", t, u, v, [[k0, 0.2, c0]], [-np.inf, 0.0, -np.inf],
-                [np.inf, 5.0, np.inf])  # fmt: skip
+    return _fit(
+        "integrator", t, u, v, [[k0, 0.2, c0]], [-np.inf, 0.0, -np.inf], [np.inf, 5.0, np.inf]
+    )
 
 
 def fit_fopdt(t: np.ndarray, u: np.ndarray, v: np.ndarray) -> Fit:
@@ -327,15 +359,25 @@ def fit_second_order(t: np.ndarray, u: np.ndarray, v: np.ndarray, first: Fit) ->
     fo = first.model
     x0 = [fo.K, fo.tau, max(0.1 * fo.tau, 0.05), fo.theta, fo.b]
     x1 = [fo.K, fo.tau, max(fo.theta, 0.05), 0.0, fo.b]
-    return _fit("second_order", t, u, v, [x0, x1], [1e-6, 0.05, 0.01, 0.0, -np.inf],
-                [np.inf, 1e4, 1e3, 5.0, np.inf])  # fmt: skip
+    return _fit(
+        "second_order",
+        t,
+        u,
+        v,
+        [x0, x1],
+        [1e-6, 0.05, 0.01, 0.0, -np.inf],
+        [np.inf, 1e4, 1e3, 5.0, np.inf],
+    )
 
 
 def fit_all(t: np.ndarray, u: np.ndarray, v: np.ndarray) -> dict[str, Fit]:
     """The three structures fitted to one record."""
     fo = fit_fopdt(t, u, v)
-    return {"integrator": fit_integrator(t, u, v), "fopdt": fo,
-            "second_order": fit_second_order(t, u, v, fo)}  # fmt: skip
+    return {
+        "integrator": fit_integrator(t, u, v),
+        "fopdt": fo,
+        "second_order": fit_second_order(t, u, v, fo),
+    }
 
 
 def choose(fits: dict[str, Fit]) -> str:
@@ -348,6 +390,9 @@ def linearised(vehicle: VehicleParams, v0: float) -> dict[str, float]:
     not power-limited): ``τ = m / (2 c_d v0)`` [s], ``K = F_max / (2 c_d v0)`` [m/s],
     ``K/τ = F_max / m`` [m/s²]; the powertrain lag is the second lag."""
     dfdv = 2.0 * vehicle.drag_coeff * v0
-    return {"tau": vehicle.mass / dfdv, "K": vehicle.max_drive_force / dfdv,
-            "slope": vehicle.max_drive_force / vehicle.mass,
-            "tau2": vehicle.powertrain_tau}  # fmt: skip
+    return {
+        "tau": vehicle.mass / dfdv,
+        "K": vehicle.max_drive_force / dfdv,
+        "slope": vehicle.max_drive_force / vehicle.mass,
+        "tau2": vehicle.powertrain_tau,
+    }

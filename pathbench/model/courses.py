@@ -264,8 +264,9 @@ class Waypoints:
                 raise ParamError("file", "a waypoint course needs a CSV file or points")
             sizes = {len(p) for p in self.points}
             if not sizes <= {2, 4} or len(sizes) > 1:
-                raise ParamError("points", "each point must be [x, y] or [x, y, w_right, "
-                                 "w_left], all alike")  # fmt: skip
+                raise ParamError(
+                    "points", "each point must be [x, y] or [x, y, w_right, w_left], all alike"
+                )
             require(self, positive=("laps", "max_curvature"))
             if self.laps > 1 and self.closed is False:
                 raise ParamError("laps", "an open course has one lap (set closed: true)")
@@ -274,14 +275,19 @@ class Waypoints:
     def build(p: Params) -> Path:
         if p.points:
             pts = np.asarray(p.points, dtype=float)
-            track = Track(pts[:, 0], pts[:, 1], *((pts[:, 3], pts[:, 2]) if pts.shape[1] == 4
-                                                  else (None, None)), None)  # fmt: skip
+            track = Track(
+                pts[:, 0],
+                pts[:, 1],
+                *((pts[:, 3], pts[:, 2]) if pts.shape[1] == 4 else (None, None)),
+                None,
+            )
         else:
             track = read_track_csv(p.file)
         widths = None if track.left is None else (track.left, track.right)
         try:
-            path = Path.from_waypoints(track.x, track.y, closed=p.closed, widths=widths,
-                                       max_curvature=p.max_curvature)  # fmt: skip
+            path = Path.from_waypoints(
+                track.x, track.y, closed=p.closed, widths=widths, max_curvature=p.max_curvature
+            )
         except WaypointError as exc:
             if track.lines is None:
                 raise ParamError("points", f"point {exc.index}: {exc.reason}") from None
@@ -291,8 +297,11 @@ class Waypoints:
             raise ConfigError(str(exc), file=p.file or None) from None
         if p.laps > 1:
             if not path.closed:
-                raise ParamError("laps", "only a closed track has laps (its first and last "
-                                 "points are not within 1 cm: set closed: true)")  # fmt: skip
+                raise ParamError(
+                    "laps",
+                    "only a closed track has laps (its first and last "
+                    "points are not within 1 cm: set closed: true)",
+                )
             path = path.repeat(p.laps)
         return path
 
@@ -309,8 +318,10 @@ class Track(NamedTuple):
 
 
 #: accepted spellings of the width columns (each also with the unit suffix ``_m``)
-WIDTH_COLUMNS = {"right": ("w_tr_right", "w_right", "width_right"),
-                 "left": ("w_tr_left", "w_left", "width_left")}  # fmt: skip
+WIDTH_COLUMNS = {
+    "right": ("w_tr_right", "w_right", "width_right"),
+    "left": ("w_tr_left", "w_left", "width_left"),
+}
 
 
 def read_track_csv(file: str | os.PathLike[str]) -> Track:
@@ -332,24 +343,33 @@ def read_track_csv(file: str | os.PathLike[str]) -> Track:
     from pathbench.core.csvio import read_columns, read_rows
 
     header = read_rows(file, "waypoint")[0]
-    found = {side: next((n for n in names if n in header or f"{n}_m" in header), None)
-             for side, names in WIDTH_COLUMNS.items()}  # fmt: skip
+    found = {
+        side: next((n for n in names if n in header or f"{n}_m" in header), None)
+        for side, names in WIDTH_COLUMNS.items()
+    }
     want: list[str] = ["x", "y"]
     if found["right"] and found["left"]:
         want += [found["right"], found["left"]]
     elif found["right"] or found["left"]:
         has, lacks = ("right", "left") if found["right"] else ("left", "right")
-        raise ConfigError(f"a {has} track width column ({found[has]}) but no {lacks} one",
-                          file=str(file), line=1,
-                          hint=" or ".join(WIDTH_COLUMNS[lacks]))  # fmt: skip
+        raise ConfigError(
+            f"a {has} track width column ({found[has]}) but no {lacks} one",
+            file=str(file),
+            line=1,
+            hint=" or ".join(WIDTH_COLUMNS[lacks]),
+        )
     units = {c: "m" for c in want}
     cols = read_columns(file, tuple(want), what="waypoint", min_rows=3, units=units)
     x, y, lines = cols["x"], cols["y"], cols["_line"]
     same = np.nonzero(np.hypot(np.diff(x), np.diff(y)) < 1e-9)[0]
     if len(same):
         line = int(lines[same[0] + 1])
-        raise ConfigError(f"row {line}: the same point as the row before (a duplicate "
-                          "waypoint)", file=str(file), line=line, hint="remove it")  # fmt: skip
+        raise ConfigError(
+            f"row {line}: the same point as the row before (a duplicate waypoint)",
+            file=str(file),
+            line=line,
+            hint="remove it",
+        )
     if len(want) == 2:
         return Track(x, y, None, None, lines)
     right, left = cols[want[2]], cols[want[3]]

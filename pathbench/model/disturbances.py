@@ -61,8 +61,9 @@ class RoadSpec:
     @property
     def active(self) -> bool:
         """True if any disturbance is present."""
-        return any((self.bank, self.wind_force_n, self.gust_std_n, self.bump_force_std_n,
-                    self.grade_pct))  # fmt: skip
+        return any(
+            (self.bank, self.wind_force_n, self.gust_std_n, self.bump_force_std_n, self.grade_pct)
+        )
 
     def to_spec(self) -> dict[str, float]:
         """The fields for a job spec: ``grade_pct`` only when set, so that the ids of jobs

@@ -75,9 +75,11 @@ def _check_turns(xs: np.ndarray, ys: np.ndarray, idx: np.ndarray, closed: bool) 
     back = np.nonzero(dots < 0.0)[0]
     if len(back):
         j = int(back[0]) + 1
-        raise WaypointError("the path turns back on itself at this point (more than 90° "
-                            "between the segments to and from it: a point out of order?)",
-                            int(idx[j % len(idx)]))  # fmt: skip
+        raise WaypointError(
+            "the path turns back on itself at this point (more than 90° "
+            "between the segments to and from it: a point out of order?)",
+            int(idx[j % len(idx)]),
+        )
 
 
 def _check_curvature(spl: object, knots: np.ndarray, idx: np.ndarray, limit: float) -> None:
@@ -89,9 +91,11 @@ def _check_curvature(spl: object, knots: np.ndarray, idx: np.ndarray, limit: flo
     k = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / (v2 * np.sqrt(v2))
     j = int(np.argmax(k))
     if k[j] > limit:
-        raise WaypointError(f"curvature {k[j]:.3g} 1/m (radius {1 / k[j]:.3g} m) beyond the "
-                            f"limit {limit:g} 1/m: uneven spacing or a glitch in the points?",
-                            int(idx[j // 8]))  # fmt: skip
+        raise WaypointError(
+            f"curvature {k[j]:.3g} 1/m (radius {1 / k[j]:.3g} m) beyond the "
+            f"limit {limit:g} 1/m: uneven spacing or a glitch in the points?",
+            int(idx[j // 8]),
+        )
 
 
 class Projection(NamedTuple):
@@ -301,10 +305,16 @@ class Path:
         spl = CubicSpline(knots, pts, bc_type=bc)
         _check_curvature(spl, knots, idx, max_curvature)
         c = spl.c  # shape (4, n-1, 2), highest power first
-        segs = [(_CUBIC, float(knots[i]), float(knots[i + 1] - knots[i]),
-                 *(float(c[p, i, 0]) for p in (3, 2, 1, 0)),
-                 *(float(c[p, i, 1]) for p in (3, 2, 1, 0)))
-                for i in range(len(knots) - 1)]  # fmt: skip
+        segs = [
+            (
+                _CUBIC,
+                float(knots[i]),
+                float(knots[i + 1] - knots[i]),
+                *(float(c[p, i, 0]) for p in (3, 2, 1, 0)),
+                *(float(c[p, i, 1]) for p in (3, 2, 1, 0)),
+            )
+            for i in range(len(knots) - 1)
+        ]
         w = None if wl is None or wr is None else (knots, wl, wr)
         return cls(segs, widths=w, **kwargs)
 
@@ -322,8 +332,7 @@ class Path:
         if not self.closed:
             raise ValueError("only a closed path (it ends where it starts) has laps")
         one = self.length
-        segs = [(seg[0], seg[1] + k * one, *seg[2:]) for k in range(int(laps))
-                for seg in self._seg]  # fmt: skip
+        segs = [(seg[0], seg[1] + k * one, *seg[2:]) for k in range(int(laps)) for seg in self._seg]
         return Path(segs, window=self.window, widths=self._widths, lap_length=self.lap_length)
 
     # ------------------------------------------------------------- evaluation

@@ -12,8 +12,15 @@ from matplotlib.figure import Figure
 from pathbench.plots.runs import BETTER, STYLE, one_axes, plt, score_cmap
 
 
-def stability_map(df: pd.DataFrame, sweep: str | None, *, color: str = "rho",
-                  title: str = "", ax: Any = None, legend: bool = True) -> Figure:  # fmt: skip
+def stability_map(
+    df: pd.DataFrame,
+    sweep: str | None,
+    *,
+    color: str = "rho",
+    title: str = "",
+    ax: Any = None,
+    legend: bool = True,
+) -> Figure:
     """Speed (x) × swept parameter (y), coloured by ``color`` (spectral radius by default,
     1 = the stability boundary, drawn as a line); simulated outcomes, where checked, as
     markers (white rings: converged, crosses: not)."""
@@ -34,10 +41,15 @@ def stability_map(df: pd.DataFrame, sweep: str | None, *, color: str = "rho",
             if color == "rho":
                 z = np.clip(z, 0.95, 1.05)
             # rho: lower is more stable; zeta, delay_margin: higher is better
-            mesh = ax.pcolormesh(speeds, vals, z, shading="nearest",
-                                 cmap=score_cmap(lower_is_better=color == "rho"),
-                                 vmin=0.95 if color == "rho" else None,
-                                 vmax=1.05 if color == "rho" else None)  # fmt: skip
+            mesh = ax.pcolormesh(
+                speeds,
+                vals,
+                z,
+                shading="nearest",
+                cmap=score_cmap(lower_is_better=color == "rho"),
+                vmin=0.95 if color == "rho" else None,
+                vmax=1.05 if color == "rho" else None,
+            )
             clip = " (clipped to 0.95–1.05)" if color == "rho" else ""
             fig.colorbar(mesh, ax=ax, label=f"{color}{clip}\n({BETTER})")
             rho = (
@@ -52,12 +64,26 @@ def stability_map(df: pd.DataFrame, sweep: str | None, *, color: str = "rho",
                 ok = done[done["sim_converged"] > 0.5]
                 bad = done[done["sim_converged"] <= 0.5]
                 # white-filled rings and white-edged crosses: seen on the dark and the light end
-                ax.scatter(ok["speed_kmh"], ok[sweep], s=16, facecolors="w", edgecolors="k",
-                           linewidths=0.8, label="simulated: converged")  # fmt: skip
+                ax.scatter(
+                    ok["speed_kmh"],
+                    ok[sweep],
+                    s=16,
+                    facecolors="w",
+                    edgecolors="k",
+                    linewidths=0.8,
+                    label="simulated: converged",
+                )
                 halo = [patheffects.withStroke(linewidth=2.4, foreground="w")]
-                ax.scatter(bad["speed_kmh"], bad[sweep], s=22, marker="x", color="k",
-                           linewidths=1.2, label="simulated: not converged",
-                           path_effects=halo)  # fmt: skip
+                ax.scatter(
+                    bad["speed_kmh"],
+                    bad[sweep],
+                    s=22,
+                    marker="x",
+                    color="k",
+                    linewidths=1.2,
+                    label="simulated: not converged",
+                    path_effects=halo,
+                )
                 if legend:
                     ax.legend(fontsize=7, loc="upper right")
             ax.set_xlabel("speed [km/h]")
@@ -102,6 +128,8 @@ def delay_maps(tables: dict[str, pd.DataFrame]) -> Figure:
             ax.set_title(name)
         for ax in axes[n:]:
             ax.set_visible(False)
-        fig.suptitle("stable where the spectral radius < 1 (black line: = 1); markers: the "
-                     "simulator (o converged, x not)")  # fmt: skip
+        fig.suptitle(
+            "stable where the spectral radius < 1 (black line: = 1); markers: the "
+            "simulator (o converged, x not)"
+        )
     return fig

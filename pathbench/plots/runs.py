@@ -104,8 +104,16 @@ def lost_strip(
             xs = np.asarray(xs, dtype=float)
             if not len(xs):  # a row kept empty, aligned with another panel's strip
                 continue
-            strip.plot(xs, np.full(len(xs), float(i)), "x", color=color, ms=6, mew=1.6,
-                       ls="none", label=name)  # fmt: skip
+            strip.plot(
+                xs,
+                np.full(len(xs), float(i)),
+                "x",
+                color=color,
+                ms=6,
+                mew=1.6,
+                ls="none",
+                label=name,
+            )
         strip.set_ylim(len(rows) - 0.5, -0.5)  # the first row on top
         strip.set_yticks(range(len(rows)), [n for n, _, _ in rows] if names else [])
         for tick, (_, color, _) in zip(strip.get_yticklabels(), rows, strict=False):
@@ -158,13 +166,21 @@ def job_figure(trace: Trace, path: Path | None = None, title: str = "") -> Figur
         ax_d.set_ylabel("road-wheel angle [deg]")
         ax_d.set_xlabel("distance travelled [m]")
         if len(trace) and np.isfinite(trace["steer"]).any():
-            ax_d.plot(trace["dist"], np.degrees(trace["steer_cmd"]), color="C1", lw=1.0,
-                      label="command")  # fmt: skip
+            ax_d.plot(
+                trace["dist"], np.degrees(trace["steer_cmd"]), color="C1", lw=1.0, label="command"
+            )
             ax_d.plot(trace["dist"], np.degrees(trace["steer"]), color="C0", label="actual")
             ax_d.legend(loc="best")
         else:  # a recorded drive without a steering column
-            ax_d.text(0.5, 0.5, "no steering angle recorded", transform=ax_d.transAxes,
-                      ha="center", va="center", color="0.4")  # fmt: skip
+            ax_d.text(
+                0.5,
+                0.5,
+                "no steering angle recorded",
+                transform=ax_d.transAxes,
+                ha="center",
+                va="center",
+                color="0.4",
+            )
         if "loc_err" in trace and np.nanmax(np.abs(trace["loc_err"]), initial=0.0) > 0:
             ax_l = ax_e.twinx()
             ax_l.plot(trace["dist"], trace["loc_err"] * 100.0, color="C3", lw=0.9, alpha=0.8)
@@ -216,19 +232,36 @@ def cte_grid(
                     labels.append(label)
                 c = f"C{labels.index(label) % 10}"
                 ls = "-" if tr.meta.get("status") == "ok" else ":"
-                ax.plot(tr["dist"] / scale, tr["cte"] * 100.0, color=c, ls=ls, label=label,
-                        zorder=3 - 0.01 * n)  # fmt: skip
+                ax.plot(
+                    tr["dist"] / scale,
+                    tr["cte"] * 100.0,
+                    color=c,
+                    ls=ls,
+                    label=label,
+                    zorder=3 - 0.01 * n,
+                )
             ax.axhline(0.0, color="0.3", lw=0.6)
             # scale to the runs that finished; a diverged run runs off the panel, marked
-            done = [tr for tr in runs.get((course, kmh), {}).values()
-                    if tr.meta.get("status") == "ok" and len(tr)]  # fmt: skip
+            done = [
+                tr
+                for tr in runs.get((course, kmh), {}).values()
+                if tr.meta.get("status") == "ok" and len(tr)
+            ]
             if done and len(done) < len(runs.get((course, kmh), {})):
                 lo = min(float(np.min(tr["cte"])) for tr in done) * 100.0
                 hi = max(float(np.max(tr["cte"])) for tr in done) * 100.0
                 pad = 0.15 * max(hi - lo, 1.0)
                 ax.set_ylim(lo - pad, hi + pad)
-                ax.text(0.98, 0.04, "dotted: diverged (off scale)", transform=ax.transAxes,
-                        ha="right", va="bottom", fontsize=6, color="0.35")  # fmt: skip
+                ax.text(
+                    0.98,
+                    0.04,
+                    "dotted: diverged (off scale)",
+                    transform=ax.transAxes,
+                    ha="right",
+                    va="bottom",
+                    fontsize=6,
+                    color="0.35",
+                )
             if i == 0:
                 ax.set_title(f"{kmh:g} km/h")
             if j == 0:
@@ -356,8 +389,9 @@ def compute_time(stats: Any, *, title: str = "", ax: Any = None) -> Figure:
     return fig
 
 
-def identification_fit(t: np.ndarray, u: np.ndarray, v: np.ndarray,
-                       fits: Mapping[str, np.ndarray]) -> Figure:  # fmt: skip
+def identification_fit(
+    t: np.ndarray, u: np.ndarray, v: np.ndarray, fits: Mapping[str, np.ndarray]
+) -> Figure:
     """Measured speed vs identified models (top) and the throttle input (bottom)."""
     with plt.rc_context(STYLE):
         fig = Figure(figsize=(8.0, 4.6), layout="constrained")
@@ -449,9 +483,11 @@ def degradation(
     n = len(curves)
     fig, axes = new_figure(1, n, size=(3.6 * n, 3.0), axes=axes)
     trackers = list(dict.fromkeys(c for t in curves.values() for c in t.columns))
-    losers = [t for t in trackers
-              if any(t in tb and np.isinf(tb[t].to_numpy(dtype=float)).any()
-                     for tb in curves.values())]  # fmt: skip
+    losers = [
+        t
+        for t in trackers
+        if any(t in tb and np.isinf(tb[t].to_numpy(dtype=float)).any() for tb in curves.values())
+    ]
     colour = {t: f"C{i % 10}" for i, t in enumerate(trackers)}  # one colour per tracker
     with plt.rc_context(STYLE):
         for k, (ax, (axis, table)) in enumerate(zip(axes[0], curves.items(), strict=True)):
@@ -463,10 +499,18 @@ def degradation(
             cols = list(table.columns)
             for j, trk in enumerate(cols):
                 y = vals[:, j]
-                ax.plot(x, np.where(np.isfinite(y), y, np.nan), marker="o", ms=4,
-                        color=colour[trk], label=trk)  # fmt: skip
-            lost = [(t, colour[t], x[np.isinf(vals[:, cols.index(t)])] if t in cols else x[:0])
-                    for t in losers]  # fmt: skip
+                ax.plot(
+                    x,
+                    np.where(np.isfinite(y), y, np.nan),
+                    marker="o",
+                    ms=4,
+                    color=colour[trk],
+                    label=trk,
+                )
+            lost = [
+                (t, colour[t], x[np.isinf(vals[:, cols.index(t)])] if t in cols else x[:0])
+                for t in losers
+            ]
             lost_strip(ax, lost, names=k == 0, label="× = median run lost" if k == 0 else "")
             ax.set_yscale("log")
             lo = min(0.8, float(np.min(finite)) * 0.9) if len(finite) else 0.8
@@ -480,10 +524,15 @@ def degradation(
             unit = (units or {}).get(axis, "")
             ax.set_xlabel(f"{axis} [{unit}]" if unit else axis)
             ax.set_ylabel(f"{metric} / nominal [-]")
-        handles = {h.get_label(): h for ax in axes[0] for h in ax.get_lines()
-                   if h.get_label() in colour}  # fmt: skip
-        fig.legend(list(handles.values()), list(handles), loc="outside lower center",
-                   ncols=min(len(handles), 6))  # fmt: skip
+        handles = {
+            h.get_label(): h for ax in axes[0] for h in ax.get_lines() if h.get_label() in colour
+        }
+        fig.legend(
+            list(handles.values()),
+            list(handles),
+            loc="outside lower center",
+            ncols=min(len(handles), 6),
+        )
         fig.suptitle(title or f"degradation of {metric}")
     if losers:
         settle(fig)

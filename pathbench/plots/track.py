@@ -47,8 +47,12 @@ def draw_path(ax: Any, path: Path, *, ds: float = 0.5, label: bool = True) -> No
         return
     nx, ny = -np.sin(smp["heading"]), np.cos(smp["heading"])
     left, right = w
-    ax.plot(smp["x"] + left * nx, smp["y"] + left * ny, **EDGE_STYLE,
-            label="track edges" if label else None)  # fmt: skip
+    ax.plot(
+        smp["x"] + left * nx,
+        smp["y"] + left * ny,
+        **EDGE_STYLE,
+        label="track edges" if label else None,
+    )
     ax.plot(smp["x"] - right * nx, smp["y"] - right * ny, **EDGE_STYLE)
 
 
@@ -78,8 +82,14 @@ def run_label(label: str, trace: Trace) -> str:
 def draw_run(ax: Any, trace: Trace, color: str, label: str | None, lw: float = 1.1) -> None:
     """A driven line; a lost run's ends in a × where it was lost."""
     end = {"marker": "X", "markevery": [len(trace) - 1], "ms": 9, "mec": "w", "mew": 0.8}
-    ax.plot(trace["x"], trace["y"], color=color, lw=lw, label=label,
-            **(end if is_lost(trace) and len(trace) else {}))  # fmt: skip
+    ax.plot(
+        trace["x"],
+        trace["y"],
+        color=color,
+        lw=lw,
+        label=label,
+        **(end if is_lost(trace) and len(trace) else {}),
+    )
 
 
 def name_undrawn(ax: Any, lost: Mapping[str, str] | None) -> None:
@@ -103,8 +113,10 @@ def worst_spots(
     labels = [label for label, tr in traces.items() if len(tr)]
     if not labels:
         return []
-    cols = {c: np.concatenate([np.asarray(traces[lb][c], dtype=float) for lb in labels])
-            for c in ("x", "y", "s", "cte")}  # fmt: skip
+    cols = {
+        c: np.concatenate([np.asarray(traces[lb][c], dtype=float) for lb in labels])
+        for c in ("x", "y", "s", "cte")
+    }
     who = np.concatenate([np.full(len(traces[lb]), i) for i, lb in enumerate(labels)])
     size = np.abs(cols["cte"])
     size[~np.isfinite(size)] = -1.0
@@ -113,8 +125,13 @@ def worst_spots(
         j = int(np.argmax(size))
         if size[j] < 0:
             break
-        spots.append({"abs": float(size[j]), **{c: float(v[j]) for c, v in cols.items()},
-                      "label": labels[int(who[j])]})  # fmt: skip
+        spots.append(
+            {
+                "abs": float(size[j]),
+                **{c: float(v[j]) for c, v in cols.items()},
+                "label": labels[int(who[j])],
+            }
+        )
         near = np.hypot(cols["x"] - cols["x"][j], cols["y"] - cols["y"][j]) < separation
         size[near] = -1.0
     return spots
@@ -135,7 +152,8 @@ def _zoom(ax: Any, path: Path, traces: Mapping[str, Trace], spot: dict[str, Any]
     lap = int(spot["s"] // path.lap_length) + 1
     s = spot["s"]
     where = (f"s = {s / 1000:.2f} km" if s >= 1000 else f"s = {s:.0f} m") + (
-        f", lap {lap}" if path.laps > 1 else "")  # fmt: skip
+        f", lap {lap}" if path.laps > 1 else ""
+    )
     who = f" ({spot['label']})" if len(traces) > 1 else ""
     ax.set_title(f"{n}: {where}\n|cte| {spot['abs'] * 100:.1f} cm{who}")
     ax.set_xlabel("x [m]")
@@ -153,24 +171,42 @@ def _cte_panel(ax: Any, path: Path, traces: Mapping[str, Trace]) -> None:
     (their dotted lines run off it where they were lost)."""
     scale, xlabel = distance_scale(path.length)
     for m, tr in enumerate(traces.values()):
-        ax.plot(tr["dist"] / scale, tr["cte"] * 100.0, color=f"C{m % 10}", lw=0.9,
-                ls=":" if is_lost(tr) else "-")  # fmt: skip
+        ax.plot(
+            tr["dist"] / scale,
+            tr["cte"] * 100.0,
+            color=f"C{m % 10}",
+            lw=0.9,
+            ls=":" if is_lost(tr) else "-",
+        )
     done = [tr["cte"] * 100.0 for tr in finished(traces).values() if len(tr)]
     if done and len(done) < len(traces):
         lo, hi = min(float(np.min(c)) for c in done), max(float(np.max(c)) for c in done)
         pad = 0.15 * max(hi - lo, 1.0)
         ax.set_ylim(lo - pad, hi + pad)
-        ax.text(0.99, 0.03, "dotted: lost runs, up to where they were lost (off scale)",
-                transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
-                color="0.35")  # fmt: skip
+        ax.text(
+            0.99,
+            0.03,
+            "dotted: lost runs, up to where they were lost (off scale)",
+            transform=ax.transAxes,
+            ha="right",
+            va="bottom",
+            fontsize=7,
+            color="0.35",
+        )
     _laps(ax, path, scale)
     ax.axhline(0.0, color="0.3", lw=0.6)
     ax.set_xlabel(xlabel + (" (dotted: laps)" if path.laps > 1 else ""))
     ax.set_ylabel("cross-track error [cm]")
 
 
-def long_drive(path: Path, traces: Mapping[str, Trace], *, title: str = "", zooms: int = 3,
-               lost: Mapping[str, str] | None = None) -> Figure:  # fmt: skip
+def long_drive(
+    path: Path,
+    traces: Mapping[str, Trace],
+    *,
+    title: str = "",
+    zooms: int = 3,
+    lost: Mapping[str, str] | None = None,
+) -> Figure:
     """Several runs on a long course: the track (one lap, with its edges) with the worst
     places of the finished runs numbered, cte against distance in km (laps dotted), and
     each worst place zoomed. A lost run is drawn to where it was lost (× there, named in the
@@ -199,15 +235,25 @@ def long_drive(path: Path, traces: Mapping[str, Trace], *, title: str = "", zoom
         name_undrawn(ax_xy, lost)
         _cte_panel(ax_e, path, traces)
         for n, spot in enumerate(spots, 1):
-            ax_xy.annotate(str(n), (spot["x"], spot["y"]), fontsize=9, fontweight="bold",
-                           xytext=(4, 4), textcoords="offset points")  # fmt: skip
+            ax_xy.annotate(
+                str(n),
+                (spot["x"], spot["y"]),
+                fontsize=9,
+                fontweight="bold",
+                xytext=(4, 4),
+                textcoords="offset points",
+            )
             ax_xy.plot(spot["x"], spot["y"], "x", color="k", ms=6)
         ax_xy.set_aspect("equal", adjustable="box" if wide else "datalim")
         ax_xy.set_xlabel("x [m]")
         ax_xy.set_ylabel("y [m]")
         if wide:  # the map is a strip: its legend goes beside the errors
-            ax_e.legend(*ax_xy.get_legend_handles_labels(), loc="upper left",
-                        bbox_to_anchor=(1.0, 1.0), fontsize=7)  # fmt: skip
+            ax_e.legend(
+                *ax_xy.get_legend_handles_labels(),
+                loc="upper left",
+                bbox_to_anchor=(1.0, 1.0),
+                fontsize=7,
+            )
         else:
             ax_xy.legend(loc="best", fontsize=7)
         for n, spot in enumerate(spots, 1):
@@ -225,8 +271,7 @@ def long_job_figure(trace: Trace, path: Path, title: str = "") -> Figure:
     if "steer" in trace and np.isfinite(trace["steer"]).any():
         scale, _ = distance_scale(path.length)
         ax_d = ax_e.twinx()
-        ax_d.plot(trace["dist"] / scale, np.degrees(trace["steer"]), color="C1", lw=0.6,
-                  alpha=0.7)  # fmt: skip
+        ax_d.plot(trace["dist"] / scale, np.degrees(trace["steer"]), color="C1", lw=0.6, alpha=0.7)
         ax_d.set_ylabel("road-wheel angle [deg]", color="C1")
         ax_d.grid(False)
     status = trace.meta.get("status")

@@ -94,15 +94,15 @@ def tune_heatmap(table: Any, gains: Sequence[str], ax: Any = None) -> Figure:
     data[~np.isfinite(data)] = np.nan
     fig, ax = one_axes(ax, (5.5, 4.0))
     with plt.rc_context(STYLE):
-        im = ax.imshow(np.ma.masked_invalid(data), aspect="auto", origin="lower",
-                       cmap=score_cmap())  # fmt: skip
+        im = ax.imshow(np.ma.masked_invalid(data), aspect="auto", origin="lower", cmap=score_cmap())
         ax.set_yticks(range(len(worst.index)), [f"{v:.3g}" for v in worst.index])
         ax.set_xticks(range(len(worst.columns)), [f"{v:.3g}" for v in worst.columns])
         ax.set_ylabel(gains[0])
         ax.set_xlabel(gains[1])
         ax.grid(False)
-        fig.colorbar(im, ax=ax, label=f"worst objective / group best [-]\n({BETTER}; "
-                     "grey: did not finish)")  # fmt: skip
+        fig.colorbar(
+            im, ax=ax, label=f"worst objective / group best [-]\n({BETTER}; grey: did not finish)"
+        )
     return fig
 
 
@@ -119,8 +119,13 @@ def tuning_history(
             h = np.asarray(hist, dtype=float)
             best = np.minimum.accumulate(np.where(np.isfinite(h), h, np.inf))
             x = np.arange(1, len(h) + 1)
-            (line,) = ax.plot(x, np.where(np.isfinite(best), best, np.nan), lw=2, label=name,
-                              drawstyle="steps-post")  # fmt: skip
+            (line,) = ax.plot(
+                x,
+                np.where(np.isfinite(best), best, np.nan),
+                lw=2,
+                label=name,
+                drawstyle="steps-post",
+            )
             ax.plot(x, np.where(np.isfinite(h), h, np.nan), ".", color=line.get_color(), alpha=0.5)
             if (~np.isfinite(h)).any():
                 lost.append((name, line.get_color(), x[~np.isfinite(h)]))

@@ -34,8 +34,10 @@ def scenario_column(df: pd.DataFrame) -> pd.Series:
     zero = pd.Series(0.0, index=df.index)
     off = df["sim.initial_offset"].fillna(0.0) if "sim.initial_offset" in df else zero
     head = df["sim.initial_heading_deg"].fillna(0.0) if "sim.initial_heading_deg" in df else zero
-    return pd.Series([scenario_of(float(o), math.radians(float(h)))
-                      for o, h in zip(off, head, strict=True)], index=df.index)  # fmt: skip
+    return pd.Series(
+        [scenario_of(float(o), math.radians(float(h))) for o, h in zip(off, head, strict=True)],
+        index=df.index,
+    )
 
 
 def rows(df: pd.DataFrame, mask: pd.Series) -> pd.DataFrame:
@@ -107,8 +109,11 @@ class Context:
         trk = raw.get("trackers") or {}
         if not isinstance(trk, dict):
             return {}
-        return {str(k): str(v["tracker"]) for k, v in trk.items()
-                if isinstance(v, dict) and "tracker" in v}  # fmt: skip
+        return {
+            str(k): str(v["tracker"])
+            for k, v in trk.items()
+            if isinstance(v, dict) and "tracker" in v
+        }
 
     @cached_property
     def scenarios(self) -> list[str]:

@@ -165,8 +165,10 @@ class Document:
             if b.kind == "fig":
                 out.append(f"![{b.text}]({b.file})\n\n*{b.text}*\n")
             elif b.kind == "table" and b.file:
-                out.append(f"{b.text}{b.head}\n\n*The first {FOLD_HEAD} of {b.rows} rows; "
-                           f"all of them: [{b.file}]({b.file}).*\n")  # fmt: skip
+                out.append(
+                    f"{b.text}{b.head}\n\n*The first {FOLD_HEAD} of {b.rows} rows; "
+                    f"all of them: [{b.file}]({b.file}).*\n"
+                )
             elif b.kind == "table":
                 out.append(f"{b.text}{b.table}\n")
             else:
@@ -180,13 +182,17 @@ class Document:
             if b.kind == "fig":
                 data = base64.b64encode((self.dest / b.file).read_bytes()).decode()
                 cap = html.escape(plain(b.text))
-                body.append(f'<figure><img alt="{cap}" src="data:image/png;base64,{data}">'
-                            f"<figcaption>{inline(b.text)}</figcaption></figure>")  # fmt: skip
+                body.append(
+                    f'<figure><img alt="{cap}" src="data:image/png;base64,{data}">'
+                    f"<figcaption>{inline(b.text)}</figcaption></figure>"
+                )
             elif b.kind == "table":
                 table = md_to_html(b.table, slugs)
                 if b.file:
-                    table = (f"<details><summary>{b.rows} rows (click to show)</summary>"
-                             f"{table}</details>")  # fmt: skip
+                    table = (
+                        f"<details><summary>{b.rows} rows (click to show)</summary>"
+                        f"{table}</details>"
+                    )
                 body.append(md_to_html(b.text, slugs) + "\n" + table)
             else:
                 body.append(md_to_html(b.text, slugs))
@@ -280,11 +286,14 @@ def _html_table(rows: list[str]) -> str:
     cells = [r.strip().strip("|").split("|") for r in rows if not r.startswith("|---")]
     head, *body = cells
     return (
-        "<table><tr>" + "".join(f"<th>{inline(c.strip())}</th>" for c in head) + "</tr>"
-        + "".join("<tr>" + "".join(f"<td>{inline(c.strip())}</td>" for c in r) + "</tr>"
-                  for r in body)
+        "<table><tr>"
+        + "".join(f"<th>{inline(c.strip())}</th>" for c in head)
+        + "</tr>"
+        + "".join(
+            "<tr>" + "".join(f"<td>{inline(c.strip())}</td>" for c in r) + "</tr>" for r in body
+        )
         + "</table>"
-    )  # fmt: skip
+    )
 
 
 def md_to_html(md: str, slugs: Slugs | None = None) -> str:

@@ -102,8 +102,12 @@ def findings_block(
         "robustness": "",
         "long_drive": "",
     }
-    for name, folder in (("longitudinal", longitudinal), ("identify", identify),
-                         ("robustness", robustness), ("long_drive", long_drive)):  # fmt: skip
+    for name, folder in (
+        ("longitudinal", longitudinal),
+        ("identify", identify),
+        ("robustness", robustness),
+        ("long_drive", long_drive),
+    ):
         if folder is not None and (FsPath(folder) / "report.md").is_file():
             md[name] = (FsPath(folder) / "report.md").read_text(encoding="utf-8")
     out = [START, ""]

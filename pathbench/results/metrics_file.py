@@ -38,8 +38,12 @@ DESCRIPTIONS = {
 }
 
 
-def write_metrics_file(res: Any, jobs: Sequence[Any], units: Mapping[str, str],
-                       axes: Mapping[str, Sequence[Any]] | None = None) -> int:  # fmt: skip
+def write_metrics_file(
+    res: Any,
+    jobs: Sequence[Any],
+    units: Mapping[str, str],
+    axes: Mapping[str, Sequence[Any]] | None = None,
+) -> int:
     """Write ``res.metrics_path`` (atomically) from the records of ``jobs``; returns the
     number of rows.
 
@@ -87,8 +91,11 @@ def write_metrics_file(res: Any, jobs: Sequence[Any], units: Mapping[str, str],
         cols["error"] = rows.column("error")
         for k in metric_cols:
             c = M + k
-            cols[k] = (rows.column(c).cast(pa.float64()) if c in rows.column_names
-                       else pa.array(np.full(len(ids), np.nan)))  # fmt: skip
+            cols[k] = (
+                rows.column(c).cast(pa.float64())
+                if c in rows.column_names
+                else pa.array(np.full(len(ids), np.nan))
+            )
         cols["steps"] = rows.column("steps").fill_null(0).cast(pa.int64())
         cols["wall_s"] = rows.column("wall_s").cast(pa.float64())
         return table({k: _one_chunk(v) for k, v in cols.items()}, unit_map, desc)
@@ -109,9 +116,13 @@ def write_metrics_file(res: Any, jobs: Sequence[Any], units: Mapping[str, str],
     return n
 
 
-def _slices(jobs: Sequence[Any], ids: Sequence[str], have: pa.Array, ext_ids: list[str],
-            ext_axes: Mapping[str, Mapping[str, Any]],
-            ) -> Iterator[tuple[list[str], list[int], list[Mapping[str, Any]]]]:  # fmt: skip
+def _slices(
+    jobs: Sequence[Any],
+    ids: Sequence[str],
+    have: pa.Array,
+    ext_ids: list[str],
+    ext_axes: Mapping[str, Mapping[str, Any]],
+) -> Iterator[tuple[list[str], list[int], list[Mapping[str, Any]]]]:
     """``(ids, rows in the records' table, coordinates)`` of the jobs with a record
     (``have``: the table's ids), :data:`BATCH` jobs at a time, then of the external
     drives."""
@@ -119,11 +130,17 @@ def _slices(jobs: Sequence[Any], ids: Sequence[str], have: pa.Array, ext_ids: li
     for start in range(0, len(ids), BATCH):
         part = list(ids[start : start + BATCH])
         rows = pc.index_in(pa.array(part, pa.string()), value_set=have).to_pylist()
-        out = [(i, jid, r) for i, (jid, r) in enumerate(zip(part, rows, strict=True))
-               if r is not None and jid not in ext]  # fmt: skip
+        out = [
+            (i, jid, r)
+            for i, (jid, r) in enumerate(zip(part, rows, strict=True))
+            if r is not None and jid not in ext
+        ]
         if out:
-            yield ([jid for _, jid, _ in out], [r for _, _, r in out],
-                   [jobs[start + i].axes for i, _, _ in out])  # fmt: skip
+            yield (
+                [jid for _, jid, _ in out],
+                [r for _, _, r in out],
+                [jobs[start + i].axes for i, _, _ in out],
+            )
     if ext_ids:
         rows = pc.index_in(pa.array(ext_ids, pa.string()), value_set=have).to_pylist()
         yield list(ext_ids), rows, [ext_axes[j] for j in ext_ids]
@@ -140,8 +157,9 @@ def _kinds(axes: Mapping[str, Sequence[Any]], more: Any) -> dict[str, str]:
         present = [v for v in vals if v is not None]
         if present and all(isinstance(v, bool) for v in present):
             out[k] = "bool"
-        elif present and all(isinstance(v, int | float) and not isinstance(v, bool)
-                             for v in present):  # fmt: skip
+        elif present and all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in present
+        ):
             out[k] = "num"
         else:
             out[k] = "str"

@@ -89,8 +89,7 @@ def to_table(recs: list[Mapping[str, Any]]) -> pa.Table:
         "spec": pa.array([_json(r.get("spec")) for r in recs], pa.string()),
     }
     for k in names:
-        cols[M + k] = pa.array([_num((r.get("metrics") or {}).get(k)) for r in recs],
-                               pa.float64())  # fmt: skip
+        cols[M + k] = pa.array([_num((r.get("metrics") or {}).get(k)) for r in recs], pa.float64())
     return pa.table(cols)
 
 
@@ -105,8 +104,11 @@ def from_row(row: Mapping[str, Any]) -> dict[str, Any]:
     rec = {k: row.get(k) for k in FIXED if k not in ("axes", "spec", "source")}
     rec["axes"] = json.loads(row.get("axes") or "{}")
     rec["spec"] = json.loads(row.get("spec") or "{}")
-    rec["metrics"] = {k[len(M):]: (math.nan if v is None else v)
-                      for k, v in row.items() if k.startswith(M) and v is not None}  # fmt: skip
+    rec["metrics"] = {
+        k[len(M) :]: (math.nan if v is None else v)
+        for k, v in row.items()
+        if k.startswith(M) and v is not None
+    }
     return rec
 
 
@@ -249,8 +251,11 @@ class RecordStore:
         tables = []
         for p in parts:
             have = pq.read_schema(p).names
-            want = have if columns is None else ["id"] + [c for c in columns
-                                                         if c in have and c != "id"]  # fmt: skip
+            want = (
+                have
+                if columns is None
+                else ["id"] + [c for c in columns if c in have and c != "id"]
+            )
             tables.append(pq.read_table(p, columns=want))
         tbl = pa.concat_tables(tables, promote_options="default")
         if pc.count_distinct(tbl.column("id")).as_py() == tbl.num_rows:

@@ -318,15 +318,21 @@ class ResultsDir:
         self.flush()
         cols = ["status", "error", "code", "source"]
         tbl = self.records.table(cols)
-        out = {jid: dict(zip(cols, vals, strict=True)) for jid, *vals in
-               zip(*(tbl.column(c).to_pylist() for c in ["id", *cols]), strict=True)}  # fmt: skip
+        out = {
+            jid: dict(zip(cols, vals, strict=True))
+            for jid, *vals in zip(*(tbl.column(c).to_pylist() for c in ["id", *cols]), strict=True)
+        }
         if self.jobs_dir.is_dir():  # a folder of the earlier layout, not yet moved
             for p in self.jobs_dir.glob("*.json"):
                 rec = self.record(p.stem)
                 if rec is not None and p.stem not in out:
                     src = (rec.get("spec") or {}).get("source") or ""
-                    out[p.stem] = {"status": rec["status"], "error": rec.get("error"),
-                                   "code": rec.get("code"), "source": src}  # fmt: skip
+                    out[p.stem] = {
+                        "status": rec["status"],
+                        "error": rec.get("error"),
+                        "code": rec.get("code"),
+                        "source": src,
+                    }
         return out
 
     def clean_temporaries(self) -> int:
@@ -409,8 +415,12 @@ class ResultsDir:
         out = [r for r in (self.record(j) for j in ids) if r is not None]
         return sorted(out, key=lambda r: (r.get("finished") or "", r["id"]))
 
-    def write_metrics(self, jobs: Sequence[Any], units: Mapping[str, str],
-                      axes: Mapping[str, Sequence[Any]] | None = None) -> int:  # fmt: skip
+    def write_metrics(
+        self,
+        jobs: Sequence[Any],
+        units: Mapping[str, str],
+        axes: Mapping[str, Sequence[Any]] | None = None,
+    ) -> int:
         """Build ``metrics.parquet`` from the records of ``jobs`` (in their order), followed
         by every scored external drive in the folder, in slices
         (:func:`~pathbench.results.metrics_file.write_metrics_file`); returns the number of rows."""

@@ -331,12 +331,29 @@ def closed_loop(
             delta, ddelta = steer_adv()
             record(
                 (
-                    t, ref.s, dist, x, y, yaw, math.hypot(vx, vy), vx, vy, r, vr, cte,
-                    wrap_angle(yaw - ref.heading), ref.curvature, d_cmd, delta, u,
-                    lat_accel(vx, vy, r, delta, 0.0, fx), (c1 - c0) * 1e3,
-                    math.hypot(obs.x - x, obs.y - y), wrap_angle(obs.yaw - yaw),
+                    t,
+                    ref.s,
+                    dist,
+                    x,
+                    y,
+                    yaw,
+                    math.hypot(vx, vy),
+                    vx,
+                    vy,
+                    r,
+                    vr,
+                    cte,
+                    wrap_angle(yaw - ref.heading),
+                    ref.curvature,
+                    d_cmd,
+                    delta,
+                    u,
+                    lat_accel(vx, vy, r, delta, 0.0, fx),
+                    (c1 - c0) * 1e3,
+                    math.hypot(obs.x - x, obs.y - y),
+                    wrap_angle(obs.yaw - yaw),
                 )
-            )  # fmt: skip
+            )
         else:
             delta, ddelta = steer_adv()
         fx = pt_adv(u, vx)

@@ -244,9 +244,13 @@ def _recovery_metric(tr: Trace, ctx: MetricContext, fn: Callable[[Recovery], flo
     return math.nan if rec is None else fn(rec)
 
 
-@metric("recovery_time", "s", "recovery runs: time until |cte| enters the settle band (0.1 m) "
-        "and stays in it for 2 s; NaN for tracking runs and if it never does",
-        group="recovery")  # fmt: skip
+@metric(
+    "recovery_time",
+    "s",
+    "recovery runs: time until |cte| enters the settle band (0.1 m) "
+    "and stays in it for 2 s; NaN for tracking runs and if it never does",
+    group="recovery",
+)
 def _recovery_time(tr: Trace, ctx: MetricContext) -> float:
     t = tr["t"]
     return _recovery_metric(
@@ -254,8 +258,12 @@ def _recovery_time(tr: Trace, ctx: MetricContext) -> float:
     )
 
 
-@metric("recovery_distance", "m", "recovery runs: distance travelled until |cte| enters the "
-        "settle band and stays in it for 2 s", group="recovery")  # fmt: skip
+@metric(
+    "recovery_distance",
+    "m",
+    "recovery runs: distance travelled until |cte| enters the settle band and stays in it for 2 s",
+    group="recovery",
+)
 def _recovery_distance(tr: Trace, ctx: MetricContext) -> float:
     d = tr["dist"]
     return _recovery_metric(
@@ -263,16 +271,24 @@ def _recovery_distance(tr: Trace, ctx: MetricContext) -> float:
     )
 
 
-@metric("recovery_overshoot", "m", "recovery runs: largest excursion past the path, to the side "
-        "opposite the start, until 2 s after the recovery (0 if it never crosses)",
-        group="recovery")  # fmt: skip
+@metric(
+    "recovery_overshoot",
+    "m",
+    "recovery runs: largest excursion past the path, to the side "
+    "opposite the start, until 2 s after the recovery (0 if it never crosses)",
+    group="recovery",
+)
 def _recovery_overshoot(tr: Trace, ctx: MetricContext) -> float:
     cte = tr["cte"]
     return _recovery_metric(tr, ctx, lambda r: float(max(0.0, np.max(-r.side * cte[: r.end]))))
 
 
-@metric("recovery_peak_steer_rate", "rad/s", "recovery runs: largest |rate| of the actual "
-        "road-wheel angle until 2 s after the recovery", group="recovery")  # fmt: skip
+@metric(
+    "recovery_peak_steer_rate",
+    "rad/s",
+    "recovery runs: largest |rate| of the actual road-wheel angle until 2 s after the recovery",
+    group="recovery",
+)
 def _recovery_peak_steer_rate(tr: Trace, ctx: MetricContext) -> float:
     rate = _rate(tr, "steer")
     return _recovery_metric(tr, ctx, lambda r: float(np.max(np.abs(rate[: max(r.end - 1, 1)]))))
@@ -288,8 +304,12 @@ def _max_lat_accel(tr: Trace, ctx: MetricContext) -> float:
     return float(np.max(np.abs(tr["lat_accel"]))) if len(tr) else math.nan
 
 
-@metric("rms_lat_jerk", "m/s^3", "RMS lateral jerk (finite difference at the control rate)",
-        group="comfort")  # fmt: skip
+@metric(
+    "rms_lat_jerk",
+    "m/s^3",
+    "RMS lateral jerk (finite difference at the control rate)",
+    group="comfort",
+)
 def _rms_lat_jerk(tr: Trace, ctx: MetricContext) -> float:
     return _rms(_rate(tr, "lat_accel"))
 
@@ -298,8 +318,12 @@ def _abs_percentile(a: np.ndarray, q: float) -> float:
     return float(np.percentile(np.abs(a), q)) if len(a) else math.nan
 
 
-@metric("lat_accel_p95", "m/s^2", "95th percentile of the absolute lateral acceleration",
-        group="comfort")  # fmt: skip
+@metric(
+    "lat_accel_p95",
+    "m/s^2",
+    "95th percentile of the absolute lateral acceleration",
+    group="comfort",
+)
 def _lat_accel_p95(tr: Trace, ctx: MetricContext) -> float:
     return _abs_percentile(tr["lat_accel"], 95.0)
 
@@ -335,9 +359,13 @@ def count_reversals(a: np.ndarray, gap: float) -> int:
     return count
 
 
-@metric("steer_reversal_rate", "1/min", "steering reversals per minute: road-wheel angle "
-        "direction changes after a swing >= 0.125° (≈ 2° at the steering wheel)",
-        group="effort")  # fmt: skip
+@metric(
+    "steer_reversal_rate",
+    "1/min",
+    "steering reversals per minute: road-wheel angle "
+    "direction changes after a swing >= 0.125° (≈ 2° at the steering wheel)",
+    group="effort",
+)
 def _steer_reversal_rate(tr: Trace, ctx: MetricContext) -> float:
     t, d = tr["t"], tr["steer"]
     if len(t) < 2 or not np.all(np.isfinite(d)):
@@ -387,8 +415,13 @@ def weighted_rms(t: np.ndarray, a: np.ndarray) -> float:
     return _rms(np.fft.irfft(spec, n=len(x))[: len(a)])
 
 
-@metric("iso_wd_lat_accel", "m/s^2", "ISO 2631-1 W_d frequency-weighted RMS lateral "
-        "acceleration (sway; steady cornering is weighted out)", group="comfort")  # fmt: skip
+@metric(
+    "iso_wd_lat_accel",
+    "m/s^2",
+    "ISO 2631-1 W_d frequency-weighted RMS lateral "
+    "acceleration (sway; steady cornering is weighted out)",
+    group="comfort",
+)
 def _iso_wd(tr: Trace, ctx: MetricContext) -> float:
     t, a = tr["t"], tr["lat_accel"]
     if len(t) < 10 or not np.all(np.isfinite(a)):
@@ -404,8 +437,12 @@ def lane_edges(tr: Trace, ctx: MetricContext) -> tuple[np.ndarray, np.ndarray]:
     return ctx.path.widths(tr["s"]) or (band, band)
 
 
-@metric("time_beyond_lane", "s", "time with the CG beyond the lane: the track edges where "
-        "the course has widths, else |cte| beyond the half-width (0.5 m)")  # fmt: skip
+@metric(
+    "time_beyond_lane",
+    "s",
+    "time with the CG beyond the lane: the track edges where "
+    "the course has widths, else |cte| beyond the half-width (0.5 m)",
+)
 def _time_beyond_lane(tr: Trace, ctx: MetricContext) -> float:
     t = tr["t"]
     if len(t) < 2:
@@ -416,9 +453,13 @@ def _time_beyond_lane(tr: Trace, ctx: MetricContext) -> float:
     return float(np.sum(np.diff(t)[out]))
 
 
-@metric("min_margin_to_edge", "m", "smallest distance from the CG to the nearer lane edge "
-        "(the track edges where the course has widths, else the 0.5 m band); negative: "
-        "beyond it")  # fmt: skip
+@metric(
+    "min_margin_to_edge",
+    "m",
+    "smallest distance from the CG to the nearer lane edge "
+    "(the track edges where the course has widths, else the 0.5 m band); negative: "
+    "beyond it",
+)
 def _min_margin_to_edge(tr: Trace, ctx: MetricContext) -> float:
     if not len(tr):
         return math.nan
@@ -427,15 +468,23 @@ def _min_margin_to_edge(tr: Trace, ctx: MetricContext) -> float:
     return float(np.min(np.minimum(left - cte, right + cte)))
 
 
-@metric("rms_loc_error", "m", "RMS distance between the position the controllers saw and "
-        "the true one (0 with estimator truth; NaN when not recorded)",
-        group="localisation")  # fmt: skip
+@metric(
+    "rms_loc_error",
+    "m",
+    "RMS distance between the position the controllers saw and "
+    "the true one (0 with estimator truth; NaN when not recorded)",
+    group="localisation",
+)
 def _rms_loc_error(tr: Trace, ctx: MetricContext) -> float:
     return _rms(tr["loc_err"]) if "loc_err" in tr else math.nan
 
 
-@metric("final_loc_error", "m", "localisation error at the end of the run (dead-reckoning "
-        "drift on a closed loop)", group="localisation")  # fmt: skip
+@metric(
+    "final_loc_error",
+    "m",
+    "localisation error at the end of the run (dead-reckoning drift on a closed loop)",
+    group="localisation",
+)
 def _final_loc_error(tr: Trace, ctx: MetricContext) -> float:
     return float(tr["loc_err"][-1]) if "loc_err" in tr and len(tr) else math.nan
 
@@ -454,8 +503,12 @@ def _completion(tr: Trace, ctx: MetricContext) -> float:
     return float(min(max(np.max(tr["s"]) / ctx.path.length, 0.0), 1.0))
 
 
-@metric("course_time", "s", "time to reach the end of the course (NaN if the run did not)",
-        group="progress")  # fmt: skip
+@metric(
+    "course_time",
+    "s",
+    "time to reach the end of the course (NaN if the run did not)",
+    group="progress",
+)
 def _course_time(tr: Trace, ctx: MetricContext) -> float:
     if not len(tr) or tr.meta.get("reason") != END_OF_COURSE:
         return math.nan
@@ -519,8 +572,13 @@ def _overshoot(tr: Trace, ctx: MetricContext) -> float:
     return math.nan if sr is None else overshoot_of(sr[1])
 
 
-@metric("settling_time", "s", "speed step response: time from the step until |v − v_ref| stays "
-        "within 2 % of the step (NaN if it never does)", group="longitudinal")  # fmt: skip
+@metric(
+    "settling_time",
+    "s",
+    "speed step response: time from the step until |v − v_ref| stays "
+    "within 2 % of the step (NaN if it never does)",
+    group="longitudinal",
+)
 def _settling_time(tr: Trace, ctx: MetricContext) -> float:
     sr = _step_response(tr)
     if sr is None:
@@ -529,8 +587,12 @@ def _settling_time(tr: Trace, ctx: MetricContext) -> float:
     return settled_after(t, np.abs(frac - 1.0) > 0.02)
 
 
-@metric("ss_speed_error", "m/s", "speed step response: mean v − v_ref over the last 10 % "
-        "(at least 1 s) after the step", group="longitudinal")  # fmt: skip
+@metric(
+    "ss_speed_error",
+    "m/s",
+    "speed step response: mean v − v_ref over the last 10 % (at least 1 s) after the step",
+    group="longitudinal",
+)
 def _ss_speed_error(tr: Trace, ctx: MetricContext) -> float:
     st = _step(tr)
     if st is None:
@@ -542,26 +604,45 @@ def _ss_speed_error(tr: Trace, ctx: MetricContext) -> float:
     return float(np.mean(tr["v"][mask] - v1))
 
 
-@metric("throttle_activity", "-", "RMS change of the throttle command per control step",
-        group="longitudinal")  # fmt: skip
+@metric(
+    "throttle_activity",
+    "-",
+    "RMS change of the throttle command per control step",
+    group="longitudinal",
+)
 def _throttle_activity(tr: Trace, ctx: MetricContext) -> float:
     return _rms(np.diff(tr["throttle"])) if len(tr) > 1 else math.nan
 
 
-@metric("ctrl_ms_mean", "ms", "mean wall time of one tracker call over the run's calls after "
-        "the first (the warm-up, in ctrl_ms_first); NaN with one call", group="timing")  # fmt: skip
+@metric(
+    "ctrl_ms_mean",
+    "ms",
+    "mean wall time of one tracker call over the run's calls after "
+    "the first (the warm-up, in ctrl_ms_first); NaN with one call",
+    group="timing",
+)
 def _ctrl_mean(tr: Trace, ctx: MetricContext) -> float:
     return float(np.mean(tr["ctrl_ms"][1:])) if len(tr) > 1 else math.nan
 
 
-@metric("ctrl_ms_p99", "ms", "99th percentile wall time of one tracker call over the run's "
-        "calls after the first (as ctrl_ms_mean)", group="timing")  # fmt: skip
+@metric(
+    "ctrl_ms_p99",
+    "ms",
+    "99th percentile wall time of one tracker call over the run's "
+    "calls after the first (as ctrl_ms_mean)",
+    group="timing",
+)
 def _ctrl_p99(tr: Trace, ctx: MetricContext) -> float:
     return float(np.percentile(tr["ctrl_ms"][1:], 99)) if len(tr) > 1 else math.nan
 
 
-@metric("ctrl_ms_first", "ms", "wall time of the run's first tracker call (the warm-up: "
-        "caches filled, e.g. LQR's first Riccati solution)", group="timing")  # fmt: skip
+@metric(
+    "ctrl_ms_first",
+    "ms",
+    "wall time of the run's first tracker call (the warm-up: "
+    "caches filled, e.g. LQR's first Riccati solution)",
+    group="timing",
+)
 def _ctrl_first(tr: Trace, ctx: MetricContext) -> float:
     return float(tr["ctrl_ms"][0]) if len(tr) else math.nan
 

@@ -119,8 +119,13 @@ def load_claims(path: str | FsPath) -> list[Claim]:
         words = [k for k in c if k not in COMMON]
         for k in words:
             if k not in WORDS:
-                raise error("unknown grammar word", c, k, key=f"{key}.{k}",
-                            hint=suggest(str(k), list(WORDS)))  # fmt: skip
+                raise error(
+                    "unknown grammar word",
+                    c,
+                    k,
+                    key=f"{key}.{k}",
+                    hint=suggest(str(k), list(WORDS)),
+                )
         if len(words) != 1:
             raise error(f"give exactly one grammar word ({', '.join(WORDS)})", items, i, key=key)
         for need in ("id", "quote"):
@@ -133,8 +138,13 @@ def load_claims(path: str | FsPath) -> list[Claim]:
         required, optional = WORDS[word]
         for k in args:
             if k not in required + optional:
-                raise error("unknown key", args, k, key=f"{key}.{word}.{k}",
-                            hint=suggest(str(k), list(required + optional)))  # fmt: skip
+                raise error(
+                    "unknown key",
+                    args,
+                    k,
+                    key=f"{key}.{word}.{k}",
+                    hint=suggest(str(k), list(required + optional)),
+                )
         for k in required:
             if k not in args:
                 raise error(f"missing required key '{k}'", c, word, key=f"{key}.{word}")
@@ -144,13 +154,27 @@ def load_claims(path: str | FsPath) -> list[Claim]:
             metrics.append(cond["metric"])
         for m in metrics:
             if m not in METRICS:
-                raise error(f"unknown metric '{m}'", args, "metric", key=f"{key}.{word}.metric",
-                            hint=suggest(str(m), METRICS.names()))  # fmt: skip
+                raise error(
+                    f"unknown metric '{m}'",
+                    args,
+                    "metric",
+                    key=f"{key}.{word}.metric",
+                    hint=suggest(str(m), METRICS.names()),
+                )
         where = c.get("where") or {}
         if not isinstance(where, dict):
             raise error("expected a mapping {column: value}", c, "where", key=f"{key}.where")
-        out.append(Claim(str(c["id"]), str(c["quote"]), word, dict(args), dict(where),
-                         str(c.get("reason", "")), str(c.get("caveat", ""))))  # fmt: skip
+        out.append(
+            Claim(
+                str(c["id"]),
+                str(c["quote"]),
+                word,
+                dict(args),
+                dict(where),
+                str(c.get("reason", "")),
+                str(c.get("caveat", "")),
+            )
+        )
     return out
 
 
@@ -307,8 +331,9 @@ def _similar(df: pd.DataFrame, a: dict[str, Any], margin: float) -> tuple[str, s
         r = _ratio(_values(g, a["metric"], bool(a.get("abs", False))))
         hits += r <= float(a["factor"])
         parts.append(f"{_cell_name(key)}: max/min {_fmt(r)}")
-    return _quantify(hits, len(cells)), (f"within ×{a['factor']:g} in {hits} of {len(cells)} "
-                                         "cells; " + "; ".join(parts[:4]))  # fmt: skip
+    return _quantify(hits, len(cells)), (
+        f"within ×{a['factor']:g} in {hits} of {len(cells)} cells; " + "; ".join(parts[:4])
+    )
 
 
 def _ratio(v: np.ndarray, floor: float = 0.0) -> float:

@@ -47,8 +47,13 @@ def run_demo(
         course = load_course(cname)
         for kmh in speeds:
             for tname in TRACKERS.names():
-                spec = RunSpec.create(course=course, speed_kmh=kmh, tracker=tname, vehicle=veh,
-                                      sim={"initial_offset": initial_offset})  # fmt: skip
+                spec = RunSpec.create(
+                    course=course,
+                    speed_kmh=kmh,
+                    tracker=tname,
+                    vehicle=veh,
+                    sim={"initial_offset": initial_offset},
+                )
                 res = simulate(spec)
                 runs.setdefault((cname, kmh), {})[tname] = res.trace
                 rows.append(

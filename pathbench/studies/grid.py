@@ -57,15 +57,15 @@ def tune_campaign(base: Campaign, tracker: str, sweeps: dict[str, list[float]]) 
     names = [f for f in cls.Params.__dataclass_fields__]
     for gain, values in sweeps.items():
         if gain not in names:
-            raise ConfigError(f"{tracker} has no gain '{gain}'", key="--sweep",
-                              hint=suggest(gain, names))  # fmt: skip
+            raise ConfigError(
+                f"{tracker} has no gain '{gain}'", key="--sweep", hint=suggest(gain, names)
+            )
         params[gain] = list(values)
     raw["trackers"] = {tracker: params}
     raw["name"] = f"{base.name}-tune-{tracker}"
     raw["plugins"] = [p[0] for p in base.plugins]
     raw.pop("include", None)
-    return loads_campaign(yaml.safe_dump(raw, sort_keys=False),
-                          file=base.source or "<tune>")  # fmt: skip
+    return loads_campaign(yaml.safe_dump(raw, sort_keys=False), file=base.source or "<tune>")
 
 
 @dataclass
@@ -106,8 +106,9 @@ class Selection:
         if self.robust is None:
             return f"# no robust choice for {tracker}: {self.message}"
         vals = {**(fixed or {}), **self.robust, **self.refined.get("gains", {})}
-        inner = ", ".join(f"{k}: {v:.6g}" if isinstance(v, float) else f"{k}: {v}"
-                          for k, v in vals.items())  # fmt: skip
+        inner = ", ".join(
+            f"{k}: {v:.6g}" if isinstance(v, float) else f"{k}: {v}" for k, v in vals.items()
+        )
         return f"trackers:\n  {tracker}: {{{inner}}}"
 
     def margin_text(self) -> str:
@@ -164,8 +165,9 @@ def select(
     t["objective"] = np.where(t["status"] == "ok", t[objective].astype(float), np.inf)
     t.loc[~np.isfinite(t["objective"]), "objective"] = np.inf
     cell_best = t.groupby(cells)["objective"].transform("min")
-    t["normalised"] = np.where(np.isfinite(cell_best) & (cell_best > 0),
-                               t["objective"] / cell_best, np.inf)  # fmt: skip
+    t["normalised"] = np.where(
+        np.isfinite(cell_best) & (cell_best > 0), t["objective"] / cell_best, np.inf
+    )
     t.loc[(t["objective"] == cell_best) & np.isfinite(cell_best), "normalised"] = 1.0
     # per by-group and grid point: worst normalised over the group's cells, mean objective
     per = t.groupby([*by, *gcols]).agg(
@@ -191,8 +193,10 @@ def select(
         nearest = _nearest_failure(t, worst, gains, key, cells)
     else:
         robust, rw = None, math.inf
-        msg = ("every grid point diverged or failed in at least one "
-               f"{'/'.join(cells)} cell, so no gain works everywhere")  # fmt: skip
+        msg = (
+            "every grid point diverged or failed in at least one "
+            f"{'/'.join(cells)} cell, so no gain works everywhere"
+        )
     if not np.isfinite(t["objective"]).any():
         msg = "every run diverged or failed: no gain finishes any course"
     return Selection(t, best, robust, rw, gains, msg, cells=cells, nearest_failure=nearest)
@@ -260,16 +264,20 @@ def tune(
     from pathbench.sim.metrics import METRICS
 
     if objective not in METRICS:
-        raise ConfigError(f"unknown objective '{objective}'", key="--objective",
-                          hint=suggest(objective, METRICS.names()))  # fmt: skip
+        raise ConfigError(
+            f"unknown objective '{objective}'",
+            key="--objective",
+            hint=suggest(objective, METRICS.names()),
+        )
     if not sweeps:
         raise ConfigError("give at least one --sweep GAIN=SPEC", key="--sweep")
     by = by or ["course", "speed_kmh"]
     camp = tune_campaign(base, tracker, sweeps)
     for b in by:
         if b not in camp.axes:
-            raise ConfigError(f"no axis '{b}' to group by", key="--by",
-                              hint=suggest(b, list(camp.axes)))  # fmt: skip
+            raise ConfigError(
+                f"no axis '{b}' to group by", key="--by", hint=suggest(b, list(camp.axes))
+            )
     dest = FsPath(out) if out else FsPath("results") / camp.name
     _reuse(camp, FsPath(reuse_from) if reuse_from else FsPath("results") / base.name, dest)
     run_campaign(camp, dest, **run_kwargs)
@@ -279,17 +287,32 @@ def tune(
     # every axis that varies (course, speed, plant, seed, …) tells one cell from another
     cells = [a for a, v in camp.axes.items() if len(v) > 1 and a not in gcols and a != "tracker"]
     sel = select(df, gains, objective, by, cells)
-    cols = ["id", *sel.cells, *[f"tracker.{g}" for g in gains], "status", objective,
-            "objective", "normalised"]  # fmt: skip
+    cols = [
+        "id",
+        *sel.cells,
+        *[f"tracker.{g}" for g in gains],
+        "status",
+        objective,
+        "objective",
+        "normalised",
+    ]
     out_tbl = sel.table[[c for c in dict.fromkeys(cols) if c in sel.table]].copy()
     arrays = {c: out_tbl[c].to_numpy() for c in out_tbl.columns}
     unit = METRICS.get(objective).unit
-    write_parquet(dest / "tune.parquet", table(
-        arrays, {objective: unit, "objective": unit, "normalised": "-", "speed_kmh": "km/h"},
-        {"objective": f"{objective}, infinite if the run did not finish",
-         "normalised": "objective / best objective of its group"}))  # fmt: skip
-    plots.save(plots_tuning.sensitivity(sel.table, gains, sel.cells, objective),
-               dest / "sensitivity.png")  # fmt: skip
+    write_parquet(
+        dest / "tune.parquet",
+        table(
+            arrays,
+            {objective: unit, "objective": unit, "normalised": "-", "speed_kmh": "km/h"},
+            {
+                "objective": f"{objective}, infinite if the run did not finish",
+                "normalised": "objective / best objective of its group",
+            },
+        ),
+    )
+    plots.save(
+        plots_tuning.sensitivity(sel.table, gains, sel.cells, objective), dest / "sensitivity.png"
+    )
     sel.files = [dest / "tune.parquet", dest / "sensitivity.png"]
     if len(gains) == 2:
         plots.save(plots_tuning.tune_heatmap(sel.table, gains), dest / "heatmap.png")
@@ -348,8 +371,9 @@ def _refine(
         evals.append((float(x), val))
         return val if math.isfinite(val) else 1e9
 
-    r = minimize_scalar(worst, bounds=(lo, hi), method="bounded",
-                        options={"maxiter": 8, "xatol": 1e-3 * (hi - lo)})  # fmt: skip
+    r = minimize_scalar(
+        worst, bounds=(lo, hi), method="bounded", options={"maxiter": 8, "xatol": 1e-3 * (hi - lo)}
+    )
     best_x, best_v = min(evals, key=lambda e: e[1])
     return {
         "gains": {gain: best_x} if best_v < sel.robust_worst else {},

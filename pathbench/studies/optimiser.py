@@ -124,8 +124,11 @@ class TuneSettings:
         if self.population < 5:
             raise ParamError("population", f"must be >= 5, got {self.population}")
         if self.budget < self.population or self.budget % self.population:
-            raise ParamError("budget", f"must be a whole number of generations of "
-                             f"{self.population} points, got {self.budget}")  # fmt: skip
+            raise ParamError(
+                "budget",
+                f"must be a whole number of generations of "
+                f"{self.population} points, got {self.budget}",
+            )
 
     @property
     def generations(self) -> int:
@@ -252,8 +255,12 @@ def initial_population(
 
     lo = np.array([b.unit_bounds[0] for b in bounds])
     hi = np.array([b.unit_bounds[1] for b in bounds])
-    first = np.array([min(max(b.to_unit(max(start[b.name], b.low)), a), z)
-                      for b, a, z in zip(bounds, lo, hi, strict=True)])  # fmt: skip
+    first = np.array(
+        [
+            min(max(b.to_unit(max(start[b.name], b.low)), a), z)
+            for b, a, z in zip(bounds, lo, hi, strict=True)
+        ]
+    )
     rest = qmc.LatinHypercube(d=len(bounds), rng=settings.seed).random(settings.population - 1)
     return np.vstack([first, lo + rest * (hi - lo)])
 
@@ -295,8 +302,9 @@ def tune_tracker(
         points = [{b.name: b.from_unit(u) for b, u in zip(bounds, x, strict=True)} for x in xs]
         per_point = [with_params(train, tracker, p) for p in points]
         gen = len(result.evaluations) // settings.population
-        camp = as_campaign(base, f"{base.name}-{tracker}-g{gen}",
-                           [j for js in per_point for j in js])  # fmt: skip
+        camp = as_campaign(
+            base, f"{base.name}-{tracker}-g{gen}", [j for js in per_point for j in js]
+        )
         run_campaign(camp, out, force=True, keep_traces=False, **run_kwargs)
         from pathbench.results.store import ResultsDir
 
@@ -310,9 +318,17 @@ def tune_tracker(
             )
             energies.append(j_val if math.isfinite(j_val) else PENALTY + bad)
         if on_generation:
-            on_generation(Generation(tracker, gen, settings.generations,
-                                     len(result.evaluations), settings.budget,
-                                     time.perf_counter() - t0, result.best.objective))  # fmt: skip
+            on_generation(
+                Generation(
+                    tracker,
+                    gen,
+                    settings.generations,
+                    len(result.evaluations),
+                    settings.budget,
+                    time.perf_counter() - t0,
+                    result.best.objective,
+                )
+            )
         return energies
 
     differential_evolution(
@@ -359,12 +375,19 @@ def write_tuning(dest: FsPath, tuned: dict[str, TuneResult]) -> None:
         arrays[f"tracker.{g}"] = pa.array(
             [json.loads(s).get(g, math.nan) for s in rows["gains"]], pa.float64()
         )
-    write_parquet(dest / "tune.parquet", table(
-        arrays, {"objective": "ln(m (rad/s)^w)"},
-        {"objective": "J: mean over scenarios of the mean log score of the training runs "
-                      "(inf if any did not finish)",
-         "failed": "training runs of the point that did not finish",
-         "gains": "the point, as JSON"}))  # fmt: skip
+    write_parquet(
+        dest / "tune.parquet",
+        table(
+            arrays,
+            {"objective": "ln(m (rad/s)^w)"},
+            {
+                "objective": "J: mean over scenarios of the mean log score of the training runs "
+                "(inf if any did not finish)",
+                "failed": "training runs of the point that did not finish",
+                "gains": "the point, as JSON",
+            },
+        ),
+    )
 
 
 def tune_budget(
@@ -381,7 +404,14 @@ def tune_budget(
     optimiser; writes ``tune.parquet`` and the evaluation records into ``out`` (default
     ``results/<name>-tune-<tracker>``); ``on_generation`` as in :func:`tune_tracker`."""
     dest = FsPath(out) if out else FsPath("results") / f"{base.name}-tune-{tracker}"
-    res = tune_tracker(base, tracker, settings, objective or Objective(), dest,
-                       {**run_kwargs, "progress": None}, on_generation)  # fmt: skip
+    res = tune_tracker(
+        base,
+        tracker,
+        settings,
+        objective or Objective(),
+        dest,
+        {**run_kwargs, "progress": None},
+        on_generation,
+    )
     write_tuning(dest, {tracker: res})
     return res, dest

@@ -65,8 +65,12 @@ def read_drive(
     rename = {}
     for k, src in (columns or {}).items():
         if k not in COLUMNS:
-            raise ConfigError(f"unknown trace column '{k}'", file=name, key="--column",
-                              hint=suggest(k, list(COLUMNS)))  # fmt: skip
+            raise ConfigError(
+                f"unknown trace column '{k}'",
+                file=name,
+                key="--column",
+                hint=suggest(k, list(COLUMNS)),
+            )
         rename[str(src).strip().lower()] = k
     if name.endswith(".parquet"):
         cols, where, found = _read_parquet(name, rename)
@@ -74,8 +78,12 @@ def read_drive(
         cols, where, found = _read_csv(name, rename)
     for src in rename:
         if src not in found:
-            raise ConfigError(f"no column '{src}' (columns: {', '.join(found) or 'none'})",
-                              file=name, key="--column", hint=suggest(src, found))  # fmt: skip
+            raise ConfigError(
+                f"no column '{src}' (columns: {', '.join(found) or 'none'})",
+                file=name,
+                key="--column",
+                hint=suggest(src, found),
+            )
     missing = [c for c in REQUIRED if c not in cols]
     if missing:
         raise ConfigError(
@@ -355,6 +363,11 @@ def external_job(result: ScoreResult, label: str, speed_kmh: float | None) -> An
     from pathbench.sim.metrics import MetricContext, recovery_of
 
     start = "tracking" if recovery_of(result.trace, MetricContext(c.path)) is None else "recovery"
-    axes = {"course": c.name, "speed_kmh": float(v), "tracker": label, "source": "external",
-            "scenario": start}  # fmt: skip
+    axes = {
+        "course": c.name,
+        "speed_kmh": float(v),
+        "tracker": label,
+        "source": "external",
+        "scenario": start,
+    }
     return Job(spec=spec, axes=axes)

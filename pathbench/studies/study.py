@@ -118,8 +118,9 @@ class Study:
         vname, plant = variant or (NOMINAL, None)
         for b in blocks:
             for s in b.starts:
-                over = located(self.base, {"courses": b.courses, "speeds_kmh": b.speeds,
-                                           "sim": self.starts[s]})  # fmt: skip
+                over = located(
+                    self.base, {"courses": b.courses, "speeds_kmh": b.speeds, "sim": self.starts[s]}
+                )
                 if plant is not None:
                     over["plant"] = plant
                 if b.profile is not None:
@@ -149,8 +150,11 @@ def load_study(path: str | FsPath) -> Study:
     raw = load_with_includes(path)
     file = str(path)
     if "study" not in raw:
-        raise error("missing required key 'study' (a study file is a campaign with a study "
-                    "section)", file=raw.file or file, line=1)  # fmt: skip
+        raise error(
+            "missing required key 'study' (a study file is a campaign with a study section)",
+            file=raw.file or file,
+            line=1,
+        )
     node = raw["study"]
     if not isinstance(node, dict):
         raise error("expected a mapping", raw, "study", key="study")
@@ -169,16 +173,26 @@ def load_study(path: str | FsPath) -> Study:
     if not isinstance(tuning_node, dict):
         raise error("expected a mapping", node, "tuning", key="study.tuning")
     obj_node = tuning_node.get("objective") or located(tuning_node, {})
-    settings_node = located(tuning_node, {k: v for k, v in tuning_node.items()
-                                          if k != "objective"})  # fmt: skip
+    settings_node = located(tuning_node, {k: v for k, v in tuning_node.items() if k != "objective"})
     tuning = build(TuneSettings, settings_node, prefix="study.tuning")
     objective = build(Objective, obj_node, prefix="study.tuning.objective")
     margin = node.get("margin", 0.05)
     if isinstance(margin, bool) or not isinstance(margin, int | float) or not 0 <= margin < 1:
-        raise error(f"expected a fraction in [0, 1), got {margin!r}", node, "margin",
-                    key="study.margin")  # fmt: skip
-    study = Study(str(base["name"]), file, base, tuple(blocks), starts, tuning, objective,
-                  ((NOMINAL, None), *_variants(node)), float(margin), _rank_by(node))  # fmt: skip
+        raise error(
+            f"expected a fraction in [0, 1), got {margin!r}", node, "margin", key="study.margin"
+        )
+    study = Study(
+        str(base["name"]),
+        file,
+        base,
+        tuple(blocks),
+        starts,
+        tuning,
+        objective,
+        ((NOMINAL, None), *_variants(node)),
+        float(margin),
+        _rank_by(node),
+    )
     # build every campaign once now, so that any mistake in them shows before a run
     camp = study.campaign(study.train)
     trackers = tuple(dict.fromkeys(contestant(j) for j in camp.jobs))
@@ -189,8 +203,9 @@ def load_study(path: str | FsPath) -> Study:
         try:
             bounds_of(registered[t])
         except ConfigError as exc:
-            raise error(exc.message, base["trackers"], t, key=f"trackers.{t}",
-                        hint=exc.hint) from None  # fmt: skip
+            raise error(
+                exc.message, base["trackers"], t, key=f"trackers.{t}", hint=exc.hint
+            ) from None
     study.campaign(study.test)
     for v in study.variants[1:]:
         study.campaign(study.blocks[:1], v)
@@ -202,21 +217,35 @@ def _starts(node: LocatedDict) -> dict[str, LocatedDict]:
     if st is None:
         st = located(node, {"on_path": located(node, {})})
     if not isinstance(st, dict) or not st:
-        raise error("expected a mapping of start names to sim settings", node, "starts",
-                    key="study.starts")  # fmt: skip
+        raise error(
+            "expected a mapping of start names to sim settings", node, "starts", key="study.starts"
+        )
     out = {}
     for name, val in st.items():
         val = located(st, {}) if val is None else val
         if not isinstance(val, dict):
-            raise error("expected a mapping (initial_offset, initial_heading_deg)", st, name,
-                        key=f"study.starts.{name}")  # fmt: skip
+            raise error(
+                "expected a mapping (initial_offset, initial_heading_deg)",
+                st,
+                name,
+                key=f"study.starts.{name}",
+            )
         for k, v in val.items():
             if k not in START_KEYS:
-                raise error("unknown start setting", val, k, key=f"study.starts.{name}.{k}",
-                            hint=suggest(str(k), START_KEYS))  # fmt: skip
+                raise error(
+                    "unknown start setting",
+                    val,
+                    k,
+                    key=f"study.starts.{name}.{k}",
+                    hint=suggest(str(k), START_KEYS),
+                )
             if isinstance(v, list | dict):
-                raise error("a start is one value (give several starts instead)", val, k,
-                            key=f"study.starts.{name}.{k}")  # fmt: skip
+                raise error(
+                    "a start is one value (give several starts instead)",
+                    val,
+                    k,
+                    key=f"study.starts.{name}.{k}",
+                )
         full = located(val, {"initial_offset": 0.0, "initial_heading_deg": 0.0, **val})
         out[str(name)] = full
     return out
@@ -243,10 +272,18 @@ def _blocks(node: LocatedDict, split: str, starts: dict[str, Any]) -> list[Block
         names = names if isinstance(names, list) else [names]
         for n in names:
             if n not in starts:
-                raise error(f"unknown start '{n}'", b, "starts", key=f"{key}.starts",
-                            hint=suggest(str(n), list(starts)))  # fmt: skip
-        out.append(Block(split, b["courses"], b["speeds_kmh"], tuple(map(str, names)),
-                         b.get("speed_profile")))  # fmt: skip
+                raise error(
+                    f"unknown start '{n}'",
+                    b,
+                    "starts",
+                    key=f"{key}.starts",
+                    hint=suggest(str(n), list(starts)),
+                )
+        out.append(
+            Block(
+                split, b["courses"], b["speeds_kmh"], tuple(map(str, names)), b.get("speed_profile")
+            )
+        )
     if not out:
         raise error("give at least one block", node, split, key=f"study.{split}")
     return out
@@ -255,15 +292,17 @@ def _blocks(node: LocatedDict, split: str, starts: dict[str, Any]) -> list[Block
 def _variants(node: LocatedDict) -> list[tuple[str, Any]]:
     items = node.get("uncertainty") or []
     if not isinstance(items, list):
-        raise error("expected a list of {name, plant}", node, "uncertainty",
-                    key="study.uncertainty")  # fmt: skip
+        raise error(
+            "expected a list of {name, plant}", node, "uncertainty", key="study.uncertainty"
+        )
     out = []
     for i, v in enumerate(items):
         key = f"study.uncertainty[{i}]"
         if not isinstance(v, dict) or set(v) != {"name", "plant"}:
             raise error("expected {name: ..., plant: {...}}", items, i, key=key)
-        if not isinstance(v["plant"], dict) or any(isinstance(x, list | dict)
-                                                     for x in v["plant"].values()):  # fmt: skip
+        if not isinstance(v["plant"], dict) or any(
+            isinstance(x, list | dict) for x in v["plant"].values()
+        ):
             raise error("a variant is one plant (scalar values)", v, "plant", key=f"{key}.plant")
         if str(v["name"]) == NOMINAL or str(v["name"]) in [n for n, _ in out]:
             raise error(f"duplicate variant name '{v['name']}'", v, "name", key=f"{key}.name")
@@ -283,15 +322,22 @@ def _rank_by(node: LocatedDict) -> dict[str, str]:
     if rb is None:
         return out
     if not isinstance(rb, dict):
-        raise error("expected {tracking: METRIC, recovery: METRIC}", node, "rank_by",
-                    key="study.rank_by")  # fmt: skip
+        raise error(
+            "expected {tracking: METRIC, recovery: METRIC}", node, "rank_by", key="study.rank_by"
+        )
     for k, v in rb.items():
         if k not in out:
-            raise error("unknown scenario", rb, k, key=f"study.rank_by.{k}",
-                        hint=suggest(str(k), list(out)))  # fmt: skip
+            raise error(
+                "unknown scenario", rb, k, key=f"study.rank_by.{k}", hint=suggest(str(k), list(out))
+            )
         if v not in METRICS:
-            raise error(f"unknown metric '{v}'", rb, k, key=f"study.rank_by.{k}",
-                        hint=suggest(str(v), METRICS.names()))  # fmt: skip
+            raise error(
+                f"unknown metric '{v}'",
+                rb,
+                k,
+                key=f"study.rank_by.{k}",
+                hint=suggest(str(v), METRICS.names()),
+            )
         out[str(k)] = str(v)
     return out
 
@@ -338,21 +384,31 @@ def run_study(
         train = study.campaign(study.train)
         for trk in study.trackers:
             if on_stage:
-                on_stage(f"tuning {trk}: {study.tuning.budget} evaluations of "
-                         f"{sum(1 for j in train.jobs if contestant(j) == trk)} "
-                         "training runs")  # fmt: skip
+                on_stage(
+                    f"tuning {trk}: {study.tuning.budget} evaluations of "
+                    f"{sum(1 for j in train.jobs if contestant(j) == trk)} "
+                    "training runs"
+                )
             t1 = time.perf_counter()
-            result.tuned[trk] = tune_tracker(train, trk, study.tuning, study.objective,
-                                             dest / "tune" / trk, {**kwargs, "progress": None},
-                                             on_generation)  # fmt: skip
+            result.tuned[trk] = tune_tracker(
+                train,
+                trk,
+                study.tuning,
+                study.objective,
+                dest / "tune" / trk,
+                {**kwargs, "progress": None},
+                on_generation,
+            )
             result.stages[f"tune {trk}"] = time.perf_counter() - t1
         write_tuning(dest, result.tuned)
         evaluation = evaluation_campaign(study, {t: r.best.gains for t, r in result.tuned.items()})
         reused = _reuse_tuning_runs(dest, evaluation)
         if on_stage:
-            on_stage(f"evaluating the tuned gains: {len(evaluation)} runs (train and test, "
-                     f"{len(study.variants)} plant variants; {reused} nominal training runs "
-                     "taken from the tuning)")  # fmt: skip
+            on_stage(
+                f"evaluating the tuned gains: {len(evaluation)} runs (train and test, "
+                f"{len(study.variants)} plant variants; {reused} nominal training runs "
+                "taken from the tuning)"
+            )
         if progress is not None and reused:
             progress.reused(reused, "this study's tuning")
         t1 = time.perf_counter()
@@ -371,8 +427,9 @@ def _reuse_tuning_runs(dest: FsPath, evaluation: Campaign) -> int:
 
     res = ResultsDir(dest)
     ids = [j.job_id for j in evaluation.jobs]
-    return sum(res.adopt(ResultsDir(p), ids) for p in sorted((dest / "tune").glob("*"))
-               if p.is_dir())  # fmt: skip
+    return sum(
+        res.adopt(ResultsDir(p), ids) for p in sorted((dest / "tune").glob("*")) if p.is_dir()
+    )
 
 
 def evaluation_campaign(study: Study, gains: dict[str, dict[str, float]]) -> Campaign:
@@ -429,27 +486,32 @@ def _write_summary(dest: FsPath, study: Study, result: StudyResult) -> None:
             "history": [e.objective for e in r.evaluations],
             "wall_s": r.wall_s,
         }
-    write_json(dest / "study.json", {
-        "study": study.name,
-        "file": study.file,
-        "budget": study.tuning.budget,
-        "tuning": dataclasses.asdict(study.tuning),
-        "objective": dataclasses.asdict(study.objective),
-        "margin": study.margin,
-        "rank_by": study.rank_by,
-        "variants": [n for n, _ in study.variants],
-        "starts": {k: plain(v) for k, v in study.starts.items()},
-        "train": [_block_text(b) for b in study.train],
-        "test": [_block_text(b) for b in study.test],
-        "tuned": tuned,
-        "wall_s": result.wall_s,
-        "stages": result.stages,
-    })  # fmt: skip
+    write_json(
+        dest / "study.json",
+        {
+            "study": study.name,
+            "file": study.file,
+            "budget": study.tuning.budget,
+            "tuning": dataclasses.asdict(study.tuning),
+            "objective": dataclasses.asdict(study.objective),
+            "margin": study.margin,
+            "rank_by": study.rank_by,
+            "variants": [n for n, _ in study.variants],
+            "starts": {k: plain(v) for k, v in study.starts.items()},
+            "train": [_block_text(b) for b in study.train],
+            "test": [_block_text(b) for b in study.test],
+            "tuned": tuned,
+            "wall_s": result.wall_s,
+            "stages": result.stages,
+        },
+    )
 
 
 def _block_text(b: Block) -> dict[str, Any]:
-    courses = [c if isinstance(c, str) else c.get("name", c.get("kind"))
-               for c in (b.courses if isinstance(b.courses, list) else [b.courses])]  # fmt: skip
+    courses = [
+        c if isinstance(c, str) else c.get("name", c.get("kind"))
+        for c in (b.courses if isinstance(b.courses, list) else [b.courses])
+    ]
     speeds = plain(b.speeds)
     out = {"courses": courses, "speeds_kmh": speeds, "starts": list(b.starts)}
     if b.profile is not None:

@@ -80,8 +80,11 @@ def best_gain(rows: pd.DataFrame, metric: str, per: list[str]) -> pd.DataFrame:
     if not len(rows):
         return rows
     gains = [c for c in rows.columns if c.startswith("tracker.")]
-    gkey = pd.Series([repr(t) for t in rows[gains].itertuples(index=False, name=None)],
-                     index=rows.index, dtype=object)  # fmt: skip
+    gkey = pd.Series(
+        [repr(t) for t in rows[gains].itertuples(index=False, name=None)],
+        index=rows.index,
+        dtype=object,
+    )
     rows = rows.assign(_gain=gkey)
     nominal = rows[rows["variant"] == "nominal"] if "variant" in rows else rows
     keep = set()

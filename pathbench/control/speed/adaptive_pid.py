@@ -117,8 +117,12 @@ class AdaptivePID(SpeedController):
     def stats(self) -> dict[str, float]:
         """Final gains, and ``time_at_bound`` [s]: control time with any gain at its upper
         bound (NaN without a bound)."""
-        return {"kp_final": self.kp, "ki_final": self.ki, "kd_final": self.kd,
-                "time_at_bound": self.time_at_bound()}  # fmt: skip
+        return {
+            "kp_final": self.kp,
+            "ki_final": self.ki,
+            "kd_final": self.kd,
+            "time_at_bound": self.time_at_bound(),
+        }
 
     def time_at_bound(self) -> float:
         """Seconds of the run with any gain at its upper bound (NaN: no bound)."""
@@ -129,13 +133,16 @@ class AdaptivePID(SpeedController):
         tops = [p.gain_max * g for g in init]
 
         def at_bound(h: tuple[float, float, float]) -> bool:
-            return any(g0 > 0 and k >= top * (1 - 1e-12)
-                       for k, top, g0 in zip(h, tops, init, strict=True))  # fmt: skip
+            return any(
+                g0 > 0 and k >= top * (1 - 1e-12) for k, top, g0 in zip(h, tops, init, strict=True)
+            )
 
         n = sum(1 for h in self.history if at_bound(h))
         return n * self._dt
 
     def trace_columns(self) -> dict[str, list[float]]:
         """The gains at every control sample: ``speed_kp``, ``speed_ki``, ``speed_kd``."""
-        return {name: [h[i] for h in self.history]
-                for i, name in enumerate(("speed_kp", "speed_ki", "speed_kd"))}  # fmt: skip
+        return {
+            name: [h[i] for h in self.history]
+            for i, name in enumerate(("speed_kp", "speed_ki", "speed_kd"))
+        }

@@ -128,8 +128,9 @@ class LQR(Tracker):
             if self.preview_s < 0 and self.preview_s != -1.0:
                 raise ParamError("preview_s", f"must be >= 0 or -1, got {self.preview_s}")
             if not self.q1 > 0:
-                raise ParamError("q1", f"must be > 0 (the cross-track error must be weighted), "
-                                       f"got {self.q1}")  # fmt: skip
+                raise ParamError(
+                    "q1", f"must be > 0 (the cross-track error must be weighted), got {self.q1}"
+                )
 
     def __init__(self, params: object, vehicle: VehicleParams, dt: float = 0.02) -> None:
         super().__init__(params, vehicle, dt)
@@ -147,8 +148,9 @@ class LQR(Tracker):
         band = int(max(v, V_MIN) / SPEED_BAND + 0.5)
         k = self._gains.get(band)
         if k is None:
-            kk, _, _ = discrete_gain(self.vehicle, max(band * SPEED_BAND, V_MIN), self.dt, self._q,
-                                     self.params.r)  # fmt: skip
+            kk, _, _ = discrete_gain(
+                self.vehicle, max(band * SPEED_BAND, V_MIN), self.dt, self._q, self.params.r
+            )
             k = (float(kk[0, 0]), float(kk[0, 1]), float(kk[0, 2]), float(kk[0, 3]))
             self._gains[band] = k
         return k

@@ -200,9 +200,18 @@ def _build_step(model: str, n: int, nlp: dict[str, Any]) -> Any:
     # a sparse product — forming it symbolically costs ~4x more instructions
     jr = ca.Function("mpc_jr", [x, p], [ca.jacobian(r, x), r, g])
     a = ca.DM(ca.Function("a", [x, p], [ca.jacobian(g, x)])(np.zeros(n), np.zeros(p.numel())))
-    qp = ca.conic("mpc_qp", "qrqp", {"h": ca.Sparsity.dense(n, n), "a": a.sparsity()},
-                  {"print_iter": False, "print_header": False, "print_info": False,
-                   "error_on_fail": False, "max_iter": 100})  # fmt: skip
+    qp = ca.conic(
+        "mpc_qp",
+        "qrqp",
+        {"h": ca.Sparsity.dense(n, n), "a": a.sparsity()},
+        {
+            "print_iter": False,
+            "print_header": False,
+            "print_info": False,
+            "error_on_fail": False,
+            "max_iter": 100,
+        },
+    )
     sym = {k: ca.MX.sym(k, n) for k in ("w", "lam_x", "lam_a", "lbx", "ubx", "lbg", "ubg")}
     pm = ca.MX.sym("p", p.numel())
     shift = ca.MX.sym("shift")
@@ -218,8 +227,17 @@ def _build_step(model: str, n: int, nlp: dict[str, Any]) -> Any:
         jj, rr, gv = jr(u, pm)
         hh = ca.densify(2 * ca.mtimes(jj.T, jj))
         gg = 2 * ca.mtimes(jj.T, rr)
-        sol = qp(h=hh, g=gg, a=a, lbx=sym["lbx"] - u, ubx=sym["ubx"] - u,
-                 lba=sym["lbg"] - gv, uba=sym["ubg"] - gv, lam_x0=lam_x, lam_a0=lam_a)  # fmt: skip
+        sol = qp(
+            h=hh,
+            g=gg,
+            a=a,
+            lbx=sym["lbx"] - u,
+            ubx=sym["ubx"] - u,
+            lba=sym["lbg"] - gv,
+            uba=sym["ubg"] - gv,
+            lam_x0=lam_x,
+            lam_a0=lam_a,
+        )
         step = sol["x"]
         u = u + step
         lam_x, lam_a = sol["lam_x"], sol["lam_a"]
@@ -229,10 +247,13 @@ def _build_step(model: str, n: int, nlp: dict[str, Any]) -> Any:
     viol = viol + 0 * ca.sum1(u)  # a NaN or inf anywhere in u makes viol NaN
     names = ("w", "lam_x", "lam_a")
     ins = [sym[k] for k in names] + [pm] + [sym[k] for k in ("lbx", "ubx", "lbg", "ubg")]
-    return ca.Function(f"mpc_{model}_sqp{n}", [*ins, shift],
-                       [u, lam_x, lam_a, ca.mmax(ca.fabs(step)), kkt, viol],
-                       [*names, "p", "lbx", "ubx", "lbg", "ubg", "shift"],
-                       ["u", "lam_x_out", "lam_a_out", "last", "kkt", "viol"])  # fmt: skip
+    return ca.Function(
+        f"mpc_{model}_sqp{n}",
+        [*ins, shift],
+        [u, lam_x, lam_a, ca.mmax(ca.fabs(step)), kkt, viol],
+        [*names, "p", "lbx", "ubx", "lbg", "ubg", "shift"],
+        ["u", "lam_x_out", "lam_a_out", "last", "kkt", "viol"],
+    )
 
 
 #: problems and solvers built in this process, by model and horizon (everything else is
@@ -311,8 +332,9 @@ class MPC(Tracker):
         max_iter: int = field(default=100, metadata={"doc": "IPOPT iteration limit"})
 
         def __post_init__(self) -> None:
-            require(self, positive=("step",), non_negative=("w_cte", "w_psi", "w_delta",
-                                                              "w_ddelta"))  # fmt: skip
+            require(
+                self, positive=("step",), non_negative=("w_cte", "w_psi", "w_delta", "w_ddelta")
+            )
             if not 1 <= self.horizon <= 200:
                 raise ParamError("horizon", f"must be between 1 and 200, got {self.horizon}")
             if self.max_iter < 1:
@@ -348,9 +370,13 @@ class MPC(Tracker):
         tau = vehicle.steer_tau + vehicle.steer_delay
         if p.model == "kinematic":
             h = p.step
-            self._pvec[m0 : m0 + 5] = (vehicle.lr, vehicle.wheelbase, h,
-                                       math.exp(-h / tau) if tau > 0 else 0.0,
-                                       math.exp(-h / (2 * tau)) if tau > 0 else 0.0)  # fmt: skip
+            self._pvec[m0 : m0 + 5] = (
+                vehicle.lr,
+                vehicle.wheelbase,
+                h,
+                math.exp(-h / tau) if tau > 0 else 0.0,
+                math.exp(-h / (2 * tau)) if tau > 0 else 0.0,
+            )
         self._models: dict[int, np.ndarray] = {}  # dynamic: [A_d B_d E_d] by speed band
         self._band = -1
         self._shift = min(dt / p.step, 1.0)
@@ -471,9 +497,16 @@ class MPC(Tracker):
         self.solves += 1
         if kind == "ipopt":
             solver = self._solver_ipopt()
-            res = solver(x0=self._warm(self._w), p=self._pvec, lbx=self._lbx, ubx=self._ubx,
-                         lbg=self._lbg, ubg=self._ubg, lam_x0=self._warm(self._lam_x),
-                         lam_g0=self._warm(self._lam_g))  # fmt: skip
+            res = solver(
+                x0=self._warm(self._w),
+                p=self._pvec,
+                lbx=self._lbx,
+                ubx=self._ubx,
+                lbg=self._lbg,
+                ubg=self._ubg,
+                lam_x0=self._warm(self._lam_x),
+                lam_g0=self._warm(self._lam_g),
+            )
             ok = bool(solver.stats().get("success", False))
             w = np.asarray(res["x"]).ravel()
             if not ok or not np.all(np.isfinite(w)):

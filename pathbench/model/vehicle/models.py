@@ -249,9 +249,17 @@ def _rhs(
 
 
 def _deriv(
-    p: Any, x: float, y: float, yaw: float, vx: float, vy: float, r: float, delta: float,
-    ddelta: float, fx: float,
-) -> tuple[float, float, float, float, float, float]:  # fmt: skip
+    p: Any,
+    x: float,
+    y: float,
+    yaw: float,
+    vx: float,
+    vy: float,
+    r: float,
+    delta: float,
+    ddelta: float,
+    fx: float,
+) -> tuple[float, float, float, float, float, float]:
     return _rhs(p, yaw, vx, vy, r, delta, ddelta, fx)
 
 
@@ -262,18 +270,33 @@ def _lat_accel(
 
 
 def _step(
-    p: Any, x: float, y: float, yaw: float, vx: float, vy: float, r: float, delta: float,
-    ddelta: float, fx: float, dt: float,
-) -> tuple[float, float, float, float, float, float]:  # fmt: skip
+    p: Any,
+    x: float,
+    y: float,
+    yaw: float,
+    vx: float,
+    vy: float,
+    r: float,
+    delta: float,
+    ddelta: float,
+    fx: float,
+    dt: float,
+) -> tuple[float, float, float, float, float, float]:
     h = 0.5 * dt
     dm = delta + ddelta * h
     k1 = _rhs(p, yaw, vx, vy, r, delta, ddelta, fx)
     k2 = _rhs(p, yaw + h * k1[2], vx + h * k1[3], vy + h * k1[4], r + h * k1[5], dm, ddelta, fx)
     k3 = _rhs(p, yaw + h * k2[2], vx + h * k2[3], vy + h * k2[4], r + h * k2[5], dm, ddelta, fx)
     k4 = _rhs(
-        p, yaw + dt * k3[2], vx + dt * k3[3], vy + dt * k3[4], r + dt * k3[5],
-        delta + ddelta * dt, ddelta, fx,
-    )  # fmt: skip
+        p,
+        yaw + dt * k3[2],
+        vx + dt * k3[3],
+        vy + dt * k3[4],
+        r + dt * k3[5],
+        delta + ddelta * dt,
+        ddelta,
+        fx,
+    )
     d6 = dt / 6.0
     vx_n = vx + d6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
     return (

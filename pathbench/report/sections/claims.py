@@ -45,8 +45,14 @@ def claims(ctx, doc) -> None:
                 why = v.claim.reason or "no reason established yet"
             if v.claim.caveat:
                 why = (why + " " if why else "") + f"Caveat: {v.claim.caveat}"
-            rows.append({"claim": v.claim.quote, "verdict": v.verdict, "numbers": v.numbers,
-                         "known reason": why or "-"})  # fmt: skip
+            rows.append(
+                {
+                    "claim": v.claim.quote,
+                    "verdict": v.verdict,
+                    "numbers": v.numbers,
+                    "known reason": why or "-",
+                }
+            )
     tbl = pd.DataFrame(rows)
     tbl.index = range(1, len(tbl) + 1)
     tbl.index.name = "#"
@@ -61,8 +67,12 @@ def claims(ctx, doc) -> None:
     )
     from pathbench.results.store import write_text
 
-    write_text(doc.dest / "claims.md",
+    write_text(
+        doc.dest / "claims.md",
         "| # | claim | verdict | numbers | known reason |\n|---|---|---|---|---|\n"
-        + "\n".join(f"| {i} | {r['claim']} | {r['verdict']} | {r['numbers']} | "
-                    f"{r['known reason']} |" for i, r in zip(tbl.index, rows, strict=True))
-        + "\n")  # fmt: skip
+        + "\n".join(
+            f"| {i} | {r['claim']} | {r['verdict']} | {r['numbers']} | {r['known reason']} |"
+            for i, r in zip(tbl.index, rows, strict=True)
+        )
+        + "\n",
+    )

@@ -17,23 +17,29 @@ def compute_time(ctx, doc) -> None:
     first = "ctrl_ms_first" in ok and bool(ok["ctrl_ms_first"].notna().any())
     if first:
         agg["first call"] = ("ctrl_ms_first", "median")
-        intro = ("Each job's mean and 99th percentile of its controller calls after the "
-                 "first, and its first call on its own (the warm-up: caches filled, a first "
-                 "solve); each the median over the finished jobs.")  # fmt: skip
+        intro = (
+            "Each job's mean and 99th percentile of its controller calls after the "
+            "first, and its first call on its own (the warm-up: caches filled, a first "
+            "solve); each the median over the finished jobs."
+        )
     else:
-        intro = ("Each job's mean and 99th percentile of all its controller calls, the first "
-                 "(the warm-up) included, median over the finished jobs: this folder was "
-                 "written before the first call was measured on its own, so a mean above "
-                 "the p99 is that one call's doing (run the campaign again to separate "
-                 "it).")  # fmt: skip
+        intro = (
+            "Each job's mean and 99th percentile of all its controller calls, the first "
+            "(the warm-up) included, median over the finished jobs: this folder was "
+            "written before the first call was measured on its own, so a mean above "
+            "the p99 is that one call's doing (run the campaign again to separate "
+            "it)."
+        )
     ct = ok.groupby("tracker").agg(**agg)
     ct.index.name = "tracker"
     odd = [str(t) for t in ct.index[ct["mean"] > ct["p99"]]]
     if odd:  # a handful of slow calls lift the mean, not the p99
-        intro += (f" For {', '.join(odd)} the mean lies above the p99: under 1 % of the calls "
-                  "took far longer than the others (a cache filled later in the run, such as "
-                  "LQR's gain for a new speed band, or the process preempted on a busy "
-                  "machine), so the p99 is the better figure of a typical call.")  # fmt: skip
+        intro += (
+            f" For {', '.join(odd)} the mean lies above the p99: under 1 % of the calls "
+            "took far longer than the others (a cache filled later in the run, such as "
+            "LQR's gain for a new speed band, or the process preempted on a busy "
+            "machine), so the p99 is the better figure of a typical call."
+        )
     doc.table("Compute time per control step [ms]", ct, intro)
     doc.figure(
         "compute_time",

@@ -31,8 +31,10 @@ def driven_paths(ctx, doc) -> None:
         path = ctx.course_path((sel if len(sel) else cell).iloc[0]["id"])
         if path is not None:
             if not head:
-                doc.text(f"## Driven paths at {vmax:g} km/h\n\nEach tracker at its best gain "
-                         "on every course, zoomed where it strays furthest.\n")  # fmt: skip
+                doc.text(
+                    f"## Driven paths at {vmax:g} km/h\n\nEach tracker at its best gain "
+                    "on every course, zoomed where it strays furthest.\n"
+                )
                 head = True
             title = f"{course} at {vmax:g} km/h, best gains"
             fig = plots.driven_paths(path, traces, title=title, lost=named)

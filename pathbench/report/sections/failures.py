@@ -17,8 +17,10 @@ def failures(ctx, doc) -> None:
     bad = df[df["status"].isin(["failed", "timeout", "diverged"])]
     if len(bad):
         tuned = {t: list(v["gains"]) for t, v in (ctx.study or {}).get("tuned", {}).items()}
-        doc.table(f"Runs that did not finish ({len(bad)})",
-                  failure_table(df, bad, tuned, ctx.perturbed if ctx.study else None))  # fmt: skip
+        doc.table(
+            f"Runs that did not finish ({len(bad)})",
+            failure_table(df, bad, tuned, ctx.perturbed if ctx.study else None),
+        )
     if ctx.missing > 0:
         doc.text(
             f"*{ctx.missing} of {ctx.manifest.get('jobs')} jobs have no results yet: rerun "
@@ -31,8 +33,11 @@ def run_gains(row: pd.Series, swept: list[str]) -> str:
     others are the same in every run of it), or, without any, every gain the run has;
     ``default`` if it has none."""
     if not swept:
-        swept = [c.removeprefix("tracker.") for c, v in row.items()
-                 if str(c).startswith("tracker.") and pd.notna(v)]  # fmt: skip
+        swept = [
+            c.removeprefix("tracker.")
+            for c, v in row.items()
+            if str(c).startswith("tracker.") and pd.notna(v)
+        ]
     return plots.gain_label(row, swept)
 
 
@@ -52,8 +57,10 @@ def failure_table(
     if "tracker" in df:
         trk = bad["tracker"].dropna().unique()
         gains = {t: (tuned or {}).get(t) or swept_gains(df[df["tracker"] == t]) for t in trk}
-        tbl["gains"] = [run_gains(row, gains[row["tracker"]]) if row["tracker"] in gains else ""
-                        for _, row in bad.iterrows()]  # fmt: skip
+        tbl["gains"] = [
+            run_gains(row, gains[row["tracker"]]) if row["tracker"] in gains else ""
+            for _, row in bad.iterrows()
+        ]
     if "scenario" in df and df["scenario"].nunique() > 1:
         tbl["scenario"] = bad["scenario"].to_numpy()
     for c in [c for c in (rb.perturbation_axes(df) if axes is None else axes) if c in bad]:

@@ -47,14 +47,22 @@ def identification(ctx, doc) -> None:
     for name, r in recs.items():
         for struct, f in r["fits"].items():
             k, ks = f["slope"]
-            rows.append({"record": name, "structure": struct,
-                         "parameters (± 95 % half-width)": ", ".join(
-                             f"{SYMBOL[p]}={_param(v)}"
-                             + (" (not identifiable)" if p in f["unidentifiable"] else "")
-                             for p, v in _ordered(f["params"])),
-                         "K/τ [m/s² per unit]": f"{k:.4g} ± {1.96 * ks:.2g}",
-                         "R²": f"{f['r2']:.4f}", "AIC": f"{f['aic']:.1f}", "BIC": f"{f['bic']:.1f}",
-                         "chosen": "yes" if struct == r["chosen"] else ""})  # fmt: skip
+            rows.append(
+                {
+                    "record": name,
+                    "structure": struct,
+                    "parameters (± 95 % half-width)": ", ".join(
+                        f"{SYMBOL[p]}={_param(v)}"
+                        + (" (not identifiable)" if p in f["unidentifiable"] else "")
+                        for p, v in _ordered(f["params"])
+                    ),
+                    "K/τ [m/s² per unit]": f"{k:.4g} ± {1.96 * ks:.2g}",
+                    "R²": f"{f['r2']:.4f}",
+                    "AIC": f"{f['aic']:.1f}",
+                    "BIC": f"{f['bic']:.1f}",
+                    "chosen": "yes" if struct == r["chosen"] else "",
+                }
+            )
     doc.table(
         "Identification: fitted models",
         pd.DataFrame(rows).set_index("record"),
@@ -63,19 +71,32 @@ def identification(ctx, doc) -> None:
     )
     truth = next((r["truth"] for r in recs.values() if r.get("truth")), None)
     if truth:
-        doc.text(f"Physical linearisation of the simulated car at the records' mean speed: "
-                 f"τ = {truth['tau']:.4g} s, K = {truth['K']:.4g} m/s, K/τ = "
-                 f"{truth['slope']:.4g} m/s² per unit throttle, second lag (powertrain) "
-                 f"{truth['tau2']:g} s.\n")  # fmt: skip
+        doc.text(
+            f"Physical linearisation of the simulated car at the records' mean speed: "
+            f"τ = {truth['tau']:.4g} s, K = {truth['K']:.4g} m/s, K/τ = "
+            f"{truth['slope']:.4g} m/s² per unit throttle, second lag (powertrain) "
+            f"{truth['tau2']:g} s.\n"
+        )
     design = []
     for name, r in recs.items():
         d, c = r["design"], r.get("check") or {}
-        design.append({"record": name, "chosen": r["chosen"], "kp": f"{d['kp']:.4g}",
-                       "ki": f"{d['ki']:.4g}", "rise target [s]": f"{d['target']['rise_time']:g}",
-                       "reachable": "yes" if d["reachable"] else
-                       f"no (full throttle: {d['min_rise_time']:.2f} s)",
-                       "rise on the simulator [s]": f"{c.get('rise_time', math.nan):.2f}",
-                       "warnings": "; ".join(r.get("warnings", [])) or "-"})  # fmt: skip
-    doc.table("Identification: designs", pd.DataFrame(design).set_index("record"),
-              "PI gains designed on each record's chosen model; the comparison of the designs "
-              "on the simulator is the speed-control step-response table.")  # fmt: skip
+        design.append(
+            {
+                "record": name,
+                "chosen": r["chosen"],
+                "kp": f"{d['kp']:.4g}",
+                "ki": f"{d['ki']:.4g}",
+                "rise target [s]": f"{d['target']['rise_time']:g}",
+                "reachable": "yes"
+                if d["reachable"]
+                else f"no (full throttle: {d['min_rise_time']:.2f} s)",
+                "rise on the simulator [s]": f"{c.get('rise_time', math.nan):.2f}",
+                "warnings": "; ".join(r.get("warnings", [])) or "-",
+            }
+        )
+    doc.table(
+        "Identification: designs",
+        pd.DataFrame(design).set_index("record"),
+        "PI gains designed on each record's chosen model; the comparison of the designs "
+        "on the simulator is the speed-control step-response table.",
+    )

@@ -60,8 +60,15 @@ def _groups(ctx) -> tuple[dict[bytes, dict], list[str], dict[str, list[str]], in
         if prof and prof.get("name") not in (None, "constant"):
             continue  # the speed varies along the run: no one operating speed to analyse
         sim = sp.get("sim", {})  # what the analysis depends on: not the start or course
-        parts = [trackers[i], sp["tracker"], sp["vehicle"], sp["plant"], sp["speed_kmh"],
-                 sim.get("model"), sim.get("control_hz")]  # fmt: skip
+        parts = [
+            trackers[i],
+            sp["tracker"],
+            sp["vehicle"],
+            sp["plant"],
+            sp["speed_kmh"],
+            sim.get("model"),
+            sim.get("control_hz"),
+        ]
         key = hashlib.sha1(json.dumps(parts, sort_keys=True, default=str).encode()).digest()
         g = groups.get(key)
         if g is None and len(groups) < MAX_POINTS:  # a row dict for a point's first run
@@ -89,18 +96,24 @@ def _intro(agree: int, known: int, bad: pd.DataFrame) -> str:
         dm = missed["delay margin [s]"].max()
         intro += f". Predicted stable but a run diverged at {len(missed)}: "
         if dm <= NEAR_S:
-            intro += (f"all near the boundary (remaining delay margin at most {dm:.3f} s), "
-                      "where the runs' large transients meet the steering rate limit the "
-                      "linear model leaves out (a test shows such a run converging once the "
-                      "rate limit is lifted)")  # fmt: skip
+            intro += (
+                f"all near the boundary (remaining delay margin at most {dm:.3f} s), "
+                "where the runs' large transients meet the steering rate limit the "
+                "linear model leaves out (a test shows such a run converging once the "
+                "rate limit is lifted)"
+            )
         else:
-            intro += (f"remaining delay margins up to {dm:.3f} s: those runs leave the linear "
-                      "model's domain (curved courses, start offsets, tyre saturation, the "
-                      "steering rate limit)")  # fmt: skip
+            intro += (
+                f"remaining delay margins up to {dm:.3f} s: those runs leave the linear "
+                "model's domain (curved courses, start offsets, tyre saturation, the "
+                "steering rate limit)"
+            )
     if len(slow):
-        intro += (f". Predicted unstable but no run diverged at {len(slow)}: spectral radius "
-                  f"at most {slow['rho'].max():.4f}, an oscillation that grows too slowly to "
-                  "pass the divergence threshold before the course ends")  # fmt: skip
+        intro += (
+            f". Predicted unstable but no run diverged at {len(slow)}: spectral radius "
+            f"at most {slow['rho'].max():.4f}, an oscillation that grows too slowly to "
+            "pass the divergence threshold before the course ends"
+        )
     return intro + "."
 
 
@@ -117,49 +130,72 @@ def linear_analysis(ctx, doc) -> None:
     groups, axes, gains, total = found
     if not groups or total > MAX_POINTS:
         if groups:
-            doc.text(f"## Linear analysis\n\n{total} operating points: more than the "
-                     f"{MAX_POINTS} this section analyses; use `pathbench analyze`.\n")  # fmt: skip
+            doc.text(
+                f"## Linear analysis\n\n{total} operating points: more than the "
+                f"{MAX_POINTS} this section analyses; use `pathbench analyze`.\n"
+            )
         return
     rows: list[dict] = []
     for g in groups.values():
         sp, row = g["spec"], g["row"]
         sim = sp.get("sim", {})
         try:
-            r = analyze_point(sp["tracker"]["name"], sp["tracker"]["params"],
-                              VehicleParams(**sp["vehicle"]), sp["speed_kmh"] / 3.6,
-                              model=sim.get("model", "dynamic"),
-                              control_period=1.0 / float(sim.get("control_hz", 50.0)),
-                              plant_vehicle=VehicleParams(**sp["plant"]))  # fmt: skip
+            r = analyze_point(
+                sp["tracker"]["name"],
+                sp["tracker"]["params"],
+                VehicleParams(**sp["vehicle"]),
+                sp["speed_kmh"] / 3.6,
+                model=sim.get("model", "dynamic"),
+                control_period=1.0 / float(sim.get("control_hz", 50.0)),
+                plant_vehicle=VehicleParams(**sp["plant"]),
+            )
         except Exception as exc:  # a tracker without a linearisation
-            r = {"rho": math.nan, "delay_margin": math.nan, "zeta": math.nan,
-                 "stable": None, "why": str(exc)}  # fmt: skip
+            r = {
+                "rho": math.nan,
+                "delay_margin": math.nan,
+                "zeta": math.nan,
+                "stable": None,
+                "why": str(exc),
+            }
         pred = r["stable"]
-        rows.append({
-            "tracker": row["tracker"], "speed [km/h]": sp["speed_kmh"],
-            "gains": _label(gains.get(row["tracker"], []), row, "tracker.", "-"),
-            "plant": _label(axes, row, "plant.", "nominal"), "rho": r["rho"], "zeta": r["zeta"],
-            "delay margin [s]": r["delay_margin"],
-            "predicted": "-" if pred is None else ("stable" if pred else "UNSTABLE"),
-            "runs diverged": f"{g['diverged']} of {g['n']}",
-            "agree": None if pred is None else (pred == (g["diverged"] == 0)),
-        })  # fmt: skip
+        rows.append(
+            {
+                "tracker": row["tracker"],
+                "speed [km/h]": sp["speed_kmh"],
+                "gains": _label(gains.get(row["tracker"], []), row, "tracker.", "-"),
+                "plant": _label(axes, row, "plant.", "nominal"),
+                "rho": r["rho"],
+                "zeta": r["zeta"],
+                "delay margin [s]": r["delay_margin"],
+                "predicted": "-" if pred is None else ("stable" if pred else "UNSTABLE"),
+                "runs diverged": f"{g['diverged']} of {g['n']}",
+                "agree": None if pred is None else (pred == (g["diverged"] == 0)),
+            }
+        )
     tab = pd.DataFrame(rows).sort_values(["tracker", "speed [km/h]", "gains", "plant"])
     if (tab["gains"] == "-").all():
         tab = tab.drop(columns=["gains"])
     known = tab[tab["agree"].notna()]
     agree = int(known["agree"].astype(bool).sum())
     bad = known[~known["agree"].astype(bool)]
-    summary = (tab.groupby("tracker")
-               .apply(lambda t: pd.Series({
-                   "operating points": len(t),
-                   "predicted unstable": int((t["predicted"] == "UNSTABLE").sum()),
-                   "with a diverged run": int(t["runs diverged"].map(lambda s: s[0] != "0").sum()),
-                   "agree": int(t["agree"].fillna(False).astype(bool).sum())}),
-                   include_groups=False))  # fmt: skip
+    summary = tab.groupby("tracker").apply(
+        lambda t: pd.Series(
+            {
+                "operating points": len(t),
+                "predicted unstable": int((t["predicted"] == "UNSTABLE").sum()),
+                "with a diverged run": int(t["runs diverged"].map(lambda s: s[0] != "0").sum()),
+                "agree": int(t["agree"].fillna(False).astype(bool).sum()),
+            }
+        ),
+        include_groups=False,
+    )
     intro = _intro(agree, len(known), bad)
     doc.table("Linear analysis against the runs", summary, intro)
     if len(bad):
-        doc.table("Linear analysis: where prediction and runs disagree",
-                  bad.drop(columns=["agree"]).set_index("tracker"))  # fmt: skip
-    doc.table("Linear analysis: every operating point",
-              tab.drop(columns=["agree"]).set_index("tracker"))  # fmt: skip
+        doc.table(
+            "Linear analysis: where prediction and runs disagree",
+            bad.drop(columns=["agree"]).set_index("tracker"),
+        )
+    doc.table(
+        "Linear analysis: every operating point", tab.drop(columns=["agree"]).set_index("tracker")
+    )

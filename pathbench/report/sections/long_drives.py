@@ -51,13 +51,18 @@ def drive_table(runs: pd.DataFrame, speeds: list[float]) -> tuple[pd.DataFrame, 
             best, why = _cell(g[g["speed_kmh"] == v])
             head = f"{v:g} km/h"
             if best is None:
-                row |= {f"{head}: rms_cte [m]": why, f"{head}: margin [m]": "–",
-                        f"{head}: time [s]": "–"}  # fmt: skip
+                row |= {
+                    f"{head}: rms_cte [m]": why,
+                    f"{head}: margin [m]": "–",
+                    f"{head}: time [s]": "–",
+                }
                 lost[v].append((str(trk), why))
             else:
-                row |= {f"{head}: rms_cte [m]": float(best["rms_cte"]),
-                        f"{head}: margin [m]": float(best["min_margin_to_edge"]),
-                        f"{head}: time [s]": _time(best["course_time"])}  # fmt: skip
+                row |= {
+                    f"{head}: rms_cte [m]": float(best["rms_cte"]),
+                    f"{head}: margin [m]": float(best["min_margin_to_edge"]),
+                    f"{head}: time [s]": _time(best["course_time"]),
+                }
         table[str(trk)] = row
     df = pd.DataFrame.from_dict(table, orient="index")
     df.index.name = "tracker"
@@ -66,8 +71,11 @@ def drive_table(runs: pd.DataFrame, speeds: list[float]) -> tuple[pd.DataFrame, 
 
 def _describe(course: str, path: Any) -> str:
     laps = f", {path.laps} laps of {path.lap_length:.0f} m" if path.laps > 1 else ""
-    lane = ("the lane is the track's own edges" if path.has_widths
-            else "no track widths: the lane is the 0.5 m band")  # fmt: skip
+    lane = (
+        "the lane is the track's own edges"
+        if path.has_widths
+        else "no track widths: the lane is the 0.5 m band"
+    )
     return f"The course {course} is {path.length / 1000:.2f} km long{laps}; {lane}"
 
 
@@ -85,10 +93,12 @@ def long_drives(ctx, doc) -> None:
         runs = ctx.lateral[ctx.lateral["course"] == course]
         speeds = sorted(runs["speed_kmh"].dropna().unique())  # those this course was run at
         tbl, lost = drive_table(runs, speeds)
-        intro = (f"{_describe(course, path)}. Best finished run of each tracker at each speed "
-                 "(the cap of a curvature-limited profile, if the campaign has one): RMS cte, "
-                 "the smallest margin from the CG to the lane edge (negative: beyond it), and "
-                 "the time to the end of the course.")  # fmt: skip
+        intro = (
+            f"{_describe(course, path)}. Best finished run of each tracker at each speed "
+            "(the cap of a curvature-limited profile, if the campaign has one): RMS cte, "
+            "the smallest margin from the CG to the lane edge (negative: beyond it), and "
+            "the time to the end of the course."
+        )
         doc.table(f"Long drive: {course}", tbl, intro)
         parts = []
         if not any(lost.values()):
@@ -103,10 +113,13 @@ def long_drives(ctx, doc) -> None:
         times = top["course_time"].dropna()
         if len(times) > 1:
             lo, hi = float(times.min()), float(times.max())
-            parts.append(f"course times at {max(speeds):g} km/h {lo:.1f}–{hi:.1f} s "
-                         f"({(hi - lo) / lo * 100:.1f} % apart: the speed profile sets the "
-                         "pace, so the trackers differ in accuracy, not in time)"
-                         if (hi - lo) / lo < 0.02 else
-                         f"course times at {max(speeds):g} km/h {lo:.1f}–{hi:.1f} s")  # fmt: skip
-        ctx.findings.append(f"- long drive {course} ({path.length / 1000:.2f} km): "
-                            + "; ".join(parts))  # fmt: skip
+            parts.append(
+                f"course times at {max(speeds):g} km/h {lo:.1f}–{hi:.1f} s "
+                f"({(hi - lo) / lo * 100:.1f} % apart: the speed profile sets the "
+                "pace, so the trackers differ in accuracy, not in time)"
+                if (hi - lo) / lo < 0.02
+                else f"course times at {max(speeds):g} km/h {lo:.1f}–{hi:.1f} s"
+            )
+        ctx.findings.append(
+            f"- long drive {course} ({path.length / 1000:.2f} km): " + "; ".join(parts)
+        )

@@ -23,8 +23,11 @@ def _neutral(axis: str) -> float:
 
 def _conditions(steps: pd.DataFrame) -> list[str]:
     """The plant and road axes that vary in these runs."""
-    return [c for c in steps.columns if c.startswith(("plant.", "road."))
-            and steps[c].nunique(dropna=True) > 1]  # fmt: skip
+    return [
+        c
+        for c in steps.columns
+        if c.startswith(("plant.", "road.")) and steps[c].nunique(dropna=True) > 1
+    ]
 
 
 def _only(steps: pd.DataFrame, axes: list[str], keep: str | None = None) -> pd.DataFrame:
@@ -60,14 +63,17 @@ def longitudinal(ctx, doc) -> None:
     tbl = nominal.groupby("variant", sort=False)[cols].mean()
     tbl.columns = [f"{n} [{METRICS.get(n).unit}]" for n in cols]
     tbl.index.name = "speed controller"
-    doc.table("Speed control: step response", tbl,
-              "On the nominal car." if axes else "")  # fmt: skip
+    doc.table("Speed control: step response", tbl, "On the nominal car." if axes else "")
     traces = ctx.traces(shown, lambda row: row["variant"])
     if traces:
         ctl = list(dict.fromkeys(shown["speed_controller"].astype(str)))
-        style = {r["variant"]: (ctl.index(str(r["speed_controller"])),
-                                "--" if mass and r[mass] != 0 else "-")
-                 for _, r in shown.iterrows()}  # fmt: skip
+        style = {
+            r["variant"]: (
+                ctl.index(str(r["speed_controller"])),
+                "--" if mass and r[mass] != 0 else "-",
+            )
+            for _, r in shown.iterrows()
+        }
         settle = shown["settling_time"].max()
         t_max = float(settle) * 1.5 + 2.0 if pd.notna(settle) else None
         doc.figure(
@@ -96,12 +102,17 @@ def _changes(ctx, doc, steps: pd.DataFrame, axes: list[str]) -> None:
                 name = CHANGES.get(axis, lambda v, a=axis: f"{a} = {v:g}")(val)
                 d = part - base[metric]
                 deltas[name] = d
-                table[name] = [f"{part.get(i, float('nan')):.2f} ({d.get(i, float('nan')):+.2f})"
-                               for i in table.index]  # fmt: skip
+                table[name] = [
+                    f"{part.get(i, float('nan')):.2f} ({d.get(i, float('nan')):+.2f})"
+                    for i in table.index
+                ]
         table.index.name = "speed controller"
-        doc.table(f"Speed control: {title} under each plant change", table,
-                  "Each plant change alone (the others at their nominal values); in brackets "
-                  "the change from the nominal car.")  # fmt: skip
+        doc.table(
+            f"Speed control: {title} under each plant change",
+            table,
+            "Each plant change alone (the others at their nominal values); in brackets "
+            "the change from the nominal car.",
+        )
         if metric == "settling_time":
             for name, d in deltas.items():
                 d = d.dropna()
@@ -128,13 +139,20 @@ def _gains(ctx, doc, steps: pd.DataFrame, traces: dict) -> None:
         g = row.get("speed.gain_max")
         bounded = g is not None and not pd.isna(g)
         bounds[lbl] = (g * row["speed.kp"], g * row["speed.ki"]) if bounded else None
-        rows.append({"speed controller": lbl,
-                     "gain bound [× initial]": f"{g:g}" if bounded else "none",
-                     "time at a bound [s]": row.get("time_at_bound"),
-                     "final Kp": row.get("kp_final"), "final Ki": row.get("ki_final")})  # fmt: skip
+        rows.append(
+            {
+                "speed controller": lbl,
+                "gain bound [× initial]": f"{g:g}" if bounded else "none",
+                "time at a bound [s]": row.get("time_at_bound"),
+                "final Kp": row.get("kp_final"),
+                "final Ki": row.get("ki_final"),
+            }
+        )
     if rows:
-        doc.table("Adaptive gains: bounds and time at a bound",
-                  pd.DataFrame(rows).set_index("speed controller"))  # fmt: skip
+        doc.table(
+            "Adaptive gains: bounds and time at a bound",
+            pd.DataFrame(rows).set_index("speed controller"),
+        )
     doc.figure(
         "adaptive_gains",
         plots.gain_trajectories(adaptive, bounds, title="adaptive speed-controller gains"),

@@ -23,14 +23,18 @@ def metric_tables(ctx, doc) -> None:
         return
     # means over the cells every tracker has (a scored drive of one cell is not averaged
     # against the others' cells)
-    cover = {t: set(zip(g["course"], g["speed_kmh"], strict=True)) for t, g in
-             best.groupby("tracker")}  # fmt: skip
+    cover = {
+        t: set(zip(g["course"], g["speed_kmh"], strict=True)) for t, g in best.groupby("tracker")
+    }
     shared = set.intersection(*cover.values())
     intro = ""
     if shared and shared != set.union(*cover.values()):
         best = best[[c in shared for c in zip(best["course"], best["speed_kmh"], strict=True)]]
-        intro = (f"Over the {len(shared)} course/speed cells every tracker has: "
-                 + ", ".join(f"{c} {v:g} km/h" for c, v in sorted(shared)) + ".")  # fmt: skip
+        intro = (
+            f"Over the {len(shared)} course/speed cells every tracker has: "
+            + ", ".join(f"{c} {v:g} km/h" for c, v in sorted(shared))
+            + "."
+        )
     where = f", {ctx.primary} runs" if len(ctx.scenarios) > 1 else ""
     for group, heading in TABLES:
         cols = [n for n in names_in(group) if n in best and best[n].notna().any()]

@@ -55,10 +55,12 @@ def paper_figures(ctx, doc) -> None:
             if shown < total:
                 title += f"\n{shown} of {total} gain settings, evenly spread over the sweep"
             if not head:
-                doc.text("## Cross-track error against distance, per tracker\n\nThe paper's "
-                         "figures: one grid per tracker (courses × speeds), one line per gain "
-                         f"setting (at most {MAX_GAINS}), dotted where the run did not "
-                         "finish.\n")  # fmt: skip
+                doc.text(
+                    "## Cross-track error against distance, per tracker\n\nThe paper's "
+                    "figures: one grid per tracker (courses × speeds), one line per gain "
+                    f"setting (at most {MAX_GAINS}), dotted where the run did not "
+                    "finish.\n"
+                )
                 head = True
             doc.figure(
                 f"cte_{trk}",

@@ -41,13 +41,22 @@ def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margi
     unit = METRICS.get(metric).unit
     nominal = rows[rows["variant"] == "nominal"] if "variant" in rows else rows
     trackers = list(dict.fromkeys(rows["tracker"]))
-    shown = {(r["course"], r["speed_kmh"], r["tracker"]): _num(r["status"], r[metric])
-             for _, r in nominal.iterrows()}  # fmt: skip
+    shown = {
+        (r["course"], r["speed_kmh"], r["tracker"]): _num(r["status"], r[metric])
+        for _, r in nominal.iterrows()
+    }
     lines = []
     for key, v in verdicts.items():
         vals = {t: shown.get((key[0], key[1], t), "-") for t in trackers}
-        lines.append({"course": key[0], "speed [km/h]": f"{key[1]:g}", **vals,
-                      "verdict": v.label, "margin": _pct(v.margin)})  # fmt: skip
+        lines.append(
+            {
+                "course": key[0],
+                "speed [km/h]": f"{key[1]:g}",
+                **vals,
+                "verdict": v.label,
+                "margin": _pct(v.margin),
+            }
+        )
     tbl = pd.DataFrame(lines).set_index("course")
     basis = next(iter(verdicts.values())).basis if verdicts else "margin"
     doc.text(
@@ -67,12 +76,19 @@ def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margi
         if v.winner:
             ctx.findings.append(f"- {label}: **{v.winner}** leads by {100 * v.margin:.0f} %")
         elif v.tied:
-            ctx.findings.append(f"- {label}: {v.label} (within {100 * margin:g} % or "
-                                "reordered by the uncertainty)")  # fmt: skip
+            ctx.findings.append(
+                f"- {label}: {v.label} (within {100 * margin:g} % or reordered by the uncertainty)"
+            )
 
 
-def _heatmap(ctx, doc, runs: pd.DataFrame, nominal: pd.DataFrame, metric: str,
-             where_key: tuple[str, str | None]) -> None:  # fmt: skip
+def _heatmap(
+    ctx,
+    doc,
+    runs: pd.DataFrame,
+    nominal: pd.DataFrame,
+    metric: str,
+    where_key: tuple[str, str | None],
+) -> None:
     """The metric per tracker and cell (nominal runs, each tracker at its best gain)."""
     from pathbench.sim.metrics import METRICS
 
@@ -85,17 +101,27 @@ def _heatmap(ctx, doc, runs: pd.DataFrame, nominal: pd.DataFrame, metric: str,
         return
     heat = ok.pivot_table(index="tracker", columns=cells, values=metric, aggfunc="median")
     order = [t for t in dict.fromkeys(runs["tracker"]) if t in heat.index]
-    cols = [c for c in dict.fromkeys(zip(runs["course"], runs["speed_kmh"], strict=True))
-            if c in heat.columns]  # fmt: skip
+    cols = [
+        c
+        for c in dict.fromkeys(zip(runs["course"], runs["speed_kmh"], strict=True))
+        if c in heat.columns
+    ]
     heat = heat.reindex(index=order, columns=cols)
     style = {} if metric == "rms_cte" else {"label": f"{metric} [{unit}]", "scale": 1.0}
-    name = "summary_heatmap" if (scen, split) == (ctx.primary, None) else (
-        f"heatmap_{scen}" + (f"_{split}" if split else ""))  # fmt: skip
+    name = (
+        "summary_heatmap"
+        if (scen, split) == (ctx.primary, None)
+        else (f"heatmap_{scen}" + (f"_{split}" if split else ""))
+    )
     what = "RMS cross-track error" if metric == "rms_cte" else metric
-    doc.figure(name, plots.summary_heatmap(
-        heat, title=f"{what} ({where}), each tracker at its best gain", **style),
+    doc.figure(
+        name,
+        plots.summary_heatmap(
+            heat, title=f"{what} ({where}), each tracker at its best gain", **style
+        ),
         f"{metric} per tracker, course and speed ({where}; best gain of each; grey: did not "
-        "finish, or never reached what the metric measures)")  # fmt: skip
+        "finish, or never reached what the metric measures)",
+    )
 
 
 def _num(status: str, x: float) -> str:

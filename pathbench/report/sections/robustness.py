@@ -52,8 +52,9 @@ def robustness(ctx, doc) -> None:
         doc.table(f"### Median RMS cte / nominal against `{a}`", t)
     comfort = _comfort(df, summ.index)
     if comfort is not None:
-        doc.table("### Comfort and effort under the perturbations (medians over finished runs)",
-                  comfort)  # fmt: skip
+        doc.table(
+            "### Comfort and effort under the perturbations (medians over finished runs)", comfort
+        )
     if "estimator" in df and (df["estimator"] == "ekf").any():
         cols = [n for n in names_in("localisation") if n in df]
         ekf = df[(df["estimator"] == "ekf") & (df["status"] == "ok")]
@@ -77,9 +78,14 @@ def _comfort(df: pd.DataFrame, trackers: pd.Index) -> pd.DataFrame | None:
         a = nom[nom["tracker"] == trk][cols].median()
         b = pert[pert["tracker"] == trk][cols].median()
         for c in cols:
-            rows.append({"tracker / metric": f"{trk}: {c} [{METRICS.get(c).unit}]",
-                         "nominal": a[c], "perturbed": b[c],
-                         "×": b[c] / a[c] if a[c] else np.nan})  # fmt: skip
+            rows.append(
+                {
+                    "tracker / metric": f"{trk}: {c} [{METRICS.get(c).unit}]",
+                    "nominal": a[c],
+                    "perturbed": b[c],
+                    "×": b[c] / a[c] if a[c] else np.nan,
+                }
+            )
     return pd.DataFrame(rows).set_index("tracker / metric")
 
 

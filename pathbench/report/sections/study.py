@@ -29,20 +29,26 @@ def study(ctx, doc) -> None:
     )
     rows = []
     for trk, t in st["tuned"].items():
-        rows.append({
-            "tracker": trk,
-            "evaluations": t["evaluations"],
-            "tuned gains": ", ".join(f"{k} = {v:g}" for k, v in t["gains"].items()),
-            "J": "∞" if t["objective"] is None else f"{t['objective']:.3f}",
-            "at a bound": ", ".join(f"{k} ({v})" for k, v in t["at_bound"].items()) or "-",
-            "search ranges": "; ".join(f"{k} {lo:g}–{hi:g}{' log' if sc == 'log' else ''}"
-                                       for k, (lo, hi, sc) in t["bounds"].items()),
-        })  # fmt: skip
+        rows.append(
+            {
+                "tracker": trk,
+                "evaluations": t["evaluations"],
+                "tuned gains": ", ".join(f"{k} = {v:g}" for k, v in t["gains"].items()),
+                "J": "∞" if t["objective"] is None else f"{t['objective']:.3f}",
+                "at a bound": ", ".join(f"{k} ({v})" for k, v in t["at_bound"].items()) or "-",
+                "search ranges": "; ".join(
+                    f"{k} {lo:g}–{hi:g}{' log' if sc == 'log' else ''}"
+                    for k, (lo, hi, sc) in t["bounds"].items()
+                ),
+            }
+        )
     doc.table("Tuned gains", pd.DataFrame(rows).set_index("tracker"))
-    hist = {t: [np.inf if x is None else x for x in v["history"]] for t, v in
-            st["tuned"].items()}  # fmt: skip
-    doc.figure("tuning_history", plots_tuning.tuning_history(hist),
-               "best objective so far against the evaluations spent (equal budgets)")  # fmt: skip
+    hist = {t: [np.inf if x is None else x for x in v["history"]] for t, v in st["tuned"].items()}
+    doc.figure(
+        "tuning_history",
+        plots_tuning.tuning_history(hist),
+        "best objective so far against the evaluations spent (equal budgets)",
+    )
     _train_vs_test(ctx, doc)
 
 
@@ -66,7 +72,10 @@ def _train_vs_test(ctx, doc) -> None:
     tbl = pd.DataFrame.from_dict(out, orient="index")
     tbl = tbl[sorted(tbl.columns, key=lambda c: ("recovery" in c, "test" in c))]
     tbl.index.name = "tracker"
-    doc.table("Train against test (tuned gains, nominal plant)", tbl,
-              "Geometric mean over the cells of each split; a tracker that is much worse on the "
-              "held-out courses and speeds than on the training ones is over-fitted to them. "
-              "A run that did not finish is counted as lost.")  # fmt: skip
+    doc.table(
+        "Train against test (tuned gains, nominal plant)",
+        tbl,
+        "Geometric mean over the cells of each split; a tracker that is much worse on the "
+        "held-out courses and speeds than on the training ones is over-fitted to them. "
+        "A run that did not finish is counted as lost.",
+    )

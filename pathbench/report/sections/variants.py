@@ -55,12 +55,16 @@ def variants(ctx, doc) -> None:
         )
 
 
-def _pair(ctx, base: str, label: str, scen: str, split: str | None, metric: str,
-          margin: float) -> dict | None:  # fmt: skip
+def _pair(
+    ctx, base: str, label: str, scen: str, split: str | None, metric: str, margin: float
+) -> dict | None:
     from pathbench.studies.verdicts import best_gain, judge_cells
 
-    runs = ctx.df[(ctx.df["scenario"] == scen) & ctx.df["course"].notna()
-                  & ctx.df["tracker"].isin([base, label])]  # fmt: skip
+    runs = ctx.df[
+        (ctx.df["scenario"] == scen)
+        & ctx.df["course"].notna()
+        & ctx.df["tracker"].isin([base, label])
+    ]
     if split is not None:
         runs = runs[runs["split"] == split]
     if set(runs["tracker"]) != {base, label}:
@@ -77,6 +81,15 @@ def _pair(ctx, base: str, label: str, scen: str, split: str | None, metric: str,
         if math.isfinite(a) and math.isfinite(b) and a > 0:
             ratios.append(b / a)
     med = f"{float(np.median(ratios)):.2f}" if ratios else "-"
-    return {"variant": label, "base": base, "scenario": scen, "split": split or "-",
-            "metric": metric, "cells": len(verdicts), "better": better, "tied": tied,
-            "worse": worse, "median ratio": med}  # fmt: skip
+    return {
+        "variant": label,
+        "base": base,
+        "scenario": scen,
+        "split": split or "-",
+        "metric": metric,
+        "cells": len(verdicts),
+        "better": better,
+        "tied": tied,
+        "worse": worse,
+        "median ratio": med,
+    }
