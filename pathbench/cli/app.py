@@ -6,7 +6,6 @@ and exits with code 2; ``--debug`` shows the traceback instead.
 
 from __future__ import annotations
 
-import math
 import sys
 import traceback
 from pathlib import Path as FsPath
@@ -16,10 +15,10 @@ import typer
 
 from pathbench import __version__
 from pathbench.cli import analyze as cli_analyze
+from pathbench.cli import runs as cli_runs
 from pathbench.cli import setup as cli_init
 from pathbench.cli import speed as cli_speed
-from pathbench.cli.args import parse_assignments, simulate_spec
-from pathbench.cli.help import KV, HelpedTyper
+from pathbench.cli.help import HelpedTyper
 from pathbench.cli.render import (
     RichProgress,
     TuningLines,
@@ -27,7 +26,6 @@ from pathbench.cli.render import (
     evaluations_table,
     fmt,
     is_study,
-    metrics_table,
     new_table,
     print_summary,
     say,
@@ -36,6 +34,7 @@ from pathbench.cli.render import (
     show_study,
     tuned_table,
 )
+from pathbench.cli.vehicle import vehicle_app
 from pathbench.core.errors import ConfigError, PathbenchError
 
 _STATE = {"debug": False}
@@ -63,12 +62,6 @@ app = _App(
     # plain click help: rich markup would eat the units in brackets ("[km/h]")
     rich_markup_mode=None,
 )
-vehicle_app = HelpedTyper(
-    group="vehicle",
-    help="Inspect and exercise vehicle models.",
-    no_args_is_help=True,
-    rich_markup_mode=None,
-)
 app.add_typer(vehicle_app, name="vehicle")
 
 
@@ -88,144 +81,9 @@ def _main(
     _STATE["debug"] = debug
 
 
-# ------------------------------------------------------------------ simulate
-@app.command()
-def simulate(
-    course: str = typer.Option(..., "--course", "-c", help="Course name or file."),
-    speed_kmh: float = typer.Option(..., "--speed-kmh", "-v", help="Reference speed [km/h]."),
-    tracker: str = typer.Option(..., "--tracker", "-t", help="Lateral tracker name."),
-    set_: list[str] = typer.Option(None, "--set", metavar=KV, help="Tracker parameter."),
-    vehicle: str = typer.Option("e2o", "--vehicle", help="Vehicle preset or YAML file."),
-    vset: list[str] = typer.Option(None, "--vset", metavar=KV, help="Vehicle field (SI)."),
-    speed_controller: str = typer.Option("pid", "--speed-controller", help="Speed controller."),
-    speed_set: list[str] = typer.Option(
-        None, "--speed-set", metavar=KV, help="Speed-controller parameter."
-    ),
-    sim_set: list[str] = typer.Option(
-        None,
-        "--sim",
-        metavar=KV,
-        help="Simulation setting, as in a campaign's sim: section (e.g. dt=0.005, "
-        "control_hz=25, initial_offset=0.5, initial_heading_deg=5, model=kinematic, "
-        "start=standing).",
-    ),
-    estimator: str = typer.Option("truth", "--estimator", help="truth or ekf."),
-    sensor_set: list[str] = typer.Option(
-        None, "--sensor", metavar=KV, help="Sensor or EKF setting (SI)."
-    ),
-    road_set: list[str] = typer.Option(
-        None,
-        "--road",
-        metavar=KV,
-        help="Road disturbance, as in a campaign's road: section (e.g. bank_deg=2, "
-        "wind_force_n=100, gust_std_n=200).",
-    ),
-    seed: int = typer.Option(0, "--seed", help="Seed of sensor noise and road disturbances."),
-    profile: str | None = typer.Option(
-        None,
-        "--profile",
-        help="Speed profile around --speed-kmh (e.g. curvature: the speed "
-        "as a cap, limited by the path's curvature); default constant.",
-    ),
-    profile_set: list[str] = typer.Option(
-        None, "--profile-set", metavar=KV, help="Speed-profile parameter (e.g. a_lat_max=2.5)."
-    ),
-    plot: FsPath | None = typer.Option(None, "--plot", help="Write a PNG of the run."),
-    out: FsPath | None = typer.Option(None, "--out", help="Write the trace as Parquet."),
-) -> None:
-    """Run one closed-loop job and print its metrics."""
-    from pathbench.sim.loop import simulate as run
-
-    spec = simulate_spec(
-        course=course,
-        speed_kmh=speed_kmh,
-        tracker=tracker,
-        set_=set_,
-        vehicle=vehicle,
-        vset=vset,
-        speed_controller=speed_controller,
-        speed_set=speed_set,
-        sim_set=sim_set,
-        estimator=estimator,
-        sensor_set=sensor_set,
-        road_set=road_set,
-        seed=seed,
-        profile=profile,
-        profile_set=profile_set,
-    )
-    veh = spec.vehicle
-    res = run(spec)
-    crs = spec.course
-    title = f"{tracker} on {crs.name} at {speed_kmh:g} km/h ({veh.name})"
-    show(metrics_table(f"{title}: {res.status} — {res.reason}", res.metrics))
-    # no steps/s: one short run's rate holds its warm-up (make bench measures the speed)
-    say(
-        f"{res.steps:,} steps of {spec.sim.dt:g} s ({res.steps * spec.sim.dt:.2f} s simulated); "
-        f"job id {spec.job_id} (the same run in a campaign has this id)"
-    )
-    if out is not None:
-        from pathbench.results.store import write_trace
-
-        write_trace(
-            out,
-            res.trace,
-            {"course": crs.name, "tracker": tracker, "speed_kmh": speed_kmh, "vehicle": veh.name},
-        )
-        console.print(f"trace written to {out}")
-    if plot is not None:
-        from pathbench.plots.runs import job_figure, save
-
-        save(job_figure(res.trace, crs.path, title), plot)
-        console.print(f"plot written to {plot}")
-
-
-@app.command()
-def score(
-    drive: FsPath = typer.Argument(..., help="Drive file: CSV or Parquet with t, x, y, yaw."),
-    course: str = typer.Option(..., "--course", "-c", help="Course name or file it drove."),
-    speed_kmh: float | None = typer.Option(None, "--speed-kmh", help="Reference speed [km/h]."),
-    yaw_deg: bool = typer.Option(False, "--yaw-deg", help="The yaw column is in degrees."),
-    column: list[str] = typer.Option(
-        None,
-        "--column",
-        metavar="NAME=SOURCE",
-        help="Read the file's column SOURCE as NAME (e.g. yaw=psi).",
-    ),
-    results: FsPath | None = typer.Option(
-        None, "--results", help="Append the drive to this results folder (source: external)."
-    ),
-    label: str | None = typer.Option(
-        None, "--label", help="Name of the drive in results (default: the file name)."
-    ),
-    plot: FsPath | None = typer.Option(None, "--plot", help="Write a PNG of the drive."),
-) -> None:
-    """Score a recorded drive with the metrics of simulated jobs."""
-    from pathbench.model.courses import load_course
-    from pathbench.studies.score import external_job, score_drive
-
-    if speed_kmh is not None and not speed_kmh > 0:
-        raise ConfigError(f"must be > 0, got {speed_kmh:g}", key="--speed-kmh")
-    crs = load_course(course)
-    if results is not None and not (results / "manifest.json").is_file():
-        raise ConfigError(
-            "not a results folder (no manifest.json)",
-            file=str(results),
-            hint="run a campaign into it first, e.g. pathbench run campaigns/paper.yaml",
-        )
-    mapping = {k: str(v) for k, v in parse_assignments(column, "--column").items()}
-    res = score_drive(drive, crs, speed_kmh=speed_kmh, yaw_deg=yaw_deg, columns=mapping)
-    show(metrics_table(f"{drive} on {crs.name}: {res.trace.meta['reason']}", res.metrics))
-    if plot is not None:
-        from pathbench.plots.runs import job_figure, save
-
-        save(job_figure(res.trace, crs.path, f"{drive.name} on {crs.name}"), plot)
-        console.print(f"plot written to {plot}")
-    if results is not None:
-        from pathbench.results.store import ResultsDir, add_external
-
-        job = external_job(res, label or drive.stem, speed_kmh)
-        rows = add_external(ResultsDir(results), job, res)
-        console.print(f"added to {results} as job {job.job_id} ({rows} rows in metrics.parquet)")
+# ------------------------------------------------------------------ one run
+app.command()(cli_runs.simulate)
+app.command()(cli_runs.score)
 
 
 # ------------------------------------------------------------------ campaigns
@@ -512,110 +370,8 @@ app.command()(cli_analyze.analyze)
 app.command()(cli_init.init)
 app.command()(cli_init.numerics)
 
-
-# ------------------------------------------------------------------ vehicle
-@vehicle_app.command("show")
-def vehicle_show(spec: str = typer.Argument(..., help="Preset name or vehicle YAML file.")) -> None:
-    """Print a vehicle's parameters and derived figures."""
-    import dataclasses
-
-    from pathbench.model.vehicle.params import VehicleParams
-    from pathbench.model.vehicle_files import load_vehicle
-
-    veh = load_vehicle(spec)
-    tbl = new_table(f"vehicle {veh.name}", "parameter", "value", "unit", "meaning")
-    for f in dataclasses.fields(VehicleParams):
-        tbl.add_row(
-            f.name,
-            fmt(getattr(veh, f.name)),
-            f.metadata.get("unit", ""),
-            f.metadata.get("doc", ""),
-        )
-    tbl.add_section()
-    for name, (value, unit, meaning) in veh.derived().items():
-        tbl.add_row(name, "-" if value is None else fmt(value), unit, f"derived: {meaning}")
-    tbl.add_row("max_steer", fmt(math.degrees(veh.max_steer)), "deg", "max_steer in degrees")
-    show(tbl)
-
-
-@vehicle_app.command("step-steer")
-def vehicle_step_steer(
-    spec: str = typer.Argument(..., help="Preset name or vehicle YAML file."),
-    speed_kmh: float = typer.Option(..., "--speed-kmh", help="Forward speed [km/h]."),
-    steer_deg: float = typer.Option(..., "--steer-deg", help="Road-wheel steer step [deg]."),
-    duration: float = typer.Option(5.0, "--duration", help="Duration [s]."),
-    out: FsPath = typer.Option(..., "--out", help="Trace Parquet file to write."),
-    ideal_steer: bool = typer.Option(
-        False,
-        "--ideal-steer",
-        help="Steering follows the command at once (no delay, deadband, lag or rate limit).",
-    ),
-    tire: str | None = typer.Option(None, "--tire", help="Override the tyre model."),
-    model: str = typer.Option("dynamic", "--model", help="dynamic or kinematic."),
-    dt: float = typer.Option(0.01, "--dt", help="Integration step [s]."),
-) -> None:
-    """Drive an open-loop steer step at constant speed.
-
-    Writes the trace in SI units and prints the final yaw rate beside linear steady-state
-    theory.
-    """
-    from pathbench.core.config import build
-    from pathbench.model.vehicle.maneuvers import STEP_STEER_UNITS, step_steer
-    from pathbench.model.vehicle.params import VehicleParams
-    from pathbench.model.vehicle_files import load_vehicle
-    from pathbench.results.store import table, write_parquet
-
-    veh = load_vehicle(spec)
-    if tire is not None:
-        veh = build(VehicleParams, {"tire": tire}, prefix="--tire", base=veh)
-    if model not in ("dynamic", "kinematic"):
-        raise ConfigError(f"unknown model '{model}'", key="--model", hint="dynamic or kinematic")
-    if speed_kmh < 0 or duration <= 0 or dt <= 0:
-        raise ConfigError("need --speed-kmh >= 0, --duration > 0 and --dt > 0")
-    res = step_steer(
-        veh,
-        speed_kmh / 3.6,
-        math.radians(steer_deg),
-        duration,
-        dt=dt,
-        ideal_steer=ideal_steer,
-        model=model,
-    )  # type: ignore[arg-type]
-    write_parquet(out, table(res, STEP_STEER_UNITS, metadata={"vehicle": veh.name}))
-    v = speed_kmh / 3.6
-    r_end = res["yaw_rate"][-1]
-    console.print(
-        f"final yaw rate {r_end:.5f} rad/s, lateral acceleration {res['lat_accel'][-1]:.3f} m/s^2; "
-        f"linear steady-state theory r/δ = v/(L + K_us v²) = "
-        f"{veh.yaw_rate_gain(v) * math.radians(steer_deg):.5f} rad/s"
-    )
-    console.print(f"trace written to {out}")
-
-
 # ------------------------------------------------------------------ list
 app.command("list")(cli_init.list_)
 
 
-# ------------------------------------------------------------------ demo
-@app.command()
-def demo(
-    out: FsPath = typer.Option(FsPath("results/demo"), "--out", help="Output folder."),
-    vehicle: str = typer.Option("e2o", "--vehicle", help="Vehicle preset or YAML file."),
-    speeds: str = typer.Option("10,20,35", "--speeds-kmh", help="Comma-separated speeds [km/h]."),
-    courses: str | None = typer.Option(
-        None, "--courses", help="Comma-separated course names or files (default: all built in)."
-    ),
-) -> None:
-    """Run every tracker on every course at each speed.
-
-    Writes a cross-track error figure and a metrics table.
-    """
-    from pathbench.studies.demo import run_demo
-
-    try:
-        kmh = [float(s) for s in speeds.split(",") if s.strip()]
-    except ValueError:
-        raise ConfigError(f"expected numbers, got {speeds!r}", key="--speeds-kmh") from None
-    names = [c.strip() for c in courses.split(",") if c.strip()] if courses else None
-    summary = run_demo(out, vehicle, kmh, courses=names)
-    console.print(summary)
+app.command()(cli_runs.demo)

@@ -190,23 +190,10 @@ def run_campaign(
     ConfigError
         Unknown executor, ``--only`` axis, or a folder holding another campaign.
     """
-    if executor not in EXECUTORS:
-        from pathbench.core.registry import suggest
-
-        raise ConfigError(
-            f"unknown executor '{executor}'",
-            key="--executor",
-            hint=suggest(executor, list(EXECUTORS)),
-        )
+    _check_executor(executor)
     only = only or {}
     check_only(campaign, only)
-    res = ResultsDir(out or Path("results") / campaign.name)
-    _check_folder(res, campaign, force)
-    moved = res.prepare()
-    res.clean_temporaries()
-    import yaml
-
-    write_text(res.root / "campaign.yaml", yaml.safe_dump(campaign.resolved, sort_keys=False))
+    res, moved = _open_folder(campaign, out, force)
     all_jobs = campaign.jobs  # built one at a time when needed (a JobList)
     all_ids = job_ids(all_jobs)
     selected = [j for j in all_jobs if _matches(j, only)] if only else all_jobs
@@ -262,20 +249,59 @@ def run_campaign(
         summary.wall_s = time.perf_counter() - t0
         if progress:
             progress.finish()
-        # writes the last records first
-        rows = res.write_metrics(all_jobs, campaign.units, axes=campaign.axes)
-        res.write_manifest(
-            {
-                **info,
-                "finished": now_iso(),
-                "state": state,
-                "wall_s": summary.wall_s,
-                "rows": rows,
-                "counts": dict(res.status_counts(all_ids)),
-                "missing": len(all_jobs) - rows,
-            }
-        )
+        _close_folder(res, campaign, all_jobs, all_ids, info, state, summary.wall_s)
     return summary
+
+
+def _check_executor(executor: str) -> None:
+    """Raise a located error for an unknown executor name."""
+    if executor not in EXECUTORS:
+        from pathbench.core.registry import suggest
+
+        raise ConfigError(
+            f"unknown executor '{executor}'",
+            key="--executor",
+            hint=suggest(executor, list(EXECUTORS)),
+        )
+
+
+def _open_folder(
+    campaign: Campaign, out: str | os.PathLike[str] | None, force: bool
+) -> tuple[ResultsDir, int]:
+    """The results folder, checked, prepared (earlier layouts moved) and holding the
+    resolved campaign; with the number of records moved."""
+    res = ResultsDir(out or Path("results") / campaign.name)
+    _check_folder(res, campaign, force)
+    moved = res.prepare()
+    res.clean_temporaries()
+    import yaml
+
+    write_text(res.root / "campaign.yaml", yaml.safe_dump(campaign.resolved, sort_keys=False))
+    return res, moved
+
+
+def _close_folder(
+    res: ResultsDir,
+    campaign: Campaign,
+    all_jobs: Sequence[Job],
+    all_ids: Sequence[str],
+    info: dict[str, Any],
+    state: str,
+    wall_s: float,
+) -> None:
+    """Write metrics.parquet (the last records first) and the final manifest."""
+    rows = res.write_metrics(all_jobs, campaign.units, axes=campaign.axes)
+    res.write_manifest(
+        {
+            **info,
+            "finished": now_iso(),
+            "state": state,
+            "wall_s": wall_s,
+            "rows": rows,
+            "counts": dict(res.status_counts(all_ids)),
+            "missing": len(all_jobs) - rows,
+        }
+    )
 
 
 @dataclass
