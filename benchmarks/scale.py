@@ -49,7 +49,7 @@ wall = time.perf_counter() - t0
 startup = None
 if executor == "process":  # the workers' start-up, again: fork, imports, compiled model
     from multiprocessing.connection import wait
-    from pathbench.execution.executors import ProcessPool
+    from pathbench.execution.pool import ProcessPool
     t1 = time.perf_counter()
     with ProcessPool(2) as pool:
         while not all(w.ready for w in pool.workers):

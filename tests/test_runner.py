@@ -295,7 +295,7 @@ def test_chunked_dispatch_isolates_the_job_that_kills_or_hangs_its_worker(tmp_pa
     """Short jobs go out in chunks; a job that kills its worker fails alone and one that
     hangs times out alone, each in the middle of a chunk: the rest of both chunks is
     re-queued and runs ok; every job comes back exactly once."""
-    from pathbench.execution.executors import ProcessPool
+    from pathbench.execution.pool import ProcessPool
 
     plugin = HERE / "plugins" / "faulty.py"
     camp = load_campaign(write(tmp_path, f"""
@@ -422,7 +422,7 @@ def test_chunks_on_dask_isolate_the_job_that_kills_or_hangs_its_worker(tmp_path)
     faulty jobs alone fail (after their own retry) or time out, every other job finishes
     once; the outcomes of the other chunks come back a chunk at a time."""
     from pathbench.campaign.job import prepare
-    from pathbench.execution.executors import dask_client, run_dask
+    from pathbench.execution.dask import dask_client, run_dask
 
     plugin = HERE / "plugins" / "faulty.py"
     camp = load_campaign(write(tmp_path, f"""
@@ -462,8 +462,8 @@ def test_dask_sends_chunks_as_others_finish(tmp_path, monkeypatch):
     whole campaign), and every job still comes back once."""
     import threading
 
-    from pathbench.execution import executors
-    from pathbench.execution.executors import dask_client, run_dask
+    from pathbench.execution import dask as dask_executor
+    from pathbench.execution.dask import dask_client, run_dask
 
     camp = load_campaign(write(tmp_path, """
 name: flight
@@ -471,7 +471,7 @@ courses: [{kind: straight, name: short, length: 10}]
 speeds_kmh: [35]
 trackers: {stanley: {k: {linspace: [1, 3, 20]}}}
 """))  # fmt: skip
-    monkeypatch.setattr(executors, "IN_FLIGHT", 2)
+    monkeypatch.setattr(dask_executor, "IN_FLIGHT", 2)
     got: list[str] = []
     out, most, lock = [0], [0], threading.Lock()
 

@@ -18,14 +18,9 @@ from pathbench.campaign.joblist import Subset, job_ids
 from pathbench.campaign.schema import Campaign
 from pathbench.campaign.trace_policy import TracePolicy
 from pathbench.core.errors import ConfigError
-from pathbench.execution.executors import (
-    EXECUTORS,
-    ProcessPool,
-    chunk_size,
-    dask_client,
-    run_dask,
-    run_serial,
-)
+from pathbench.execution.dask import dask_client, run_dask
+from pathbench.execution.executors import EXECUTORS, run_serial
+from pathbench.execution.pool import ProcessPool, chunk_size
 from pathbench.results.store import ResultsDir, now_iso, write_text
 
 __all__ = [

@@ -459,7 +459,7 @@ class _shared_cluster:
         if self.kwargs.get("executor") == "dask" and not self.kwargs.get("address"):
             import os
 
-            from pathbench.execution.executors import dask_client
+            from pathbench.execution.dask import dask_client
 
             self._ctx = dask_client(None, self.kwargs.get("workers") or os.cpu_count() or 1)
             client = self._ctx.__enter__()
