@@ -9,9 +9,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from pathbench.campaign.schema import load_campaign, loads_campaign, sweep_values
+from pathbench.campaign.schema import load_campaign, loads_campaign
 from pathbench.cli.app import app
 from pathbench.core.errors import ConfigError
+from pathbench.core.sweeps import sweep_values
 
 HERE = Path(__file__).parent
 BAD = sorted((HERE / "campaigns" / "bad").glob("*.yaml"))

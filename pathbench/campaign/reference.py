@@ -78,7 +78,7 @@ def _registry(title: str, key: str, registry: Any) -> list[str]:
 
 def campaign_reference() -> str:
     """The page: the sections' settings, then every registered component's parameters."""
-    from pathbench.campaign.schema import ROAD_DEG_KEYS, SIM_DEG_KEYS
+    from pathbench.campaign.sections import ROAD_DEG_KEYS, SIM_DEG_KEYS
     from pathbench.control.estimation import SensorSpec
     from pathbench.control.speed import SPEED_CONTROLLERS
     from pathbench.control.speed.profiles import PROFILES

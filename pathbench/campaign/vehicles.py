@@ -85,7 +85,7 @@ def apply_overrides(base: Any, overrides: dict[str, Any], node: Any, prefix: str
 def vehicle_group(raw: LocatedDict, src_dir: FsPath, units: dict[str, str]) -> Group:
     """Every (nominal vehicle, simulated plant) pair of the ``vehicle`` and ``plant``
     sections, with their axes."""
-    from pathbench.campaign.schema import referenced
+    from pathbench.campaign.sections import referenced
     from pathbench.model.vehicle.params import VehicleParams, field_units
     from pathbench.model.vehicle_files import load_vehicle
 

@@ -81,7 +81,7 @@ def simulate_spec(
     profile_set: list[str] | None = None,
 ) -> Any:
     """The run spec of ``simulate``'s options (errors named by the option that set them)."""
-    from pathbench.campaign.schema import ROAD_DEG_KEYS, SIM_DEG_KEYS
+    from pathbench.campaign.sections import ROAD_DEG_KEYS, SIM_DEG_KEYS
     from pathbench.control.estimation import SensorSpec
     from pathbench.core.config import build
     from pathbench.model.disturbances import RoadSpec
