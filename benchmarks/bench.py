@@ -139,7 +139,7 @@ def mpc_solve_times(repeats: int = 3) -> dict[str, float]:
 
     import numpy as np
 
-    from pathbench.control.trackers import mpc
+    from pathbench.control.trackers import mpc_problem
 
     veh = pb.load_vehicle("e2o")
     course = build_course("sinusoid")
@@ -150,11 +150,11 @@ def mpc_solve_times(repeats: int = 3) -> dict[str, float]:
         params = {"model": model, "solver": "ipopt" if how == "ipopt" else "sqp"}
         if how == "interpreted":  # build this shape again with compilation off
             os.environ["PATHBENCH_COMPILE"] = "0"
-            saved = mpc._BUILT.pop((model, 20), None)
+            saved = mpc_problem._BUILT.pop((model, 20), None)
             trk = TRACKERS.get("mpc")(params, veh)
             del os.environ["PATHBENCH_COMPILE"]
             if saved is not None:
-                mpc._BUILT[(model, 20)] = saved
+                mpc_problem._BUILT[(model, 20)] = saved
         else:
             trk = TRACKERS.get("mpc")(params, veh)
         if how == "compiled" and not trk.compiled:

@@ -167,9 +167,9 @@ def test_compiled_and_interpreted_give_the_same_closed_loop(model, monkeypatch):
     veh = VEHICLES.get("e2o")
     fast = run("sinusoid", veh, "mpc", 35.0, {"model": model}, initial_offset=0.5)
     monkeypatch.setenv("PATHBENCH_COMPILE", "0")
-    from pathbench.control.trackers import mpc
+    from pathbench.control.trackers import mpc_problem
 
-    monkeypatch.setattr(mpc, "_BUILT", {})
+    monkeypatch.setattr(mpc_problem, "_BUILT", {})
     slow = run("sinusoid", veh, "mpc", 35.0, {"model": model}, initial_offset=0.5)
     assert TRACKERS.get("mpc")({"model": model}, veh).compiled is False
     assert fast.status == slow.status == "ok"
