@@ -123,7 +123,7 @@ def test_published_track_files_are_read_as_they_are(tmp_path):
     """A race-track centre line as published: the header is a comment line, the columns
     carry the unit suffix ``_m``, track widths ride along. A duplicate consecutive point
     is refused naming its row, a column in another unit is not taken for metres."""
-    from pathbench.model.courses import read_waypoints_csv
+    from pathbench.model.track_files import read_waypoints_csv
 
     rows = "".join(f"{5.0 * i},{0.02 * i * i:.3f},5.0,4.5\n" for i in range(20))
     track = tmp_path / "track.csv"

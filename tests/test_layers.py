@@ -122,13 +122,20 @@ LONG_FUNCTIONS = {
 }
 
 
+#: most lines a module may have (formatted by ruff: no lines packed by hand to fit)
+MAX_MODULE_LINES = 500
+#: ``# fmt: skip`` markers allowed in the package: for tables that read better aligned (and
+#: dataclass field lines), not for packing code under the size rule
+MAX_FMT_SKIPS = 30
+
+
 def test_modules_and_functions_stay_small():
-    """No module over 600 lines; no function over 80 lines of code (its docstring not
+    """No module over 500 lines; no function over 80 lines of code (its docstring not
     counted), but for the hot loop."""
     big, long = [], []
     for path in sorted(PKG.rglob("*.py")):
         text = path.read_text(encoding="utf-8")
-        if len(text.splitlines()) > 600:
+        if len(text.splitlines()) > MAX_MODULE_LINES:
             big.append(f"{path.name}: {len(text.splitlines())} lines")
         for node in ast.walk(ast.parse(text)):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
@@ -140,3 +147,36 @@ def test_modules_and_functions_stay_small():
                 if n > 80 and node.name not in LONG_FUNCTIONS:
                     long.append(f"{path.name}:{node.lineno} {node.name}: {n} lines")
     assert not big and not long, big + long
+
+
+def fmt_skips(root: Path) -> dict[str, int]:
+    """``# fmt: skip`` markers per module under ``root`` (the comment, not the words in a
+    string or docstring)."""
+    import io
+    import tokenize
+
+    out = {}
+    for path in sorted(root.rglob("*.py")):
+        with path.open("rb") as f:
+            n = sum(
+                tok.type == tokenize.COMMENT and tok.string.lstrip("#").strip() == "fmt: skip"
+                for tok in tokenize.tokenize(io.BytesIO(f.read()).readline)
+            )
+        if n:
+            out[str(path.relative_to(root.parent))] = n
+    return out
+
+
+def test_few_fmt_skips():
+    """The size rule is met by splitting modules, not by packing lines under ``# fmt: skip``."""
+    found = fmt_skips(PKG)
+    assert sum(found.values()) < MAX_FMT_SKIPS, found
+
+
+def test_the_fmt_skip_count_sees_markers(tmp_path):
+    """The count above can fail: it sees a marker at the end of a line, not the words in a
+    string."""
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "m.py").write_text('x = [1,2]  # fmt: skip\ny = "# fmt: skip"\n')
+    assert fmt_skips(pkg) == {"pkg/m.py": 1}
