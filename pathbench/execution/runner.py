@@ -18,18 +18,21 @@ from pathbench.campaign.joblist import Subset, job_ids
 from pathbench.campaign.schema import Campaign
 from pathbench.campaign.trace_policy import TracePolicy
 from pathbench.core.errors import ConfigError
-from pathbench.execution.executors import (
-    EXECUTORS,
-    ProcessPool,
-    chunk_size,
-    dask_client,
-    run_dask,
-    run_serial,
-)
+from pathbench.execution.dask import dask_client, run_dask
+from pathbench.execution.executors import EXECUTORS, run_serial
+from pathbench.execution.pool import ProcessPool, chunk_size
 from pathbench.results.store import ResultsDir, now_iso, write_text
 
-__all__ = ["EXECUTORS", "ProcessPool", "RunSummary", "dask_client", "parse_only", "run_campaign",
-           "run_dask", "run_serial"]  # fmt: skip
+__all__ = [
+    "EXECUTORS",
+    "ProcessPool",
+    "RunSummary",
+    "dask_client",
+    "parse_only",
+    "run_campaign",
+    "run_dask",
+    "run_serial",
+]
 
 
 # --------------------------------------------------------------------------- campaign
@@ -182,20 +185,10 @@ def run_campaign(
     ConfigError
         Unknown executor, ``--only`` axis, or a folder holding another campaign.
     """
-    if executor not in EXECUTORS:
-        from pathbench.core.registry import suggest
-
-        raise ConfigError(f"unknown executor '{executor}'", key="--executor",
-                          hint=suggest(executor, list(EXECUTORS)))  # fmt: skip
+    _check_executor(executor)
     only = only or {}
     check_only(campaign, only)
-    res = ResultsDir(out or Path("results") / campaign.name)
-    _check_folder(res, campaign, force)
-    moved = res.prepare()
-    res.clean_temporaries()
-    import yaml
-
-    write_text(res.root / "campaign.yaml", yaml.safe_dump(campaign.resolved, sort_keys=False))
+    res, moved = _open_folder(campaign, out, force)
     all_jobs = campaign.jobs  # built one at a time when needed (a JobList)
     all_ids = job_ids(all_jobs)
     selected = [j for j in all_jobs if _matches(j, only)] if only else all_jobs
@@ -205,10 +198,16 @@ def run_campaign(
     summary.outdated, summary.moved = outdated, moved
     summary.stale = _stale(states, set(all_ids))
     n_workers = max(1, workers or os.cpu_count() or 1)
-    info = {"campaign": campaign.name, "campaign_hash": campaign.campaign_hash,
-            "traces": (traces or campaign.traces).to_plain() if keep_traces else "none",
-            "campaign_file": campaign.source, "jobs": len(all_jobs), "started": now_iso(),
-            "executor": executor, "workers": n_workers if executor != "serial" else 1}  # fmt: skip
+    info = {
+        "campaign": campaign.name,
+        "campaign_hash": campaign.campaign_hash,
+        "traces": (traces or campaign.traces).to_plain() if keep_traces else "none",
+        "campaign_file": campaign.source,
+        "jobs": len(all_jobs),
+        "started": now_iso(),
+        "executor": executor,
+        "workers": n_workers if executor != "serial" else 1,
+    }
     res.write_manifest({**info, "finished": None, "state": "running"})
     todo_ids = set(job_ids(todo))
     done = _status_counts(states, [j for j in job_ids(selected) if j not in todo_ids])
@@ -224,8 +223,17 @@ def run_campaign(
     state = "finished"
     try:
         timeout = float(job_timeout_s or campaign.job_timeout_s)
-        _dispatch(executor, todo, on_result, timeout, n_workers, address, campaign, keep,
-                  str(res.traces_dir))  # fmt: skip
+        _dispatch(
+            executor,
+            todo,
+            on_result,
+            timeout,
+            n_workers,
+            address,
+            campaign,
+            keep,
+            str(res.traces_dir),
+        )
     except KeyboardInterrupt:
         state = "interrupted"
         raise
@@ -236,13 +244,59 @@ def run_campaign(
         summary.wall_s = time.perf_counter() - t0
         if progress:
             progress.finish()
-        # writes the last records first
-        rows = res.write_metrics(all_jobs, campaign.units, axes=campaign.axes)
-        res.write_manifest({**info, "finished": now_iso(), "state": state,
-                            "wall_s": summary.wall_s, "rows": rows,
-                            "counts": dict(res.status_counts(all_ids)),
-                            "missing": len(all_jobs) - rows})  # fmt: skip
+        _close_folder(res, campaign, all_jobs, all_ids, info, state, summary.wall_s)
     return summary
+
+
+def _check_executor(executor: str) -> None:
+    """Raise a located error for an unknown executor name."""
+    if executor not in EXECUTORS:
+        from pathbench.core.registry import suggest
+
+        raise ConfigError(
+            f"unknown executor '{executor}'",
+            key="--executor",
+            hint=suggest(executor, list(EXECUTORS)),
+        )
+
+
+def _open_folder(
+    campaign: Campaign, out: str | os.PathLike[str] | None, force: bool
+) -> tuple[ResultsDir, int]:
+    """The results folder, checked, prepared (earlier layouts moved) and holding the
+    resolved campaign; with the number of records moved."""
+    res = ResultsDir(out or Path("results") / campaign.name)
+    _check_folder(res, campaign, force)
+    moved = res.prepare()
+    res.clean_temporaries()
+    import yaml
+
+    write_text(res.root / "campaign.yaml", yaml.safe_dump(campaign.resolved, sort_keys=False))
+    return res, moved
+
+
+def _close_folder(
+    res: ResultsDir,
+    campaign: Campaign,
+    all_jobs: Sequence[Job],
+    all_ids: Sequence[str],
+    info: dict[str, Any],
+    state: str,
+    wall_s: float,
+) -> None:
+    """Write metrics.parquet (the last records first) and the final manifest."""
+    rows = res.write_metrics(all_jobs, campaign.units, axes=campaign.axes)
+    res.write_manifest(
+        {
+            **info,
+            "finished": now_iso(),
+            "state": state,
+            "wall_s": wall_s,
+            "rows": rows,
+            "counts": dict(res.status_counts(all_ids)),
+            "missing": len(all_jobs) - rows,
+        }
+    )
 
 
 @dataclass
@@ -342,8 +396,14 @@ def _dispatch(
     if executor != "serial":
         prepare(todo)  # compile shared solvers once, here, before the workers start
     if executor == "serial":
-        run_serial(todo, on_result, timeout=timeout, plugins=campaign.plugins, keep=keep,
-                   trace_dir=trace_dir)  # fmt: skip
+        run_serial(
+            todo,
+            on_result,
+            timeout=timeout,
+            plugins=campaign.plugins,
+            keep=keep,
+            trace_dir=trace_dir,
+        )
     elif executor == "process":
         with ProcessPool(min(n_workers, len(todo)), campaign.plugins) as pool:
             pool.run(todo, on_result, timeout=timeout, keep=keep, trace_dir=trace_dir)
@@ -352,8 +412,15 @@ def _dispatch(
         # simulated time per unit of tracker cost: conservative, so chunks stay small)
         est = sum(estimated_cost(j) for j in todo) / len(todo) / 500.0
         with dask_client(address, n_workers) as client:
-            run_dask(todo, on_result, timeout=timeout, client=client, plugins=campaign.plugins,
-                     keep=keep, chunk=chunk_size(est, len(todo), n_workers))  # fmt: skip
+            run_dask(
+                todo,
+                on_result,
+                timeout=timeout,
+                client=client,
+                plugins=campaign.plugins,
+                keep=keep,
+                chunk=chunk_size(est, len(todo), n_workers),
+            )
 
 
 _LENGTHS: dict[str, float] = {}
