@@ -318,7 +318,8 @@ def identify_plant(
     """
     from pathbench.longitudinal.pid_design import check_on_simulator, design_pid
     from pathbench.model.vehicle_files import load_vehicle
-    from pathbench.plots.runs import identification_fit, save
+    from pathbench.plots.runs import save
+    from pathbench.plots.speed import identification_fit
     from pathbench.results.store import write_json, write_text
 
     veh = load_vehicle(vehicle or "e2o") if (vehicle or csv is None) else None

@@ -91,7 +91,7 @@ class Context:
     @cached_property
     def study(self) -> dict[str, Any] | None:
         """The folder's ``study.json`` (tuned gains, budgets), None if not a study's."""
-        from pathbench.studies.study import read_summary
+        from pathbench.studies.summary import read_summary
 
         return read_summary(self.res.root)
 

@@ -34,14 +34,13 @@ Every stage resumes: a rerun runs only what is missing.
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any, Protocol
 
-from pathbench.campaign.files import campaign_file, load_with_includes, located, merge, plain
+from pathbench.campaign.files import campaign_file, load_with_includes, located, merge
 from pathbench.campaign.job import Job
 from pathbench.campaign.schema import Campaign, build_campaign, contestant
 from pathbench.core.config import build
@@ -415,7 +414,9 @@ def run_study(
         result.evaluation = run_campaign(evaluation, dest, force=True, progress=progress, **kwargs)
         result.stages["evaluate"] = time.perf_counter() - t1
     result.wall_s = time.perf_counter() - t0
-    _write_summary(dest, study, result)
+    from pathbench.studies.summary import write_summary
+
+    write_summary(dest, study, result)
     return result
 
 
@@ -469,60 +470,3 @@ class _shared_cluster:
     def __exit__(self, *exc: object) -> None:
         if self._ctx is not None:
             self._ctx.__exit__(*exc)
-
-
-def _write_summary(dest: FsPath, study: Study, result: StudyResult) -> None:
-    from pathbench.results.store import write_json
-
-    tuned = {}
-    for trk, r in result.tuned.items():
-        best = r.best
-        tuned[trk] = {
-            "gains": best.gains,
-            "objective": best.objective,
-            "evaluations": len(r.evaluations),
-            "bounds": {b.name: [b.low, b.high, b.scale] for b in r.bounds},
-            "at_bound": r.at_bound,
-            "history": [e.objective for e in r.evaluations],
-            "wall_s": r.wall_s,
-        }
-    write_json(
-        dest / "study.json",
-        {
-            "study": study.name,
-            "file": study.file,
-            "budget": study.tuning.budget,
-            "tuning": dataclasses.asdict(study.tuning),
-            "objective": dataclasses.asdict(study.objective),
-            "margin": study.margin,
-            "rank_by": study.rank_by,
-            "variants": [n for n, _ in study.variants],
-            "starts": {k: plain(v) for k, v in study.starts.items()},
-            "train": [_block_text(b) for b in study.train],
-            "test": [_block_text(b) for b in study.test],
-            "tuned": tuned,
-            "wall_s": result.wall_s,
-            "stages": result.stages,
-        },
-    )
-
-
-def _block_text(b: Block) -> dict[str, Any]:
-    courses = [
-        c if isinstance(c, str) else c.get("name", c.get("kind"))
-        for c in (b.courses if isinstance(b.courses, list) else [b.courses])
-    ]
-    speeds = plain(b.speeds)
-    out = {"courses": courses, "speeds_kmh": speeds, "starts": list(b.starts)}
-    if b.profile is not None:
-        out["speed_profile"] = plain(b.profile)
-    return out
-
-
-def read_summary(folder: str | FsPath) -> dict[str, Any] | None:
-    """A study folder's ``study.json`` (None if the folder is not a study's)."""
-    p = FsPath(folder) / "study.json"
-    try:
-        return json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None

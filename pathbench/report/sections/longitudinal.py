@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from pathbench.plots import runs as plots
+from pathbench.plots import speed as plots_speed
 from pathbench.report.section import section
 from pathbench.sim.metrics import METRICS, names_in
 
@@ -78,7 +78,9 @@ def longitudinal(ctx, doc) -> None:
         t_max = float(settle) * 1.5 + 2.0 if pd.notna(settle) else None
         doc.figure(
             "speed_response",
-            plots.speed_response(traces, title="speed step response", style=style, t_max=t_max),
+            plots_speed.speed_response(
+                traces, title="speed step response", style=style, t_max=t_max
+            ),
             "speed against time with the reference, per speed controller"
             + (" on the nominal car (solid) and with the added mass (dashed)" if mass else ""),
         )
@@ -155,7 +157,7 @@ def _gains(ctx, doc, steps: pd.DataFrame, traces: dict) -> None:
         )
     doc.figure(
         "adaptive_gains",
-        plots.gain_trajectories(adaptive, bounds, title="adaptive speed-controller gains"),
+        plots_speed.gain_trajectories(adaptive, bounds, title="adaptive speed-controller gains"),
         "Kp and Ki of each adaptive speed controller against time (log scale), its upper "
         "bounds dashed",
     )

@@ -1,0 +1,68 @@
+"""A study's ``study.json``: what was tuned, how, and with which result; read by the report."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path as FsPath
+from typing import Any
+
+from pathbench.campaign.files import plain
+from pathbench.studies.study import Block, Study, StudyResult
+
+
+def write_summary(dest: FsPath, study: Study, result: StudyResult) -> None:
+    from pathbench.results.store import write_json
+
+    tuned = {}
+    for trk, r in result.tuned.items():
+        best = r.best
+        tuned[trk] = {
+            "gains": best.gains,
+            "objective": best.objective,
+            "evaluations": len(r.evaluations),
+            "bounds": {b.name: [b.low, b.high, b.scale] for b in r.bounds},
+            "at_bound": r.at_bound,
+            "history": [e.objective for e in r.evaluations],
+            "wall_s": r.wall_s,
+        }
+    write_json(
+        dest / "study.json",
+        {
+            "study": study.name,
+            "file": study.file,
+            "budget": study.tuning.budget,
+            "tuning": dataclasses.asdict(study.tuning),
+            "objective": dataclasses.asdict(study.objective),
+            "margin": study.margin,
+            "rank_by": study.rank_by,
+            "variants": [n for n, _ in study.variants],
+            "starts": {k: plain(v) for k, v in study.starts.items()},
+            "train": [_block_text(b) for b in study.train],
+            "test": [_block_text(b) for b in study.test],
+            "tuned": tuned,
+            "wall_s": result.wall_s,
+            "stages": result.stages,
+        },
+    )
+
+
+def _block_text(b: Block) -> dict[str, Any]:
+    courses = [
+        c if isinstance(c, str) else c.get("name", c.get("kind"))
+        for c in (b.courses if isinstance(b.courses, list) else [b.courses])
+    ]
+    speeds = plain(b.speeds)
+    out = {"courses": courses, "speeds_kmh": speeds, "starts": list(b.starts)}
+    if b.profile is not None:
+        out["speed_profile"] = plain(b.profile)
+    return out
+
+
+def read_summary(folder: str | FsPath) -> dict[str, Any] | None:
+    """A study folder's ``study.json`` (None if the folder is not a study's)."""
+    p = FsPath(folder) / "study.json"
+    try:
+        return json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
