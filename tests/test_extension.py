@@ -32,7 +32,7 @@ class HeadingP(Tracker):
 
     @dataclass(frozen=True)
     class Params:
-        k: float = field(default=1.0, metadata={"doc": "cross-track gain [rad/m]"})
+        k: float = field(default=1.0, metadata={"doc": "cross-track gain", "unit": "rad/m"})
 
     def steer(self, obs, path):
         ref = self.project(obs.x, obs.y, path)
@@ -47,7 +47,7 @@ class Dogleg:
 
     @dataclass(frozen=True)
     class Params:
-        radius: float = field(default=25.0, metadata={"doc": "arc radius [m]"})
+        radius: float = field(default=25.0, metadata={"doc": "arc radius", "unit": "m"})
 
     @staticmethod
     def build(p):

@@ -36,7 +36,7 @@ class HeadingP(Tracker):
 
     @dataclass(frozen=True)
     class Params:
-        k: float = field(default=0.5, metadata={"doc": "cross-track gain [rad/m]",
+        k: float = field(default=0.5, metadata={"doc": "cross-track gain", "unit": "rad/m",
                                                 "tune": (0.05, 5.0, "log")})
 
     def steer(self, obs, path):

@@ -49,15 +49,23 @@ class PurePursuitFF(Tracker):
     class Params:
         k: float = field(
             default=0.3,
-            metadata={"doc": "look-ahead gain, L_d = k v + d [s]", "tune": (0.03, 3.0, "log")},
+            metadata={
+                "doc": "look-ahead gain, L_d = k v + d",
+                "unit": "s",
+                "tune": (0.03, 3.0, "log"),
+            },
         )
         d: float = field(
             default=2.0,
-            metadata={"doc": "minimum look-ahead distance [m]", "tune": (0.2, 20.0, "log")},
+            metadata={
+                "doc": "minimum look-ahead distance",
+                "unit": "m",
+                "tune": (0.2, 20.0, "log"),
+            },
         )
         k_ff: float = field(
             default=1.0,
-            metadata={"doc": "share of the understeer feed-forward K_us v² κ [-]",
+            metadata={"doc": "share of the understeer feed-forward K_us v² κ", "unit": "-",
                       "tune": (0.0, 2.0)},
         )  # fmt: skip
 

@@ -48,7 +48,7 @@ def fields_table(cls: type, degrees: dict[str, str] | None = None) -> list[str]:
         if name in in_deg:  # the YAML key is in degrees (converted once, at the edge)
             name, unit = in_deg[name], "deg"
             default = math.degrees(default) if isinstance(default, float) else default
-        meaning = doc[: doc.rindex("[")].rstrip() if doc.endswith("]") and "[" in doc else doc
+        meaning = doc
         field = in_deg.get(name, name)
         tune = next((f.metadata.get("tune") for f in dataclasses.fields(cls)
                      if f.name in (name, field)), None)  # fmt: skip

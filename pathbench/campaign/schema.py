@@ -75,7 +75,7 @@ from pathbench.campaign.joblist import AxisValues, Chain, Entry, Variants, expan
 from pathbench.campaign.trace_policy import TracePolicy
 from pathbench.campaign.vehicles import vehicle_group
 from pathbench.core import yamlio
-from pathbench.core.config import ParamError, build, doc_unit, radians_from_degrees
+from pathbench.core.config import ParamError, build, field_unit, radians_from_degrees
 from pathbench.core.errors import ConfigError
 from pathbench.core.plugins import PluginSource, load_plugin, read_plugin
 from pathbench.core.registry import suggest
@@ -389,11 +389,11 @@ def _components(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
                                   f"it is: {{{axis}: NAME, …}}")  # fmt: skip
             raise exc.located(file=f, line=ln, prefix=f"{key}.{label}") from None
         prefix = f"{key}.{label}"
-        for pname, _, _, doc in describe(cls.Params):
-            # one column may hold gains of several components (pure pursuit's k [s],
-            # Stanley's k [1/s]): then its unit is given per component
+        for pname, _, _, _ in describe(cls.Params):
+            # one column may hold gains of several components (pure pursuit's k in s,
+            # Stanley's k in 1/s): then its unit is given per component
             seen = owners.setdefault(f"{col}.{pname}", {})
-            seen[label] = doc_unit(doc)
+            seen[label] = field_unit(cls.Params, pname)
             per = ", ".join(f"{u or '-'} ({n})" for n, u in seen.items())
             units[f"{col}.{pname}"] = per if len(set(seen.values())) > 1 else seen[label]
         params = located(node, {}) if params is None else params
@@ -444,7 +444,7 @@ def _settings(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
     cls, deg = sec.cls, sec.deg_keys
     node = _section(raw, key)
     fields = [fl for fl in dataclasses.fields(cls) if fl.name not in deg.values()]
-    units.update({f"{key}.{fl.name}": doc_unit(fl.metadata.get("doc", "")) for fl in fields})
+    units.update({f"{key}.{fl.name}": field_unit(cls, fl.name) for fl in fields})
     units.update({f"{key}.{d}": "deg" for d in deg})
     valid = [fl.name for fl in fields] + list(deg)
     for k in node:
@@ -473,7 +473,7 @@ def _estimators(raw: LocatedDict, units: dict[str, str]) -> Group:
     names = sweep_values(raw.get("estimator", "truth"), "estimator", raw, "estimator")
     node = _section(raw, "sensors")
     for fl in dataclasses.fields(SensorSpec):
-        units[f"sensors.{fl.name}"] = doc_unit(fl.metadata.get("doc", ""))
+        units[f"sensors.{fl.name}"] = field_unit(SensorSpec, fl.name)
     noise = raw.get("noise")
     noisy = isinstance(noise, dict) and any(
         any(v for v in sweep_values(val, f"noise.{k}")) for k, val in noise.items()

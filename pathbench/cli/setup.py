@@ -10,6 +10,7 @@ from pathlib import Path as FsPath
 
 import typer
 from rich.table import Table
+from rich.text import Text
 
 from pathbench.cli.render import console, fmt, show
 from pathbench.core.errors import ConfigError
@@ -38,7 +39,7 @@ def list_(
     """List the registered components and their defaults."""
     from pathbench.control.speed import SPEED_CONTROLLERS
     from pathbench.control.trackers import TRACKERS
-    from pathbench.core.config import describe
+    from pathbench.core.config import describe, field_unit
     from pathbench.core.registry import suggest
     from pathbench.model.courses import COURSES, course_names, load_course
     from pathbench.model.vehicle.params import VEHICLES
@@ -53,9 +54,10 @@ def list_(
         for col in ("name", "parameters (default)", "description"):
             tbl.add_column(col)
         for name, cls in reg.items():
-            params = ", ".join(f"{n}={fmt(d)}" for n, _, d, _ in describe(cls.Params))
+            params = ", ".join(_param(n, d, field_unit(cls.Params, n))
+                               for n, _, d, _ in describe(cls.Params))  # fmt: skip
             doc = (cls.__doc__ or "").strip().splitlines()[0]
-            tbl.add_row(name, params, doc)
+            tbl.add_row(name, Text(params), doc)  # Text: "[m]" is no markup
     elif what == "courses":
         for col in ("name", "kind", "length [m]", "description"):
             tbl.add_column(col)
@@ -76,6 +78,12 @@ def list_(
         for name, m in METRICS.items():
             tbl.add_row(name, m.unit, m.description)
     show(tbl)
+
+
+def _param(name: str, default: object, unit: str) -> str:
+    """``k=2.5 [1/s]``: a parameter, its default and its unit (none shown for a dimensionless
+    number or a field that is not a quantity)."""
+    return f"{name}={fmt(default)}" + (f" [{unit}]" if unit not in ("", "-") else "")
 
 
 def list_campaigns(tbl: Table) -> None:

@@ -132,43 +132,58 @@ class SensorSpec:
     ≈ 1.7 °/√h) and a residual bias of 3e-4 rad/s (≈ 60 °/h), no GNSS.
     """
 
-    encoder_hz: float = field(default=50.0, metadata={"doc": "wheel-encoder rate [Hz]"})
-    encoder_std: float = field(default=0.02, metadata={"doc": "encoder speed noise [m/s]"})
+    encoder_hz: float = field(default=50.0, metadata={"doc": "wheel-encoder rate", "unit": "Hz"})
+    encoder_std: float = field(default=0.02, metadata={"doc": "encoder speed noise", "unit": "m/s"})
     encoder_scale_error: float = field(
-        default=0.005, metadata={"doc": "encoder scale error, reads v (1 + e) [-]"}
+        default=0.005, metadata={"doc": "encoder scale error, reads v (1 + e)", "unit": "-"}
     )
-    imu_hz: float = field(default=100.0, metadata={"doc": "IMU rate (the EKF predicts at it) [Hz]"})
-    gyro_std: float = field(default=0.005, metadata={"doc": "gyro yaw-rate noise [rad/s]"})
-    gyro_bias: float = field(default=3e-4, metadata={"doc": "gyro yaw-rate bias [rad/s]"})
-    accel_std: float = field(default=0.05, metadata={"doc": "lateral accelerometer noise [m/s^2]"})
-    accel_bias: float = field(default=0.02, metadata={"doc": "lateral accelerometer bias [m/s^2]"})
-    gnss_hz: float = field(default=0.0, metadata={"doc": "GNSS position rate, 0 = no GNSS [Hz]"})
-    gnss_std: float = field(default=0.5, metadata={"doc": "GNSS noise, x and y each [m]"})
-    gnss_bias_x: float = field(default=0.0, metadata={"doc": "GNSS position bias in x [m]"})
-    gnss_bias_y: float = field(default=0.0, metadata={"doc": "GNSS position bias in y [m]"})
+    imu_hz: float = field(
+        default=100.0, metadata={"doc": "IMU rate (the EKF predicts at it)", "unit": "Hz"}
+    )
+    gyro_std: float = field(default=0.005, metadata={"doc": "gyro yaw-rate noise", "unit": "rad/s"})
+    gyro_bias: float = field(default=3e-4, metadata={"doc": "gyro yaw-rate bias", "unit": "rad/s"})
+    accel_std: float = field(
+        default=0.05, metadata={"doc": "lateral accelerometer noise", "unit": "m/s^2"}
+    )
+    accel_bias: float = field(
+        default=0.02, metadata={"doc": "lateral accelerometer bias", "unit": "m/s^2"}
+    )
+    gnss_hz: float = field(
+        default=0.0, metadata={"doc": "GNSS position rate, 0 = no GNSS", "unit": "Hz"}
+    )
+    gnss_std: float = field(default=0.5, metadata={"doc": "GNSS noise, x and y each", "unit": "m"})
+    gnss_bias_x: float = field(
+        default=0.0, metadata={"doc": "GNSS position bias in x", "unit": "m"}
+    )
+    gnss_bias_y: float = field(
+        default=0.0, metadata={"doc": "GNSS position bias in y", "unit": "m"}
+    )
     ekf_accel_std: float = field(
-        default=0.05, metadata={"doc": "EKF process noise: longitudinal acceleration [m/s^2]"}
+        default=0.05,
+        metadata={"doc": "EKF process noise: longitudinal acceleration", "unit": "m/s^2"},
     )
     ekf_yaw_accel_std: float = field(
-        default=0.1, metadata={"doc": "EKF process noise: yaw acceleration [rad/s^2]"}
+        default=0.1, metadata={"doc": "EKF process noise: yaw acceleration", "unit": "rad/s^2"}
     )
     ekf_gyro_bias_std: float = field(
-        default=1e-3, metadata={"doc": "EKF prior of the gyro bias [rad/s]"}
+        default=1e-3, metadata={"doc": "EKF prior of the gyro bias", "unit": "rad/s"}
     )
     ekf_scale_std: float = field(
-        default=0.01, metadata={"doc": "EKF prior of the encoder scale error [-]"}
+        default=0.01, metadata={"doc": "EKF prior of the encoder scale error", "unit": "-"}
     )
     ekf_use_lat_accel: bool = field(
-        default=False, metadata={"doc": "EKF fuses the lateral accelerometer (as a_y = v r)"}
+        default=False,
+        metadata={"doc": "EKF fuses the lateral accelerometer (as a_y = v r)", "unit": ""},
     )
     ay_model_std: float = field(
-        default=0.2, metadata={"doc": "EKF: model error of a_y = v r [m/s^2]"}
+        default=0.2, metadata={"doc": "EKF: model error of a_y = v r", "unit": "m/s^2"}
     )
     init_pos_std: float = field(
-        default=0.0, metadata={"doc": "initial position error of the estimate, x and y [m]"}
+        default=0.0,
+        metadata={"doc": "initial position error of the estimate, x and y", "unit": "m"},
     )
     init_yaw_std: float = field(
-        default=0.0, metadata={"doc": "initial yaw error of the estimate [rad]"}
+        default=0.0, metadata={"doc": "initial yaw error of the estimate", "unit": "rad"}
     )
 
     def __post_init__(self) -> None:

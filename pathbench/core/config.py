@@ -7,6 +7,13 @@ such a dataclass: unknown keys are refused with a did-you-mean, values are check
 against the field's type (``bool`` is not a number, ``"fast"`` is not a float),
 and ``ValueError`` raised by the dataclass's own ``__post_init__`` validation is
 turned into a :class:`ConfigError` naming the key.
+
+A field's documentation lives in its metadata: ``doc`` (the meaning, without a unit) and
+``unit`` (``"m"``, ``"1/s"``; ``"-"`` for a dimensionless number, ``""`` for a field that is
+not a quantity), read by :func:`describe` and :func:`field_unit` for ``pathbench list``,
+``validate``, the campaign reference and the units of ``metrics.parquet``. Field names
+carry no unit (but for historical YAML keys such as ``max_time_s``, kept because they are
+part of job ids).
 """
 
 from __future__ import annotations
@@ -221,20 +228,13 @@ def build(
         raise ConfigError(str(exc), file=file, line=line, key=prefix or None) from None
 
 
-def doc_unit(doc: str) -> str:
-    """The unit of a field from its doc: the trailing ``[...]`` (``"cross-track gain
-    [1/s]"`` → ``1/s``; empty if none)."""
-    if doc.endswith("]") and "[" in doc:
-        return doc[doc.rindex("[") + 1 : -1]
-    return ""
-
-
 def field_unit(cls: type, name: str) -> str:
-    """The unit of the field ``name`` of the dataclass ``cls``: its metadata ``unit``, else
-    its doc's (:func:`doc_unit`); empty if it has none or no such field."""
+    """The unit of the field ``name`` of the dataclass ``cls``: its metadata ``unit``, the one
+    place a unit is written (``"-"`` for a dimensionless number, ``""`` for a field that is
+    not a quantity: a name, a choice, a flag); empty if it has none or no such field."""
     for f in dataclasses.fields(cls):
         if f.name == name:
-            return f.metadata.get("unit") or doc_unit(f.metadata.get("doc", ""))
+            return str(f.metadata.get("unit", ""))
     return ""
 
 
@@ -264,7 +264,9 @@ def describe(cls: type) -> list[tuple[str, str, Any, str]]:
 class Bound:
     """A tunable parameter's search range, declared once in its ``Params`` field metadata::
 
-        k: float = field(default=2.5, metadata={"doc": "gain [1/s]", "tune": (0.1, 20, "log")})
+        k: float = field(
+            default=2.5, metadata={"doc": "gain", "unit": "1/s", "tune": (0.1, 20, "log")}
+        )
 
     ``scale`` is ``log`` (searched uniformly in log10, for positive scale factors) or
     ``linear``."""

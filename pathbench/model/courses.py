@@ -94,7 +94,7 @@ class Straight:
 
     @dataclass(frozen=True)
     class Params:
-        length: float = field(default=100.0, metadata={"doc": "length [m]"})
+        length: float = field(default=100.0, metadata={"doc": "length", "unit": "m"})
 
         def __post_init__(self) -> None:
             _positive(self, "length")
@@ -115,10 +115,12 @@ class LaneChange:
 
     @dataclass(frozen=True)
     class Params:
-        shift: float = field(default=3.5, metadata={"doc": "lateral shift, left + [m]"})
-        transition: float = field(default=40.0, metadata={"doc": "length of the shift [m]"})
-        lead: float = field(default=30.0, metadata={"doc": "straight before [m]"})
-        tail: float = field(default=50.0, metadata={"doc": "straight after [m]"})
+        shift: float = field(default=3.5, metadata={"doc": "lateral shift, left +", "unit": "m"})
+        transition: float = field(
+            default=40.0, metadata={"doc": "length of the shift", "unit": "m"}
+        )
+        lead: float = field(default=30.0, metadata={"doc": "straight before", "unit": "m"})
+        tail: float = field(default=50.0, metadata={"doc": "straight after", "unit": "m"})
 
         def __post_init__(self) -> None:
             _positive(self, "transition", "lead", "tail")
@@ -142,10 +144,10 @@ class Circle:
 
     @dataclass(frozen=True)
     class Params:
-        radius: float = field(default=20.0, metadata={"doc": "radius [m]"})
-        laps: float = field(default=2.0, metadata={"doc": "number of laps"})
+        radius: float = field(default=20.0, metadata={"doc": "radius", "unit": "m"})
+        laps: float = field(default=2.0, metadata={"doc": "number of laps", "unit": "-"})
         direction: Literal["left", "right"] = field(
-            default="left", metadata={"doc": "left (counter-clockwise) or right"}
+            default="left", metadata={"doc": "left (counter-clockwise) or right", "unit": ""}
         )
 
         def __post_init__(self) -> None:
@@ -163,9 +165,9 @@ class Sinusoid:
 
     @dataclass(frozen=True)
     class Params:
-        amplitude: float = field(default=2.5, metadata={"doc": "amplitude [m]"})
-        wavelength: float = field(default=50.0, metadata={"doc": "wavelength [m]"})
-        periods: float = field(default=3.0, metadata={"doc": "number of periods"})
+        amplitude: float = field(default=2.5, metadata={"doc": "amplitude", "unit": "m"})
+        wavelength: float = field(default=50.0, metadata={"doc": "wavelength", "unit": "m"})
+        periods: float = field(default=3.0, metadata={"doc": "number of periods", "unit": "-"})
 
         def __post_init__(self) -> None:
             _positive(self, "amplitude", "wavelength", "periods")
@@ -182,7 +184,7 @@ class FigureEight:
 
     @dataclass(frozen=True)
     class Params:
-        radius: float = field(default=15.0, metadata={"doc": "radius of each loop [m]"})
+        radius: float = field(default=15.0, metadata={"doc": "radius of each loop", "unit": "m"})
 
         def __post_init__(self) -> None:
             _positive(self, "radius")
@@ -199,8 +201,10 @@ class UTurn:
 
     @dataclass(frozen=True)
     class Params:
-        radius: float = field(default=12.0, metadata={"doc": "turn radius [m]"})
-        lead: float = field(default=30.0, metadata={"doc": "straight before and after [m]"})
+        radius: float = field(default=12.0, metadata={"doc": "turn radius", "unit": "m"})
+        lead: float = field(
+            default=30.0, metadata={"doc": "straight before and after", "unit": "m"}
+        )
 
         def __post_init__(self) -> None:
             _positive(self, "radius", "lead")
@@ -219,9 +223,11 @@ class Stadium:
 
     @dataclass(frozen=True)
     class Params:
-        straight: float = field(default=70.4, metadata={"doc": "length of each straight [m]"})
-        radius: float = field(default=15.0, metadata={"doc": "radius of the turns [m]"})
-        laps: float = field(default=1.0, metadata={"doc": "number of laps (whole)"})
+        straight: float = field(
+            default=70.4, metadata={"doc": "length of each straight", "unit": "m"}
+        )
+        radius: float = field(default=15.0, metadata={"doc": "radius of the turns", "unit": "m"})
+        laps: float = field(default=1.0, metadata={"doc": "number of laps (whole)", "unit": "-"})
 
         def __post_init__(self) -> None:
             _positive(self, "straight", "radius", "laps")
@@ -242,21 +248,23 @@ class Waypoints:
     @dataclass(frozen=True)
     class Params:
         file: str = field(default="", metadata={"doc": "track CSV file (x,y [m] columns, "
-                                                "optional widths)"})  # fmt: skip
+                                                "optional widths)", "unit": ""})  # fmt: skip
         points: tuple[tuple[float, ...], ...] = field(
             default=(),
-            metadata={"doc": "waypoints [[x, y], ...] or [[x, y, w_right, w_left], ...] [m] "
-                      "instead of a file"},
+            metadata={"doc": "waypoints [[x, y], ...] or [[x, y, w_right, w_left], ...] "
+                      "instead of a file", "unit": "m"},
         )  # fmt: skip
         closed: bool | None = field(
             default=None,
             metadata={"doc": "join the end to the start with a periodic spline (default: "
-                      "when the first and last points are within 1 cm)"},
+                      "when the first and last points are within 1 cm)", "unit": ""},
         )  # fmt: skip
-        laps: int = field(default=1, metadata={"doc": "laps of a closed track (whole)"})
+        laps: int = field(
+            default=1, metadata={"doc": "laps of a closed track (whole)", "unit": "-"}
+        )
         max_curvature: float = field(
-            default=1.0, metadata={"doc": "largest |curvature| accepted [1/m]; beyond it the "
-                                   "points are taken to hold a glitch"},
+            default=1.0, metadata={"doc": "largest |curvature| accepted; beyond it the "
+                                   "points are taken to hold a glitch", "unit": "1/m"},
         )  # fmt: skip
 
         def __post_init__(self) -> None:

@@ -31,18 +31,25 @@ from pathbench.model.vehicle.params import G
 class RoadSpec:
     """Road disturbances (SI units; ``bank`` in rad — campaigns take ``bank_deg``)."""
 
-    bank: float = field(default=0.0, metadata={"doc": "road bank angle, + = right side low [rad]"})
+    bank: float = field(
+        default=0.0, metadata={"doc": "road bank angle, + = right side low", "unit": "rad"}
+    )
     wind_force_n: float = field(
-        default=0.0, metadata={"doc": "mean lateral wind force, + = to the left [N]"}
+        default=0.0, metadata={"doc": "mean lateral wind force, + = to the left", "unit": "N"}
     )
-    gust_std_n: float = field(default=0.0, metadata={"doc": "gust force standard deviation [N]"})
-    gust_tau_s: float = field(default=2.0, metadata={"doc": "gust correlation time [s]"})
+    gust_std_n: float = field(
+        default=0.0, metadata={"doc": "gust force standard deviation", "unit": "N"}
+    )
+    gust_tau_s: float = field(default=2.0, metadata={"doc": "gust correlation time", "unit": "s"})
     bump_force_std_n: float = field(
-        default=0.0, metadata={"doc": "bump longitudinal force standard deviation [N]"}
+        default=0.0, metadata={"doc": "bump longitudinal force standard deviation", "unit": "N"}
     )
-    bump_length_m: float = field(default=5.0, metadata={"doc": "bump correlation length [m]"})
+    bump_length_m: float = field(
+        default=5.0, metadata={"doc": "bump correlation length", "unit": "m"}
+    )
     grade_pct: float = field(
-        default=0.0, metadata={"doc": "road grade along the direction of travel, + = uphill [%]"}
+        default=0.0,
+        metadata={"doc": "road grade along the direction of travel, + = uphill", "unit": "%"},
     )
 
     def __post_init__(self) -> None:

@@ -18,10 +18,10 @@ from pathbench.core.config import require
 class NoiseSpec:
     """Standard deviations of observation noise (0 = exact)."""
 
-    position_std: float = field(default=0.0, metadata={"doc": "x and y each [m]"})
-    heading_std: float = field(default=0.0, metadata={"doc": "yaw [rad]"})
-    speed_std: float = field(default=0.0, metadata={"doc": "vx [m/s]"})
-    yaw_rate_std: float = field(default=0.0, metadata={"doc": "yaw rate [rad/s]"})
+    position_std: float = field(default=0.0, metadata={"doc": "x and y each", "unit": "m"})
+    heading_std: float = field(default=0.0, metadata={"doc": "yaw", "unit": "rad"})
+    speed_std: float = field(default=0.0, metadata={"doc": "vx", "unit": "m/s"})
+    yaw_rate_std: float = field(default=0.0, metadata={"doc": "yaw rate", "unit": "rad/s"})
 
     def __post_init__(self) -> None:
         require(self, non_negative=("position_std", "heading_std", "speed_std", "yaw_rate_std"))

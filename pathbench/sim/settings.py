@@ -21,29 +21,35 @@ def scenario_of(initial_offset: float, initial_heading: float) -> str:
 class SimSettings:
     """Settings of one closed-loop run (SI units)."""
 
-    dt: float = field(default=0.01, metadata={"doc": "integration step [s]"})
-    control_hz: float = field(default=50.0, metadata={"doc": "control (and record) rate [Hz]"})
+    dt: float = field(default=0.01, metadata={"doc": "integration step", "unit": "s"})
+    control_hz: float = field(
+        default=50.0, metadata={"doc": "control (and record) rate", "unit": "Hz"}
+    )
     max_time_s: float | None = field(
         default=None,
-        metadata={"doc": "simulated time limit; default 2x the nominal time + 20 s [s]"},
+        metadata={"doc": "simulated time limit; default 2x the nominal time + 20 s", "unit": "s"},
     )
-    divergence_cte: float = field(default=5.0, metadata={"doc": "|cte| that ends a run [m]"})
+    divergence_cte: float = field(
+        default=5.0, metadata={"doc": "|cte| that ends a run", "unit": "m"}
+    )
     start: Literal["rolling", "standing"] = field(
-        default="rolling", metadata={"doc": "rolling: start at the reference speed"}
+        default="rolling", metadata={"doc": "rolling: start at the reference speed", "unit": ""}
     )
-    initial_offset: float = field(default=0.0, metadata={"doc": "initial lateral offset [m]"})
+    initial_offset: float = field(
+        default=0.0, metadata={"doc": "initial lateral offset", "unit": "m"}
+    )
     initial_heading: float = field(
-        default=0.0, metadata={"doc": "initial heading relative to the path [rad]"}
+        default=0.0, metadata={"doc": "initial heading relative to the path", "unit": "rad"}
     )
     model: Literal["dynamic", "kinematic"] = field(
-        default="dynamic", metadata={"doc": "vehicle model"}
+        default="dynamic", metadata={"doc": "vehicle model", "unit": ""}
     )
     ideal_steer: bool = field(
-        default=False, metadata={"doc": "steering follows the command at once"}
+        default=False, metadata={"doc": "steering follows the command at once", "unit": ""}
     )
     duration_s: float | None = field(
         default=None,
-        metadata={"doc": "end the run (ok) at this time; None = at the course end [s]"},
+        metadata={"doc": "end the run (ok) at this time; None = at the course end", "unit": "s"},
     )
 
     def __post_init__(self) -> None:

@@ -63,13 +63,21 @@ PENALTY = 1000.0
 class Objective:
     """The tuning objective (see the module docstring)."""
 
-    accuracy: str = field(default="rms_cte", metadata={"doc": "accuracy metric (lower is better)"})
-    comfort: str = field(
-        default="rms_steer_rate", metadata={"doc": "comfort metric (lower is better)"}
+    accuracy: str = field(
+        default="rms_cte", metadata={"doc": "accuracy metric (lower is better)", "unit": ""}
     )
-    comfort_weight: float = field(default=0.5, metadata={"doc": "exponent of the comfort term"})
-    accuracy_floor: float = field(default=1e-3, metadata={"doc": "floor of the accuracy metric"})
-    comfort_floor: float = field(default=1e-3, metadata={"doc": "floor of the comfort metric"})
+    comfort: str = field(
+        default="rms_steer_rate", metadata={"doc": "comfort metric (lower is better)", "unit": ""}
+    )
+    comfort_weight: float = field(
+        default=0.5, metadata={"doc": "exponent of the comfort term", "unit": "-"}
+    )
+    accuracy_floor: float = field(
+        default=1e-3, metadata={"doc": "floor of the accuracy metric", "unit": "-"}
+    )
+    comfort_floor: float = field(
+        default=1e-3, metadata={"doc": "floor of the comfort metric", "unit": "-"}
+    )
 
     def __post_init__(self) -> None:
         from pathbench.sim.metrics import METRICS
@@ -112,13 +120,17 @@ class Objective:
 class TuneSettings:
     """How every tracker is tuned: the same optimiser, budget, seed and objective."""
 
-    budget: int = field(default=40, metadata={"doc": "closed-loop evaluations per tracker"})
-    population: int = field(default=8, metadata={"doc": "points per generation"})
-    seed: int = field(default=0, metadata={"doc": "seed of the optimiser"})
-    mutation: tuple[float, ...] = field(
-        default=(0.5, 1.0), metadata={"doc": "DE mutation (dither)"}
+    budget: int = field(
+        default=40, metadata={"doc": "closed-loop evaluations per tracker", "unit": "-"}
     )
-    recombination: float = field(default=0.7, metadata={"doc": "DE crossover probability"})
+    population: int = field(default=8, metadata={"doc": "points per generation", "unit": "-"})
+    seed: int = field(default=0, metadata={"doc": "seed of the optimiser", "unit": "-"})
+    mutation: tuple[float, ...] = field(
+        default=(0.5, 1.0), metadata={"doc": "DE mutation (dither)", "unit": "-"}
+    )
+    recombination: float = field(
+        default=0.7, metadata={"doc": "DE crossover probability", "unit": "-"}
+    )
 
     def __post_init__(self) -> None:
         if self.population < 5:

@@ -43,19 +43,31 @@ class AdaptivePID(SpeedController):
 
     @dataclass(frozen=True)
     class Params:
-        kp: float = field(default=0.5, metadata={"doc": "initial proportional gain [1/(m/s)]"})
-        ki: float = field(default=0.1, metadata={"doc": "initial integral gain [1/m]"})
-        kd: float = field(default=0.0, metadata={"doc": "initial derivative gain [s/(m/s)]"})
-        gamma_p: float = field(default=0.1, metadata={"doc": "learning rate of Kp (per sample)"})
-        gamma_i: float = field(default=0.1, metadata={"doc": "learning rate of Ki (per sample)"})
-        gamma_d: float = field(default=0.0, metadata={"doc": "learning rate of Kd (per sample)"})
-        tau_m: float = field(default=1.0, metadata={"doc": "reference-model time constant [s]"})
+        kp: float = field(
+            default=0.5, metadata={"doc": "initial proportional gain", "unit": "1/(m/s)"}
+        )
+        ki: float = field(default=0.1, metadata={"doc": "initial integral gain", "unit": "1/m"})
+        kd: float = field(
+            default=0.0, metadata={"doc": "initial derivative gain", "unit": "s/(m/s)"}
+        )
+        gamma_p: float = field(
+            default=0.1, metadata={"doc": "learning rate of Kp (per sample)", "unit": "-"}
+        )
+        gamma_i: float = field(
+            default=0.1, metadata={"doc": "learning rate of Ki (per sample)", "unit": "-"}
+        )
+        gamma_d: float = field(
+            default=0.0, metadata={"doc": "learning rate of Kd (per sample)", "unit": "-"}
+        )
+        tau_m: float = field(
+            default=1.0, metadata={"doc": "reference-model time constant", "unit": "s"}
+        )
         gain_max: float | None = field(
             default=3.0,
-            metadata={"doc": "gain bound, x initial gain [-]; null = no upper bound"},
+            metadata={"doc": "gain bound, x initial gain; null = no upper bound", "unit": "-"},
         )
         leak: float = field(
-            default=0.05, metadata={"doc": "relaxation rate to the initial gains [1/s]"}
+            default=0.05, metadata={"doc": "relaxation rate to the initial gains", "unit": "1/s"}
         )
 
         def __post_init__(self) -> None:

@@ -43,9 +43,9 @@ class PIDSpeed(SpeedController):
 
     @dataclass(frozen=True)
     class Params:
-        kp: float = field(default=0.5, metadata={"doc": "proportional gain [1/(m/s)]"})
-        ki: float = field(default=0.1, metadata={"doc": "integral gain [1/m]"})
-        kd: float = field(default=0.0, metadata={"doc": "derivative gain [s/(m/s)]"})
+        kp: float = field(default=0.5, metadata={"doc": "proportional gain", "unit": "1/(m/s)"})
+        ki: float = field(default=0.1, metadata={"doc": "integral gain", "unit": "1/m"})
+        kd: float = field(default=0.0, metadata={"doc": "derivative gain", "unit": "s/(m/s)"})
 
         def __post_init__(self) -> None:
             require(self, non_negative=("kp", "ki", "kd"))

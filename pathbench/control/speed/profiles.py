@@ -55,8 +55,10 @@ class Step:
 
     @dataclass(frozen=True)
     class Params:
-        v0_kmh: float = field(default=0.0, metadata={"doc": "speed before the step [km/h]"})
-        t_step: float = field(default=1.0, metadata={"doc": "time of the step [s]"})
+        v0_kmh: float = field(
+            default=0.0, metadata={"doc": "speed before the step", "unit": "km/h"}
+        )
+        t_step: float = field(default=1.0, metadata={"doc": "time of the step", "unit": "s"})
 
         def __post_init__(self) -> None:
             require(self, non_negative=("v0_kmh", "t_step"))
@@ -73,8 +75,10 @@ class Trapezium:
 
     @dataclass(frozen=True)
     class Params:
-        ramp_s: float = field(default=10.0, metadata={"doc": "duration of each ramp [s]"})
-        hold_s: float = field(default=20.0, metadata={"doc": "time at the target speed [s]"})
+        ramp_s: float = field(default=10.0, metadata={"doc": "duration of each ramp", "unit": "s"})
+        hold_s: float = field(
+            default=20.0, metadata={"doc": "time at the target speed", "unit": "s"}
+        )
 
         def __post_init__(self) -> None:
             require(self, positive=("ramp_s",), non_negative=("hold_s",))
@@ -99,8 +103,8 @@ class Trapezium:
 class WaveParams:
     """Parameters of the square and sine profiles."""
 
-    amplitude_kmh: float = field(default=5.0, metadata={"doc": "amplitude [km/h]"})
-    period_s: float = field(default=20.0, metadata={"doc": "period [s]"})
+    amplitude_kmh: float = field(default=5.0, metadata={"doc": "amplitude", "unit": "km/h"})
+    period_s: float = field(default=20.0, metadata={"doc": "period", "unit": "s"})
 
     def __post_init__(self) -> None:
         require(self, positive=("period_s",), non_negative=("amplitude_kmh",))
@@ -151,11 +155,13 @@ class Curvature:
     @dataclass(frozen=True)
     class Params:
         a_lat_max: float = field(
-            default=3.0, metadata={"doc": "lateral acceleration limit [m/s^2]"}
+            default=3.0, metadata={"doc": "lateral acceleration limit", "unit": "m/s^2"}
         )
-        a_accel_max: float = field(default=1.5, metadata={"doc": "acceleration limit [m/s^2]"})
-        a_brake_max: float = field(default=3.0, metadata={"doc": "braking limit [m/s^2]"})
-        ds: float = field(default=0.5, metadata={"doc": "grid step along the path [m]"})
+        a_accel_max: float = field(
+            default=1.5, metadata={"doc": "acceleration limit", "unit": "m/s^2"}
+        )
+        a_brake_max: float = field(default=3.0, metadata={"doc": "braking limit", "unit": "m/s^2"})
+        ds: float = field(default=0.5, metadata={"doc": "grid step along the path", "unit": "m"})
 
         def __post_init__(self) -> None:
             require(self, positive=("a_lat_max", "a_accel_max", "a_brake_max", "ds"))

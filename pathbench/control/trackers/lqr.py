@@ -108,19 +108,23 @@ class LQR(Tracker):
     @dataclass(frozen=True)
     class Params:
         q1: float = field(
-            default=1.0, metadata={"doc": "weight on e1 [1/m^2]", "tune": (0.1, 10.0, "log")}
+            default=1.0,
+            metadata={"doc": "weight on e1", "unit": "1/m^2", "tune": (0.1, 10.0, "log")},
         )
-        q2: float = field(default=0.0, metadata={"doc": "weight on de1/dt [s^2/m^2]"})
+        q2: float = field(default=0.0, metadata={"doc": "weight on de1/dt", "unit": "s^2/m^2"})
         q3: float = field(
-            default=0.0, metadata={"doc": "weight on e2 [1/rad^2]", "tune": (0.001, 10.0, "log")}
+            default=0.0,
+            metadata={"doc": "weight on e2", "unit": "1/rad^2", "tune": (0.001, 10.0, "log")},
         )
-        q4: float = field(default=0.0, metadata={"doc": "weight on de2/dt [s^2/rad^2]"})
-        r: float = field(default=10.0, metadata={"doc": "weight on steering [1/rad^2]"})
-        feedforward: bool = field(default=True, metadata={"doc": "curvature feed-forward"})
+        q4: float = field(default=0.0, metadata={"doc": "weight on de2/dt", "unit": "s^2/rad^2"})
+        r: float = field(default=10.0, metadata={"doc": "weight on steering", "unit": "1/rad^2"})
+        feedforward: bool = field(
+            default=True, metadata={"doc": "curvature feed-forward", "unit": ""}
+        )
         preview_s: float = field(
             default=-1.0,
             metadata={"doc": "feed-forward curvature taken this far ahead; "
-                             "-1 = the steering lag plus delay of the vehicle [s]"},
+                             "-1 = the steering lag plus delay of the vehicle", "unit": "s"},
         )  # fmt: skip
 
         def __post_init__(self) -> None:

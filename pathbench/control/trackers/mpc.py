@@ -284,31 +284,42 @@ class MPC(Tracker):
     class Params:
         w_cte: float = field(
             default=10.0,
-            metadata={"doc": "weight on cross-track error [1/m^2]", "tune": (1.0, 100.0, "log")},
+            metadata={
+                "doc": "weight on cross-track error",
+                "unit": "1/m^2",
+                "tune": (1.0, 100.0, "log"),
+            },
         )
         w_psi: float = field(
             default=10.0,
-            metadata={"doc": "weight on heading error [1/rad^2]", "tune": (1.0, 100.0, "log")},
+            metadata={
+                "doc": "weight on heading error",
+                "unit": "1/rad^2",
+                "tune": (1.0, 100.0, "log"),
+            },
         )
-        w_delta: float = field(default=0.1, metadata={"doc": "weight on steering [1/rad^2]"})
+        w_delta: float = field(
+            default=0.1, metadata={"doc": "weight on steering", "unit": "1/rad^2"}
+        )
         w_ddelta: float = field(
             default=50.0,
             metadata={
-                "doc": "weight on steering change per step [1/rad^2]",
+                "doc": "weight on steering change per step",
+                "unit": "1/rad^2",
                 "tune": (5.0, 500.0, "log"),
             },
         )
-        horizon: int = field(default=20, metadata={"doc": "prediction steps N"})
-        step: float = field(default=0.05, metadata={"doc": "prediction step h [s]"})
+        horizon: int = field(default=20, metadata={"doc": "prediction steps N", "unit": "-"})
+        step: float = field(default=0.05, metadata={"doc": "prediction step h", "unit": "s"})
         model: Literal["kinematic", "dynamic"] = field(
             default="kinematic",
             metadata={"doc": "prediction model: kinematic (the paper's) or dynamic "
-                             "(linear tyres, LQR's model)"},
+                             "(linear tyres, LQR's model)", "unit": ""},
         )  # fmt: skip
         solver: Literal["sqp", "ipopt"] = field(
-            default="sqp", metadata={"doc": "sqp (fast, qrqp) or ipopt (reference)"}
+            default="sqp", metadata={"doc": "sqp (fast, qrqp) or ipopt (reference)", "unit": ""}
         )
-        max_iter: int = field(default=100, metadata={"doc": "IPOPT iteration limit"})
+        max_iter: int = field(default=100, metadata={"doc": "IPOPT iteration limit", "unit": "-"})
 
         def __post_init__(self) -> None:
             require(self, positive=("step",), non_negative=("w_cte", "w_psi", "w_delta",

@@ -30,15 +30,20 @@ class PIDSteer(Tracker):
     @dataclass(frozen=True)
     class Params:
         kp: float = field(
-            default=0.1, metadata={"doc": "proportional gain [rad/m]", "tune": (0.01, 1.0, "log")}
+            default=0.1,
+            metadata={"doc": "proportional gain", "unit": "rad/m", "tune": (0.01, 1.0, "log")},
         )
         ki: float = field(
-            default=0.03, metadata={"doc": "integral gain [rad/(m s)]", "tune": (0.003, 0.3, "log")}
+            default=0.03,
+            metadata={"doc": "integral gain", "unit": "rad/(m s)", "tune": (0.003, 0.3, "log")},
         )
         kd: float = field(
-            default=0.1, metadata={"doc": "derivative gain [rad s/m]", "tune": (0.01, 1.0, "log")}
+            default=0.1,
+            metadata={"doc": "derivative gain", "unit": "rad s/m", "tune": (0.01, 1.0, "log")},
         )
-        tf: float = field(default=0.05, metadata={"doc": "derivative filter time constant [s]"})
+        tf: float = field(
+            default=0.05, metadata={"doc": "derivative filter time constant", "unit": "s"}
+        )
 
         def __post_init__(self) -> None:
             require(self, non_negative=("kp", "ki", "kd", "tf"))

@@ -30,11 +30,19 @@ class PurePursuit(Tracker):
     class Params:
         k: float = field(
             default=0.3,
-            metadata={"doc": "look-ahead gain, L_d = k v + d [s]", "tune": (0.03, 3.0, "log")},
+            metadata={
+                "doc": "look-ahead gain, L_d = k v + d",
+                "unit": "s",
+                "tune": (0.03, 3.0, "log"),
+            },
         )
         d: float = field(
             default=2.0,
-            metadata={"doc": "minimum look-ahead distance [m]", "tune": (0.2, 20.0, "log")},
+            metadata={
+                "doc": "minimum look-ahead distance",
+                "unit": "m",
+                "tune": (0.2, 20.0, "log"),
+            },
         )
 
         def __post_init__(self) -> None:

@@ -49,11 +49,11 @@ class RearWheelFeedback(Tracker):
     class Params:
         k_e: float = field(
             default=0.1,
-            metadata={"doc": "cross-track gain [1/m^2]", "tune": (0.01, 1.0, "log")},
+            metadata={"doc": "cross-track gain", "unit": "1/m^2", "tune": (0.01, 1.0, "log")},
         )
         k_theta: float = field(
             default=0.63,
-            metadata={"doc": "heading-error gain [1/m]", "tune": (0.063, 6.3, "log")},
+            metadata={"doc": "heading-error gain", "unit": "1/m", "tune": (0.063, 6.3, "log")},
         )
 
         def __post_init__(self) -> None:

@@ -29,11 +29,12 @@ class Stanley(Tracker):
     @dataclass(frozen=True)
     class Params:
         k: float = field(
-            default=2.5, metadata={"doc": "cross-track gain [1/s]", "tune": (0.25, 25.0, "log")}
+            default=2.5,
+            metadata={"doc": "cross-track gain", "unit": "1/s", "tune": (0.25, 25.0, "log")},
         )
-        k_soft: float = field(default=1.0, metadata={"doc": "softening speed [m/s]"})
+        k_soft: float = field(default=1.0, metadata={"doc": "softening speed", "unit": "m/s"})
         k_yaw: float = field(
-            default=0.0, metadata={"doc": "yaw-rate damping gain [s]", "tune": (0.0, 1.0)}
+            default=0.0, metadata={"doc": "yaw-rate damping gain", "unit": "s", "tune": (0.0, 1.0)}
         )
 
         def __post_init__(self) -> None:
