@@ -153,7 +153,7 @@ def _analysis(sweep: str | None) -> object:
     [
         (None, "┃ speed [km/h] ┃ stable ┃ rho [-] ┃ ζ [-] ┃ phase margin [deg] ┃ "
                "delay margin [s] ┃"),
-        ("k", "┃ speed [km/h] ┃ stable from [1/s] ┃ stable to [1/s] ┃"),  # Stanley's k doc
+        ("k", "┃ speed [km/h] ┃ stable from [1/s] ┃ stable to [1/s] ┃"),  # Stanley's k unit
         ("extra_steer_delay", "┃ speed [km/h] ┃ stable from [s] ┃ stable to [s] ┃"),
     ],
 )  # fmt: skip

@@ -341,7 +341,8 @@ def test_validate_shows_a_studys_stages_without_running(tiny, tmp_path):
     import re
 
     assert "then 32 evaluation runs" in res.stdout
-    assert re.search(r"heading_p\s*│\s*k 0\.05–5\s*│\s*4\s*│\s*40\s*│", res.stdout), res.stdout
+    row = r"heading_p\s*│\s*k 0\.05–5 rad/m\s*│\s*4\s*│\s*40\s*│"
+    assert re.search(row, res.stdout), res.stdout
     assert not (tmp_path / "results").exists()
 
 

@@ -90,7 +90,8 @@ def campaign_reference() -> str:
         "Generated from the code by `tools/make_docs.py` (do not edit): every key a campaign "
         "takes, with its type, default, unit and meaning. Any scalar may be swept (a list, "
         "or `{linspace: [lo, hi, n]}`); units are SI but where a key's name says otherwise "
-        "(`speeds_kmh`, `*_deg`). The campaigns guide explains how the sections combine.",
+        "(`speeds_kmh`, `*_deg`); `-` is a dimensionless number, `–` a key that is not a "
+        "quantity. The campaigns guide explains how the sections combine.",
         "",
     ]
     sections = (

@@ -11,6 +11,7 @@ from typing import IO, Any
 
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from pathbench.core.errors import ConfigError
 
@@ -393,14 +394,18 @@ def show_study(path: Any) -> None:
                     "evaluations each", "tracker", "tuned gains (ranges)", "training runs",
                     "tuning runs")  # fmt: skip
     from pathbench.campaign.schema import contestant
+    from pathbench.control.trackers import TRACKERS
+    from pathbench.core.config import field_unit
     from pathbench.studies.optimiser import bounds_of
 
     for t in st.trackers:
         mine = [j for j in train.jobs if contestant(j) == t]
         n = len(mine)
-        ranges = ", ".join(f"{b.name} {b.low:g}–{b.high:g}"
-                           for b in bounds_of(mine[0].spec["tracker"]["name"]))  # fmt: skip
-        tbl.add_row(t, ranges, str(n), str(n * st.tuning.budget))
+        name = mine[0].spec["tracker"]["name"]
+        params = TRACKERS.get(name).Params
+        ranges = ", ".join(f"{b.name} {b.low:g}–{b.high:g} {field_unit(params, b.name)}".rstrip()
+                           for b in bounds_of(name))  # fmt: skip
+        tbl.add_row(t, Text(ranges), str(n), str(n * st.tuning.budget))
     show(tbl)
     console.print(f"then {len(ev)} evaluation runs: train and test × starts "
                   f"({', '.join(st.starts)}) × plant variants "
