@@ -48,7 +48,7 @@ def fields_table(cls: type, degrees: dict[str, str] | None = None) -> list[str]:
         if name in in_deg:  # the YAML key is in degrees (converted once, at the edge)
             name, unit = in_deg[name], "deg"
             default = math.degrees(default) if isinstance(default, float) else default
-        meaning = doc[: doc.rindex("[")].rstrip() if doc.endswith("]") and "[" in doc else doc
+        meaning = doc
         field = in_deg.get(name, name)
         tune = next(
             (f.metadata.get("tune") for f in dataclasses.fields(cls) if f.name in (name, field)),
@@ -95,7 +95,8 @@ def campaign_reference() -> str:
         "Generated from the code by `tools/make_docs.py` (do not edit): every key a campaign "
         "takes, with its type, default, unit and meaning. Any scalar may be swept (a list, "
         "or `{linspace: [lo, hi, n]}`); units are SI but where a key's name says otherwise "
-        "(`speeds_kmh`, `*_deg`). The campaigns guide explains how the sections combine.",
+        "(`speeds_kmh`, `*_deg`); `-` is a dimensionless number, `–` a key that is not a "
+        "quantity. The campaigns guide explains how the sections combine.",
         "",
     ]
     sections = (
