@@ -12,8 +12,8 @@ from pathlib import Path
 HEADER = """\
 # The versions make run and make test install (pip install -c constraints.txt): the ones this
 # checkout's results and README were made with. Resolved on Python {py}; other Pythons get
-# the newest versions pyproject.toml allows (see the README's Reproducibility). make lock
-# writes this file again from a fresh resolve.
+# the newest versions pyproject.toml allows (see Reproducibility in docs/getting-started.md).
+# make lock writes this file again from a fresh resolve.
 """
 
 

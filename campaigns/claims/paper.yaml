@@ -71,7 +71,7 @@ claims:
     within_range: {metric: ss_cte, abs: true, range: [0.15, 0.6]}
     reason: >-
       no established reason: the paper gives no vehicle parameters, and pathbench's e2o
-      (tyres, inertia, steering lag and delay) is estimated (README, Vehicles), so
+      (tyres, inertia, steering lag and delay) is estimated (docs/models.md, Vehicles), so
       magnitudes that depend on them may differ; the claim is kept as the paper states it.
   - id: pp_sinusoid_peak
     quote: "Pure pursuit, sinusoid, high speed: the error peaks near 0.5 m at the extrema"
@@ -79,7 +79,7 @@ claims:
     within_range: {metric: max_abs_cte, range: [0.3, 0.7]}
     reason: >-
       no established reason: the paper gives no vehicle parameters, and pathbench's e2o
-      (tyres, inertia, steering lag and delay) is estimated (README, Vehicles), so
+      (tyres, inertia, steering lag and delay) is estimated (docs/models.md, Vehicles), so
       magnitudes that depend on them may differ; the claim is kept as the paper states it.
   - id: pp_lane_change_peaks
     quote: "Pure pursuit, lane change, high speed: oscillatory, with peaks up to 0.5 m"
@@ -87,7 +87,7 @@ claims:
     within_range: {metric: max_abs_cte, range: [0.3, 0.7]}
     reason: >-
       no established reason: the paper gives no vehicle parameters, and pathbench's e2o
-      (tyres, inertia, steering lag and delay) is estimated (README, Vehicles), so
+      (tyres, inertia, steering lag and delay) is estimated (docs/models.md, Vehicles), so
       magnitudes that depend on them may differ; the claim is kept as the paper states it.
   - id: pp_lane_change_k_damps
     quote: "Pure pursuit, lane change: a larger k damps the oscillation"
@@ -99,7 +99,7 @@ claims:
     within_range: {metric: ss_cte, abs: true, range: [0.3, 0.4]}
     reason: >-
       no established reason: the paper gives no vehicle parameters, and pathbench's e2o
-      (tyres, inertia, steering lag and delay) is estimated (README, Vehicles), so
+      (tyres, inertia, steering lag and delay) is estimated (docs/models.md, Vehicles), so
       magnitudes that depend on them may differ; the claim is kept as the paper states it.
   - id: stanley_circle_low_k_oscillates
     quote: "Stanley, circle: lowering k cannot remove that error without oscillation"
@@ -137,7 +137,7 @@ claims:
     fails_in: {condition: not_settled}
     reason: >-
       no established reason: the paper gives no vehicle parameters, and pathbench's e2o
-      (tyres, inertia, steering lag and delay) is estimated (README, Vehicles), so
+      (tyres, inertia, steering lag and delay) is estimated (docs/models.md, Vehicles), so
       magnitudes that depend on them may differ; the claim is kept as the paper states it.
   - id: pid_circle_low_kp
     quote: "PID, circle: a low Kp makes the error blow up at all speeds"
@@ -149,7 +149,7 @@ claims:
     within_range: {metric: ss_cte, abs: true, range: [0.0, 0.05]}
     reason: >-
       no established reason: the paper gives no vehicle parameters, and pathbench's e2o
-      (tyres, inertia, steering lag and delay) is estimated (README, Vehicles), so
+      (tyres, inertia, steering lag and delay) is estimated (docs/models.md, Vehicles), so
       magnitudes that depend on them may differ; the claim is kept as the paper states it.
   - id: lqr_changing_curvature
     quote: "LQR struggles where curvature changes quickly at higher speed"

@@ -21,7 +21,7 @@ def _say(line: str) -> None:
 
 
 def analyze(
-    tracker: str = typer.Argument(..., help="Registered tracker name."),
+    tracker: str = typer.Argument(..., metavar="TRACKER", help="Registered tracker name."),
     set_: list[str] = typer.Option(
         None, "--set", metavar=KV, help="Tracker parameter (repeatable)."
     ),

@@ -89,7 +89,9 @@ app.command()(cli_runs.score)
 # ------------------------------------------------------------------ campaigns
 @app.command()
 def run(
-    campaign: FsPath = typer.Argument(..., help="Campaign YAML file or built-in campaign name."),
+    campaign: FsPath = typer.Argument(
+        ..., metavar="CAMPAIGN", help="Campaign YAML file or built-in campaign name."
+    ),
     out: FsPath | None = typer.Option(None, "--out", "-o", help="Results folder."),
     jobs: int | None = typer.Option(None, "-j", "--jobs", help="Workers (default: all cores)."),
     executor: str = typer.Option("process", "--executor", help="serial, process or dask."),
@@ -149,7 +151,9 @@ def run(
 
 @app.command()
 def validate(
-    campaign: FsPath = typer.Argument(..., help="Campaign YAML file or built-in campaign name."),
+    campaign: FsPath = typer.Argument(
+        ..., metavar="CAMPAIGN", help="Campaign YAML file or built-in campaign name."
+    ),
 ) -> None:
     """Check a campaign or a study without running it.
 
@@ -175,7 +179,9 @@ def validate(
 
 @app.command()
 def report(
-    results: FsPath = typer.Argument(..., help="Results folder (with metrics.parquet)."),
+    results: FsPath = typer.Argument(
+        ..., metavar="RESULTS", help="Results folder (with metrics.parquet)."
+    ),
     fmt: str = typer.Option("both", "--format", help="html, md or both."),
     out: FsPath | None = typer.Option(
         None, "--out", help="Output folder (default RESULTS/report)."
@@ -203,7 +209,9 @@ def report(
 
 @app.command()
 def tune(
-    campaign: FsPath = typer.Argument(..., help="Base campaign (courses, speeds, settings)."),
+    campaign: FsPath = typer.Argument(
+        ..., metavar="CAMPAIGN", help="Base campaign (courses, speeds, settings)."
+    ),
     tracker: str = typer.Option(..., "--tracker", "-t", help="Tracker to tune."),
     sweep: list[str] = typer.Option(
         None, "--sweep", metavar="GAIN=SPEC", help="A grid: GAIN=lo:hi:n | a,b,c | lo:hi:n:log."
@@ -317,7 +325,9 @@ def _tune_budget(
 
 @app.command()
 def study(
-    file: FsPath = typer.Argument(..., help="Study YAML file (a campaign with a study section)."),
+    file: FsPath = typer.Argument(
+        ..., metavar="FILE", help="Study YAML file (a campaign with a study section)."
+    ),
     out: FsPath | None = typer.Option(None, "--out", "-o", help="Results folder."),
     jobs: int | None = typer.Option(None, "-j", "--jobs", help="Workers (default: all cores)."),
     executor: str = typer.Option("process", "--executor", help="serial, process or dask."),

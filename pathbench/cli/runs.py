@@ -119,7 +119,9 @@ def _show_run(
 
 
 def score(
-    drive: FsPath = typer.Argument(..., help="Drive file: CSV or Parquet with t, x, y, yaw."),
+    drive: FsPath = typer.Argument(
+        ..., metavar="DRIVE", help="Drive file: CSV or Parquet with t, x, y, yaw."
+    ),
     course: str = typer.Option(..., "--course", "-c", help="Course name or file it drove."),
     speed_kmh: float | None = typer.Option(None, "--speed-kmh", help="Reference speed [km/h]."),
     yaw_deg: bool = typer.Option(False, "--yaw-deg", help="The yaw column is in degrees."),

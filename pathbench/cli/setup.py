@@ -17,7 +17,9 @@ from pathbench.core.errors import ConfigError
 
 
 def init(
-    folder: FsPath = typer.Argument(..., help="Folder to write into (made if missing)."),
+    folder: FsPath = typer.Argument(
+        ..., metavar="FOLDER", help="Folder to write into (made if missing)."
+    ),
     force: bool = typer.Option(False, "--force", help="Replace files of the same names."),
 ) -> None:
     """Write a starter campaign, a plugin tracker it runs and the plugin's test into FOLDER."""
@@ -36,7 +38,9 @@ def init(
 
 def list_(
     what: str = typer.Argument(
-        ..., help="trackers, speed-controllers, courses, vehicles, metrics or campaigns."
+        ...,
+        metavar="WHAT",
+        help="trackers, speed-controllers, courses, vehicles, metrics or campaigns.",
     ),
 ) -> None:
     """List the registered components and their defaults."""

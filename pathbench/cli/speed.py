@@ -110,7 +110,7 @@ def identify(
 
 
 def match(
-    campaign: FsPath = typer.Argument(..., help="Campaign YAML file."),
+    campaign: FsPath = typer.Argument(..., metavar="CAMPAIGN", help="Campaign YAML file."),
     reference: str = typer.Option(..., "--reference", help="Speed-controller label to match."),
     controller: str = typer.Option("pid", "--controller", help="Speed controller to tune."),
     label: str = typer.Option("pid_matched", "--label", help="Name of the matched variant."),

@@ -22,7 +22,9 @@ vehicle_app = HelpedTyper(
 
 
 @vehicle_app.command("show")
-def vehicle_show(spec: str = typer.Argument(..., help="Preset name or vehicle YAML file.")) -> None:
+def vehicle_show(
+    spec: str = typer.Argument(..., metavar="SPEC", help="Preset name or vehicle YAML file."),
+) -> None:
     """Print a vehicle's parameters and derived figures."""
     import dataclasses
 
@@ -47,7 +49,7 @@ def vehicle_show(spec: str = typer.Argument(..., help="Preset name or vehicle YA
 
 @vehicle_app.command("step-steer")
 def vehicle_step_steer(
-    spec: str = typer.Argument(..., help="Preset name or vehicle YAML file."),
+    spec: str = typer.Argument(..., metavar="SPEC", help="Preset name or vehicle YAML file."),
     speed_kmh: float = typer.Option(..., "--speed-kmh", help="Forward speed [km/h]."),
     steer_deg: float = typer.Option(..., "--steer-deg", help="Road-wheel steer step [deg]."),
     duration: float = typer.Option(5.0, "--duration", help="Duration [s]."),

@@ -26,7 +26,7 @@ does) must get the variables from its shell: ``env $(pathbench numerics) dask wo
 (:func:`assignments`).
 
 ``PATHBENCH_NATIVE_MATH=1`` keeps each library's own choice (the last digits may then
-differ between CPUs; the README's "Reproducibility" gives the measured bound).
+differ between CPUs; Reproducibility in docs/getting-started.md gives the measured bound).
 :func:`describe` says what a process actually runs, for a results folder's manifest.
 """
 

@@ -209,7 +209,7 @@ class Identification:
             out.append(
                 f"{', '.join(SYMBOL[p] for p in bad)} not identifiable from a {dur} "
                 f"record (95 % interval wider than the value): only K/{tau} = "
-                f"{slope} is"
+                f"{slope} is identified"
             )
         if "tau2" in f.unidentifiable():
             out.append("the second lag τ2 is not identifiable from this record")
