@@ -176,13 +176,6 @@ def test_time_text(run: dict) -> str:
     )
 
 
-def splice_run_time(readme: str, text: str, marks: tuple[str, str] = (RUN_START, RUN_END)) -> str:
-    """``readme`` with the text between the run-time markers (or *marks*) replaced by
-    ``text``."""
-    a, b = readme.index(marks[0]) + len(marks[0]), readme.index(marks[1])
-    return readme[:a] + text + readme[b:]
-
-
 #: a campaign's job count in the README: ``<!-- jobs:campaigns/smoke.yaml -->36<!-- /jobs -->``
 JOBS = re.compile(r"<!-- jobs:(?P<path>\S+?) -->(?P<n>[^<]*)<!-- /jobs -->")
 
