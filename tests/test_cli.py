@@ -183,7 +183,12 @@ def test_tables_in_a_log_are_never_wrapped():
 
 
 def test_shell_completion_prints_a_script_that_completes():
-    script = pb("--show-completion", "bash", check=0).stdout
+    # typer detects the shell from the process tree (shellingham): run it under bash (a
+    # second command, so that bash does not exec it), so that the test does not depend on
+    # what started pytest (a detached job has no shell among its parents)
+    cmd = f"'{sys.executable}' -m pathbench --show-completion; exit $?"
+    proc = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=120)
+    script = proc.stdout
     assert "complete -o default -F _pathbench_completion pathbench" in script
     env = {**os.environ, "_PATHBENCH_COMPLETE": "complete_bash"}
     for words, cword, want in (("pathbench si", "1", ["simulate"]),

@@ -11,7 +11,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from pathbench.campaign.job import Job
-from pathbench.campaign.joblist import JobList, JobQueue, Subset, finish, job_ids
+from pathbench.campaign.joblist import JobList, JobQueue, Subset, build_job, job_ids
 from pathbench.campaign.schema import loads_campaign
 from pathbench.execution.runner import run_campaign
 from pathbench.results import metrics_file
@@ -34,15 +34,15 @@ def _eager(camp) -> list[Job]:
     groups, sizes = camp.jobs._groups, camp.jobs._sizes
     out, seen = [], set()
     for picks in itertools.product(*[range(n) for n in sizes]):
-        spec, axes = {}, {}
+        fields, axes = {}, {}
         for g, i in zip(groups, picks, strict=True):
-            ax, sp = g[i]
+            ax, part = g[i]
             axes.update(ax)
-            spec.update(sp)
-        finish(spec, axes)
-        if spec_id(spec) not in seen:
-            seen.add(spec_id(spec))
-            out.append(Job(spec=spec, axes=axes))
+            fields.update(part)
+        job = build_job(fields, axes)
+        if spec_id(job.spec) not in seen:
+            seen.add(spec_id(job.spec))
+            out.append(job)
     return out
 
 

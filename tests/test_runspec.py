@@ -97,3 +97,65 @@ def test_one_rule_says_whether_a_run_draws_random_numbers():
     assert a != b
     src = (Path(__file__).parent.parent / "pathbench/sim/loop.py").read_text()
     assert "drawn = spec.draws_random_numbers" in src and "or spec.sensors is not None" not in src
+
+
+# ------------------------------------------------------------------ property: one canonical form
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_GAINS = {"stanley": ("k", 0.5, 5.0), "pure_pursuit": ("k", 0.1, 1.0), "pid": ("kp", 0.05, 1.0),
+          "lqr": ("r", 0.5, 50.0), "rear_wheel_feedback": ("k_e", 0.1, 2.0)}  # fmt: skip
+
+
+@st.composite
+def _campaigns(draw) -> str:
+    """A campaign that touches every section with a random subset of its options."""
+    courses = draw(st.lists(st.sampled_from(["straight", "circle", "lane_change", "sinusoid",
+                                             "{kind: circle, radius: 25}"]),
+                            min_size=1, max_size=2, unique=True))  # fmt: skip
+    speeds = draw(st.lists(st.sampled_from([10, 20, 35]), min_size=1, max_size=2, unique=True))
+    names = draw(st.lists(st.sampled_from(sorted(_GAINS)), min_size=1, max_size=2, unique=True))
+    trackers = []
+    for n in names:
+        gain, lo, hi = _GAINS[n]
+        vals = draw(st.lists(st.floats(lo, hi).map(lambda v: round(v, 3)), min_size=1,
+                             max_size=2, unique=True))  # fmt: skip
+        trackers.append(f"{n}: {{{gain}: {vals}}}")
+    lines = [f"courses: [{', '.join(courses)}]", f"speeds_kmh: {speeds}",
+             f"trackers: {{{', '.join(trackers)}}}"]  # fmt: skip
+    if draw(st.booleans()):
+        lines.append(f"sim: {{initial_offset: {draw(st.sampled_from([0, 0.5, [0, 0.3]]))}, "
+                     f"initial_heading_deg: {draw(st.sampled_from([0, 5]))}}}")  # fmt: skip
+    estimator = draw(st.sampled_from(["truth", "ekf", "[truth, ekf]", "noise"]))
+    if estimator == "noise":
+        lines.append(f"noise: {{position_std: {draw(st.sampled_from([0.0, 0.05]))}}}")
+    elif estimator != "truth":
+        lines += [f"estimator: {estimator}",
+                  f"sensors: {{gnss_hz: {draw(st.sampled_from([0, 1, [0, 10]]))}}}"]  # fmt: skip
+    road = draw(st.sampled_from(["", "{bank_deg: 2}", "{gust_std_n: 100}", "{grade_pct: 3}"]))
+    if road:
+        lines.append(f"road: {road}")
+    plant = draw(st.sampled_from(["", "{mass_delta_kg: 180}", "{mu: [1.0, 0.8]}"]))
+    if plant:
+        lines.append(f"plant: {plant}")
+    if draw(st.booleans()):
+        lines.append("speed_controller: {adaptive_pid: {}}")
+    lines.append(f"seeds: {draw(st.sampled_from([1, 2, '[4, 7]']))}")
+    return "\n".join(lines) + "\n"
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_campaigns())
+def test_every_job_is_its_runs_canonical_form(text):
+    """Issue 28: a campaign's job spec is what RunSpec.to_job_spec writes for its run (the
+    one serializer), so the round trip is the identity and the id is the run's id; seeds
+    multiply exactly the runs that draw random numbers."""
+    camp = loads_campaign(text, file="gen.yaml")
+    for job in camp.jobs:
+        run = RunSpec.from_job(job.spec)
+        assert run.to_job_spec() == job.spec
+        assert run.job_id == job.job_id and run.rng_seed == job.rng_seed
+        assert job.axes["seed"] == job.spec["seed"]
+        if not run.draws_random_numbers:
+            assert job.spec["seed"] == 0
+    assert len(set(camp.jobs.ids)) == len(camp.jobs)

@@ -15,6 +15,7 @@ from pathlib import Path
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+import yaml
 
 from pathbench.campaign.schema import load_campaign
 from pathbench.control.trackers import TRACKERS
@@ -158,6 +159,9 @@ def test_equal_budget_tuning_is_reproducible_and_resumes(tiny, tmp_path):
     assert len(m) == 2 * 2 * 2 * (2 + 2)  # trackers × variants × starts × (train + test cells)
     st = m[m["tracker"] == "stanley"]
     assert (st["tracker.k"] == a.tuned["stanley"].best.gains["k"]).all()
+    # the folder's campaign.yaml is the whole study (issue 28: it held the first block only)
+    written = yaml.safe_load((tmp_path / "a" / "campaign.yaml").read_text())
+    assert written["study"] == yaml.safe_load(tiny.read_text())["study"]
     # a rerun runs nothing
     before = {p: p.stat().st_mtime_ns for p in (tmp_path / "a").rglob("records/*.parquet")}
     c = _run(tiny, tmp_path / "a", workers=2)

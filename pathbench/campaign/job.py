@@ -21,7 +21,6 @@ from typing import Any
 
 import numpy as np
 
-from pathbench import __version__
 from pathbench.sim.runspec import RunSpec, canonical_json, spec_id, spec_seed
 
 # trace columns kept in float64 in files (positions and times); the rest go float32
@@ -55,14 +54,9 @@ class Job:
     _id: str | None = field(default=None, init=False, repr=False, compare=False, hash=False)
 
     @property
-    def canonical(self) -> str:
-        """Canonical JSON of the spec and the pathbench version."""
-        return canonical_json({"pathbench": __version__, "spec": self.spec})
-
-    @property
     def job_id(self) -> str:
-        """12 hex digits of SHA-256 over :attr:`canonical`
-        (:func:`~pathbench.sim.runspec.spec_id`)."""
+        """12 hex digits of SHA-256 over the canonical JSON of the spec and the pathbench
+        version (:func:`~pathbench.sim.runspec.spec_id`)."""
         if self._id is None:
             object.__setattr__(self, "_id", spec_id(self.spec))
         return self._id  # type: ignore[return-value]
@@ -82,7 +76,9 @@ class Job:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Job):
             return False
-        return self.job_id == other.job_id and self.canonical == other.canonical
+        return self.job_id == other.job_id and canonical_json(self.spec) == canonical_json(
+            other.spec
+        )
 
 
 def execute(job: Job) -> dict[str, Any]:

@@ -2,7 +2,13 @@
 
 A campaign is the product of its groups (courses × speeds × each component's variants ×
 vehicles × settings × estimators × road × seeds); a group is a sequence of entries
-``(axes, spec part)``. :class:`JobList` keeps the groups, the product index of every job
+``(axes, fragment)``: a fragment is some typed fields of a
+:class:`~pathbench.sim.runspec.RunSpec` (``{"course": Course}``,
+``{"tracker": "stanley", "tracker_params": Stanley.Params(…)}``, ``{"sim": SimSettings}``,
+…). A job's fragments merge into its RunSpec, which checks the rules between the parts,
+and :meth:`~pathbench.sim.runspec.RunSpec.to_job_spec` writes its spec: the one
+serializer of a run, so a campaign's job and the same run built by hand agree.
+:class:`JobList` keeps the groups, the product index of every job
 it keeps (duplicates collapsed) and the job's id — under 300 bytes a job
 (tests/test_joblist.py), where the built job (its spec and coordinates as dicts) holds
 ~1.4 kB — and builds a job again when it is asked for (tens of µs). A component's gain
@@ -23,10 +29,11 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any, TypeVar, overload
 
 from pathbench.campaign.job import Job
-from pathbench.sim.runspec import spec_id, uses_random_numbers
+from pathbench.core.errors import ConfigError
+from pathbench.sim.runspec import RunSpec, spec_id
 from pathbench.sim.settings import scenario_of
 
-Entry = tuple[dict[str, Any], dict[str, Any]]  # (axes, spec part) of a group's entry
+Entry = tuple[dict[str, Any], dict[str, Any]]  # (axes, RunSpec fields) of a group's entry
 T = TypeVar("T")
 
 
@@ -100,14 +107,16 @@ class Chain(_Built[Entry]):
         raise IndexError(i)  # pragma: no cover (i < len is checked)
 
 
-def finish(spec: dict[str, Any], axes: dict[str, Any]) -> None:
-    """The last rules of a job made from its parts: a job that draws no random numbers
-    runs with seed 0 (a seed sweep collapses onto it), and its scenario is named."""
-    if not uses_random_numbers(spec):
-        spec["seed"] = 0
-        axes["seed"] = 0
+def build_job(fields: dict[str, Any], axes: dict[str, Any]) -> Job:
+    """The job of merged fragments: their :class:`~pathbench.sim.runspec.RunSpec` (which
+    raises :class:`~pathbench.core.errors.ConfigError` on a rule between the parts) and its
+    spec. The axes follow the spec: the seed a run without random numbers collapses onto
+    (0), and the scenario its start makes."""
+    spec = RunSpec(**fields).to_job_spec()
     sim = spec["sim"]
+    axes["seed"] = spec["seed"]
     axes["scenario"] = scenario_of(sim["initial_offset"], sim["initial_heading"])
+    return Job(spec=spec, axes=axes)
 
 
 class JobList(_Built[Job]):
@@ -129,9 +138,7 @@ class JobList(_Built[Job]):
         return len(self.ids)
 
     def _at(self, i: int) -> Job:
-        spec, axes = _merge(self._groups, self._sizes, self._index[i])
-        finish(spec, axes)
-        job = Job(spec=spec, axes=axes)
+        job = build_job(*_merge(self._groups, self._sizes, self._index[i]))
         object.__setattr__(job, "_id", self.ids[i])  # known: no digest again
         return job
 
@@ -189,10 +196,12 @@ def job_ids(jobs: Sequence[Job]) -> Sequence[str]:
 
 
 def expand(
-    groups: list[Sequence[Entry]], check: Callable[[dict[str, Any]], None]
+    groups: list[Sequence[Entry]],
+    locate: Callable[[ConfigError, dict[str, Any]], ConfigError] = lambda exc, _: exc,
 ) -> tuple[JobList, int, dict[str, tuple[Any, ...]]]:
-    """The product of ``groups`` as a :class:`JobList`, each job checked by ``check(spec)``
-    (which raises on a bad combination) and duplicates collapsed.
+    """The product of ``groups`` as a :class:`JobList`, each job built once (so a bad
+    combination is refused here: ``locate(error, fields)`` gives the error raised, placed
+    in the campaign's file) and duplicates collapsed.
 
     Returns
     -------
@@ -207,17 +216,19 @@ def expand(
     values = AxisValues()
     dup = 0
     for k in range(math.prod(sizes)):
-        spec, axes = _merge(groups, sizes, k)
-        check(spec)
-        finish(spec, axes)
-        jid = spec_id(spec)
+        fields, axes = _merge(groups, sizes, k)
+        try:
+            job = build_job(fields, axes)
+        except ConfigError as exc:
+            raise locate(exc, fields) from None
+        jid = spec_id(job.spec)
         if jid in seen:
             dup += 1
             continue
         seen.add(jid)
         index.append(k)
         ids.append(jid)
-        values.add(axes)
+        values.add(job.axes)
     return JobList(groups, index, tuple(ids)), dup, values.result()
 
 
@@ -244,17 +255,17 @@ class AxisValues:
 
 
 def _merge(groups: list[Sequence[Entry]], sizes: list[int], k: int) -> tuple[dict, dict]:
-    """Spec and axes of product index ``k`` (the last group varies fastest)."""
+    """RunSpec fields and axes of product index ``k`` (the last group varies fastest)."""
     picks = []
     for g, n in zip(reversed(groups), reversed(sizes), strict=True):
         k, r = divmod(k, n)
         picks.append(g[r])
-    spec: dict[str, Any] = {}
+    fields: dict[str, Any] = {}
     axes: dict[str, Any] = {}
-    for ax, sp in reversed(picks):
+    for ax, part in reversed(picks):
         axes.update(ax)
-        spec.update(sp)
-    return spec, axes
+        fields.update(part)
+    return fields, axes
 
 
 def _position(i: int, n: int) -> int:

@@ -63,7 +63,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -84,7 +84,6 @@ from pathbench.campaign.sections import (
 from pathbench.campaign.trace_policy import TracePolicy
 from pathbench.campaign.vehicles import vehicle_group
 from pathbench.core import yamlio
-from pathbench.core.config import ParamError
 from pathbench.core.errors import ConfigError
 from pathbench.core.plugins import PluginSource, load_plugin, read_plugin
 from pathbench.core.registry import suggest
@@ -126,6 +125,10 @@ class Campaign:
         Jobs that collapsed onto an earlier identical one.
     traces : TracePolicy
         Which runs keep their trace (:mod:`pathbench.campaign.trace_policy`).
+    raw : LocatedDict or None
+        The campaign as read, with the file and line of every key: what a campaign derived
+        from this one (``pathbench tune``'s grid) is built from, so that its mistakes are
+        reported at the user's lines.
     """
 
     name: str
@@ -139,6 +142,7 @@ class Campaign:
     resolved: dict[str, Any]
     duplicates: int = 0
     traces: TracePolicy = TracePolicy()
+    raw: LocatedDict | None = field(default=None, repr=False, compare=False)
 
     @property
     def campaign_hash(self) -> str:
@@ -220,14 +224,7 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
     groups.append(vehicle_group(raw, src_dir, units))
     groups += [_settings(raw, key, units) for key in ("sim", "noise")]
     groups += [_estimators(raw, units), _settings(raw, "road", units), _seeds(raw)]
-    top_speeds: dict[int, float] = {}  # id of a plant dict (shared by its jobs) → top speed
-
-    def check(spec: dict[str, Any]) -> None:
-        _check_top_speed(spec, top_speeds, raw)
-        if "sensors" in spec:
-            _check_rates(spec, raw)
-
-    jobs, dup, axes = expand(groups, check)
+    jobs, dup, axes = expand(groups, lambda exc, fields: _locate(exc, fields, raw))
     return Campaign(
         name,
         description,
@@ -240,6 +237,7 @@ def _build(raw: LocatedDict, file: str) -> Campaign:
         plain(raw),
         dup,
         traces,
+        raw,
     )
 
 
@@ -285,31 +283,23 @@ def variant_fixed(campaign: Campaign, label: str) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------- rules
-def _check_top_speed(spec: dict[str, Any], cache: dict[int, float], raw: LocatedDict) -> None:
-    """Refuse a campaign speed the simulated car cannot reach (above its top speed)."""
-    from pathbench.model.vehicle.params import VehicleParams
-
-    key = id(spec["plant"])
-    if key not in cache:
-        cache[key] = VehicleParams(**spec["plant"]).top_speed
-    v = spec["speed_kmh"] / 3.6
-    if v > cache[key]:
-        why = VehicleParams(**spec["plant"]).check_speed(v)
+def _locate(exc: ConfigError, fields: dict[str, Any], raw: LocatedDict) -> ConfigError:
+    """A rule between a job's parts that its :class:`~pathbench.sim.runspec.RunSpec`
+    refused (a speed above the car's top speed, a sensor rate that is no whole number of
+    steps), placed at the campaign's line: the speed's entry, the sensor's key."""
+    if exc.key == "speed_kmh":
         node = raw["speeds_kmh"]
-        if isinstance(node, LocatedList) and spec["speed_kmh"] in node:
-            raise error(str(why), node, node.index(spec["speed_kmh"]), key="speeds_kmh")
-        raise error(str(why), raw, "speeds_kmh", key="speeds_kmh")
-
-
-def _check_rates(spec: dict[str, Any], raw: LocatedDict) -> None:
-    """Every sensor rate must be a whole number of simulation steps."""
-    from pathbench.control.estimation import SensorSpec
-
-    try:
-        SensorSpec(**spec["sensors"]).periods(spec["sim"]["dt"])
-    except ParamError as exc:
+        v = fields["speed_kmh"]
+        if isinstance(node, LocatedList) and v in node:
+            return error(exc.message, node, node.index(v), key="speeds_kmh")
+        return error(exc.message, raw, "speeds_kmh", key="speeds_kmh")
+    if exc.key and exc.key.startswith("sensors."):
         node = raw.get("sensors")
-        if isinstance(node, dict) and exc.field in node:
-            raise error(exc.message, node, exc.field, key=f"sensors.{exc.field}") from None
-        at = "sensors" if "sensors" in raw else "estimator"
-        raise error(exc.message, raw, at, key=f"sensors.{exc.field}") from None
+        name = exc.key.partition(".")[2]
+        if isinstance(node, dict) and name in node:
+            return error(exc.message, node, name, key=exc.key)
+        return error(exc.message, raw, "sensors" if "sensors" in raw else "estimator", key=exc.key)
+    top = (exc.key or "").split(".")[0]
+    if top in raw:
+        return error(exc.message, raw, top, key=exc.key, hint=exc.hint)
+    return exc.located(file=raw.file)

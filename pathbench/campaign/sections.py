@@ -35,19 +35,19 @@ Group = Sequence[Entry]  # a section's entries (axes, spec part): a list, or bui
 class SettingsSection(NamedTuple):
     """A section that is one settings dataclass, every field sweepable: ``deg_keys`` are
     the degree-valued names the campaign uses for radian fields, ``unknown`` names an
-    unknown key, and the settings enter the job spec only if ``keep`` (a property) holds."""
+    unknown key. The section's name is the :class:`~pathbench.sim.runspec.RunSpec` field
+    the settings go to."""
 
     cls: type
     deg_keys: dict[str, str] = {}
     unknown: str = "unknown parameter"
-    keep: str | None = None
 
 
 #: the sections that are one settings dataclass each
 SECTIONS = {
     "sim": SettingsSection(SimSettings, SIM_DEG_KEYS, "unknown setting"),
     "noise": SettingsSection(NoiseSpec),
-    "road": SettingsSection(RoadSpec, ROAD_DEG_KEYS, "unknown disturbance", keep="active"),
+    "road": SettingsSection(RoadSpec, ROAD_DEG_KEYS, "unknown disturbance"),
 }
 
 
@@ -66,7 +66,7 @@ def referenced(exc: ConfigError, node: Any, name: Any, key: str, prefix: str | N
 
 
 def _courses(raw: LocatedDict, src_dir: FsPath) -> Group:
-    from pathbench.model.courses import COURSES, build_course, course_spec, load_course
+    from pathbench.model.courses import COURSES, build_course, load_course
 
     node = raw["courses"]
     items = node if isinstance(node, list) else [node]
@@ -113,7 +113,7 @@ def _courses(raw: LocatedDict, src_dir: FsPath) -> Group:
             raise error(
                 f"expected a course name, file or mapping, got {item!r}", at, at_name, key=key
             )
-        out += [({"course": c.name}, {"course": course_spec(c)}) for c in courses]
+        out += [({"course": c.name}, {"course": c}) for c in courses]
     return out
 
 
@@ -135,6 +135,26 @@ COMPONENTS = {
     "trackers": ("pathbench.control.trackers.TRACKERS", "tracker", "tracker"),
     "speed_controller": ("pathbench.control.speed.SPEED_CONTROLLERS", "speed_controller", "speed"),
     "speed_profile": ("pathbench.control.speed.profiles.PROFILES", "speed_profile", "profile"),
+}
+
+
+def _tracker(name: str, params: Any) -> dict[str, Any]:
+    return {"tracker": name, "tracker_params": params}
+
+
+def _speed_controller(name: str, params: Any) -> dict[str, Any]:
+    return {"speed_controller": name, "speed_params": params}
+
+
+def _profile(name: str, params: Any) -> dict[str, Any]:
+    return {"profile": {"name": name, "params": dataclasses.asdict(params)}}
+
+
+#: a component entry's part of a run: axis → its :class:`~pathbench.sim.runspec.RunSpec` fields
+FRAGMENT: dict[str, Callable[[str, Any], dict[str, Any]]] = {
+    "tracker": _tracker,
+    "speed_controller": _speed_controller,
+    "speed_profile": _profile,
 }
 DEFAULT = {"speed_controller": "pid"}
 
@@ -204,10 +224,12 @@ def _variant(
     (the checks of :func:`~pathbench.core.config.build` run on each, when the jobs expand)."""
     keys = {f.name: sys.intern(f"{col}.{f.name}") for f in dataclasses.fields(cls.Params)}
 
+    part = FRAGMENT[axis]
+
     def make(combo: dict[str, Any]) -> Entry:
-        full = dataclasses.asdict(build(cls.Params, located(params, combo), prefix=prefix))
-        ax = {axis: label, **{keys[k]: v for k, v in full.items()}}
-        return ax, {axis: {"name": name, "params": full}}
+        obj = build(cls.Params, located(params, combo), prefix=prefix)
+        ax = {axis: label, **{keys[f]: getattr(obj, f) for f in keys}}
+        return ax, part(name, obj)
 
     return make
 
@@ -238,12 +260,7 @@ def _settings(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
         except ParamError as exc:
             raise error(exc.message, node, exc.field, key=f"{key}.{exc.field}") from None
         obj = build(cls, located(node, vals), prefix=key)
-        keep = sec.keep is None or getattr(obj, sec.keep)
-        ax = {f"{key}.{k}": v for k, v in combo.items()}
-        # a settings class may leave unused new fields out of the spec (RoadSpec.to_spec),
-        # so that the ids of jobs from before they existed do not change
-        fields = obj.to_spec() if hasattr(obj, "to_spec") else dataclasses.asdict(obj)
-        out.append((ax, {key: fields} if keep else {}))
+        out.append(({f"{key}.{k}": v for k, v in combo.items()}, {key: obj}))
     return out
 
 
@@ -271,7 +288,7 @@ def _estimators(raw: LocatedDict, units: dict[str, str]) -> Group:
         for combo in combos(axes_of(node, "sensors")):
             spec = build(SensorSpec, located(node, combo), prefix="sensors")
             ax = {"estimator": "ekf", **{f"sensors.{k}": v for k, v in combo.items()}}
-            out.append((ax, {"sensors": dataclasses.asdict(spec)}))
+            out.append((ax, {"sensors": spec}))
     return out
 
 

@@ -134,5 +134,5 @@ def vehicle_group(raw: LocatedDict, src_dir: FsPath, units: dict[str, str]) -> G
                 **{f"vehicle.{k}": v for k, v in vc.items()},
                 **{f"plant.{k}": v for k, v in pc.items()},
             }
-            out.append((ax, {"vehicle": nominal.to_dict(), "plant": real.to_dict()}))
+            out.append((ax, {"vehicle": nominal, "plant": real}))
     return out

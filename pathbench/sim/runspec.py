@@ -79,6 +79,36 @@ def _typed(cls: type, value: Any, prefix: str) -> Any:
     return value if isinstance(value, cls) else build(cls, value or {}, prefix=prefix)
 
 
+class _Plain:
+    """The plain-data form of the immutable parts of runs (settings, parameters, courses),
+    made once per object: a campaign's groups share one object among thousands of jobs, so
+    each is serialized once, not once per job. Keyed by identity, holding the object (so an
+    id is never reused while it is cached); bounded."""
+
+    def __init__(self, size: int = 4096) -> None:
+        self._size = size
+        self._memo: dict[int, tuple[Any, Any]] = {}
+
+    def __call__(self, obj: Any, make: Callable[[Any], Any]) -> Any:
+        hit = self._memo.get(id(obj))
+        if hit is not None and hit[0] is obj:
+            return hit[1]
+        if len(self._memo) >= self._size:
+            self._memo.clear()
+        out = make(obj)
+        self._memo[id(obj)] = (obj, out)
+        return out
+
+
+_plain = _Plain()
+
+
+def _fields(obj: Any) -> dict[str, Any]:
+    """``dataclasses.asdict`` of an immutable part, made once per object and shared by the
+    specs of the runs that hold it (a spec is read, never changed in place)."""
+    return _plain(obj, dataclasses.asdict)
+
+
 @functools.lru_cache(maxsize=16)
 def _course(spec_json: str) -> Course:
     """A job's course from its canonical JSON, built once per process: a worker that runs
@@ -138,6 +168,7 @@ class RunSpec:
     road: RoadSpec | None = None
     profile: dict[str, Any] | None = None
     seed: int = 0
+    _spec: dict[str, Any] | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         from pathbench.control.speed import SPEED_CONTROLLERS
@@ -274,26 +305,38 @@ class RunSpec:
 
     # ----------------------------------------------------------------- canonical form
     def to_job_spec(self) -> dict[str, Any]:
-        """The JSON-able job spec, exactly as a campaign expands the same run."""
+        """The canonical form of this run: the JSON-able job spec a campaign's job carries
+        and a worker receives, and the only place it is written.
+
+        ``speed_profile``, ``sensors`` and ``road`` appear only when used (so that the ids
+        of jobs from before they existed did not change), and ``seed`` is 0 unless the run
+        :attr:`draws_random_numbers` (a campaign's seed sweep collapses onto seed 0).
+        Made once per RunSpec; each call returns a new top-level dict.
+        """
+        if self._spec is None:
+            object.__setattr__(self, "_spec", self._serialize())
+        return dict(self._spec)  # type: ignore[arg-type]
+
+    def _serialize(self) -> dict[str, Any]:
         out: dict[str, Any] = {
-            "course": course_spec(self.course),
+            "course": _plain(self.course, course_spec),
             "speed_kmh": float(self.speed_kmh),
-            "tracker": {"name": self.tracker, "params": dataclasses.asdict(self.tracker_params)},
+            "tracker": {"name": self.tracker, "params": _fields(self.tracker_params)},
             "speed_controller": {
                 "name": self.speed_controller,
-                "params": dataclasses.asdict(self.speed_params),
+                "params": _fields(self.speed_params),
             },
-            "vehicle": dataclasses.asdict(self.vehicle),
-            "plant": dataclasses.asdict(self.car),
-            "sim": dataclasses.asdict(self.sim),
-            "noise": dataclasses.asdict(self.noise),
+            "vehicle": _fields(self.vehicle),
+            "plant": _fields(self.car),
+            "sim": _fields(self.sim),
+            "noise": _fields(self.noise),
         }
         if self.profile is not None:
             out["speed_profile"] = self.profile
         if self.sensors is not None:
-            out["sensors"] = dataclasses.asdict(self.sensors)
+            out["sensors"] = _fields(self.sensors)
         if self.road is not None and self.road.active:
-            out["road"] = self.road.to_spec()
+            out["road"] = _plain(self.road, RoadSpec.to_spec)
         out["seed"] = self.seed if uses_random_numbers(out) else 0
         return out
 

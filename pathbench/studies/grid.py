@@ -32,9 +32,8 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import yaml
 
-from pathbench.campaign.schema import Campaign, loads_campaign
+from pathbench.campaign.schema import Campaign
 from pathbench.core.errors import ConfigError
 from pathbench.core.registry import suggest
 from pathbench.core.sweeps import parse_sweep
@@ -43,17 +42,23 @@ __all__ = ["Selection", "parse_sweep", "select", "tune", "tune_campaign"]
 
 
 def tune_campaign(base: Campaign, tracker: str, sweeps: dict[str, list[float]]) -> Campaign:
-    """The grid campaign: ``base`` with only ``tracker``, its ``sweeps`` applied."""
+    """The grid campaign: ``base`` with only ``tracker``, its ``sweeps`` applied (built from
+    ``base``'s located mapping, so a mistake is reported at the user's line)."""
+    from pathbench.campaign.files import located
+    from pathbench.campaign.schema import build_campaign
     from pathbench.control.trackers import TRACKERS
 
-    raw = dict(base.resolved)
-    params: dict[str, Any] = {}
-    base_trk = (raw.get("trackers") or {}).get(tracker) or {}
+    if base.raw is None:
+        raise ValueError("tune_campaign needs a campaign loaded from a file or text")
+    raw = located(base.raw, dict(base.raw))
+    trackers = raw.get("trackers") or located(raw, {})
+    base_trk = trackers.get(tracker) if isinstance(trackers, dict) else None
+    base_trk = base_trk if isinstance(base_trk, dict) else located(trackers, {})
     # a named variant (``mpc_dynamic: {tracker: mpc, …}``) keeps its label and its tracker
-    cls = TRACKERS.get(base_trk.get("tracker", tracker) if isinstance(base_trk, dict) else tracker)
-    for k, v in base_trk.items():
-        if not isinstance(v, list | dict):  # keep the campaign's fixed values
-            params[k] = v
+    cls = TRACKERS.get(base_trk.get("tracker", tracker))
+    # the campaign's fixed values are kept, its sweeps replaced
+    fixed = {k: v for k, v in base_trk.items() if not isinstance(v, list | dict)}
+    params = located(base_trk, fixed)
     names = [f for f in cls.Params.__dataclass_fields__]
     for gain, values in sweeps.items():
         if gain not in names:
@@ -61,11 +66,9 @@ def tune_campaign(base: Campaign, tracker: str, sweeps: dict[str, list[float]]) 
                 f"{tracker} has no gain '{gain}'", key="--sweep", hint=suggest(gain, names)
             )
         params[gain] = list(values)
-    raw["trackers"] = {tracker: params}
+    raw["trackers"] = located(trackers, {tracker: params})
     raw["name"] = f"{base.name}-tune-{tracker}"
-    raw["plugins"] = [p[0] for p in base.plugins]
-    raw.pop("include", None)
-    return loads_campaign(yaml.safe_dump(raw, sort_keys=False), file=base.source or "<tune>")
+    return build_campaign(raw, base.source or "<tune>")
 
 
 @dataclass

@@ -226,16 +226,15 @@ def bounds_of(tracker: str) -> list[Bound]:
 def with_params(jobs: Sequence[Job], tracker: str, values: dict[str, Any]) -> list[Job]:
     """``jobs`` (of ``tracker``, a registered name or a campaign's variant label) with the
     tracker parameters replaced by ``values`` on top of each job's own (validated by the
-    tracker's ``Params``)."""
-    from pathbench.control.trackers import TRACKERS
-
+    tracker's ``Params``): each job's run with new parameters, written by
+    :meth:`~pathbench.sim.runspec.RunSpec.to_job_spec` like every run."""
     out: dict[str, Job] = {}  # jobs that differed only in the replaced values collapse
     for j in jobs:
-        name = j.spec["tracker"]["name"]
-        base = j.spec["tracker"]["params"]
-        cls = TRACKERS.get(name)
-        full = dataclasses.asdict(build(cls.Params, {**base, **values}, prefix=tracker))
-        spec = {**j.spec, "tracker": {"name": name, "params": full}}
+        run = j.run_spec()
+        base = dataclasses.asdict(run.tracker_params)
+        params = build(type(run.tracker_params), {**base, **values}, prefix=tracker)
+        spec = dataclasses.replace(run, tracker_params=params).to_job_spec()
+        full = spec["tracker"]["params"]
         axes = {**j.axes, **{f"tracker.{k}": v for k, v in full.items()}}
         job = Job(spec=spec, axes=axes)
         out.setdefault(job.job_id, job)

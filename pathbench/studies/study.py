@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any, Protocol
 
-from pathbench.campaign.files import campaign_file, load_with_includes, located, merge
+from pathbench.campaign.files import campaign_file, load_with_includes, located, merge, plain
 from pathbench.campaign.job import Job
 from pathbench.campaign.schema import Campaign, build_campaign, contestant
 from pathbench.core.config import build
@@ -96,6 +96,11 @@ class Study:
     margin : float
     rank_by : dict
         Scenario → metric the ranking tables use.
+    trackers : tuple of str
+        The contestants (campaign labels), in the file's order.
+    resolved : dict
+        The whole study file as plain data (includes merged): the ``campaign.yaml`` of its
+        results folder.
     """
 
     name: str
@@ -109,6 +114,7 @@ class Study:
     margin: float
     rank_by: dict[str, str]
     trackers: tuple[str, ...] = field(default=())
+    resolved: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def campaign(self, blocks: list[Block], variant: tuple[str, Any] | None = None) -> Campaign:
         """The jobs of ``blocks`` (each with ``split``, ``variant`` and ``start`` columns)."""
@@ -131,7 +137,10 @@ class Study:
                     for j in camp.jobs
                 ]
         assert first is not None
-        return as_campaign(first, self.name, jobs)
+        # the folder's campaign.yaml holds the whole study (every block), not one block's
+        return dataclasses.replace(
+            as_campaign(first, self.name, jobs), resolved=self.resolved or first.resolved
+        )
 
     @property
     def train(self) -> list[Block]:
@@ -208,7 +217,7 @@ def load_study(path: str | FsPath) -> Study:
     study.campaign(study.test)
     for v in study.variants[1:]:
         study.campaign(study.blocks[:1], v)
-    return dataclasses.replace(study, trackers=trackers)
+    return dataclasses.replace(study, trackers=trackers, resolved=plain(raw))
 
 
 def _starts(node: LocatedDict) -> dict[str, LocatedDict]:

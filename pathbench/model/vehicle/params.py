@@ -20,6 +20,7 @@ A vehicle may also be a YAML file: a flat mapping of field names, optionally
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -164,10 +165,11 @@ class VehicleParams:
         + track/2 [m] — the figure manufacturers quote (kinematic, single-track steering)."""
         return self.wheelbase / math.sin(self.max_steer) + 0.5 * self.track_width
 
-    @property
+    @functools.cached_property
     def top_speed(self) -> float:
         """Highest steady speed on a level road [m/s]: where the full-throttle drive force,
-        min(max_drive_force, max_drive_power / v), equals rolling resistance plus drag."""
+        min(max_drive_force, max_drive_power / v), equals rolling resistance plus drag
+        (computed once per vehicle: the fields are frozen)."""
         rolling = self.c_rr * self.mass * G
 
         def surplus(v: float) -> float:
