@@ -299,12 +299,12 @@ def _run_on_client(camp, dest, client, run_dask) -> None:
     res = ResultsDir(dest)
     res.prepare()
     run_dask(
-        camp.expand(),
+        camp.jobs,
         lambda job, outcome: res.write_outcome(job, outcome),
         timeout=camp.job_timeout_s,
         client=client,
     )
-    res.write_metrics(camp.expand(), camp.units)
+    res.write_metrics(camp.jobs, camp.units)
 
 
 def analysis_grid() -> dict[str, float]:

@@ -159,7 +159,7 @@ def test_road_bank_in_degrees_on_the_command_line_as_in_campaigns(tmp_path):
 
     job = execute(camp.jobs[0])
     cli_cte = pq.read_table(out).column("cte").to_numpy()
-    assert np.allclose(cli_cte, job["trace"]["cte"], atol=1e-6)
+    assert np.allclose(cli_cte, job.trace["cte"], atol=1e-6)
     assert abs(cli_cte).max() > 1e-3  # the bank pushes the car: the setting is in effect
 
 

@@ -50,12 +50,12 @@ def test_ordinary_documents_are_written_as_json_writes_them():
 def test_a_results_folder_is_strict_json_throughout(tmp_path: Path):
     """Regression (issue 27/28): records' spec and axes columns were written with bare NaN.
     A record with NaN in its spec and metrics, then the whole folder read strictly."""
-    from pathbench.results.records import RecordStore
+    from pathbench.results.records import Record, RecordStore
 
     store = RecordStore(tmp_path)
-    store.add({"id": "abc", "code": "x", "status": "ok", "metrics": {"rms_cte": math.nan},
-               "axes": {"tracker": "stanley", "gain": math.inf},
-               "spec": {"tracker": {"params": {"k": math.nan}}}})  # fmt: skip
+    store.add(Record("abc", "ok", code="x", metrics={"rms_cte": math.nan},
+                     axes={"tracker": "stanley", "gain": math.inf},
+                     spec={"tracker": {"params": {"k": math.nan}}}))  # fmt: skip
     store.flush()
     parts = sorted((tmp_path / "records").glob("*.parquet"))
     assert parts

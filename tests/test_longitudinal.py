@@ -104,25 +104,25 @@ def test_mass_change_hurts_adaptive_pid_less_but_the_bound_decides_it():
     settles later than the bounded one."""
     jobs = _longitudinal_jobs()
     out = {k: execute(j) for k, j in jobs.items()}
-    st = {k: o["metrics"]["settling_time"] for k, o in out.items()}
-    rt = {k: o["metrics"]["rise_time"] for k, o in out.items()}
+    st = {k: o.metrics["settling_time"] for k, o in out.items()}
+    rt = {k: o.metrics["rise_time"] for k, o in out.items()}
     for m in (0, 180):
         assert st[("pid_at_bound", m)] == pytest.approx(st[("adaptive_pid", m)], abs=0.01)
         assert rt[("pid_at_bound", m)] == pytest.approx(rt[("adaptive_pid", m)], abs=0.01)
-        paper = out[("adaptive_pid_paper", m)]["metrics"]
+        paper = out[("adaptive_pid_paper", m)].metrics
         assert paper["kp_final"] > 20 * 0.5 and paper["ki_final"] > 20 * 0.1
         assert st[("adaptive_pid_paper", m)] > st[("adaptive_pid", m)]
     # the gains are recorded at every sample: the bounded controller sits at Kp = 3 × 0.5
     # from within 0.1 s of the step (t = 1 s) for seconds; the paper's rule has no bound
     bounded = out[("adaptive_pid", 0)]
-    kp, ki, t = (bounded["trace"][c] for c in ("speed_kp", "speed_ki", "t"))
+    kp, ki, t = (bounded.trace[c] for c in ("speed_kp", "speed_ki", "t"))
     assert len(kp) == len(t)
     assert t[kp >= 1.5 * (1 - 1e-6)][0] < 1.1
     at = (kp >= 1.5 * (1 - 1e-9)) | (ki >= 0.3 * (1 - 1e-9))  # any gain at its bound
-    assert bounded["metrics"]["time_at_bound"] == pytest.approx(at.sum() * 0.02, abs=0.021)
-    assert bounded["metrics"]["time_at_bound"] > 5.0
-    assert math.isnan(out[("adaptive_pid_paper", 0)]["metrics"]["time_at_bound"])
-    assert "speed_kp" not in out[("pid", 0)]["trace"]
+    assert bounded.metrics["time_at_bound"] == pytest.approx(at.sum() * 0.02, abs=0.021)
+    assert bounded.metrics["time_at_bound"] > 5.0
+    assert math.isnan(out[("adaptive_pid_paper", 0)].metrics["time_at_bound"])
+    assert "speed_kp" not in out[("pid", 0)].trace
     assert jobs[("adaptive_pid_paper", 0)].spec["speed_controller"]["name"] == "adaptive_pid"
     assert jobs[("adaptive_pid_paper", 0)].spec["speed_controller"]["params"]["gain_max"] is None
     for k, j in jobs.items():
@@ -147,9 +147,9 @@ def _steady_throttle(plant: dict, road: dict) -> tuple[float, float, pb.VehicleP
             f"plant: {json.dumps(plant)}\nroad: {json.dumps(road)}\n")  # fmt: skip
     job = loads_campaign(text).jobs[0]
     out = execute(job)
-    assert out["status"] == "ok", out["reason"]
+    assert out.status == "ok", out.reason
     car = job.run_spec().car
-    return float(out["trace"]["throttle"][-1]), float(out["trace"]["v"][-1]), car
+    return float(out.trace["throttle"][-1]), float(out.trace["v"][-1]), car
 
 
 @pytest.mark.parametrize(

@@ -9,14 +9,14 @@ import math
 import numpy as np
 import pandas as pd
 
-from pathbench.results.records import RecordStore
+from pathbench.results.records import Record, RecordStore
 from pathbench.results.store import ResultsDir
 
 
-def _rec(jid: str, k: float, status: str = "ok") -> dict:
-    return {"id": jid, "status": status, "reason": "", "error": None, "steps": 10,
-            "wall_s": 0.01, "axes": {"tracker.k": k}, "spec": {"tracker": {"k": k}},
-            "metrics": {"rms_cte": k / 10}}  # fmt: skip
+def _rec(jid: str, k: float, status: str = "ok", **kw) -> Record:
+    fields = {"steps": 10, "wall_s": 0.01, "axes": {"tracker.k": k},
+              "spec": {"tracker": {"k": k}}, "metrics": {"rms_cte": k / 10}, **kw}  # fmt: skip
+    return Record(jid, status, **fields)
 
 
 def test_the_latest_record_wins_in_every_reader(tmp_path):
@@ -42,7 +42,7 @@ def test_the_latest_record_wins_in_every_reader(tmp_path):
     tbl = store.table(["status", "m:rms_cte"]).to_pandas().set_index("id")
     assert len(tbl) == 12 and tbl.loc["id12", "status"] == "diverged"
     assert math.isclose(tbl.loc["id12", "m:rms_cte"], 9.9)
-    assert store.get("id12")["spec"] == {"tracker": {"k": 99.0}}
+    assert store.get("id12").spec == {"tracker": {"k": 99.0}}
     res = ResultsDir(tmp_path)
     assert dict(res.status_counts(ids)) == {"ok": 11, "diverged": 1}
     assert dict(res.status_counts(["id12", "id12", "nope"])) == {"diverged": 1}
@@ -52,11 +52,10 @@ def test_the_latest_record_wins_in_every_reader(tmp_path):
 
 def test_numpy_values_in_a_record_are_written_as_plain_json(tmp_path):
     store = RecordStore(tmp_path)
-    rec = _rec("a", 1.0)
-    rec["axes"] = {"seed": np.int64(3), "tracker.k": np.float64(1.5)}
-    rec["spec"] = {"points": np.array([[0.0, 1.0]])}
+    rec = _rec("a", 1.0, axes={"seed": np.int64(3), "tracker.k": np.float64(1.5)},
+               spec={"points": np.array([[0.0, 1.0]])})  # fmt: skip
     store.add(rec)
     store.flush()
     back = RecordStore(tmp_path).get("a")
-    assert back["axes"] == {"seed": 3, "tracker.k": 1.5}
-    assert back["spec"] == {"points": [[0.0, 1.0]]}
+    assert back.axes == {"seed": 3, "tracker.k": 1.5}
+    assert back.spec == {"points": [[0.0, 1.0]]}

@@ -60,14 +60,14 @@ def test_zero_perturbation_reproduces_the_nominal_job() -> None:
     ).jobs[0]
     assert zero.job_id == nominal.job_id
     a, b = execute(nominal), execute(zero)
-    assert a["status"] == b["status"] == "ok"
-    assert a["metrics"].keys() == b["metrics"].keys()
-    for k, x in a["metrics"].items():
+    assert a.status == b.status == "ok"
+    assert a.metrics.keys() == b.metrics.keys()
+    for k, x in a.metrics.items():
         if k.startswith("ctrl_ms"):  # wall-clock time of the controller calls
             continue
-        y = b["metrics"][k]
+        y = b.metrics[k]
         assert x == y or (math.isnan(x) and math.isnan(y)), k
-    np.testing.assert_array_equal(a["trace"]["cte"], b["trace"]["cte"])
+    np.testing.assert_array_equal(a.trace["cte"], b.trace["cte"])
 
 
 def test_delay_degrades_tracking_and_tyre_stiffness_reaches_the_plant() -> None:
@@ -79,9 +79,9 @@ def test_delay_degrades_tracking_and_tyre_stiffness_reaches_the_plant() -> None:
         + "plant: {cornering_stiffness_scale: [1.0, 0.7], extra_steer_delay: [0.0, 0.2]}\n"
     )
     rms = {
-        (j.axes["plant.cornering_stiffness_scale"], j.axes["plant.extra_steer_delay"]): execute(j)[
-            "metrics"
-        ]["rms_cte"]
+        (j.axes["plant.cornering_stiffness_scale"], j.axes["plant.extra_steer_delay"]): execute(
+            j
+        ).metrics["rms_cte"]
         for j in camp.jobs
     }
     assert rms[(1.0, 0.2)] > 1.5 * rms[(1.0, 0.0)]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -115,8 +116,8 @@ def test_results_layout(tmp_path):
     assert man["counts"]["ok"] == 16 and man["state"] == "finished"
     assert "numpy" in man["packages"] and man["python"]
     rec = ResultsDir(out).record(camp.jobs[0].job_id)
-    assert rec["status"] == "ok" and rec["axes"]["course"] == "lane_change"
-    assert rec["spec"] == camp.jobs[0].spec
+    assert rec.status == "ok" and rec.axes["course"] == "lane_change"
+    assert rec.spec == camp.jobs[0].spec
     # the records are Parquet parts, readable by any Parquet reader
     parts = pq.read_table(out / "records").to_pandas()
     assert set(parts["id"]) == {j.job_id for j in camp.jobs} and parts["m:rms_cte"].notna().all()
@@ -280,15 +281,15 @@ def test_a_record_made_by_other_code_is_run_again(tmp_path):
     assert first.ran == 4 and first.outdated == 0
     res = ResultsDir(out)
     ids = sorted(res.finished_ids())
-    assert all(res.record(j)["code"] == code_digest() for j in ids)
-    old = res.record(ids[0])
-    old["code"] = "0123456789ab"
-    old["metrics"]["rms_cte"] = 99.0  # what older code might have said
+    assert all(res.record(j).code == code_digest() for j in ids)
+    rec = res.record(ids[0])
+    # what older code might have said
+    old = dataclasses.replace(rec, code="0123456789ab", metrics={**rec.metrics, "rms_cte": 99.0})
     res.records.add_many([old])  # a later part: its record wins
     again = run_campaign(camp, out, workers=1, only=only)
     assert again.outdated == 1 and again.ran == 1 and again.skipped == 3
     fresh = ResultsDir(out).record(ids[0])
-    assert fresh["code"] == code_digest() and fresh["metrics"]["rms_cte"] < 1.0
+    assert fresh.code == code_digest() and fresh.metrics["rms_cte"] < 1.0
 
 
 def test_chunked_dispatch_isolates_the_job_that_kills_or_hangs_its_worker(tmp_path):
@@ -323,11 +324,11 @@ job_timeout_s: 2
     assert set(got) == {j.job_id for j in jobs}
     status = {j.axes["tracker"]: [] for j in jobs}
     for j in jobs:
-        status[j.axes["tracker"]].append(got[j.job_id]["status"])
+        status[j.axes["tracker"]].append(got[j.job_id].status)
     assert status["exits"] == ["failed"] and status["hangs"] == ["timeout"]
     assert status["stanley"] == ["ok"] * 60 and status["pure_pursuit"] == ["ok"] * 60
     exits = next(got[j.job_id] for j in jobs if j.axes["tracker"] == "exits")
-    assert "exit code 13" in exits["reason"]
+    assert "exit code 13" in exits.reason
 
 
 TRACES = """
@@ -370,7 +371,7 @@ def test_the_trace_policy_keeps_what_it_says_and_metrics_do_not_depend_on_it(
     assert kept == want, s.traces
     res = ResultsDir(out)
     for jid in ids:
-        assert res.record(jid)["has_trace"] == (jid in want)
+        assert res.record(jid).has_trace == (jid in want)
     pd.testing.assert_frame_equal(comparable(out / "metrics.parquet"),
                                   comparable(ref / "metrics.parquet"))  # fmt: skip
 
@@ -405,11 +406,11 @@ def test_a_folder_of_the_earlier_layout_loads_and_is_moved_into_parts(tmp_path):
     ref = comparable(out / "metrics.parquet")
     res = ResultsDir(out)
     for jid in res.finished_ids():  # rewrite the folder as the earlier layout had it
-        write_json(out / "jobs" / f"{jid}.json", res.record(jid))
+        write_json(out / "jobs" / f"{jid}.json", res.record(jid).to_dict())
     shutil.rmtree(out / "records")
     old = ResultsDir(out)
     assert len(old.finished_ids()) == 16
-    assert old.record(camp.jobs[3].job_id)["spec"] == camp.jobs[3].spec
+    assert old.record(camp.jobs[3].job_id).spec == camp.jobs[3].spec
     s = run_campaign(camp, out, workers=2)
     assert s.moved == 16 and s.ran == 0 and s.skipped == 16
     assert not (out / "jobs").exists() and list((out / "records").glob("part-*.parquet"))
@@ -451,7 +452,7 @@ trackers:
     assert set(got) == {j.job_id for j in jobs}
     status = {}
     for j in jobs:
-        status.setdefault(j.axes["tracker"], []).append(got[j.job_id]["status"])
+        status.setdefault(j.axes["tracker"], []).append(got[j.job_id].status)
     assert status["exits"] == ["failed"] and status["hangs"] == ["timeout"]
     assert status["stanley"] == ["ok"] * 12 and status["pure_pursuit"] == ["ok"] * 12
 

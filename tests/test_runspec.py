@@ -45,9 +45,9 @@ def test_a_run_by_hand_is_the_campaign_job():
     assert spec.job_id == job.job_id
     by_hand = pb.simulate(spec)
     from_campaign = execute(job)
-    assert by_hand.status == from_campaign["status"] == "ok"
-    assert by_hand.metrics["rms_cte"] == pytest.approx(from_campaign["metrics"]["rms_cte"])
-    np.testing.assert_allclose(by_hand.trace["cte"], from_campaign["trace"]["cte"], atol=1e-6)
+    assert by_hand.status == from_campaign.status == "ok"
+    assert by_hand.metrics["rms_cte"] == pytest.approx(from_campaign.metrics["rms_cte"])
+    np.testing.assert_allclose(by_hand.trace["cte"], from_campaign.trace["cte"], atol=1e-6)
 
 
 @pytest.mark.parametrize(

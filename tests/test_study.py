@@ -21,6 +21,7 @@ from pathbench.campaign.schema import load_campaign
 from pathbench.control.trackers import TRACKERS
 from pathbench.core.config import Bound, tunable
 from pathbench.core.errors import ConfigError
+from pathbench.results.records import Record
 from pathbench.studies.optimiser import Objective, TuneSettings
 from pathbench.studies.study import load_study, run_study
 
@@ -107,20 +108,22 @@ def test_bound_coordinates_and_flags():
 def test_objective_is_the_mean_log_score_per_scenario():
     obj = Objective(comfort_weight=0.5)
     recs = [
-        {"status": "ok", "axes": {"scenario": "tracking"},
-         "metrics": {"rms_cte": 0.01, "rms_steer_rate": 0.04}},
-        {"status": "ok", "axes": {"scenario": "tracking"},
-         "metrics": {"rms_cte": 0.0, "rms_steer_rate": 0.0}},  # floors: 1 mm, 1 mrad/s
-        {"status": "ok", "axes": {"scenario": "recovery"},
-         "metrics": {"rms_cte": 0.2, "rms_steer_rate": 0.1}},
+        Record("a", "ok", axes={"scenario": "tracking"},
+               metrics={"rms_cte": 0.01, "rms_steer_rate": 0.04}),
+        Record("b", "ok", axes={"scenario": "tracking"},
+               metrics={"rms_cte": 0.0, "rms_steer_rate": 0.0}),  # floors: 1 mm, 1 mrad/s
+        Record("c", "ok", axes={"scenario": "recovery"},
+               metrics={"rms_cte": 0.2, "rms_steer_rate": 0.1}),
     ]  # fmt: skip
     import math
 
     track = ((math.log(0.01) + 0.5 * math.log(0.04)) + (math.log(1e-3) + 0.5 * math.log(1e-3))) / 2
     rec = math.log(0.2) + 0.5 * math.log(0.1)
-    j, bad = obj.score(recs)
+    j, bad = obj.value(recs)
     assert bad == 0 and j == pytest.approx((track + rec) / 2)
-    j, bad = obj.score([*recs, {"status": "diverged", "axes": {}, "metrics": {}}])
+    j, bad = obj.value([*recs, Record("d", "diverged")])
+    assert j == math.inf and bad == 1
+    j, bad = obj.value([*recs, None])  # a run with no record
     assert j == math.inf and bad == 1
     with pytest.raises(Exception, match="unknown metric 'rms_ct'"):
         Objective(accuracy="rms_ct")
@@ -178,7 +181,7 @@ def _finished(root):
     for d in {p.parent.parent for p in root.rglob("records/*.parquet")}:
         res = ResultsDir(d)
         for jid in res.finished_ids():
-            out[(str(d), jid)] = res.record(jid)["finished"]
+            out[(str(d), jid)] = res.record(jid).finished
     return out
 
 

@@ -107,7 +107,9 @@ trackers: {stanley: {k: [1.0, 2.0], k_soft: 1.0}}
 
     for jid in reused:  # copied, not re-run: the record is the base run's own
         mine, theirs = ResultsDir(out).record(jid), ResultsDir(tmp_path / "base").record(jid)
-        assert json.dumps(mine, sort_keys=True) == json.dumps(theirs, sort_keys=True)
+        assert json.dumps(mine.to_dict(), sort_keys=True) == json.dumps(
+            theirs.to_dict(), sort_keys=True
+        )
     tbl = pq.read_table(out / "tune.parquet")
     assert tbl.num_rows == 6 and tbl.schema.field("rms_cte").metadata[b"unit"] == b"m"
     t = tbl.to_pandas()

@@ -8,11 +8,12 @@ a short hash of that canonical JSON plus the pathbench version: the same job has
 the same id on every machine, whatever the worker count.
 
 :func:`execute` runs a job and never raises: an exception becomes a ``failed``
-outcome with its traceback text.
+:class:`Outcome` with its traceback text.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import traceback
@@ -81,16 +82,56 @@ class Job:
         )
 
 
-def execute(job: Job) -> dict[str, Any]:
-    """Run one job; never raises.
+@dataclass(frozen=True)
+class Outcome:
+    """What running a job gave, on its way from the worker to the results folder (which
+    keeps it as a :class:`~pathbench.results.records.Record`).
 
-    Returns
-    -------
-    dict
-        ``id``, ``status`` (ok | diverged | timeout | failed), ``reason``,
-        ``error`` (traceback text or None), ``metrics`` (dict), ``steps``,
-        ``wall_s`` and ``trace`` (dict of NumPy arrays, or None if it failed).
+    Attributes
+    ----------
+    id : str
+        The job's id.
+    status : str
+        ``ok`` | ``diverged`` | ``timeout`` | ``failed``.
+    reason : str
+        Why a run that is not ``ok`` ended (one line).
+    error : str or None
+        Traceback text of a failed job.
+    metrics : dict
+        Metric name → value (NaN where a metric is undefined or the job failed).
+    steps : int
+        Simulation steps run.
+    wall_s : float
+        Wall-clock time of the job in its worker [s] (NaN if unknown).
+    trace : dict or None
+        Trace columns (NumPy arrays), None if none is carried (not kept, written by the
+        worker, or no run).
+    trace_written : bool
+        The worker wrote the trace file itself.
     """
+
+    id: str
+    status: str
+    reason: str = ""
+    error: str | None = None
+    metrics: dict[str, float] = field(default_factory=dict)
+    steps: int = 0
+    wall_s: float = math.nan
+    trace: dict[str, np.ndarray] | None = None
+    trace_written: bool = False
+
+    @property
+    def has_trace(self) -> bool:
+        """Whether the run's trace is kept (carried here or written by the worker)."""
+        return self.trace is not None or self.trace_written
+
+    def replace(self, **changes: Any) -> Outcome:
+        """A copy with ``changes``."""
+        return dataclasses.replace(self, **changes)
+
+
+def execute(job: Job) -> Outcome:
+    """Run one job; never raises (an exception becomes a ``failed`` outcome)."""
     from pathbench.sim.loop import simulate
 
     t0 = time.perf_counter()
@@ -100,16 +141,15 @@ def execute(job: Job) -> dict[str, Any]:
             k: (v if k in FLOAT64_COLUMNS else v.astype(np.float32))
             for k, v in res.trace.columns.items()
         }
-        return {
-            "id": job.job_id,
-            "status": res.status,
-            "reason": res.reason,
-            "error": None,
-            "metrics": {k: float(v) for k, v in res.metrics.items()},
-            "steps": res.steps,
-            "wall_s": time.perf_counter() - t0,
-            "trace": trace,
-        }
+        return Outcome(
+            id=job.job_id,
+            status=res.status,
+            reason=res.reason,
+            metrics={k: float(v) for k, v in res.metrics.items()},
+            steps=res.steps,
+            wall_s=time.perf_counter() - t0,
+            trace=trace,
+        )
     except Exception as exc:  # isolation: any error in a job becomes its record
         return failed(
             job, f"{type(exc).__name__}: {exc}", traceback.format_exc(), time.perf_counter() - t0
@@ -152,17 +192,16 @@ def prepare(jobs: list[Job]) -> None:
 
 def failed(
     job: Job, reason: str, error: str | None, wall_s: float = math.nan, status: str = "failed"
-) -> dict[str, Any]:
-    """An outcome for a job that produced no result (exception, dead worker, timeout)."""
+) -> Outcome:
+    """The outcome of a job that produced no result (exception, dead worker, timeout):
+    every metric NaN."""
     from pathbench.sim.metrics import METRICS
 
-    return {
-        "id": job.job_id,
-        "status": status,
-        "reason": reason,
-        "error": error,
-        "metrics": {name: math.nan for name in METRICS.names()},
-        "steps": 0,
-        "wall_s": wall_s,
-        "trace": None,
-    }
+    return Outcome(
+        id=job.job_id,
+        status=status,
+        reason=reason,
+        error=error,
+        metrics={name: math.nan for name in METRICS.names()},
+        wall_s=wall_s,
+    )

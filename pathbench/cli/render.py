@@ -233,7 +233,7 @@ class RichProgress:
             parts.append(f"eta {duration(left / rate)}")
         return " · ".join(parts)
 
-    def update(self, record: dict[str, Any], counts: Any) -> None:
+    def update(self, record: Any, counts: Any) -> None:
         """A job finished."""
         now = self.clock()
         self._done += 1

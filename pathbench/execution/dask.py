@@ -16,7 +16,7 @@ import time
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
-from pathbench.campaign.job import Job, execute, failed
+from pathbench.campaign.job import Job, Outcome, execute, failed
 from pathbench.campaign.joblist import JobQueue
 from pathbench.core import codegen
 from pathbench.core.errors import ConfigError
@@ -24,9 +24,7 @@ from pathbench.core.plugins import PluginSource, load_plugin
 from pathbench.execution.executors import OnResult, _warm, settle_trace, timeout_outcome
 
 
-def _dask_job(
-    spec: dict[str, Any], plugins: list[PluginSource], keep: str = "always"
-) -> dict[str, Any]:
+def _dask_job(spec: dict[str, Any], plugins: list[PluginSource], keep: str = "always") -> Outcome:
     codegen.quiet()  # the client reports a missing compiler, once
     for p in plugins:
         load_plugin(p)

@@ -29,10 +29,10 @@ import threading
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from pathbench.campaign.job import Job, execute, failed
+from pathbench.campaign.job import Job, Outcome, execute, failed
 from pathbench.core.plugins import PluginSource, load_plugin
 
-OnResult = Callable[[Job, dict[str, Any]], None]
+OnResult = Callable[[Job, Outcome], None]
 EXECUTORS = ("serial", "process", "dask")
 
 
@@ -41,7 +41,7 @@ class JobTimeout(BaseException):
     the job's own error isolation does not turn it into a failure)."""
 
 
-def timeout_outcome(job: Job, limit: float) -> dict[str, Any]:
+def timeout_outcome(job: Job, limit: float) -> Outcome:
     return failed(
         job,
         f"wall-clock limit of {limit:g} s exceeded",
@@ -51,19 +51,18 @@ def timeout_outcome(job: Job, limit: float) -> dict[str, Any]:
     )
 
 
-def settle_trace(out: dict[str, Any], keep: str, dest: str | None) -> dict[str, Any]:
+def settle_trace(out: Outcome, keep: str, dest: str | None) -> Outcome:
     """A job's outcome with its trace dropped (``keep`` ``never``, or ``failed`` on a run
     that ended ok), or written to ``dest`` (then ``trace_written``), or left in it."""
-    tr = out.get("trace")
-    if tr is None:
+    if out.trace is None:
         return out
-    if keep == "never" or (keep == "failed" and out["status"] == "ok"):
-        return {**out, "trace": None}
+    if keep == "never" or (keep == "failed" and out.status == "ok"):
+        return out.replace(trace=None)
     if dest is not None:
         from pathbench.results.store import write_job_trace
 
-        write_job_trace(dest, tr, out["id"])
-        return {**out, "trace": None, "trace_written": True}
+        write_job_trace(dest, out.trace, out.id)
+        return out.replace(trace=None, trace_written=True)
     return out
 
 

@@ -234,8 +234,8 @@ class ProcessPool:
             except (EOFError, OSError):
                 break
             job = w.chunk.popleft()
-            if isinstance(out.get("wall_s"), float) and math.isfinite(out["wall_s"]):
-                walls.append(out["wall_s"])
+            if math.isfinite(out.wall_s):
+                walls.append(out.wall_s)
             on_result(job, out)
             w.started = time.monotonic()
         if not w.chunk:

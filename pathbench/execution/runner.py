@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-from pathbench.campaign.job import Job, prepare
+from pathbench.campaign.job import Job, Outcome, prepare
 from pathbench.campaign.joblist import Subset, job_ids
 from pathbench.campaign.schema import Campaign
 from pathbench.campaign.trace_policy import TracePolicy
@@ -21,6 +21,7 @@ from pathbench.core.errors import ConfigError
 from pathbench.execution.dask import dask_client, run_dask
 from pathbench.execution.executors import EXECUTORS, run_serial
 from pathbench.execution.pool import ProcessPool, chunk_size
+from pathbench.results.records import Record
 from pathbench.results.store import ResultsDir, now_iso, write_text
 
 __all__ = [
@@ -42,7 +43,7 @@ class Progress(Protocol):
     of ``executor``), ``update`` as each job finishes, ``finish`` at the end."""
 
     def start(self, total: int, skipped: int, workers: int, executor: str) -> None: ...
-    def update(self, record: dict[str, Any], counts: Counter[str]) -> None: ...
+    def update(self, record: Record, counts: Counter[str]) -> None: ...
     def finish(self) -> None: ...
 
 
@@ -308,14 +309,14 @@ class _Recorder:
     counts: Counter[str]
     progress: Progress | None
 
-    def __call__(self, job: Job, outcome: dict[str, Any]) -> None:
+    def __call__(self, job: Job, outcome: Outcome) -> None:
         t0 = time.perf_counter()
         rec = self.res.write_outcome(job, outcome)
         self.summary.write_s += time.perf_counter() - t0
-        self.counts[rec["status"]] += 1
-        self.summary.counts[rec["status"]] += 1
-        if _is_failure(rec):
-            self.summary.failures.append((job.job_id, rec.get("reason") or ""))
+        self.counts[rec.status] += 1
+        self.summary.counts[rec.status] += 1
+        if _is_failure(rec.status, rec.error):
+            self.summary.failures.append((job.job_id, rec.reason))
         if self.progress:
             self.progress.update(rec, self.counts)
 
@@ -362,7 +363,7 @@ def _to_run(
         if st is not None:
             if st.get("code") != code:
                 outdated += 1
-            elif not rerun_failed or not _is_failure(st):
+            elif not rerun_failed or not _is_failure(st["status"], st.get("error")):
                 continue
         todo.append((-estimated_cost(selected[i]), i))
     todo.sort()  # stable on ties: campaign order
@@ -456,5 +457,6 @@ def estimated_cost(job: Job) -> float:
     return t * cost
 
 
-def _is_failure(rec: dict[str, Any]) -> bool:
-    return rec["status"] == "failed" or (rec["status"] == "timeout" and rec.get("error"))
+def _is_failure(status: str, error: str | None) -> bool:
+    """A job that failed, or timed out with an error (not a run that merely took long)."""
+    return status == "failed" or (status == "timeout" and bool(error))

@@ -199,7 +199,8 @@ class Context:
     def course_path(self, job_id: str) -> Any:
         """The :class:`~pathbench.model.path.Path` of a job's course, rebuilt from its record's
         spec (None without one), once per course."""
-        spec = (self.res.record(job_id) or {}).get("spec", {}).get("course")
+        rec = self.res.record(job_id)
+        spec = rec.spec.get("course") if rec is not None else None
         if not spec:
             return None
         key = json.dumps(spec, sort_keys=True)

@@ -70,7 +70,7 @@ def write_metrics_file(
     tbl = res.records.table(base + [M + n for n in names])
     tbl_ids = tbl.column("id")
     ext_ids = tbl_ids.filter(pc.equal(tbl.column("source"), "external")).to_pylist()
-    ext_axes = {j: (res.record(j) or {}).get("axes", {}) for j in ext_ids}
+    ext_axes = {j: rec.axes if (rec := res.record(j)) else {} for j in ext_ids}
     if axes is None:
         values = AxisValues()
         for job in jobs:

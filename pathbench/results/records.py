@@ -23,12 +23,14 @@ never mixes the two.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
 import time
 import uuid
 from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +49,75 @@ FIXED = ("id", "code", "pathbench", "status", "reason", "error", "steps", "wall_
 M = "m:"
 
 
+@dataclass(frozen=True)
+class Record:
+    """One finished job as a results folder keeps it: its outcome with the job's spec and
+    coordinates, and what made it. A row of a part file (:func:`to_table`,
+    :func:`from_row`).
+
+    Attributes
+    ----------
+    id : str
+        The job's id.
+    status : str
+        ``ok`` | ``diverged`` | ``timeout`` | ``failed``.
+    spec, axes : dict
+        The job's spec and its coordinates in the campaign.
+    metrics : dict
+        Metric name → value (NaN: undefined or not measured).
+    reason : str
+        Why a run that is not ``ok`` ended.
+    error : str or None
+        Traceback text of a failed job.
+    steps : int
+        Simulation steps run.
+    wall_s : float
+        Wall-clock time of the job in its worker [s] (NaN if unknown).
+    has_trace : bool
+        Whether ``traces/<id>.parquet`` holds its trace.
+    finished : str or None
+        When the record was taken (ISO 8601, UTC).
+    code, pathbench : str or None
+        The code digest and the pathbench version that made it.
+    """
+
+    id: str
+    status: str
+    spec: dict[str, Any] = field(default_factory=dict)
+    axes: dict[str, Any] = field(default_factory=dict)
+    metrics: dict[str, float] = field(default_factory=dict)
+    reason: str = ""
+    error: str | None = None
+    steps: int = 0
+    wall_s: float = math.nan
+    has_trace: bool = False
+    finished: str | None = None
+    code: str | None = None
+    pathbench: str | None = None
+
+    @property
+    def source(self) -> str:
+        """``external`` for a scored drive (``pathbench score``), else empty."""
+        return str(self.spec.get("source") or "")
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Record:
+        """A record from its dict form (a ``jobs/<id>.json`` file of the earlier layout);
+        unknown keys are ignored, missing ones take their defaults."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        vals = {k: v for k, v in d.items() if k in known}
+        vals["wall_s"] = _num(vals.get("wall_s"))
+        vals["reason"] = vals.get("reason") or ""
+        vals["steps"] = int(vals.get("steps") or 0)
+        for k in ("spec", "axes", "metrics"):
+            vals[k] = vals.get(k) or {}
+        return cls(**vals)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The record as plain data (its fields; the dicts shared, not copied)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
 def _text(v: Any) -> str | None:
     return None if v is None else str(v)
 
@@ -62,34 +133,30 @@ def _json(obj: Any) -> str:
     return jsonio.dumps(obj or {})
 
 
-def _source(rec: Mapping[str, Any]) -> str:
-    return str((rec.get("spec") or {}).get("source") or "")
-
-
-def to_table(recs: list[Mapping[str, Any]]) -> pa.Table:
-    """A part's table from record dicts."""
+def to_table(recs: list[Record]) -> pa.Table:
+    """A part's table from records."""
     names: list[str] = []
     for r in recs:
-        for k in r.get("metrics") or {}:
+        for k in r.metrics:
             if k not in names:
                 names.append(k)
     cols: dict[str, pa.Array] = {
-        "id": pa.array([r["id"] for r in recs], pa.string()),
-        "code": pa.array([_text(r.get("code")) for r in recs], pa.string()),
-        "pathbench": pa.array([_text(r.get("pathbench")) for r in recs], pa.string()),
-        "status": pa.array([r["status"] for r in recs], pa.string()),
-        "reason": pa.array([r.get("reason") or "" for r in recs], pa.string()),
-        "error": pa.array([_text(r.get("error")) for r in recs], pa.string()),
-        "steps": pa.array([int(r.get("steps") or 0) for r in recs], pa.int64()),
-        "wall_s": pa.array([_num(r.get("wall_s")) for r in recs], pa.float64()),
-        "has_trace": pa.array([bool(r.get("has_trace")) for r in recs], pa.bool_()),
-        "finished": pa.array([_text(r.get("finished")) for r in recs], pa.string()),
-        "source": pa.array([_source(r) for r in recs], pa.string()),
-        "axes": pa.array([_json(r.get("axes")) for r in recs], pa.string()),
-        "spec": pa.array([_json(r.get("spec")) for r in recs], pa.string()),
+        "id": pa.array([r.id for r in recs], pa.string()),
+        "code": pa.array([_text(r.code) for r in recs], pa.string()),
+        "pathbench": pa.array([_text(r.pathbench) for r in recs], pa.string()),
+        "status": pa.array([r.status for r in recs], pa.string()),
+        "reason": pa.array([r.reason for r in recs], pa.string()),
+        "error": pa.array([_text(r.error) for r in recs], pa.string()),
+        "steps": pa.array([r.steps for r in recs], pa.int64()),
+        "wall_s": pa.array([r.wall_s for r in recs], pa.float64()),
+        "has_trace": pa.array([r.has_trace for r in recs], pa.bool_()),
+        "finished": pa.array([_text(r.finished) for r in recs], pa.string()),
+        "source": pa.array([r.source for r in recs], pa.string()),
+        "axes": pa.array([_json(r.axes) for r in recs], pa.string()),
+        "spec": pa.array([_json(r.spec) for r in recs], pa.string()),
     }
     for k in names:
-        cols[M + k] = pa.array([_num((r.get("metrics") or {}).get(k)) for r in recs], pa.float64())
+        cols[M + k] = pa.array([_num(r.metrics.get(k)) for r in recs], pa.float64())
     return pa.table(cols)
 
 
@@ -99,17 +166,28 @@ def release_arrow_memory() -> None:
     pa.system_memory_pool().release_unused()
 
 
-def from_row(row: Mapping[str, Any]) -> dict[str, Any]:
-    """A record dict (the shape :meth:`RecordStore.get` returns) from one table row."""
-    rec = {k: row.get(k) for k in FIXED if k not in ("axes", "spec", "source")}
-    rec["axes"] = json.loads(row.get("axes") or "{}")
-    rec["spec"] = json.loads(row.get("spec") or "{}")
-    rec["metrics"] = {
+def from_row(row: Mapping[str, Any]) -> Record:
+    """The record of one table row."""
+    metrics = {
         k[len(M) :]: (math.nan if v is None else v)
         for k, v in row.items()
         if k.startswith(M) and v is not None
     }
-    return rec
+    return Record(
+        id=row["id"],
+        status=row["status"],
+        spec=json.loads(row.get("spec") or "{}"),
+        axes=json.loads(row.get("axes") or "{}"),
+        metrics=metrics,
+        reason=row.get("reason") or "",
+        error=row.get("error"),
+        steps=int(row.get("steps") or 0),
+        wall_s=_num(row.get("wall_s")),
+        has_trace=bool(row.get("has_trace")),
+        finished=row.get("finished"),
+        code=row.get("code"),
+        pathbench=row.get("pathbench"),
+    )
 
 
 class RecordStore:
@@ -119,26 +197,26 @@ class RecordStore:
         self.dir = Path(root) / "records"
         # the write interval; the environment may shorten it (tests that kill a run)
         self.flush_s = float(os.environ.get("PATHBENCH_RECORDS_FLUSH_S", FLUSH_S))
-        self._buf: dict[str, dict[str, Any]] = {}
+        self._buf: dict[str, Record] = {}
         self._oldest = 0.0
         self._index: dict[str, tuple[str, int]] = {}
         self._indexed: set[str] = set()
         self._cache: dict[str, pa.Table] = {}
 
     # -- writing
-    def add(self, rec: dict[str, Any]) -> None:
+    def add(self, rec: Record) -> None:
         """Take a finished record; it is written with the next part."""
         if not self._buf:
             self._oldest = time.monotonic()
-        self._buf[rec["id"]] = rec
+        self._buf[rec.id] = rec
         if len(self._buf) >= FLUSH_N or time.monotonic() - self._oldest >= self.flush_s:
             self.flush()
 
-    def add_many(self, recs: Iterable[dict[str, Any]]) -> int:
+    def add_many(self, recs: Iterable[Record]) -> int:
         """Take records and write them at once; returns how many."""
         n = 0
         for rec in recs:
-            self._buf[rec["id"]] = rec
+            self._buf[rec.id] = rec
             n += 1
         self.flush()
         return n
@@ -176,7 +254,7 @@ class RecordStore:
         self._refresh()
         return set(self._index) | set(self._buf)
 
-    def get(self, job_id: str) -> dict[str, Any] | None:
+    def get(self, job_id: str) -> Record | None:
         """One record, or None."""
         if job_id in self._buf:
             return self._buf[job_id]
@@ -198,7 +276,7 @@ class RecordStore:
         wanted = dict.fromkeys(job_ids)
         for jid in [j for j in wanted if j in self._buf]:
             wanted.pop(jid)
-            yield jid, self._buf[jid].get("spec") or {}
+            yield jid, self._buf[jid].spec
         parts = self._parts()
         if not parts or not wanted:
             return
@@ -272,8 +350,8 @@ class RecordStore:
         recs = []
         for f in files:
             try:
-                recs.append(json.loads(f.read_text(encoding="utf-8")))
-            except (OSError, ValueError):
+                recs.append(Record.from_dict(json.loads(f.read_text(encoding="utf-8"))))
+            except (OSError, ValueError, KeyError, TypeError):
                 continue
         n = self.add_many(recs)
         for f in files:

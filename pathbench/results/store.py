@@ -18,8 +18,9 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from pathbench.campaign.job import Outcome
 from pathbench.core import jsonio
-from pathbench.results.records import release_arrow_memory
+from pathbench.results.records import Record, release_arrow_memory
 
 #: a per-process tag of temporary names (with the pid and a counter: unique across
 #: processes and machines writing one shared folder)
@@ -282,14 +283,14 @@ class ResultsDir:
         except (OSError, ValueError):
             return None
 
-    def record(self, job_id: str) -> dict[str, Any] | None:
+    def record(self, job_id: str) -> Record | None:
         """A finished job's record, or None (missing or unreadable)."""
         rec = self.records.get(job_id)
         if rec is not None:
             return rec
         try:
-            return json.loads(self.job_path(job_id).read_text(encoding="utf-8"))
-        except (OSError, ValueError):
+            return Record.from_dict(json.loads(self.job_path(job_id).read_text(encoding="utf-8")))
+        except (OSError, ValueError, KeyError, TypeError):
             return None
 
     def specs(self, job_ids: list[str]) -> Iterator[tuple[str, dict[str, Any]]]:
@@ -305,7 +306,7 @@ class ResultsDir:
             yield jid, spec
         for jid in ids:
             if jid not in seen and (rec := self.record(jid)) is not None:
-                yield jid, rec.get("spec") or {}
+                yield jid, rec.spec
 
     def finished_ids(self) -> set[str]:
         """Ids of every job with a record."""
@@ -326,12 +327,11 @@ class ResultsDir:
             for p in self.jobs_dir.glob("*.json"):
                 rec = self.record(p.stem)
                 if rec is not None and p.stem not in out:
-                    src = (rec.get("spec") or {}).get("source") or ""
                     out[p.stem] = {
-                        "status": rec["status"],
-                        "error": rec.get("error"),
-                        "code": rec.get("code"),
-                        "source": src,
+                        "status": rec.status,
+                        "error": rec.error,
+                        "code": rec.code,
+                        "source": rec.source,
                     }
         return out
 
@@ -360,32 +360,31 @@ class ResultsDir:
         """Write the records taken so far (the runner calls it at the end of a run)."""
         self.records.flush()
 
-    def write_outcome(self, job: Any, outcome: Mapping[str, Any]) -> dict[str, Any]:
+    def write_outcome(self, job: Any, outcome: Outcome) -> Record:
         """Write a job's trace (if any), then take its record; returns the record."""
         from pathbench import __version__
 
         jid = job.job_id
-        trace = outcome.get("trace")
-        if trace is not None:
-            write_job_trace(self.trace_path(jid), trace, jid)
-        elif not outcome.get("trace_written"):  # none kept: no older or orphaned trace stays
+        if outcome.trace is not None:
+            write_job_trace(self.trace_path(jid), outcome.trace, jid)
+        elif not outcome.trace_written:  # none kept: no older or orphaned trace stays
             self.trace_path(jid).unlink(missing_ok=True)
-        rec = {
-            "id": jid,
-            "pathbench": __version__,
-            "code": code_digest(),
-            "axes": job.axes,
-            "spec": job.spec,
-            "status": outcome["status"],
-            "reason": outcome.get("reason", ""),
-            "error": outcome.get("error"),
-            "metrics": outcome.get("metrics", {}),
-            "steps": outcome.get("steps", 0),
-            "wall_s": outcome.get("wall_s"),
-            "has_trace": trace is not None or bool(outcome.get("trace_written")),
-            "finished": now_iso(),
-        }
-        self.records.add(rec)  # plain values already; the part's columns convert them
+        rec = Record(
+            id=jid,
+            status=outcome.status,
+            spec=job.spec,
+            axes=job.axes,
+            metrics=outcome.metrics,
+            reason=outcome.reason,
+            error=outcome.error,
+            steps=outcome.steps,
+            wall_s=outcome.wall_s,
+            has_trace=outcome.has_trace,
+            finished=now_iso(),
+            code=code_digest(),
+            pathbench=__version__,
+        )
+        self.records.add(rec)
         return rec
 
     def adopt(self, src: ResultsDir, job_ids: list[str]) -> int:
@@ -409,11 +408,11 @@ class ResultsDir:
                 recs.append(rec)
         return self.records.add_many(recs) if recs else 0
 
-    def external_records(self) -> list[dict[str, Any]]:
+    def external_records(self) -> list[Record]:
         """Records of scored external drives (``source: external``), oldest first."""
         ids = [jid for jid, st in self.states().items() if st.get("source") == "external"]
         out = [r for r in (self.record(j) for j in ids) if r is not None]
-        return sorted(out, key=lambda r: (r.get("finished") or "", r["id"]))
+        return sorted(out, key=lambda r: (r.finished or "", r.id))
 
     def write_metrics(
         self,
@@ -477,14 +476,14 @@ def add_external(res: ResultsDir, job: Any, scored: Any) -> int:
 
     res.prepare()
     trace = scored.trace
-    outcome = {
-        "status": trace.meta["status"],
-        "reason": trace.meta["reason"],
-        "metrics": {k: float(v) for k, v in scored.metrics.items()},
-        "steps": len(trace),
-        "wall_s": None,
-        "trace": trace.columns,
-    }
+    outcome = Outcome(
+        id=job.job_id,
+        status=trace.meta["status"],
+        reason=trace.meta["reason"],
+        metrics={k: float(v) for k, v in scored.metrics.items()},
+        steps=len(trace),
+        trace=trace.columns,
+    )
     res.write_outcome(job, outcome)
     jobs: list[Any] = []
     units: dict[str, str] = {}
@@ -492,7 +491,7 @@ def add_external(res: ResultsDir, job: Any, scored: Any) -> int:
         units = field_units(res.metrics_path)
         for jid in pq.read_table(res.metrics_path, columns=["id"]).column("id").to_pylist():
             rec = res.record(jid)
-            if rec is not None and rec.get("spec", {}).get("source") != "external":
-                jobs.append(SimpleNamespace(job_id=jid, axes=rec.get("axes", {})))
+            if rec is not None and rec.source != "external":
+                jobs.append(SimpleNamespace(job_id=jid, axes=rec.axes))
     units.setdefault("speed_kmh", "km/h")
     return res.write_metrics(jobs, units)

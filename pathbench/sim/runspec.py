@@ -85,7 +85,7 @@ class _Plain:
     each is serialized once, not once per job. Keyed by identity, holding the object (so an
     id is never reused while it is cached); bounded."""
 
-    def __init__(self, size: int = 4096) -> None:
+    def __init__(self, size: int = 256) -> None:
         self._size = size
         self._memo: dict[int, tuple[Any, Any]] = {}
 

@@ -54,6 +54,7 @@ from pathbench.campaign.job import Job
 from pathbench.campaign.schema import Campaign, axis_values, contestant
 from pathbench.core.config import Bound, ParamError, build, tunable
 from pathbench.core.errors import ConfigError
+from pathbench.results.records import Record
 
 #: what the optimiser sees for a point at which some run did not finish
 PENALTY = 1000.0
@@ -95,7 +96,7 @@ class Objective:
             if not getattr(self, name) > 0:
                 raise ParamError(name, f"must be > 0, got {getattr(self, name)}")
 
-    def run_score(self, metrics: dict[str, float]) -> float:
+    def run_term(self, metrics: dict[str, float]) -> float:
         """One finished run's term of J."""
         a = max(float(metrics.get(self.accuracy, math.nan)), self.accuracy_floor)
         c = max(float(metrics.get(self.comfort, math.nan)), self.comfort_floor)
@@ -103,16 +104,16 @@ class Objective:
             return math.inf
         return math.log(a) + self.comfort_weight * math.log(c)
 
-    def score(self, records: Sequence[dict[str, Any]]) -> tuple[float, int]:
-        """(J, runs that did not finish) of one point's training runs (their records)."""
-        bad = sum(1 for r in records if r["status"] != "ok")
+    def value(self, records: Sequence[Record | None]) -> tuple[float, int]:
+        """(J, runs that did not finish) of one point's training runs (their records;
+        None: a run with no record)."""
+        bad = sum(1 for r in records if r is None or r.status != "ok")
         if bad or not records:
             return math.inf, bad or 1
         per: dict[str, list[float]] = {}
         for r in records:
-            per.setdefault(r["axes"].get("scenario", "tracking"), []).append(
-                self.run_score(r["metrics"])
-            )
+            assert r is not None
+            per.setdefault(r.axes.get("scenario", "tracking"), []).append(self.run_term(r.metrics))
         return float(np.mean([np.mean(v) for v in per.values()])), 0
 
 
@@ -322,8 +323,8 @@ def tune_tracker(
         res = ResultsDir(out)
         energies = []
         for p, js in zip(points, per_point, strict=True):
-            recs = [res.record(j.job_id) or {"status": "missing"} for j in js]
-            j_val, bad = objective.score(recs)
+            recs = [res.record(j.job_id) for j in js]
+            j_val, bad = objective.value(recs)
             result.evaluations.append(
                 Evaluation(len(result.evaluations), gen, p, j_val, bad, len(js))
             )
