@@ -23,6 +23,7 @@ nav:
   - Reference:
       - Command line: reference/cli.md
       - Campaign YAML: reference/campaign.md
+      - Study YAML: reference/study.md
       - Python API: reference/api.md
   - Design: design.md
   - Development: development.md

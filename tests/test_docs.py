@@ -18,7 +18,7 @@ ROOT = Path(__file__).parent.parent
 
 
 def test_the_generated_references_are_the_programs():
-    """docs/reference/cli.md and campaign.md equal what the code gives (make docs)."""
+    """docs/reference/cli.md, campaign.md and study.md equal what the code gives (make docs)."""
     out = subprocess.run([sys.executable, str(ROOT / "tools/make_docs.py"), "--check"],
                          capture_output=True, text=True, timeout=120)  # fmt: skip
     assert out.returncode == 0, out.stdout + out.stderr
@@ -34,6 +34,23 @@ def test_the_campaign_reference_names_every_key_with_its_unit():
     for name in TRACKERS.names():
         assert f"### `{name}`" in page
     assert "| `k` | float | 2.5 | 1/s |" in page or "### `stanley`" in page
+
+
+def test_the_study_reference_is_the_loaders_table(tmp_path):
+    """Issue 28: the study page is generated from the tables the loader checks against, so a
+    key the page lists loads and a key it does not list is refused."""
+    from pathbench.core.errors import ConfigError
+    from pathbench.studies.reference import study_reference
+    from pathbench.studies.study import BLOCK_KEYS, STUDY_KEYS, load_study
+
+    page = study_reference()
+    for key in (*STUDY_KEYS, *BLOCK_KEYS, "budget", "comfort_weight", "initial_offset"):
+        assert f"| `{key}` |" in page, key
+    text = (ROOT / "campaigns" / "compare_smoke.yaml").read_text(encoding="utf-8")
+    f = tmp_path / "s.yaml"
+    f.write_text(text.replace("study:\n", "study:\n  marginn: 0.1\n", 1), encoding="utf-8")
+    with pytest.raises(ConfigError, match="did you mean 'margin'"):
+        load_study(f)
 
 
 def test_every_page_is_in_the_site_and_every_link_resolves():

@@ -1,7 +1,8 @@
 """Write the generated pages of the docs site (``make docs``, before ``mkdocs build``).
 
-``docs/reference/cli.md`` from the typer app and ``docs/reference/campaign.md`` from the
-campaign's dataclasses and registries; ``--check`` writes nothing and exits 1 naming a page
+``docs/reference/cli.md`` from the typer app, ``docs/reference/campaign.md`` from the
+campaign's dataclasses and registries and ``docs/reference/study.md`` from the study's key
+tables and its tuning dataclasses; ``--check`` writes nothing and exits 1 naming a page
 that differs (``tests/test_docs.py`` runs the same comparison).
 """
 
@@ -16,9 +17,14 @@ ROOT = Path(__file__).resolve().parent.parent
 def pages() -> dict[Path, str]:
     from pathbench.campaign.reference import campaign_reference
     from pathbench.cli.reference import cli_reference
+    from pathbench.studies.reference import study_reference
 
     ref = ROOT / "docs" / "reference"
-    return {ref / "cli.md": cli_reference(), ref / "campaign.md": campaign_reference()}
+    return {
+        ref / "cli.md": cli_reference(),
+        ref / "campaign.md": campaign_reference(),
+        ref / "study.md": study_reference(),
+    }
 
 
 def main(argv: list[str]) -> int:

@@ -74,10 +74,10 @@ class Objective:
         default=0.5, metadata={"doc": "exponent of the comfort term", "unit": "-"}
     )
     accuracy_floor: float = field(
-        default=1e-3, metadata={"doc": "floor of the accuracy metric", "unit": "-"}
+        default=1e-3, metadata={"doc": "floor of the accuracy metric (in its unit)", "unit": "-"}
     )
     comfort_floor: float = field(
-        default=1e-3, metadata={"doc": "floor of the comfort metric", "unit": "-"}
+        default=1e-3, metadata={"doc": "floor of the comfort metric (in its unit)", "unit": "-"}
     )
 
     def __post_init__(self) -> None:
