@@ -9,8 +9,11 @@ import importlib
 import pytest
 
 #: modules whose docstrings carry examples
-MODULES = ("pathbench.core.jsonio", "pathbench.sim.runspec", "pathbench.sim.loop",
-           "pathbench.model.courses", "pathbench.model.vehicle.params")  # fmt: skip
+MODULES = ("pathbench.core.jsonio", "pathbench.core.registry", "pathbench.sim.runspec",
+           "pathbench.sim.loop", "pathbench.model.courses", "pathbench.model.path",
+           "pathbench.model.vehicle.params", "pathbench.model.vehicle_files",
+           "pathbench.control.trackers.base", "pathbench.campaign.schema",
+           "pathbench.execution.runner", "pathbench.studies.verdicts")  # fmt: skip
 
 
 @pytest.mark.parametrize("name", MODULES)

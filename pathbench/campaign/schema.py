@@ -170,7 +170,36 @@ def load_campaign(path: str | FsPath) -> Campaign:
 
 
 def loads_campaign(text: str, file: str = "<string>") -> Campaign:
-    """Like :func:`load_campaign` from YAML text (includes resolve against the cwd)."""
+    """Like :func:`load_campaign` from YAML text (includes resolve against the cwd).
+
+    Parameters
+    ----------
+    text
+        The campaign as YAML.
+    file
+        The name errors give for it.
+
+    Examples
+    --------
+    2 courses × 2 speeds × (2 Stanley gains + pure pursuit) = 12 jobs; the 3 seeds
+    collapse onto seed 0 (no job draws random numbers), 24 duplicates:
+
+    >>> from pathbench.campaign.schema import loads_campaign
+    >>> c = loads_campaign("courses: [straight, circle]\\nspeeds_kmh: [10, 20]\\n"
+    ...                    "trackers: {stanley: {k: [1, 2]}, pure_pursuit: {}}\\nseeds: 3\\n")
+    >>> len(c), c.duplicates
+    (12, 24)
+    >>> j = c.jobs[0]
+    >>> j.axes["course"], j.axes["tracker.k"], j.axes["scenario"], j.job_id
+    ('straight', 1.0, 'tracking', '077c8f924389')
+    >>> from pathbench.core.errors import ConfigError
+    >>> try:
+    ...     loads_campaign("courses: [straight]\\nspeeds_kmh: [20]\\ntrackers: {stanly: {}}\\n",
+    ...                    file="my.yaml")
+    ... except ConfigError as exc:
+    ...     print(exc.file, exc.line, exc.key, exc.hint)
+    my.yaml 3 trackers.stanly did you mean 'stanley'?
+    """
     raw = yamlio.loads(text, file=file)
     if not isinstance(raw, dict):
         raise error("a campaign must be a mapping", file=file, line=1)

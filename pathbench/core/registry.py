@@ -83,6 +83,16 @@ class Registry(Generic[T]):
         ------
         UnknownNameError
             If no component has that name; the message suggests the closest one.
+
+        Examples
+        --------
+        >>> from pathbench.control.trackers import TRACKERS
+        >>> TRACKERS.get("stanley").Params()
+        Stanley.Params(k=2.5, k_soft=1.0, k_yaw=0.0)
+        >>> TRACKERS.get("stanly")
+        Traceback (most recent call last):
+        ...
+        pathbench.core.errors.UnknownNameError: unknown tracker 'stanly' (did you mean 'stanley'?)
         """
         try:
             return self._items[name]

@@ -181,10 +181,35 @@ def run_campaign(
         :mod:`pathbench.campaign.trace_policy`).
         Metrics do not depend on it.
 
+    Returns
+    -------
+    RunSummary
+        Jobs run and skipped, their statuses, the failures.
+
     Raises
     ------
     ConfigError
         Unknown executor, ``--only`` axis, or a folder holding another campaign.
+
+    Examples
+    --------
+    Two Stanley gains on the lane change, in this process; a second run resumes and runs
+    nothing:
+
+    >>> import tempfile, pandas as pd
+    >>> from pathbench.campaign.schema import loads_campaign
+    >>> from pathbench.execution.runner import run_campaign
+    >>> camp = loads_campaign("courses: [lane_change]\\nspeeds_kmh: [20]\\n"
+    ...                       "trackers: {stanley: {k: [1, 4]}}\\n")
+    >>> out = tempfile.mkdtemp()
+    >>> s = run_campaign(camp, out, executor="serial")
+    >>> s.ran, dict(s.counts), s.exit_code
+    (2, {'ok': 2}, 0)
+    >>> run_campaign(camp, out, executor="serial").skipped
+    2
+    >>> df = pd.read_parquet(f"{out}/metrics.parquet")
+    >>> df["tracker.k"].tolist(), df["status"].tolist(), bool(df["rms_cte"].lt(0.01).all())
+    ([1.0, 4.0], ['ok', 'ok'], True)
     """
     _check_executor(executor)
     only = only or {}

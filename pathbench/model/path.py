@@ -162,6 +162,27 @@ class Path(Projecting):
             in m (> 0), curvature in 1/m (non-zero; positive turns left).
         start
             Start pose ``(x [m], y [m], heading [rad])``.
+
+        Returns
+        -------
+        Path
+            Parameterised by arc length ``s`` [m] from the start.
+
+        Examples
+        --------
+        A 10 m straight, then a quarter circle of radius 20 m to the left:
+
+        >>> import math
+        >>> from pathbench.model.path import Path
+        >>> p = Path.from_segments([("line", 10.0), ("arc", 10 * math.pi, 1 / 20)])
+        >>> round(p.length, 3)
+        41.416
+        >>> x, y, heading, kappa = p.evaluate(p.length)
+        >>> round(x, 6), round(y, 6), round(math.degrees(heading), 6), kappa
+        (30.0, 20.0, 90.0, 0.05)
+        >>> pr = p.project(5.0, 1.0)  # 1 m left of the straight
+        >>> round(pr.s, 3), round(pr.cte, 3)
+        (5.0, 1.0)
         """
         x, y, th = (float(v) for v in start)
         s = 0.0
@@ -222,11 +243,28 @@ class Path(Projecting):
             Fewer than 3 distinct points, a non-finite value, a repeated point, a turn back
             on itself, or curvature beyond ``max_curvature``; ``index`` names the waypoint.
 
+        Returns
+        -------
+        Path
+            Parameterised by arc length ``s`` [m] from the first waypoint.
+
         Notes
         -----
         The spline is first fitted on chord length, then re-fitted three times on
         the arc length of its own pieces (5-point Gauss–Legendre quadrature), so
         the parameter equals arc length to ~1e-9 relative for smooth inputs.
+
+        Examples
+        --------
+        Twelve points on a circle of radius 10 m, closed (the first point repeated): the
+        spline's length is the circle's to 0.1 %, its curvature within 2 %.
+
+        >>> import numpy as np
+        >>> from pathbench.model.path import Path
+        >>> t = np.linspace(0, 2 * np.pi, 13)
+        >>> p = Path.from_waypoints(10 * np.cos(t), 10 * np.sin(t))
+        >>> p.closed, round(p.length / (2 * np.pi * 10), 3), round(p.curvature(5.0), 2)
+        (True, 1.0, 0.1)
         """
         from scipy.interpolate import CubicSpline  # deferred: a slow import
 

@@ -20,10 +20,34 @@ def load_vehicle(spec: str | Path | VehicleParams) -> VehicleParams:
     The file is a flat mapping of :class:`VehicleParams` fields; ``base: NAME``
     starts from a preset. Every key is checked; unknown keys are refused.
 
+    Parameters
+    ----------
+    spec
+        A preset name (``pathbench list vehicles``), a ``.yaml`` file, or a
+        :class:`VehicleParams` (returned as it is).
+
+    Returns
+    -------
+    VehicleParams
+        SI units throughout (kg, m, N/rad, …).
+
     Raises
     ------
     ConfigError
         Unknown preset (with did-you-mean), unreadable file, bad key or value.
+
+    Examples
+    --------
+    >>> from pathbench.model.vehicle_files import load_vehicle
+    >>> e2o = load_vehicle("e2o")
+    >>> e2o.mass, e2o.wheelbase  # [kg], [m]
+    (905.0, 1.958)
+    >>> round(e2o.top_speed * 3.6, 1)  # [km/h]
+    120.8
+    >>> load_vehicle("e20")
+    Traceback (most recent call last):
+    ...
+    pathbench.core.errors.UnknownNameError: unknown vehicle 'e20' (did you mean 'e2o'?)
     """
     if isinstance(spec, VehicleParams):
         return spec

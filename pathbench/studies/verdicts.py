@@ -125,6 +125,34 @@ def judge(
     cell
         The runs of one cell: columns ``tracker``, ``status``, ``metric`` and, if the
         study has them, ``variant`` (``nominal`` for the unperturbed plant) and ``seed``.
+    metric
+        The column ranked (lower is better).
+    margin
+        Relative margin below which two trackers tie.
+    variant, seed
+        The columns of the plant variants and of the seeds (None: the cell has none).
+    nominal
+        The ``variant`` value of the unperturbed plant.
+
+    Returns
+    -------
+    CellVerdict
+
+    Examples
+    --------
+    LQR leads MPC by 20 % on the nominal car, but MPC leads on the softer one: a tie.
+    Without the variant the margin alone decides.
+
+    >>> import pandas as pd
+    >>> from pathbench.studies.verdicts import judge
+    >>> cell = pd.DataFrame({"tracker": ["lqr", "mpc", "stanley"] * 2, "status": "ok",
+    ...                      "rms_cte": [0.010, 0.012, 0.020, 0.011, 0.010, 0.030],
+    ...                      "variant": ["nominal"] * 3 + ["soft"] * 3})
+    >>> v = judge(cell, "rms_cte")
+    >>> v.label, v.basis, round(v.margin, 3)
+    ('tie: lqr ≈ mpc', 'variants (1)', 0.2)
+    >>> judge(cell[cell["variant"] == "nominal"], "rms_cte").label
+    'lqr'
     """
     has_var = variant is not None and variant in cell and cell[variant].nunique() > 1
     nom = cell[cell[variant] == nominal] if has_var else cell

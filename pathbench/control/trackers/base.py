@@ -43,6 +43,31 @@ class Tracker:
         The vehicle the tracker is designed for (its nominal parameters).
     dt
         Control period [s].
+
+    Examples
+    --------
+    A law of one's own — heading error plus half the cross-track error — run in the closed
+    loop on the lane change at 20 km/h from 0.5 m off the path (register it with
+    ``@TRACKERS.register("name")`` to use it in campaigns: docs/tutorial.md):
+
+    >>> import dataclasses, math
+    >>> import pathbench as pb
+    >>> from pathbench.control.speed import SPEED_CONTROLLERS
+    >>> from pathbench.control.trackers.base import Tracker
+    >>> class HeadingP(Tracker):
+    ...     @dataclasses.dataclass(frozen=True)
+    ...     class Params:
+    ...         k: float = 1.0  # [1/s]
+    ...     def steer(self, obs, path):
+    ...         ref = self.project(obs.x, obs.y, path)
+    ...         e = math.atan2(math.sin(obs.yaw - ref.heading), math.cos(obs.yaw - ref.heading))
+    ...         return -self.params.k * e - 0.5 * ref.cte
+    >>> car = pb.load_vehicle("e2o")
+    >>> pid = SPEED_CONTROLLERS.get("pid")
+    >>> res = pb.closed_loop(pb.load_course("lane_change"), car, HeadingP(HeadingP.Params(), car),
+    ...                      pid(pid.Params(), car), 20 / 3.6, pb.SimSettings(initial_offset=0.5))
+    >>> res.status, res.metrics["completion"], round(res.metrics["rms_cte"], 3)  # [m]
+    ('ok', 1.0, 0.09)
     """
 
     Params: ClassVar[type]
