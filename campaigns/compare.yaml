@@ -32,8 +32,15 @@ study:
        starts: [on_path]}
     - {courses: [straight], speeds_kmh: [10, 20, 35], starts: [offset]}
   test:
-    - courses: [figure_eight, u_turn, loop]
+    # recovery cells are distinct measurements, on curves as well as straights: u_turn and
+    # loop open with the same straight (a recovery from 0.5 m is over before they differ),
+    # so loop is a tracking cell only; figure_eight's recovery starts on its 15 m arc
+    # (tests/test_study.py checks that no two recovery cells share their opening)
+    - courses: [figure_eight, u_turn]
       speeds_kmh: [15, 30]
+    - courses: [loop]
+      speeds_kmh: [15, 30]
+      starts: [on_path]
     - courses:
         - {kind: circle, name: circle_r60, radius: 60, laps: 0.5}
         - {kind: lane_change, name: lane_change_80m, shift: 3.5, transition: 80, lead: 30, tail: 60}

@@ -399,3 +399,28 @@ def test_a_named_variant_is_tuned_and_reported_as_its_own_tracker(tmp_path):
     with pytest.raises(ConfigError, match="is a registered tracker: a variant needs its own"):
         loads_campaign("name: x\ncourses: [straight]\nspeeds_kmh: [20]\n"
                        "trackers:\n  stanley: {tracker: mpc}\n")  # fmt: skip
+
+
+def test_the_comparisons_recovery_cells_are_distinct_measurements():
+    """Issue 29: u_turn and loop share their opening straight, so 23 of 28 recovery distances
+    were identical — two measurements counted twice. No two held-out recovery cells at one
+    speed may share the geometry of their first 25 m (a recovery from 0.5 m at 15–30 km/h
+    was over within 15 m in make run's study), and some recovery starts on a curve."""
+    import numpy as np
+
+    study = load_study(ROOT / "campaigns" / "compare.yaml")
+    camp = study.campaign(study.test)
+    cells: dict[tuple[str, float], object] = {}
+    for j in camp.jobs:
+        if j.axes["scenario"] == "recovery":
+            cells.setdefault((j.axes["course"], j.axes["speed_kmh"]), j.run_spec().course.path)
+    assert len(cells) >= 6
+    s = np.linspace(0.0, 25.0, 101)
+    opening = {k: np.array([p.evaluate(float(x))[3] for x in s]) for k, p in cells.items()}
+    keys = sorted(opening)
+    for i, a in enumerate(keys):
+        for b in keys[i + 1 :]:
+            if a[1] == b[1]:
+                assert not np.allclose(opening[a], opening[b], atol=1e-9), (a, b)
+    on_curve = [k for k, k_s in opening.items() if abs(k_s[0]) > 1e-3]
+    assert on_curve, "no recovery starts on a curve"

@@ -35,9 +35,59 @@ def test_a_variant_that_reorders_the_two_makes_a_tie():
     assert v.winner is None and v.tied == ["a", "b"] and v.basis == "variants (1)"
     v = judge(cell({"a": 1.0, "b": 1.1}, {"soft": {"a": 1.1, "b": 1.2}}), "m")
     assert v.winner == "a"
-    # a tracker without the variant (a scored drive, say) is judged on what both ran
-    v = judge(cell({"a": 1.0, "b": 1.2, "c": 1.1}, {"soft": {"a": 1.1, "b": 1.3}}), "m")
-    assert v.winner == "a" and v.values["c"] == 1.1
+    # a tracker whose rows carry no variant (a scored drive) is judged on its nominal value
+    df = cell({"a": 1.0, "b": 1.2, "c": 1.1}, {"soft": {"a": 1.1, "b": 1.3}})
+    df.loc[df["tracker"] == "c", "variant"] = None
+    v = judge(df, "m")
+    assert v.winner == "a" and v.values["c"] == 1.1 and "c nominal only" in v.basis
+
+
+def test_missing_variant_rows_are_flagged_never_judged():
+    """Issue 29: deleting one tracker's variant rows turned a tie into a win, the basis
+    still saying 'variants (3)'. Now the cell is incomplete and names the rows."""
+    full = cell({"lqr": 1.0, "mpc": 1.2}, {"soft": {"lqr": 1.3, "mpc": 1.2},
+                                          "heavy": {"lqr": 1.0, "mpc": 1.2}})  # fmt: skip
+    assert judge(full, "m").label == "tie: lqr ≈ mpc"
+    cut = full[~((full["tracker"] == "mpc") & (full["variant"] != "nominal"))]
+    v = judge(cut, "m")
+    assert v.winner is None and v.tied == [] and v.missing == ("mpc/soft", "mpc/heavy")
+    assert v.label == "incomplete: no mpc/soft, mpc/heavy" and v.basis == "incomplete"
+    # a missing seed too
+    rows = [{"tracker": t, "status": "ok", "m": 1.0 + (t == "b"), "seed": s}
+            for t in "ab" for s in range(3) if (t, s) != ("b", 2)]  # fmt: skip
+    assert judge(pd.DataFrame(rows), "m").missing == ("b/seed 2",)
+    tl = tally({("c",): v})
+    assert tl.loc["mpc", "wins"] == 0 and tl.loc["mpc", "ties"] == 0
+
+
+def test_a_difference_below_the_metrics_resolution_is_a_tie():
+    """Issue 29: 'lane_change_80m 291 %' was 0.24 mm against 0.94 mm, below the objective's
+    1 mm floor; a best value of exactly 0 against 1e-15 gave a winner with margin ∞."""
+    sub_mm = pd.DataFrame({"tracker": ["mpc", "lqr"], "status": "ok",
+                           "rms_cte": [0.00024, 0.00094]})  # fmt: skip
+    v = judge(sub_mm, "rms_cte")
+    assert v.winner is None and v.label == "tie: mpc ≈ lqr" and v.tolerance == 1e-3
+    assert judge(sub_mm, "rms_cte", tolerance=0.0).winner == "mpc"  # the ratio alone
+    zero = pd.DataFrame({"tracker": ["a", "b"], "status": "ok", "rms_cte": [0.0, 1e-15]})
+    assert judge(zero, "rms_cte").winner is None
+    assert judge(zero, "rms_cte", tolerance=0.0).winner == "a"  # what it used to say
+    # above the resolution, the relative margin still decides
+    mm = pd.DataFrame({"tracker": ["a", "b"], "status": "ok", "rms_cte": [0.010, 0.0104]})
+    assert judge(mm, "rms_cte").winner is None  # 0.4 mm, 4 %
+    mm.loc[1, "rms_cte"] = 0.0125
+    assert judge(mm, "rms_cte").winner == "a"  # 2.5 mm, 25 %
+    from pathbench.sim.metrics import METRICS
+
+    assert METRICS.get("rms_cte").resolution == 1e-3
+    assert METRICS.get("recovery_distance").resolution == pytest.approx(0.3)
+
+
+def test_a_lead_below_the_margin_in_a_variant_is_no_lead():
+    """Issue 29: a lead of 1e-9 in a variant counted as the order holding."""
+    df = cell({"a": 1.0, "b": 1.2}, {"soft": {"a": 1.2, "b": 1.2 + 1e-9}})
+    assert judge(df, "m").label == "tie: a ≈ b"
+    df = cell({"a": 1.0, "b": 1.2}, {"soft": {"a": 1.1, "b": 1.2}})  # 9 % in the variant
+    assert judge(df, "m").winner == "a"
 
 
 def test_seeds_give_bootstrap_intervals_of_the_median():
@@ -196,3 +246,35 @@ claims:
 """)
     got = {v.claim.id: v.verdict for v in evaluate(load_claims(f), pd.DataFrame(rows))}
     assert got == {"a_less": HOLDS, "c_less": NOT}
+
+
+def test_better_than_is_the_tie_rule_on_the_pair_over_held_out_cells(tmp_path: Path):
+    """Issue 29: better_than took the min over seeds and skipped the variants, and the
+    claims counted training cells. Now each comparison is judge() on the two trackers'
+    rows (medians over seeds, every variant), on the held-out (split: test) cells only."""
+    rows = []
+    for split, course in (("train", "s"), ("test", "c"), ("test", "u")):
+        for variant in ("nominal", "soft"):
+            for seed in range(3):
+                a = 0.010 if seed else 0.001  # a's best seed is far better than its median
+                b = 0.009
+                if course == "u" and variant == "soft":
+                    a, b = 0.020, 0.009  # b leads on the soft plant: no win for a
+                if split == "train":
+                    a, b = 0.001, 0.050  # a wins clearly, but only where it was tuned
+                rows += [{"split": split, "course": course, "speed_kmh": 20.0, "tracker": t,
+                          "variant": variant, "seed": seed, "status": "ok", "rms_cte": x,
+                          "scenario": "tracking"} for t, x in (("a", a), ("b", b))]  # fmt: skip
+    df = pd.DataFrame(rows)
+    f = tmp_path / "c.yaml"
+    f.write_text(
+        "claims:\n  - id: a_better\n    quote: a beats b\n"
+        "    better_than: {tracker: a, than: [b], metric: rms_cte, per: [course]}\n"
+        "  - id: a_better_train\n    quote: a beats b where tuned\n    where: {split: train}\n"
+        "    better_than: {tracker: a, than: [b], metric: rms_cte, per: [course]}\n"
+    )
+    got = {v.claim.id: (v.verdict, v.numbers) for v in evaluate(load_claims(f), df)}
+    # held out: c — a's median 10 mm vs b's 9 mm, a tie (1 mm resolution, 11 %: no win);
+    # u — b leads on the soft plant: not better either; the min over seeds would say 'a'
+    assert got["a_better"][0] == NOT and got["a_better"][1].startswith("better in 0 of 2")
+    assert got["a_better_train"] == (HOLDS, "better in 1 of 1 comparisons")

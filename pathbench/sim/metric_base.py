@@ -54,13 +54,27 @@ class MetricContext:
 
 @dataclass(frozen=True)
 class Metric:
-    """A declared metric."""
+    """A declared metric.
+
+    Attributes
+    ----------
+    name, unit, description : str
+    fn : callable
+        ``fn(trace, ctx) -> float``.
+    group : str
+        One of :data:`GROUPS`.
+    resolution : float
+        The smallest difference of two values that means anything, in the metric's unit:
+        every ranking ties two values closer than it, whatever their ratio
+        (:func:`pathbench.studies.verdicts.judge`). 0: only the relative margin applies.
+    """
 
     name: str
     unit: str
     description: str
     fn: Callable[[Trace, MetricContext], float]
     group: str = "accuracy"
+    resolution: float = 0.0
 
 
 METRICS: Registry[Metric] = Registry("metric")
@@ -79,15 +93,18 @@ GROUPS = (
 
 
 def metric(
-    name: str, unit: str, description: str, group: str = "accuracy"
+    name: str, unit: str, description: str, group: str = "accuracy", *, resolution: float = 0.0
 ) -> Callable[[Callable], Callable]:
     """Declare a metric computed by the decorated ``fn(trace, ctx) -> float``; ``group``
-    is one of :data:`GROUPS`."""
+    is one of :data:`GROUPS`, ``resolution`` the smallest meaningful difference [unit]
+    (:class:`Metric`)."""
     if group not in GROUPS:
         raise ValueError(f"metric {name}: group must be one of {GROUPS}, got {group!r}")
+    if not resolution >= 0:
+        raise ValueError(f"metric {name}: resolution must be >= 0, got {resolution!r}")
 
     def deco(fn: Callable[[Trace, MetricContext], float]) -> Callable:
-        METRICS.register(name)(Metric(name, unit, description, fn, group))
+        METRICS.register(name)(Metric(name, unit, description, fn, group, float(resolution)))
         return fn
 
     return deco

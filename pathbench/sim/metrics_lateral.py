@@ -22,17 +22,33 @@ def _rate(tr: Trace, col: str) -> np.ndarray:
     return np.diff(tr[col]) / np.diff(t)
 
 
-@metric("rms_cte", "m", "RMS cross-track error of the CG over the run")
+#: the resolution of the cross-track errors: 1 mm, the tuning objective's accuracy floor (the
+#: tuning cannot tell values below it apart) and far below any car's localisation (RTK GNSS
+#: is good to ~1–2 cm); two trackers closer than it tie in every ranking
+CTE_RESOLUTION = 1e-3
+
+
+@metric("rms_cte", "m", "RMS cross-track error of the CG over the run", resolution=CTE_RESOLUTION)
 def _rms_cte(tr: Trace, ctx: MetricContext) -> float:
     return _rms(tr["cte"])
 
 
-@metric("max_abs_cte", "m", "largest absolute cross-track error of the CG")
+@metric(
+    "max_abs_cte",
+    "m",
+    "largest absolute cross-track error of the CG",
+    resolution=CTE_RESOLUTION,
+)
 def _max_abs_cte(tr: Trace, ctx: MetricContext) -> float:
     return float(np.max(np.abs(tr["cte"]))) if len(tr) else math.nan
 
 
-@metric("mean_abs_cte", "m", "mean absolute cross-track error of the CG")
+@metric(
+    "mean_abs_cte",
+    "m",
+    "mean absolute cross-track error of the CG",
+    resolution=CTE_RESOLUTION,
+)
 def _mean_abs_cte(tr: Trace, ctx: MetricContext) -> float:
     return float(np.mean(np.abs(tr["cte"]))) if len(tr) else math.nan
 
@@ -66,7 +82,7 @@ def _ss_cte(tr: Trace, ctx: MetricContext) -> float:
     return math.nan if mask is None else float(np.mean(tr["cte"][mask]))
 
 
-@metric("rms_heading_err", "rad", "RMS heading error (yaw minus path heading)")
+@metric("rms_heading_err", "rad", "RMS heading error (yaw minus path heading)", resolution=1e-3)
 def _rms_heading(tr: Trace, ctx: MetricContext) -> float:
     return _rms(tr["heading_err"])
 
@@ -138,6 +154,7 @@ def _recovery_metric(tr: Trace, ctx: MetricContext, fn: Callable[[Recovery], flo
     "recovery runs: time until |cte| enters the settle band (0.1 m) "
     "and stays in it for 2 s; NaN for tracking runs and if it never does",
     group="recovery",
+    resolution=0.02,  # one control period: the trace's sampling
 )
 def _recovery_time(tr: Trace, ctx: MetricContext) -> float:
     t = tr["t"]
@@ -151,6 +168,7 @@ def _recovery_time(tr: Trace, ctx: MetricContext) -> float:
     "m",
     "recovery runs: distance travelled until |cte| enters the settle band and stays in it for 2 s",
     group="recovery",
+    resolution=0.3,  # one control period's travel at 54 km/h: the trace's sampling
 )
 def _recovery_distance(tr: Trace, ctx: MetricContext) -> float:
     d = tr["dist"]
@@ -165,6 +183,7 @@ def _recovery_distance(tr: Trace, ctx: MetricContext) -> float:
     "recovery runs: largest excursion past the path, to the side "
     "opposite the start, until 2 s after the recovery (0 if it never crosses)",
     group="recovery",
+    resolution=CTE_RESOLUTION,
 )
 def _recovery_overshoot(tr: Trace, ctx: MetricContext) -> float:
     cte = tr["cte"]
@@ -182,7 +201,13 @@ def _recovery_peak_steer_rate(tr: Trace, ctx: MetricContext) -> float:
     return _recovery_metric(tr, ctx, lambda r: float(np.max(np.abs(rate[: max(r.end - 1, 1)]))))
 
 
-@metric("rms_steer_rate", "rad/s", "RMS rate of the actual road-wheel angle", group="effort")
+@metric(
+    "rms_steer_rate",
+    "rad/s",
+    "RMS rate of the actual road-wheel angle",
+    group="effort",
+    resolution=1e-3,  # the tuning objective's comfort floor
+)
 def _rms_steer_rate(tr: Trace, ctx: MetricContext) -> float:
     return _rms(_rate(tr, "steer"))
 

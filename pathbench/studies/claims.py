@@ -11,7 +11,9 @@ grammar:
     In every cell (the ``per`` columns), ``tracker`` is best (each tracker at its best
     gain in the cell), by the tie rule of :mod:`pathbench.studies.verdicts`.
 ``better_than: {tracker, than: [trackers], metric, per}``
-    In every cell, ``tracker`` beats each of ``than`` by more than the tie margin.
+    In every cell, ``tracker`` beats each of ``than`` by the tie rule of
+    :mod:`pathbench.studies.verdicts` applied to the two (medians over seeds, the margin
+    and the metric's resolution, every plant variant).
 ``within_range: {metric, range: [lo, hi], abs: false}``
     Every selected run's value lies in ``[lo, hi]``.
 ``monotonic_in: {metric, along: col, direction: increasing|decreasing, per, abs}``
@@ -23,10 +25,11 @@ grammar:
     Sensitivity to the gains (max/min of the metric over the tracker's gain grid, the
     median over cells) is larger for ``tracker`` than for each of ``than``.
 ``less_change_than: {tracker, than, metric, across: [cols], floor}`` (the change, max/min − 1,
-must be smaller by more than the tie margin)
-    The change of the metric (max/min of the best-gain values) across the ``across``
-    cells is smaller for ``tracker`` than for each of ``than``. ``floor`` (default 0)
-    is the smallest value counted (a perfect run would make any ratio infinite).
+must be smaller by more than the tie margin, on the nominal plant and on every variant)
+    The change of the metric (max/min of the best-gain values, medians over seeds) across
+    the ``across`` cells is smaller for ``tracker`` than for each of ``than``. ``floor``
+    (default: the metric's resolution) is the smallest value counted (a perfect run would
+    make any ratio infinite).
 ``fails_in: {condition: diverged|not_settled|{metric, above}, quantifier: all|any}``
     The selected runs fail in the given way (all of them, or at least one).
 ``not_testable: {why}``
@@ -35,8 +38,12 @@ must be smaller by more than the tie margin)
 The words that compare trackers take ``by: speed_controller`` to compare speed
 controllers (or any other column) instead.
 
-Every word but ``best_in`` reads the nominal runs only (column ``variant``, where a
-study has it); ``best_in`` also reads the plant variants, which decide its ties.
+``best_in``, ``better_than`` and ``less_change_than`` read the plant variants too (column
+``variant``, where a study has it), which decide their ties; the other words read the
+nominal runs. On a study's results (column ``split``) every claim is judged on the held-out
+cells only (``split: test``) unless its ``where`` names ``split``: the training cells are
+where the gains were tuned. A cell some tracker lacks a variant or seed of is
+*incomplete*: not judged, and named in the numbers.
 
 Verdicts: **holds**, **partly** (true in some cells or for some of ``than``), **does not
 hold**, **not testable here** (the folder lacks the runs). A claim with an unknown word,
@@ -57,10 +64,12 @@ import pandas as pd
 from pathbench.core import yamlio
 from pathbench.core.registry import suggest
 from pathbench.core.yamlio import error
-from pathbench.studies.verdicts import MARGIN, best_gain, judge
+from pathbench.studies.verdicts import MARGIN, best_gain, judge, resolution_of
 
 HOLDS, PARTLY, NOT, UNTESTABLE = "holds", "partly", "does not hold", "not testable here"
 COMMON = ("id", "quote", "reason", "caveat", "where")
+#: the words whose ties the plant variants decide (the others read the nominal runs)
+VARIANT_WORDS = ("best_in", "better_than", "less_change_than")
 #: every word and the keys it takes (the first ones required)
 WORDS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "best_in": (("tracker", "metric"), ("per", "order", "by")),
@@ -230,12 +239,15 @@ def _best_in(df: pd.DataFrame, a: dict[str, Any], margin: float) -> tuple[str, s
     rows = best_gain(df, metric, per)
     if a.get("order", "lowest") == "highest":
         rows = rows.assign(**{metric: -rows[metric]})
-    wins, ties, blind, parts = 0, 0, 0, []
+    wins, ties, blind, parts, incomplete = 0, 0, 0, [], []
     cells = _cells(rows, per)
     for key, g in cells:
         if trk not in set(g["tracker"]):
             raise _Untestable(f"no {trk} runs in {_cell_name(key)}")
         v = judge(g, metric, margin=margin)
+        if v.missing:
+            incomplete.append(f"{_cell_name(key)} ({v.label})")
+            continue
         if _all_tie(v):
             blind += 1  # no tracker can be told from another here: says nothing either way
             continue
@@ -243,15 +255,27 @@ def _best_in(df: pd.DataFrame, a: dict[str, Any], margin: float) -> tuple[str, s
         ties += v.winner is None and trk in v.tied
         if v.winner != trk:
             parts.append(f"{_cell_name(key)}: {v.label}")
-    n = len(cells) - blind
+    n = len(cells) - blind - len(incomplete)
     if not n:
-        raise _Untestable("every tracker ties in every cell")
+        raise _Untestable(
+            "every tracker ties in every cell" if not incomplete else _incomplete(incomplete)
+        )
     verdict = HOLDS if wins == n else (PARTLY if wins + ties else NOT)
+    if incomplete and verdict == HOLDS:
+        verdict = PARTLY  # not shown where rows are missing
     word = "highest" if a.get("order", "lowest") == "highest" else "best"
     text = f"{trk} {word} in {wins} of {n} cells" + (f", tied in {ties}" if ties else "")
     if blind:
         text += f" ({blind} cell{'s' if blind > 1 else ''} where all tie not counted)"
+    if incomplete:
+        text += f"; {_incomplete(incomplete)}"
     return verdict, text + ("; " + "; ".join(parts[:6]) if parts else "")
+
+
+def _incomplete(cells: list[str]) -> str:
+    return f"{len(cells)} incomplete cell{'s' if len(cells) > 1 else ''} not judged: " + (
+        "; ".join(cells[:3])
+    )
 
 
 def _all_tie(v: Any) -> bool:
@@ -260,36 +284,40 @@ def _all_tie(v: Any) -> bool:
 
 
 def _better_than(df: pd.DataFrame, a: dict[str, Any], margin: float) -> tuple[str, str]:
+    """Each comparison is the tie rule's verdict on the pair alone (:func:`judge` on the
+    two trackers' rows: medians over seeds, margin and resolution, every variant)."""
     per = list(a.get("per", []))
     metric, trk, than = a["metric"], a["tracker"], list(a["than"])
     rows = best_gain(df, metric, per)
-    hits = total = blind = 0
-    parts = []
+    hits = total = 0
+    parts, incomplete = [], []
     for key, g in _cells(rows, per):
-        if _all_tie(judge(g, metric, margin=margin)):
-            blind += 1
-            continue
-        nom = g[g["variant"] == "nominal"] if "variant" in g else g
-        vals = {t: float(np.min(_values(s, metric))) for t, s in nom.groupby("tracker")}
-        if trk not in vals:
+        present = set(map(str, g["tracker"]))
+        if trk not in present:
             raise _Untestable(f"no {trk} runs in {_cell_name(key)}")
         for o in than:
-            if o not in vals:
+            if o not in present:
+                continue
+            v = judge(g[g["tracker"].isin([trk, o])], metric, margin=margin)
+            if v.missing:
+                incomplete.append(f"{_cell_name(key)} vs {o} ({v.label})")
                 continue
             total += 1
-            ok = vals[trk] < vals[o] * (1 - margin) or (
-                math.isfinite(vals[trk]) and not math.isfinite(vals[o])
-            )
+            ok = v.winner == trk
             hits += ok
             if not ok:
-                parts.append(f"{_cell_name(key)} vs {o}: {_fmt(vals[trk])} vs {_fmt(vals[o])}")
-    if not total and blind:  # every cell a tie: not better anywhere
-        return NOT, f"all {blind} cell{'s' if blind > 1 else ''} tie within the tie margin"
+                vals = " vs ".join(_fmt(v.values[t]) for t in (trk, o) if t in v.values)
+                parts.append(f"{_cell_name(key)} vs {o}: {v.label} ({vals})")
     if not total:
+        if incomplete:
+            raise _Untestable(_incomplete(incomplete))
         raise _Untestable(f"none of {', '.join(than)} in these runs")
-    skip = f" ({blind} cell{'s' if blind > 1 else ''} where all tie not counted)" if blind else ""
-    return _quantify(hits, total), (
-        f"better in {hits} of {total} comparisons{skip}"
+    verdict = _quantify(hits, total)
+    if incomplete and verdict == HOLDS:
+        verdict = PARTLY
+    more = f"; {_incomplete(incomplete)}" if incomplete else ""
+    return verdict, (
+        f"better in {hits} of {total} comparisons{more}"
         + ("; not: " + "; ".join(parts[:5]) if parts else "")
     )
 
@@ -362,20 +390,34 @@ def _more_sensitive(df: pd.DataFrame, a: dict[str, Any], margin: float) -> tuple
 
 def _less_change(df: pd.DataFrame, a: dict[str, Any], margin: float) -> tuple[str, str]:
     across = list(a["across"])
-    rows = best_gain(df, a["metric"], across)
-    if "variant" in rows:
-        rows = rows[rows["variant"] == "nominal"]
-    floor = float(a.get("floor", 0.0))
-    change = {str(t): _ratio(_values(g, a["metric"]), floor) for t, g in rows.groupby("tracker")}
+    metric = a["metric"]
+    rows = best_gain(df, metric, across)
+    floor = float(a.get("floor", resolution_of(metric)))
+    kinds = list(dict.fromkeys(rows["variant"])) if "variant" in rows else [None]
+    change: dict[Any, dict[str, float]] = {}
+    for k in kinds:
+        sub = rows if k is None else rows[rows["variant"] == k]
+        med = sub.groupby([*across, "tracker"], sort=False, dropna=False)
+        cell = {key: float(np.median(_values(g, metric))) for key, g in med}
+        per_t: dict[str, list[float]] = {}
+        for key, v in cell.items():
+            per_t.setdefault(str(key[-1]), []).append(v)
+        change[k] = {t: _ratio(np.array(v), floor) for t, v in per_t.items()}
+    nominal = change["nominal"] if "nominal" in change else change[kinds[0]]
     trk = a["tracker"]
-    others = [o for o in a["than"] if o in change]
-    if trk not in change or not others:
+    others = [o for o in a["than"] if o in nominal]
+    if trk not in nominal or not others:
         raise _Untestable(f"needs {trk} and at least one of {', '.join(a['than'])}")
-    # the change is max/min − 1; it must be smaller by more than the tie margin (a change
-    # of 0.16 against 0.20 counts, one of 0.195 against 0.20 is a tie)
-    hits = sum(change[trk] - 1.0 < (1.0 - margin) * (change[o] - 1.0) for o in others)
-    text = ", ".join(f"{t} {_fmt(change[t])}×" for t in sorted(change, key=lambda t: change[t]))
-    return _quantify(hits, len(others)), f"max/min across {' × '.join(across)}: {text}"
+
+    def smaller(c: dict[str, float], o: str) -> bool:
+        # the change is max/min − 1; it must be smaller by more than the tie margin (a
+        # change of 0.16 against 0.20 counts, one of 0.195 against 0.20 is a tie)
+        return trk in c and o in c and c[trk] - 1.0 < (1.0 - margin) * (c[o] - 1.0)
+
+    hits = sum(all(smaller(c, o) for c in change.values()) for o in others)
+    text = ", ".join(f"{t} {_fmt(nominal[t])}×" for t in sorted(nominal, key=lambda t: nominal[t]))
+    where = f", on the nominal plant and {len(kinds) - 1} variants" if len(kinds) > 1 else ""
+    return _quantify(hits, len(others)), f"max/min across {' × '.join(across)}{where}: {text}"
 
 
 def _fails_in(df: pd.DataFrame, a: dict[str, Any], margin: float) -> tuple[str, str]:
@@ -418,7 +460,11 @@ def evaluate(claims: list[Claim], df: pd.DataFrame, margin: float = MARGIN) -> l
             continue
         try:
             rows = _select(df, c.where)
-            if c.word != "best_in" and "variant" in rows:
+            if "split" in rows and "split" not in c.where:
+                rows = rows[rows["split"] == "test"]  # held-out cells only
+                if not len(rows):
+                    raise _Untestable("no held-out (split: test) runs match")
+            if c.word not in VARIANT_WORDS and "variant" in rows:
                 rows = rows[rows["variant"] == "nominal"]
             by = c.args.get("by", "tracker")
             if by != "tracker":

@@ -27,7 +27,7 @@ def ranking(ctx, doc) -> None:
 
 def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margin: float) -> None:
     from pathbench.sim.metrics import METRICS
-    from pathbench.studies.verdicts import best_gain, judge_cells, tally
+    from pathbench.studies.verdicts import best_gain, judge_cells, resolution_of, tally
 
     runs = ctx.df[(ctx.df["scenario"] == scen) & ctx.df["course"].notna()]
     if split is not None:
@@ -58,13 +58,22 @@ def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margi
             }
         )
     tbl = pd.DataFrame(lines).set_index("course")
-    basis = next(iter(verdicts.values())).basis if verdicts else "margin"
+    basis = next((v.basis for v in verdicts.values() if not v.missing), "margin")
+    tol = resolution_of(metric)
+    res = f" and by more than the metric's resolution, {tol:g} {unit}," if tol else ""
+    n_inc = sum(bool(v.missing) for v in verdicts.values())
+    inc = (
+        f" {n_inc} cell{'s' if n_inc > 1 else ''} lack{'' if n_inc > 1 else 's'} some "
+        "tracker's variant or seed rows: incomplete, not judged."
+        if n_inc
+        else ""
+    )
     doc.text(
         f"## Ranking, {where}: {metric} [{unit}]\n\n"
         f"Each tracker at its best gain per cell. A cell names a winner only when it leads the "
-        f"runner-up by more than {100 * margin:g} % and the order holds under the "
-        f"uncertainty measured here ({basis}); otherwise it is a tie. A run that did not "
-        f"finish, or never reached what the metric measures, ranks last.\n"
+        f"runner-up by more than {100 * margin:g} %{res} and the order holds in the same "
+        f"sense under the uncertainty measured here ({basis}); otherwise it is a tie. A run "
+        f"that did not finish, or never reached what the metric measures, ranks last.{inc}\n"
     )
     _heatmap(ctx, doc, runs, nominal, metric, (scen, split))
     doc.table(f"### {metric} per cell ({where})", tbl)
@@ -77,8 +86,11 @@ def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margi
             ctx.findings.append(f"- {label}: **{v.winner}** leads by {100 * v.margin:.0f} %")
         elif v.tied:
             ctx.findings.append(
-                f"- {label}: {v.label} (within {100 * margin:g} % or reordered by the uncertainty)"
+                f"- {label}: {v.label} (within {100 * margin:g} % or {tol:g} {unit}, or "
+                "reordered by the uncertainty)"
             )
+        elif v.missing:
+            ctx.findings.append(f"- {label}: {v.label}")
 
 
 def _heatmap(
