@@ -80,10 +80,10 @@ def list_(
         for name, v in VEHICLES.items():
             tbl.add_row(name, fmt(v.mass), fmt(v.wheelbase), f"{v.understeer_gradient:.3g}", v.tire)
     else:
-        for col in ("name", "unit", "description"):
+        for col in ("name", "unit", "resolution", "description"):
             tbl.add_column(col)
         for name, m in METRICS.items():
-            tbl.add_row(name, m.unit, m.description)
+            tbl.add_row(name, m.unit, f"{m.resolution:g}" if m.resolution else "-", m.description)
     show(tbl)
 
 

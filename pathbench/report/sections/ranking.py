@@ -23,6 +23,48 @@ def ranking(ctx, doc) -> None:
     for scen in ctx.scenarios:
         for split in splits or [None]:
             _scenario_ranking(ctx, doc, scen, split, rank_by[scen], margin)
+    if study.get("objective") and "test" in splits:
+        for scen in ctx.scenarios:
+            _objective_ranking(ctx, doc, scen, "test", margin, study["objective"])
+
+
+def _objective_ranking(
+    ctx, doc, scen: str, split: str, margin: float, objective: dict[str, float]
+) -> None:
+    """The held-out cells ranked by what the tuning minimised: each run's term of J,
+    ``max(accuracy, floor) · max(comfort, floor)^w`` (exp of the log form; the floors make
+    any resolution beyond them moot), so a reader sees whether the per-metric ranking and
+    the objective agree."""
+    import numpy as np
+
+    from pathbench.studies.verdicts import best_gain, judge_cells, tally
+
+    runs = ctx.df[
+        (ctx.df["scenario"] == scen) & (ctx.df["split"] == split) & ctx.df["course"].notna()
+    ]
+    acc, com = objective.get("accuracy", "rms_cte"), objective.get("comfort", "rms_steer_rate")
+    if len(set(runs["tracker"])) < 2 or acc not in runs or com not in runs:
+        return
+    j = np.maximum(runs[acc].to_numpy(float), objective.get("accuracy_floor", 1e-3)) * (
+        np.maximum(runs[com].to_numpy(float), objective.get("comfort_floor", 1e-3))
+        ** objective.get("comfort_weight", 0.5)
+    )
+    runs = runs.assign(objective=j)
+    cells = ["course", "speed_kmh"]
+    rows = best_gain(runs, "objective", cells)
+    verdicts = judge_cells(rows, "objective", cells, margin=margin)
+    tl = tally(verdicts)
+    if not len(tl):
+        return
+    w = objective.get("comfort_weight", 0.5)
+    doc.text(
+        f"## Ranking by the tuning objective, {scen}, {split} set\n\n"
+        f"The same cells ranked by what the tuning minimised, each run's "
+        f"max({acc}, floor) · max({com}, floor)^{w:g} (J is the mean of its logarithm), by "
+        f"the same tie rule: where this table and the {scen} ranking by one metric disagree, "
+        "a tracker bought accuracy with steering effort or the reverse.\n"
+    )
+    doc.table(f"### wins and ties by the tuning objective ({scen}, {split} set)", tl)
 
 
 def _scenario_ranking(ctx, doc, scen: str, split: str | None, metric: str, margin: float) -> None:
