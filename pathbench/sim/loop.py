@@ -195,7 +195,12 @@ def closed_loop(
     dt = cfg.dt
     n_ctrl = cfg.steps_per_control
     dt_ctrl = n_ctrl * dt
-    model = BicycleModel(car, cfg.model)
+    if cfg.commonroad:  # CommonRoad's model behind pathbench's actuators
+        from pathbench.model.vehicle.commonroad import CommonRoadPlant
+
+        model: Any = CommonRoadPlant(cfg.model, cfg.commonroad_vehicle, max_steer=car.max_steer)
+    else:
+        model = BicycleModel(car, cfg.model)
     step = model.step
     lat_accel = model.lateral_accel
     steer_act = SteeringActuator(car, dt, ideal=cfg.ideal_steer)
@@ -208,6 +213,8 @@ def closed_loop(
     x, y = x0, y0
     v0 = vref_fn(0.0) if cfg.start == "rolling" else 0.0
     vx, vy, r = float(v0), 0.0, 0.0
+    if cfg.commonroad:
+        model.reset(x, y, yaw, vx)
     f0 = resistance_force(car, vx) if vx > 0 else 0.0
     pt.reset(f0)
     steer_act.reset(0.0)

@@ -195,6 +195,12 @@ class RunSpec:
         why = self.car.check_speed(self.speed_kmh / 3.6)
         if why is not None:
             raise ConfigError(why, key="speed_kmh")
+        if self.sim.commonroad and self.road is not None and self.road.active:
+            raise ConfigError(
+                f"road disturbances act on pathbench's own models, not on {self.sim.model}",
+                key="road",
+                hint="drop the road section, or simulate with model: dynamic",
+            )
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -328,7 +334,7 @@ class RunSpec:
             },
             "vehicle": _fields(self.vehicle),
             "plant": _fields(self.car),
-            "sim": _fields(self.sim),
+            "sim": _plain(self.sim, SimSettings.to_spec),
             "noise": _fields(self.noise),
         }
         if self.profile is not None:

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 from pathbench.core.config import ParamError, whole_steps
 
@@ -41,8 +42,16 @@ class SimSettings:
     initial_heading: float = field(
         default=0.0, metadata={"doc": "initial heading relative to the path", "unit": "rad"}
     )
-    model: Literal["dynamic", "kinematic"] = field(
-        default="dynamic", metadata={"doc": "vehicle model", "unit": ""}
+    model: Literal["dynamic", "kinematic", "commonroad_st", "commonroad_std", "commonroad_mb"] = (
+        field(
+            default="dynamic",
+            metadata={
+                "doc": "the simulated car's model: pathbench's bicycle (dynamic, kinematic) "
+                "or CommonRoad's single track, single track with Pacejka tyres and wheel "
+                "spin, or multi-body model (pathbench.model.vehicle.commonroad)",
+                "unit": "",
+            },
+        )
     )
     ideal_steer: bool = field(
         default=False, metadata={"doc": "steering follows the command at once", "unit": ""}
@@ -50,6 +59,14 @@ class SimSettings:
     duration_s: float | None = field(
         default=None,
         metadata={"doc": "end the run (ok) at this time; None = at the course end", "unit": "s"},
+    )
+    commonroad_vehicle: int = field(
+        default=2,
+        metadata={
+            "doc": "the CommonRoad vehicle a commonroad_* model simulates (1 Ford Escort, "
+            "2 BMW 320i, 3 VW Vanagon)",
+            "unit": "",
+        },
     )
 
     def __post_init__(self) -> None:
@@ -64,6 +81,23 @@ class SimSettings:
             raise ParamError("max_time_s", f"must be > 0, got {self.max_time_s}")
         if not self.divergence_cte > 0:
             raise ParamError("divergence_cte", f"must be > 0, got {self.divergence_cte}")
+        if self.commonroad_vehicle not in (1, 2, 3):
+            raise ParamError(
+                "commonroad_vehicle", f"must be 1, 2 or 3, got {self.commonroad_vehicle}"
+            )
+
+    @property
+    def commonroad(self) -> bool:
+        """Whether the simulated car is one of CommonRoad's models."""
+        return self.model.startswith("commonroad_")
+
+    def to_spec(self) -> dict[str, Any]:
+        """The fields for a job spec: ``commonroad_vehicle`` only with a CommonRoad model, so
+        that the ids of the jobs from before it existed do not change."""
+        out = dataclasses.asdict(self)
+        if not self.commonroad:
+            del out["commonroad_vehicle"]
+        return out
 
     @property
     def scenario(self) -> str:
