@@ -330,6 +330,33 @@ def analysis_grid() -> dict[str, float]:
     return out
 
 
+def commonroad_real_time() -> dict[str, float]:
+    """CommonRoad's models as plants (issue 29's target: MB >= 20x real time on one core):
+    simulated seconds per wall second of the plant's 10 ms step (10 RK4 sub-steps, in one
+    compiled call), best of 3 x 1,000 steps, after a warm-up that compiles or loads it."""
+    import numpy as np
+
+    from pathbench.model.vehicle import commonroad as cr
+
+    if not cr.available():
+        return {}
+    p, compiled_p = cr.parameters(2)
+    out = {}
+    for model in ("st", "std", "mb"):
+        step = cr.stepper(model)
+        u = np.array([0.0, 0.2])
+        best = math.inf
+        for _ in range(3):
+            x = cr.initial_state(model, p, 0.0, 0.0, 0.0, 15.0)
+            step(x, u, compiled_p, 0.01, cr.SUBSTEPS)
+            t0 = time.perf_counter()
+            for _ in range(1000):
+                step(x, u, compiled_p, 0.01, cr.SUBSTEPS)
+            best = min(best, time.perf_counter() - t0)
+        out[model] = 10.0 / best
+    return out
+
+
 def long_drive_run() -> float:
     """``campaigns/long_drive.yaml`` from scratch at ``-j 2`` [s] (target < 2 min)."""
     from pathbench.campaign.schema import load_campaign
@@ -412,6 +439,11 @@ def main(argv: list[str] | None = None) -> int:
     print("linear analysis, 41 speeds x 21 gains, one core (target < 5 s): "
           + ", ".join(f"{k} {v:.1f} s" for k, v in ag.items()))  # fmt: skip
     out.update({f"analysis_grid_s.{k}": v for k, v in ag.items()})
+    crt = commonroad_real_time()
+    if crt:
+        print("CommonRoad plants, real-time factor on one core (target MB >= 20x): "
+              + ", ".join(f"{k} {v:.0f}x" for k, v in crt.items()))  # fmt: skip
+        out.update({f"commonroad_real_time.{k}": v for k, v in crt.items()})
     out["long_drive_s"] = long_drive_run()
     print(f"long-drive campaign (campaigns/long_drive.yaml, 54 jobs, -j 2, target < 2 min): "
           f"{out['long_drive_s']:.1f} s")  # fmt: skip

@@ -65,7 +65,7 @@ class SimSettings:
         metadata={
             "doc": "the CommonRoad vehicle a commonroad_* model simulates (1 Ford Escort, "
             "2 BMW 320i, 3 VW Vanagon)",
-            "unit": "",
+            "unit": "-",
         },
     )
 

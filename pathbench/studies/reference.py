@@ -2,8 +2,8 @@
 
 A study file is a campaign file without ``courses`` and ``speeds_kmh`` and with a ``study``
 section. The section's keys and a block's keys are the tables
-:data:`~pathbench.studies.study.STUDY_SECTION` and
-:data:`~pathbench.studies.study.BLOCK_SECTION` (the loader accepts exactly those keys);
+:data:`~pathbench.studies.study_keys.STUDY_SECTION` and
+:data:`~pathbench.studies.study_keys.BLOCK_SECTION` (the loader accepts exactly those keys);
 a start's keys are :class:`~pathbench.sim.settings.SimSettings` fields; the tuning settings
 and the objective are the fields of :class:`~pathbench.studies.optimiser.TuneSettings` and
 :class:`~pathbench.studies.optimiser.Objective`. ``tools/make_docs.py`` writes the page;
@@ -29,7 +29,7 @@ def study_reference() -> str:
     from pathbench.core.config import field_unit
     from pathbench.sim.settings import SimSettings
     from pathbench.studies.optimiser import Objective, TuneSettings
-    from pathbench.studies.study import BLOCK_SECTION, RANK_BY, START_KEYS, STUDY_SECTION
+    from pathbench.studies.study_keys import BLOCK_SECTION, RANK_BY, START_KEYS, STUDY_SECTION
 
     starts = ["| key | unit | meaning |", "|---|---|---|"]
     docs = {f.name: f.metadata.get("doc", "") for f in SimSettings.__dataclass_fields__.values()}

@@ -38,7 +38,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
-from typing import Any, NamedTuple, Protocol
+from typing import Any, Protocol
 
 from pathbench.campaign.files import campaign_file, load_with_includes, located, merge, plain
 from pathbench.campaign.job import Job
@@ -57,46 +57,13 @@ from pathbench.studies.optimiser import (
     tune_tracker,
     write_tuning,
 )
+from pathbench.studies.study_keys import (
+    BLOCK_KEYS,
+    RANK_BY,
+    START_KEYS,
+    STUDY_KEYS,
+)
 
-
-class Key(NamedTuple):
-    """One key of a study file's own sections: its type, default and meaning (the study
-    YAML reference is generated from these tables, :mod:`pathbench.studies.reference`)."""
-
-    type: str
-    default: str
-    meaning: str
-
-
-#: the keys of the ``study`` section
-STUDY_SECTION = {
-    "starts": Key("mapping", "`{on_path: {}}`",
-                  "named starts (each a mapping of the start keys below); a run that starts on "
-                  "the path is a tracking run, any other a recovery run"),
-    "train": Key("list of blocks", "(required)", "the blocks every tracker is tuned on"),
-    "test": Key("list of blocks", "(required)",
-                "the held-out blocks the tuned gains run on (with the train blocks)"),
-    "tuning": Key("mapping", "`{}`",
-                  "the optimiser's settings and `objective` (tables below): the same for "
-                  "every tracker"),
-    "uncertainty": Key("list", "`[]`",
-                       "plant variants every tuned gain also runs on: `{name: …, plant: {…}}`, "
-                       "`plant` takes the campaign's plant keys, one value each"),
-    "margin": Key("float", "0.05", "relative margin below which two trackers tie, in [0, 1)"),
-    "rank_by": Key("mapping", "`{tracking: rms_cte, recovery: recovery_distance}`",
-                   "the metric each scenario's ranking uses"),
-}  # fmt: skip
-#: the keys of one block of ``train`` or ``test``
-BLOCK_SECTION = {
-    "courses": Key("list", "(required)", "courses, as in a campaign (names, files, mappings)"),
-    "speeds_kmh": Key("list", "(required)", "reference speeds [km/h]"),
-    "starts": Key("list of names", "every start", "which of `study.starts` the block runs"),
-    "speed_profile": Key("mapping", "the file's", "a speed profile for this block's runs"),
-}  # fmt: skip
-STUDY_KEYS = tuple(STUDY_SECTION)
-BLOCK_KEYS = tuple(BLOCK_SECTION)
-#: the keys of a start (the sim settings a start may set)
-START_KEYS = ("initial_offset", "initial_heading_deg")
 NOMINAL = "nominal"
 
 
@@ -352,10 +319,6 @@ def _variants(node: LocatedDict) -> list[tuple[str, Any]]:
             raise error(f"duplicate variant name '{v['name']}'", v, "name", key=f"{key}.name")
         out.append((str(v["name"]), v["plant"]))
     return out
-
-
-#: the metric each scenario is ranked by, unless a study says otherwise
-RANK_BY = {"tracking": "rms_cte", "recovery": "recovery_distance"}
 
 
 def _rank_by(node: LocatedDict) -> dict[str, str]:

@@ -278,12 +278,15 @@ def _missing(
     cell: pd.DataFrame, variant: str | None, seed: str | None, bare: set[str]
 ) -> tuple[str, ...]:
     """``tracker/variant`` and ``tracker/seed n`` rows some tracker of the cell lacks that
-    another has (then the cell cannot be judged); ``bare`` trackers have no variants."""
+    another has (then the cell cannot be judged); ``bare`` trackers have no variants, and a
+    tracker whose rows carry no value of a column at all (a scored drive has no seed) is not
+    missing any."""
     out: list[str] = []
-    trackers = [t for t in dict.fromkeys(map(str, cell["tracker"])) if t not in bare]
     for col, fmt in ((variant, "{t}/{v}"), (seed if seed in cell else None, "{t}/seed {v}")):
         if col is None or col not in cell:
             continue
+        none = {str(t) for t, g in cell.groupby("tracker", sort=False) if g[col].isna().all()}
+        trackers = [t for t in dict.fromkeys(map(str, cell["tracker"])) if t not in bare | none]
         every = list(dict.fromkeys(cell[col].dropna()))
         have = {(str(t), v) for t, v in zip(cell["tracker"], cell[col], strict=True)}
         out += [fmt.format(t=t, v=v) for t in trackers for v in every if (t, v) not in have]
