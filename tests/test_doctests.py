@@ -13,7 +13,8 @@ MODULES = ("pathbench.core.jsonio", "pathbench.core.registry", "pathbench.sim.ru
            "pathbench.sim.loop", "pathbench.model.courses", "pathbench.model.path",
            "pathbench.model.vehicle.params", "pathbench.model.vehicle_files",
            "pathbench.control.trackers.base", "pathbench.campaign.schema",
-           "pathbench.execution.runner", "pathbench.studies.verdicts")  # fmt: skip
+           "pathbench.execution.runner", "pathbench.studies.verdicts",
+           "pathbench.report.sections.study")  # fmt: skip
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -25,7 +25,10 @@ def study(ctx, doc) -> None:
         f"same objective: J = mean over scenarios of the mean over runs of "
         f"ln {obj['accuracy']} + {obj['comfort_weight']:g} · ln {obj['comfort']} (a run "
         "that does not finish makes J infinite). Gains at an end of their search range are "
-        "flagged: there the bound, not the tracker, may set the result.\n"
+        "flagged: there the bound, not the tracker, may set the result. So is a tuning that "
+        "says little: its best point is its start (the tracker's defaults, evaluation 0), half "
+        "or more of its evaluations did not finish, or its best J still improved in the last "
+        "fifth of the budget (not converged).\n"
     )
     rows = []
     for trk, t in st["tuned"].items():
@@ -36,6 +39,7 @@ def study(ctx, doc) -> None:
                 "tuned gains": ", ".join(f"{k} = {v:g}" for k, v in t["gains"].items()),
                 "J": "∞" if t["objective"] is None else f"{t['objective']:.3f}",
                 "at a bound": ", ".join(f"{k} ({v})" for k, v in t["at_bound"].items()) or "-",
+                "evidence": "; ".join(tuning_flags(t["history"])) or "-",
                 "search ranges": "; ".join(
                     f"{k} {lo:g}–{hi:g}{' log' if sc == 'log' else ''}"
                     for k, (lo, hi, sc) in t["bounds"].items()
@@ -50,6 +54,34 @@ def study(ctx, doc) -> None:
         "best objective so far against the evaluations spent (equal budgets)",
     )
     _train_vs_test(ctx, doc)
+
+
+def tuning_flags(history: list[float | None]) -> list[str]:
+    """What a tuning's evaluations (J per evaluation, None: a run did not finish) say
+    against it: its start was never beaten, most points were infeasible, or it was still
+    improving in the last fifth of its budget.
+
+    >>> tuning_flags([-5.1, -5.0, None, None, -4.9])
+    ['best is the start (defaults)']
+    >>> tuning_flags([-5.0, None, None, -5.2, None, None])
+    ['4 of 6 did not finish']
+    >>> tuning_flags([-5.0, -5.1, -5.0, -5.1, -5.3])
+    ['still improving in the last fifth']
+    """
+    j = np.array([np.inf if x is None else float(x) for x in history])
+    n = len(j)
+    if not n:
+        return []
+    out = []
+    if np.isfinite(j[0]) and j[0] <= j.min():
+        out.append("best is the start (defaults)")
+    bad = int(np.sum(~np.isfinite(j)))
+    if 2 * bad >= n:
+        out.append(f"{bad} of {n} did not finish")
+    head = j[: max(1, int(np.floor(0.8 * n)))]
+    if np.isfinite(j.min()) and j.min() < head.min():
+        out.append("still improving in the last fifth")
+    return out
 
 
 def _train_vs_test(ctx, doc) -> None:
