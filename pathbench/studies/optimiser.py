@@ -35,7 +35,11 @@ count by its *relative* improvement, so a 35 km/h circle does not outweigh a 10 
 straight because its errors are larger; the floors (1 mm, 1 mrad/s) stop a run that is
 already perfect from dominating. Tracking and recovery runs weigh the same whatever
 their numbers. Any run that does not finish (diverged, failed, timed out) makes
-``J = ∞`` (the optimiser sees ``1000 + failed runs``, so fewer failures still rank better).
+``J = ∞``; the optimiser then sees :func:`penalty`, ``1000 + runs that did not finish −
+the mean fraction of the course they covered``, so that an infeasible point still says
+which way is better (fewer failures, then failures further along the course): with a
+flat ``1000`` the trackers whose search boxes hold many diverging gains spent their equal
+budget learning nothing (issue 29: 10 of 15 of PID's evaluations).
 """
 
 from __future__ import annotations
@@ -56,8 +60,30 @@ from pathbench.core.config import Bound, ParamError, build, tunable
 from pathbench.core.errors import ConfigError
 from pathbench.results.records import Record
 
-#: what the optimiser sees for a point at which some run did not finish
+#: what the optimiser sees for a point at which some run did not finish (plus :func:`penalty`)
 PENALTY = 1000.0
+
+
+def penalty(records: Sequence[Record | None]) -> float:
+    """What the optimiser sees for a point some of whose runs did not finish: ``PENALTY``
+    plus the number of those runs, less the mean fraction of the course they covered (in
+    [0, 1], 0 for a run with no record), so fewer failures rank first and, among as many,
+    the point whose failures got further.
+
+    >>> from pathbench.results.records import Record
+    >>> far = [Record("a", "ok"), Record("b", "diverged", metrics={"completion": 0.9})]
+    >>> near = [Record("a", "ok"), Record("b", "diverged", metrics={"completion": 0.1})]
+    >>> round(penalty(far), 3), round(penalty(near), 3), penalty([None, None])
+    (1000.1, 1000.9, 1002.0)
+    """
+    bad = [r for r in records if r is None or r.status != "ok"]
+    got = [
+        min(max(float(r.metrics.get("completion", 0.0)), 0.0), 1.0)
+        if r is not None and math.isfinite(float(r.metrics.get("completion", 0.0)))
+        else 0.0
+        for r in bad
+    ]
+    return PENALTY + len(bad) - (float(np.mean(got)) if got else 0.0)
 
 
 @dataclass(frozen=True)
@@ -328,7 +354,7 @@ def tune_tracker(
             result.evaluations.append(
                 Evaluation(len(result.evaluations), gen, p, j_val, bad, len(js))
             )
-            energies.append(j_val if math.isfinite(j_val) else PENALTY + bad)
+            energies.append(j_val if math.isfinite(j_val) else penalty(recs))
         if on_generation:
             on_generation(
                 Generation(
