@@ -165,9 +165,9 @@ def run_time_text(run: dict) -> str:
     """The README's figure for ``make run`` from ``results/run.json`` (tools/run_time.py)."""
     minutes = run["wall_s"] / 60.0
     return (
-        f"{run['wall_s']:.0f} s, about {minutes:.0f} minutes, after the install on "
-        f"{run.get('cores', 2)} cores, measured on {run['date']}; of it the comparison "
-        f"study {run['study_s']:.0f} s"
+        f"{run['wall_s']:.0f} s (about {minutes:.0f} minutes) on {run.get('cores', 2)} cores "
+        f"after the install, {run['study_s']:.0f} s of it the comparison study (measured on "
+        f"{run['date']})"
     )
 
 
