@@ -246,6 +246,11 @@ claims:
 """)
     got = {v.claim.id: v.verdict for v in evaluate(load_claims(f), pd.DataFrame(rows))}
     assert got == {"a_less": HOLDS, "c_less": NOT}
+    # a cell b did not finish is an unbounded change, not a cell left out (PID, which lost 5
+    # of 10 cells, showed the smallest change, 1.76×, when they were dropped)
+    rows[3]["status"] = "diverged"  # b at +180 kg
+    got = {v.claim.id: (v.verdict, v.numbers) for v in evaluate(load_claims(f), pd.DataFrame(rows))}
+    assert got["c_less"][0] == HOLDS and "b did not finish a cell" in got["c_less"][1]
 
 
 def test_better_than_is_the_tie_rule_on_the_pair_over_held_out_cells(tmp_path: Path):

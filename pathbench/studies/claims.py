@@ -25,7 +25,8 @@ grammar:
     Sensitivity to the gains (max/min of the metric over the tracker's gain grid, the
     median over cells) is larger for ``tracker`` than for each of ``than``.
 ``less_change_than: {tracker, than, metric, across: [cols], floor}`` (the change, max/min − 1,
-must be smaller by more than the tie margin, on the nominal plant and on every variant)
+must be smaller by more than the tie margin, on the nominal plant and on every variant; a
+cell the tracker did not finish makes its change unbounded)
     The change of the metric (max/min of the best-gain values, medians over seeds) across
     the ``across`` cells is smaller for ``tracker`` than for each of ``than``. ``floor``
     (default: the metric's resolution) is the smallest value counted (a perfect run would
@@ -402,7 +403,11 @@ def _less_change(df: pd.DataFrame, a: dict[str, Any], margin: float) -> tuple[st
         per_t: dict[str, list[float]] = {}
         for key, v in cell.items():
             per_t.setdefault(str(key[-1]), []).append(v)
-        change[k] = {t: _ratio(np.array(v), floor) for t, v in per_t.items()}
+        # a cell the tracker did not finish is an unbounded change, not a cell left out
+        change[k] = {
+            t: _ratio(np.array(v), floor) if np.all(np.isfinite(v)) else math.inf
+            for t, v in per_t.items()
+        }
     nominal = change["nominal"] if "nominal" in change else change[kinds[0]]
     trk = a["tracker"]
     others = [o for o in a["than"] if o in nominal]
@@ -415,7 +420,10 @@ def _less_change(df: pd.DataFrame, a: dict[str, Any], margin: float) -> tuple[st
         return trk in c and o in c and c[trk] - 1.0 < (1.0 - margin) * (c[o] - 1.0)
 
     hits = sum(all(smaller(c, o) for c in change.values()) for o in others)
-    text = ", ".join(f"{t} {_fmt(nominal[t])}×" for t in sorted(nominal, key=lambda t: nominal[t]))
+    text = ", ".join(
+        f"{t} {_fmt(nominal[t])}×" if math.isfinite(nominal[t]) else f"{t} did not finish a cell"
+        for t in sorted(nominal, key=lambda t: nominal[t])
+    )
     where = f", on the nominal plant and {len(kinds) - 1} variants" if len(kinds) > 1 else ""
     return _quantify(hits, len(others)), f"max/min across {' × '.join(across)}{where}: {text}"
 
