@@ -83,9 +83,9 @@ class Job:
 
 
 @dataclass(frozen=True)
-class Outcome:
-    """What running a job gave, on its way from the worker to the results folder (which
-    keeps it as a :class:`~pathbench.results.records.Record`).
+class RunResult:
+    """What a job's run gave, as both its :class:`Outcome` (in flight) and its
+    :class:`~pathbench.results.records.Record` (kept) carry it.
 
     Attributes
     ----------
@@ -103,11 +103,6 @@ class Outcome:
         Simulation steps run.
     wall_s : float
         Wall-clock time of the job in its worker [s] (NaN if unknown).
-    trace : dict or None
-        Trace columns (NumPy arrays), None if none is carried (not kept, written by the
-        worker, or no run).
-    trace_written : bool
-        The worker wrote the trace file itself.
     """
 
     id: str
@@ -117,6 +112,23 @@ class Outcome:
     metrics: dict[str, float] = field(default_factory=dict)
     steps: int = 0
     wall_s: float = math.nan
+
+
+@dataclass(frozen=True)
+class Outcome(RunResult):
+    """What running a job gave (:class:`RunResult`), on its way from the worker to the
+    results folder (which keeps it as a :class:`~pathbench.results.records.Record`), with
+    its trace.
+
+    Attributes
+    ----------
+    trace : dict or None
+        Trace columns (NumPy arrays), None if none is carried (not kept, written by the
+        worker, or no run).
+    trace_written : bool
+        The worker wrote the trace file itself.
+    """
+
     trace: dict[str, np.ndarray] | None = None
     trace_written: bool = False
 

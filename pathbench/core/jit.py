@@ -84,30 +84,47 @@ def kernels(*fns: Kernel) -> tuple[Callable[..., Any], ...]:
     return got
 
 
-def _compile(fns: tuple[Kernel, ...]) -> tuple[Callable[..., Any], ...]:
+def compile_copy(
+    fn: Callable[..., Any],
+    env: dict[str, Any],
+    *,
+    signature: str | None = None,
+    name: str | None = None,
+    **options: Any,
+) -> Any:
+    """``fn``'s own code compiled by numba, its module-global names of ``env`` (compiled
+    helpers) in place of its module's, cached in :func:`cache_dir` (a user's own
+    ``NUMBA_CACHE_DIR`` wins; without a writable folder, for this process only).
+
+    With a ``signature`` it is compiled (or loaded from the cache) at once, else on first
+    call; ``name`` keys the cache when one code is compiled against several helpers;
+    ``options`` go to ``numba.njit`` (e.g. ``error_model``).
+    """
     import numba
     from numba.core import config
 
-    done: dict[str, Any] = {}
-    out = []
+    copy = types.FunctionType(fn.__code__, {**fn.__globals__, **env}, fn.__name__, fn.__defaults__)
+    copy.__qualname__ = name or fn.__qualname__
+    copy.__module__ = fn.__module__
+    copy.__doc__ = fn.__doc__
+    args = (signature,) if signature is not None else ()
     saved = config.CACHE_DIR
     if not saved:  # a user's own NUMBA_CACHE_DIR wins
         config.CACHE_DIR = str(cache_dir() / "numba")
     try:
-        for fn, signature in fns:
-            # a copy of fn that sees the compiled versions of the earlier functions
-            env = {**fn.__globals__, **done}
-            copy = types.FunctionType(fn.__code__, env, fn.__name__, fn.__defaults__)
-            copy.__qualname__ = fn.__qualname__
-            copy.__module__ = fn.__module__
-            copy.__doc__ = fn.__doc__
-            # compiled (or loaded from the cache, whose folder is fixed here) at once
-            try:
-                compiled = numba.njit(signature, cache=True)(copy)
-            except RuntimeError:  # no writable cache folder: compile for this process only
-                compiled = numba.njit(signature)(copy)
-            done[fn.__name__] = compiled
-            out.append(compiled)
+        return numba.njit(*args, cache=True, **options)(copy)
+    except RuntimeError:  # no writable cache folder: compile for this process only
+        return numba.njit(*args, **options)(copy)
     finally:
         config.CACHE_DIR = saved
+
+
+def _compile(fns: tuple[Kernel, ...]) -> tuple[Callable[..., Any], ...]:
+    done: dict[str, Any] = {}
+    out = []
+    for fn, signature in fns:
+        # a copy of fn that sees the compiled versions of the earlier functions
+        compiled = compile_copy(fn, done, signature=signature)
+        done[fn.__name__] = compiled
+        out.append(compiled)
     return tuple(out)

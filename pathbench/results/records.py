@@ -38,6 +38,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from pathbench.campaign.job import RunResult
 from pathbench.core import jsonio
 
 #: a part is written after this many records …
@@ -50,29 +51,16 @@ M = "m:"
 
 
 @dataclass(frozen=True)
-class Record:
-    """One finished job as a results folder keeps it: its outcome with the job's spec and
-    coordinates, and what made it. A row of a part file (:func:`to_table`,
-    :func:`from_row`).
+class Record(RunResult):
+    """One finished job as a results folder keeps it: its run's result
+    (:class:`~pathbench.campaign.job.RunResult`: id, status, reason, error, metrics, steps,
+    wall time) with the job's spec and coordinates, and what made it. A row of a part file
+    (:func:`to_table`, :func:`from_row`).
 
     Attributes
     ----------
-    id : str
-        The job's id.
-    status : str
-        ``ok`` | ``diverged`` | ``timeout`` | ``failed``.
     spec, axes : dict
         The job's spec and its coordinates in the campaign.
-    metrics : dict
-        Metric name → value (NaN: undefined or not measured).
-    reason : str
-        Why a run that is not ``ok`` ended.
-    error : str or None
-        Traceback text of a failed job.
-    steps : int
-        Simulation steps run.
-    wall_s : float
-        Wall-clock time of the job in its worker [s] (NaN if unknown).
     has_trace : bool
         Whether ``traces/<id>.parquet`` holds its trace.
     finished : str or None
@@ -81,15 +69,8 @@ class Record:
         The code digest and the pathbench version that made it.
     """
 
-    id: str
-    status: str
     spec: dict[str, Any] = field(default_factory=dict)
     axes: dict[str, Any] = field(default_factory=dict)
-    metrics: dict[str, float] = field(default_factory=dict)
-    reason: str = ""
-    error: str | None = None
-    steps: int = 0
-    wall_s: float = math.nan
     has_trace: bool = False
     finished: str | None = None
     code: str | None = None

@@ -105,28 +105,12 @@ def parameters(vehicle: int = 2, *, max_steer: float | None = None) -> tuple[Any
 
 
 def _njit(fn: Any, env: dict[str, Any], name: str | None = None) -> Any:
-    """``fn``'s own code compiled by numba with the module-global names of ``env`` (compiled
-    helpers) in place of its module's, cached per user like pathbench's own kernels
-    (:mod:`pathbench.core.jit`); ``name`` keys the cache when one code is compiled against
-    several helpers. Division by zero gives inf/NaN (numpy's rule), which the simulator
-    reports as a diverged run, instead of an exception."""
-    import numba
-    from numba.core import config
+    """``fn``'s own code compiled with the compiled helpers of ``env`` and cached
+    (:func:`pathbench.core.jit.compile_copy`). Division by zero gives inf/NaN (numpy's
+    rule), which the simulator reports as a diverged run, instead of an exception."""
+    from pathbench.core.jit import compile_copy
 
-    copy = types.FunctionType(fn.__code__, {**fn.__globals__, **env}, fn.__name__, fn.__defaults__)
-    copy.__qualname__ = name or fn.__qualname__
-    copy.__module__ = fn.__module__
-    saved = config.CACHE_DIR
-    if not saved:  # a user's own NUMBA_CACHE_DIR wins
-        from pathbench.core.codegen import cache_dir
-
-        config.CACHE_DIR = str(cache_dir() / "numba")
-    try:
-        return numba.njit(error_model="numpy", cache=True)(copy)
-    except RuntimeError:  # no writable cache folder: compile for this process only
-        return numba.njit(error_model="numpy")(copy)
-    finally:
-        config.CACHE_DIR = saved
+    return compile_copy(fn, env, name=name, error_model="numpy")
 
 
 @functools.cache
@@ -175,11 +159,16 @@ def _rk4(x: Any, u: Any, p: Any, dt: float, n: int) -> None:
 
 
 @functools.cache
+def deriv(model: str) -> Any:
+    """``d(x, u, p)``: the state derivative of model ``model`` as an array, compiled."""
+    return _njit(_deriv, {"_rhs": rhs(model)}, name=f"_deriv_{model}")
+
+
+@functools.cache
 def stepper(model: str) -> Any:
     """``step(x, u, p, dt, n)``: ``n`` RK4 sub-steps of ``dt / n`` of model ``model`` in
     place on the state array ``x`` (inputs ``u`` held), compiled."""
-    d = _njit(_deriv, {"_rhs": rhs(model)}, name=f"_deriv_{model}")
-    return _njit(_rk4, {"_d": d}, name=f"_rk4_{model}")
+    return _njit(_rk4, {"_d": deriv(model)}, name=f"_rk4_{model}")
 
 
 def initial_state(model: str, p: Any, x: float, y: float, yaw: float, v: float) -> np.ndarray:
@@ -219,8 +208,9 @@ class CommonRoadPlant:
         self.params, self._p = parameters(vehicle, max_steer=max_steer)
         self.mass = float(self.params.m)
         self._step = stepper(self.model)
-        self._f = rhs(self.model)
-        self._u = np.zeros(2)
+        self._d = deriv(self.model)
+        self._u = np.zeros(2)  # the step's inputs, reused
+        self._ua = np.zeros(2)  # lateral_accel's, reused
         self.state: np.ndarray | None = None
 
     def reset(self, x: float, y: float, yaw: float, v: float) -> None:
@@ -257,12 +247,13 @@ class CommonRoadPlant:
         """Body-frame lateral acceleration at the CG [m/s²] of the model's current state."""
         s = self.state
         assert s is not None
-        u = np.array([ddelta, fx / self.mass])
-        d = np.asarray(self._f(s.copy(), u, self._p), dtype=float)
+        self._ua[0] = ddelta
+        self._ua[1] = fx / self.mass
+        d = self._d(s, self._ua, self._p)  # the derivative works on a copy of the state
         if self.model == "mb":
             return float(d[10] + s[3] * s[5])
         v, beta = float(s[3]), float(s[6])
-        # a_y = v̇ sin β + v cos β (β̇ + ψ̇) rotated into the body frame: v (β̇ + ψ̇) + v̇ β
+        # vy = v sin β, vx = v cos β: a_y = v̇y + vx ψ̇ = v̇ sin β + v cos β (β̇ + ψ̇)
         return float(d[3] * math.sin(beta) + v * math.cos(beta) * (d[6] + s[5]))
 
     def set_external(self, f_long: float, f_lat: float) -> None:
