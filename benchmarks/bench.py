@@ -278,7 +278,8 @@ def study_run() -> dict[str, float]:
     """Wall time [s] of the whole compare study (tuning included), from scratch, -j 2."""
     from pathlib import Path
 
-    from pathbench.studies.study import load_study, run_study
+    from pathbench.studies.study import load_study
+    from pathbench.studies.study_run import run_study
 
     root = Path(__file__).resolve().parent.parent
     with tempfile.TemporaryDirectory() as tmp:

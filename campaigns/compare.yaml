@@ -2,7 +2,10 @@
 # objective on the paper's four courses at 10/20/35 km/h, then run with its tuned gains
 # on held-out courses and speeds (15-50 km/h, and a 3 km road with the curvature-limited
 # speed profile capped at 50 km/h), on the path (tracking) and 0.5 m off it (recovery), on
-# the nominal car and on three perturbed ones (the ties). MPC runs twice:
+# the nominal car and on three perturbed ones (the ties); each tracker is tuned three times
+# (optimiser seeds 0, 1, 2: the tuned gains are the lowest J, and a held-out winner must win
+# with every replicate's gains), and the held-out test runs again with the EKF instead of
+# the true state (without GNSS and with 1 Hz GNSS, 5 seeds each). MPC runs twice:
 # on the paper's kinematic model and on the dynamic model LQR uses (equal model
 # information), so the numbers say what the prediction model is worth.
 name: compare
@@ -54,10 +57,14 @@ study:
     budget: 15
     population: 5
     seed: 0
+    replicates: 3
     objective: {accuracy: rms_cte, comfort: rms_steer_rate, comfort_weight: 0.5}
   uncertainty:
     - {name: "Cα x0.9", plant: {cornering_stiffness_scale: 0.9}}
     - {name: "Cα x1.1", plant: {cornering_stiffness_scale: 1.1}}
     - {name: "mass +10 %", plant: {mass_delta_kg: 90}}
+  conditions:               # the held-out test again, each in results/<study>/conditions/
+    - {name: "EKF, no GNSS", estimator: ekf, seeds: 5}
+    - {name: "EKF, 1 Hz GNSS", estimator: ekf, sensors: {gnss_hz: 1}, seeds: 5}
   margin: 0.05
   rank_by: {tracking: rms_cte, recovery: recovery_distance}

@@ -51,7 +51,7 @@ def test_the_builtin_campaigns_are_the_campaigns_folder():
     assert names == sorted(p.stem for p in (ROOT / "campaigns").glob("*.yaml"))
     assert {"smoke", "paper", "longitudinal", "robustness", "long_drive"} <= set(names)
     studies = {n for n, study, _ in builtin_campaigns() if study}
-    assert studies == {"compare", "compare_smoke"}
+    assert studies == {"compare", "compare_bmw320i", "compare_quick", "compare_smoke"}
     assert all(desc and "\n" not in desc for _, _, desc in builtin_campaigns())
 
 

@@ -23,7 +23,8 @@ from pathbench.core.config import Bound, tunable
 from pathbench.core.errors import ConfigError
 from pathbench.results.records import Record
 from pathbench.studies.optimiser import Objective, TuneSettings
-from pathbench.studies.study import load_study, run_study
+from pathbench.studies.study import load_study
+from pathbench.studies.study_run import run_study
 
 ROOT = Path(__file__).parent.parent
 
@@ -66,7 +67,7 @@ study:
   test:
     - courses: [{kind: circle, name: arc_test, radius: 18, laps: 0.15}]
       speeds_kmh: [15, 30]
-  tuning: {budget: 10, population: 5, seed: 3}
+  tuning: {budget: 10, population: 5, seed: 3, replicates: 1}
   uncertainty:
     - {name: soft, plant: {cornering_stiffness_scale: 0.9}}
 """
@@ -424,3 +425,60 @@ def test_the_comparisons_recovery_cells_are_distinct_measurements():
                 assert not np.allclose(opening[a], opening[b], atol=1e-9), (a, b)
     on_curve = [k for k, k_s in opening.items() if abs(k_s[0]) > 1e-3]
     assert on_curve, "no recovery starts on a curve"
+
+
+def test_replicated_tuning_and_the_conditions_of_the_held_out_test(tiny, tmp_path):
+    """Issue 29, items 1, 4, 5, 7: each tracker tuned with R seeds (the tuned gains the lowest
+    J, each replicate reproducible on its own), the held-out test with every replicate's
+    gains and under each condition in folders of their own, and the report's robustness and
+    transfer tables."""
+    from pathbench.report.build import build_report
+
+    text = tiny.read_text().replace("seed: 3, replicates: 1}", "seed: 3, replicates: 2}")
+    text += (
+        "  conditions:\n"
+        '    - {name: "EKF, no GNSS", estimator: ekf, seeds: 2}\n'
+        '    - {name: "CommonRoad ST", sim: {model: commonroad_st}}\n'
+    )
+    f = tmp_path / "rep.yaml"
+    f.write_text(text)
+    st = load_study(f)
+    assert [(c.name, c.kind, c.slug) for c in st.conditions] == [
+        ("EKF, no GNSS", "localisation", "ekf-no-gnss"),
+        ("CommonRoad ST", "plant model", "commonroad-st")]  # fmt: skip
+    out = tmp_path / "rep"
+    res = _run(f, out, workers=2)
+    tune = pq.read_table(out / "tune.parquet").to_pandas()
+    assert tune.groupby(["tracker", "seed"]).size().to_dict() == {
+        (t, s): 10 for t in ("heading_p", "stanley") for s in (3, 4)}  # fmt: skip
+    for t, reps in res.replicates.items():
+        assert [r.seed for r in reps] == [3, 4]
+        assert res.tuned[t] is min(reps, key=lambda r: (r.best.objective, r.seed))
+    # replicate seed 4 alone gives the same gains as in the replicated study
+    alone = tmp_path / "alone.yaml"
+    alone.write_text(STUDY.replace("seed: 3, replicates: 1}", "seed: 4, replicates: 1}"))
+    single = _run(alone, tmp_path / "alone", workers=2)
+    assert {t: r.best.gains for t, r in single.tuned.items()} == {
+        t: reps[1].best.gains for t, reps in res.replicates.items()}  # fmt: skip
+    # every replicate's gains on the held-out cells, nominal plant
+    reps = pd.read_parquet(out / "replicates" / "metrics.parquet")
+    assert set(reps["split"]) == {"test"} and set(reps["variant"]) == {"nominal"}
+    for t, rs in res.replicates.items():
+        for r in rs:
+            k = next(iter(r.best.gains))
+            assert (reps.loc[reps["tracker"] == t, f"tracker.{k}"] == r.best.gains[k]).sum() == 4
+    ekf = pd.read_parquet(out / "conditions" / "ekf-no-gnss" / "metrics.parquet")
+    assert len(ekf) == 2 * 4 * 2 and set(ekf["seed"]) == {0, 1}  # trackers × cells × seeds
+    assert set(ekf["estimator"]) == {"ekf"} and set(ekf["condition"]) == {"EKF, no GNSS"}
+    cr = pd.read_parquet(out / "conditions" / "commonroad-st" / "metrics.parquet")
+    assert set(cr["sim.model"]) == {"commonroad_st"} and len(cr) == 8
+    summary = json.loads((out / "study.json").read_text())
+    assert [c["folder"] for c in summary["conditions"]] == [
+        "conditions/ekf-no-gnss", "conditions/commonroad-st"]  # fmt: skip
+    assert [r["seed"] for r in summary["replicates"]["stanley"]] == [3, 4]
+    build_report(out)
+    md = (out / "report" / "report.md").read_text()
+    head = "| cell | nominal | perturbed cars | replicates (2) | EKF, no GNSS | CommonRoad ST |"
+    assert head + " overall |" in md
+    assert "### transfer to CommonRoad ST (tracking, test set)" in md
+    assert "### wins and ties per axis (recovery, test set)" in md

@@ -14,7 +14,7 @@ from pathbench.core.resources import data_folder
 from pathbench.core.yamlio import LocatedDict, error
 
 #: sections an including file merges key by key into the included one's
-MERGED_KEYS = ("sim", "noise", "plant", "sensors", "road", "speed_controller")
+MERGED_KEYS = ("sim", "noise", "plant", "sensors", "road", "speed_controller", "study")
 
 #: the built-in campaigns (package data ``pathbench.campaign_data``, the checkout's campaigns/)
 PACKAGE_CAMPAIGNS = data_folder("pathbench.campaign_data", "campaigns")

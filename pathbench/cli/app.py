@@ -339,7 +339,8 @@ def study(
     Tunes each tracker with the same budget on the training set, then runs the tuned gains
     on held-out courses and speeds, nominal and perturbed (resumable).
     """
-    from pathbench.studies.study import load_study, run_study
+    from pathbench.studies.study import load_study
+    from pathbench.studies.study_run import run_study
 
     st = load_study(file)
     if jobs is not None and jobs < 1:

@@ -422,13 +422,15 @@ def is_study(path: Any) -> bool:
 
 def show_study(path: Any) -> None:
     """``pathbench validate`` of a study: trackers, ranges, runs per stage."""
-    from pathbench.studies.study import evaluation_campaign, load_study
+    from pathbench.studies.study import load_study
+    from pathbench.studies.study_run import evaluation_campaign
 
     st = load_study(path)
     train = st.campaign(st.train)
     ev = evaluation_campaign(st, {t: {} for t in st.trackers})
     tbl = new_table(
-        f"study {st.name}: {len(st.trackers)} trackers, {st.tuning.budget} evaluations each",
+        f"study {st.name}: {len(st.trackers)} trackers, {st.tuning.budget} evaluations each"
+        + (f" in each of {st.tuning.replicates} replicates" if st.tuning.replicates > 1 else ""),
         "tracker",
         "tuned gains (ranges)",
         "training runs",
@@ -448,7 +450,7 @@ def show_study(path: Any) -> None:
             f"{b.name} {b.low:g}–{b.high:g} {field_unit(params, b.name)}".rstrip()
             for b in bounds_of(name)
         )
-        tbl.add_row(t, Text(ranges), str(n), str(n * st.tuning.budget))
+        tbl.add_row(t, Text(ranges), str(n), str(n * st.tuning.budget * st.tuning.replicates))
     show(tbl)
     console.print(
         f"then {len(ev)} evaluation runs: train and test × starts "
@@ -456,3 +458,15 @@ def show_study(path: Any) -> None:
         f"({', '.join(n for n, _ in st.variants)})",
         markup=False,
     )
+    from pathbench.studies.conditions import condition_campaign
+
+    n_test = len(st.campaign(st.test)) if st.tuning.replicates > 1 else 0
+    if n_test:
+        console.print(
+            f"then up to {n_test * st.tuning.replicates} held-out runs with every "
+            "replicate's gains",
+            markup=False,
+        )
+    for c in st.conditions:
+        n_c = len(condition_campaign(st, c, {t: {} for t in st.trackers}))
+        console.print(f"then {n_c} held-out runs under '{c.name}' ({c.kind})", markup=False)

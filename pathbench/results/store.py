@@ -71,9 +71,12 @@ def system_arrow_memory() -> Iterator[None]:
         release_arrow_memory()
 
 
-#: source that cannot change a job's result: the report and its figures, the command line,
-#: the starter files (a job runs through the model, control, sim, campaign and records code)
-PRESENTATION = ("report/", "plots/", "cli/", "__main__.py", "campaign/starter.py")
+#: source that cannot change a job's result: the report, figures, command line, starter
+#: files, and the judging of made results (tie rule, claims, robustness, study reference)
+PRESENTATION = (
+    "report/", "plots/", "cli/", "__main__.py", "campaign/starter.py", "studies/verdicts.py",
+    "studies/claims.py", "studies/robust.py", "studies/reference.py",
+)  # fmt: skip
 
 
 def _affects_results(rel: str) -> bool:

@@ -152,6 +152,14 @@ class TuneSettings:
     )
     population: int = field(default=8, metadata={"doc": "points per generation", "unit": "-"})
     seed: int = field(default=0, metadata={"doc": "seed of the optimiser", "unit": "-"})
+    replicates: int = field(
+        default=3,
+        metadata={
+            "doc": "tunings per tracker, with seeds seed, seed + 1, …: the tuned gains are "
+            "the one with the lowest J, and a held-out winner must win with every one's",
+            "unit": "-",
+        },
+    )
     mutation: tuple[float, ...] = field(
         default=(0.5, 1.0), metadata={"doc": "DE mutation (dither)", "unit": "-"}
     )
@@ -160,6 +168,8 @@ class TuneSettings:
     )
 
     def __post_init__(self) -> None:
+        if self.replicates < 1:
+            raise ParamError("replicates", f"must be >= 1, got {self.replicates}")
         if self.population < 5:
             raise ParamError("population", f"must be >= 5, got {self.population}")
         if self.budget < self.population or self.budget % self.population:
@@ -213,6 +223,8 @@ class TuneResult:
     bounds: list[Bound]
     evaluations: list[Evaluation]
     wall_s: float = 0.0
+    #: the optimiser's seed
+    seed: int = 0
 
     @property
     def best(self) -> Evaluation:
@@ -326,7 +338,7 @@ def tune_tracker(
     if not train:
         raise ConfigError(f"no training job uses tracker '{tracker}'")
     bounds = bounds_of(train[0].spec["tracker"]["name"])
-    result = TuneResult(tracker, bounds, [])
+    result = TuneResult(tracker, bounds, [], seed=settings.seed)
     t0 = time.perf_counter()
     lo = np.array([b.unit_bounds[0] for b in bounds])
     hi = np.array([b.unit_bounds[1] for b in bounds])
@@ -387,8 +399,9 @@ def tune_tracker(
     return result
 
 
-def write_tuning(dest: FsPath, tuned: dict[str, TuneResult]) -> None:
-    """``tune.parquet``: every evaluation of every tracker."""
+def write_tuning(dest: FsPath, tuned: dict[str, list[TuneResult]]) -> None:
+    """``tune.parquet``: every evaluation of every tracker's every replicate (column
+    ``seed``: the optimiser's)."""
     import json
 
     import pyarrow as pa
@@ -396,18 +409,19 @@ def write_tuning(dest: FsPath, tuned: dict[str, TuneResult]) -> None:
     from pathbench.core import jsonio
     from pathbench.results.store import table, write_parquet
 
-    names = ("tracker", "evaluation", "generation", "objective", "failed", "runs", "gains")
+    names = ("tracker", "seed", "evaluation", "generation", "objective", "failed", "runs", "gains")
     rows: dict[str, list[Any]] = {k: [] for k in names}
-    for trk, r in tuned.items():
+    for trk, r in ((t, r) for t, reps in tuned.items() for r in reps):
         for e in r.evaluations:
             rows["tracker"].append(trk)
+            rows["seed"].append(r.seed)
             rows["evaluation"].append(e.index)
             rows["generation"].append(e.generation)
             rows["objective"].append(e.objective)
             rows["failed"].append(e.failed)
             rows["runs"].append(e.runs)
             rows["gains"].append(jsonio.dumps(e.gains))
-    gain_cols = sorted({g for r in tuned.values() for b in r.bounds for g in [b.name]})
+    gain_cols = sorted({b.name for reps in tuned.values() for r in reps for b in r.bounds})
     arrays = {k: pa.array(v) for k, v in rows.items()}
     for g in gain_cols:
         arrays[f"tracker.{g}"] = pa.array(
@@ -451,5 +465,5 @@ def tune_budget(
         {**run_kwargs, "progress": None},
         on_generation,
     )
-    write_tuning(dest, {tracker: res})
+    write_tuning(dest, {tracker: [res]})
     return res, dest

@@ -19,26 +19,31 @@ speed controller, …) without ``courses``/``speeds_kmh`` and with a ``study`` s
       uncertainty:                    # plant variants every tuned gain also runs on
         - {name: "Cα ×0.9", plant: {cornering_stiffness_scale: 0.9}}
         - {name: "mass +10 %", plant: {mass_delta_kg: 141}}
+      conditions:                     # the held-out test again under each (own folder)
+        - {name: "EKF, no GNSS", estimator: ekf, sensors: {gnss_hz: 0}, seeds: 5}
       margin: 0.05                    # relative margin below which two trackers tie
       rank_by: {tracking: rms_cte, recovery: recovery_distance}
 
-``pathbench study FILE`` tunes each tracker (:mod:`pathbench.studies.optimiser`: same optimiser,
-budget, seed and objective for all; every evaluation an ordinary job in
-``<out>/tune/<tracker>/``), then runs the tuned gains on every train and test block ×
-start × (nominal + each variant) into ``<out>`` itself — an ordinary results folder whose
-``metrics.parquet`` has the columns ``split`` (train | test) and ``variant`` — and writes
-``study.json`` (tuned gains, budgets, objective) and ``tune.parquet`` (every evaluation).
-Every stage resumes: a rerun runs only what is missing.
+``pathbench study FILE`` tunes each tracker (:mod:`pathbench.studies.optimiser`: same
+optimiser, budget, seeds and objective for all; every evaluation an ordinary job in
+``<out>/tune/<tracker>/``, replicate *k* of ``tuning.replicates`` in
+``<out>/tune/<tracker>.seed<s>/``; the tuned gains are the replicate with the lowest J),
+then runs the tuned gains on every train and test block × start × (nominal + each
+variant) into ``<out>`` itself — an ordinary results folder whose ``metrics.parquet``
+has the columns ``split`` (train | test) and ``variant`` — and writes ``study.json``
+(tuned gains, budgets, objective) and ``tune.parquet`` (every evaluation); then the
+held-out test with every replicate's gains (``<out>/replicates/``) and under each
+condition (``<out>/conditions/<name>/``; :mod:`pathbench.studies.conditions`). Every
+stage resumes: a rerun runs only what is missing. Running it is
+:mod:`pathbench.studies.study_run`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
-from typing import Any, Protocol
+from typing import Any
 
 from pathbench.campaign.files import campaign_file, load_with_includes, located, merge, plain
 from pathbench.campaign.job import Job
@@ -47,16 +52,8 @@ from pathbench.core.config import build
 from pathbench.core.errors import ConfigError
 from pathbench.core.registry import suggest
 from pathbench.core.yamlio import LocatedDict, LocatedList, error
-from pathbench.execution.runner import Progress, run_campaign
-from pathbench.studies.optimiser import (
-    Generation,
-    Objective,
-    TuneResult,
-    TuneSettings,
-    as_campaign,
-    tune_tracker,
-    write_tuning,
-)
+from pathbench.studies.conditions import Condition, parse_conditions
+from pathbench.studies.optimiser import Objective, TuneSettings, as_campaign
 from pathbench.studies.study_keys import (
     BLOCK_KEYS,
     RANK_BY,
@@ -104,6 +101,8 @@ class Study:
     resolved : dict
         The whole study file as plain data (includes merged): the ``campaign.yaml`` of its
         results folder.
+    conditions : tuple of Condition
+        The conditions the held-out test also runs under (:mod:`pathbench.studies.conditions`).
     """
 
     name: str
@@ -118,17 +117,33 @@ class Study:
     rank_by: dict[str, str]
     trackers: tuple[str, ...] = field(default=())
     resolved: dict[str, Any] = field(default_factory=dict, repr=False)
+    conditions: tuple[Condition, ...] = field(default=())
 
-    def campaign(self, blocks: list[Block], variant: tuple[str, Any] | None = None) -> Campaign:
-        """The jobs of ``blocks`` (each with ``split``, ``variant`` and ``start`` columns)."""
+    def campaign(
+        self,
+        blocks: list[Block],
+        variant: tuple[str, Any] | None = None,
+        extra: LocatedDict | None = None,
+    ) -> Campaign:
+        """The jobs of ``blocks`` (each with ``split``, ``variant`` and ``start`` columns);
+        ``extra``: campaign keys that replace the file's (a condition's; its ``sim`` keys
+        on top of the start's)."""
         jobs: list[Job] = []
         first: Campaign | None = None
         vname, plant = variant or (NOMINAL, None)
+        extra = extra or located(self.base, {})
         for b in blocks:
             for s in b.starts:
+                sim = self.starts[s]
+                if isinstance(extra.get("sim"), dict):
+                    sim = merge(located(self.base, {"sim": sim}), extra)["sim"]
                 over = located(
-                    self.base, {"courses": b.courses, "speeds_kmh": b.speeds, "sim": self.starts[s]}
+                    self.base, {"courses": b.courses, "speeds_kmh": b.speeds, "sim": sim}
                 )
+                for k, v in extra.items():
+                    if k != "sim":
+                        over[k] = v
+                        over.lines[k] = extra.line_of(k) or 0
                 if plant is not None:
                     over["plant"] = plant
                 if b.profile is not None:
@@ -220,7 +235,10 @@ def load_study(path: str | FsPath) -> Study:
     study.campaign(study.test)
     for v in study.variants[1:]:
         study.campaign(study.blocks[:1], v)
-    return dataclasses.replace(study, trackers=trackers, resolved=plain(raw))
+    conditions = parse_conditions(node)
+    for c in conditions:
+        study.campaign(study.test, extra=c.keys)
+    return dataclasses.replace(study, trackers=trackers, resolved=plain(raw), conditions=conditions)
 
 
 def _starts(node: LocatedDict) -> dict[str, LocatedDict]:
@@ -347,134 +365,3 @@ def _rank_by(node: LocatedDict) -> dict[str, str]:
             )
         out[str(k)] = str(v)
     return out
-
-
-# --------------------------------------------------------------------------- running
-@dataclass
-class StudyResult:
-    """What a study did: the tuning of each tracker and the evaluation folder."""
-
-    out: FsPath
-    tuned: dict[str, TuneResult]
-    evaluation: Any = None
-    wall_s: float = 0.0
-    stages: dict[str, float] = field(default_factory=dict)
-
-
-class StudyProgress(Progress, Protocol):
-    """What :func:`run_study` reports its evaluation stage to: a campaign's progress, told
-    first how many of the jobs already done it took from the study's own tuning."""
-
-    def reused(self, n: int, source: str) -> None: ...
-
-
-def run_study(
-    study: Study,
-    out: str | FsPath | None = None,
-    *,
-    progress: StudyProgress | None = None,
-    on_stage: Callable[[str], None] | None = None,
-    on_generation: Callable[[Generation], None] | None = None,
-    **run_kwargs: Any,
-) -> StudyResult:
-    """Tune every tracker on the training set (equal budgets), then run the tuned gains on
-    train and test, nominal and perturbed (see the module docstring).
-
-    ``on_stage`` is told each stage in words, ``on_generation`` each generation of a
-    tuning (:class:`~pathbench.studies.optimiser.Generation`), ``progress`` the evaluation stage's
-    jobs (after :meth:`StudyProgress.reused`: the records copied from the tuning)."""
-    dest = FsPath(out) if out else FsPath("results") / study.name
-    dest.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    result = StudyResult(dest, {})
-    with _shared_cluster(run_kwargs) as kwargs:
-        train = study.campaign(study.train)
-        for trk in study.trackers:
-            if on_stage:
-                on_stage(
-                    f"tuning {trk}: {study.tuning.budget} evaluations of "
-                    f"{sum(1 for j in train.jobs if contestant(j) == trk)} "
-                    "training runs"
-                )
-            t1 = time.perf_counter()
-            result.tuned[trk] = tune_tracker(
-                train,
-                trk,
-                study.tuning,
-                study.objective,
-                dest / "tune" / trk,
-                {**kwargs, "progress": None},
-                on_generation,
-            )
-            result.stages[f"tune {trk}"] = time.perf_counter() - t1
-        write_tuning(dest, result.tuned)
-        evaluation = evaluation_campaign(study, {t: r.best.gains for t, r in result.tuned.items()})
-        reused = _reuse_tuning_runs(dest, evaluation)
-        if on_stage:
-            on_stage(
-                f"evaluating the tuned gains: {len(evaluation)} runs (train and test, "
-                f"{len(study.variants)} plant variants; {reused} nominal training runs "
-                "taken from the tuning)"
-            )
-        if progress is not None and reused:
-            progress.reused(reused, "this study's tuning")
-        t1 = time.perf_counter()
-        result.evaluation = run_campaign(evaluation, dest, force=True, progress=progress, **kwargs)
-        result.stages["evaluate"] = time.perf_counter() - t1
-    result.wall_s = time.perf_counter() - t0
-    from pathbench.studies.summary import write_summary
-
-    write_summary(dest, study, result)
-    return result
-
-
-def _reuse_tuning_runs(dest: FsPath, evaluation: Campaign) -> int:
-    """Copy into ``dest`` the records of evaluation jobs the tuning already ran (the tuned
-    point on the nominal training set: same job ids), so no job runs twice. They have no
-    trace (tuning keeps none); the report's figures use the other runs."""
-    from pathbench.results.store import ResultsDir
-
-    res = ResultsDir(dest)
-    ids = [j.job_id for j in evaluation.jobs]
-    return sum(
-        res.adopt(ResultsDir(p), ids) for p in sorted((dest / "tune").glob("*")) if p.is_dir()
-    )
-
-
-def evaluation_campaign(study: Study, gains: dict[str, dict[str, float]]) -> Campaign:
-    """Every tracker at its tuned ``gains`` on every block, start and plant variant."""
-    from pathbench.studies.optimiser import with_params
-
-    jobs: list[Job] = []
-    first = None
-    for variant in study.variants:
-        camp = study.campaign(list(study.blocks), variant)
-        first = first or camp
-        for trk, g in gains.items():
-            jobs += with_params([j for j in camp.jobs if contestant(j) == trk], trk, g)
-    assert first is not None
-    return as_campaign(first, study.name, jobs)
-
-
-class _shared_cluster:
-    """With ``executor: dask`` and no address, one local cluster for every stage (instead
-    of one per generation); otherwise the run arguments as they are."""
-
-    def __init__(self, kwargs: dict[str, Any]) -> None:
-        self.kwargs = dict(kwargs)
-        self._ctx: Any = None
-
-    def __enter__(self) -> dict[str, Any]:
-        if self.kwargs.get("executor") == "dask" and not self.kwargs.get("address"):
-            import os
-
-            from pathbench.execution.dask import dask_client
-
-            self._ctx = dask_client(None, self.kwargs.get("workers") or os.cpu_count() or 1)
-            client = self._ctx.__enter__()
-            self.kwargs["address"] = client.scheduler.address
-        return self.kwargs
-
-    def __exit__(self, *exc: object) -> None:
-        if self._ctx is not None:
-            self._ctx.__exit__(*exc)

@@ -30,6 +30,12 @@ STUDY_SECTION = {
     "uncertainty": Key("list", "`[]`",
                        "plant variants every tuned gain also runs on: `{name: …, plant: {…}}`, "
                        "`plant` takes the campaign's plant keys, one value each"),
+    "conditions": Key("list", "`[]`",
+                      "conditions the held-out test also runs under, each in its own folder: "
+                      "`{name: …, kind: …, <campaign keys>}` with `sim`, `plant`, `estimator`, "
+                      "`sensors`, `noise`, `road` or `seeds` (e.g. `{name: EKF, estimator: ekf, "
+                      "seeds: 5}`); `kind` (localisation, plant model, condition) is read from "
+                      "the keys when not given"),
     "margin": Key("float", "0.05", "relative margin below which two trackers tie, in [0, 1)"),
     "rank_by": Key("mapping", "`{tracking: rms_cte, recovery: recovery_distance}`",
                    "the metric each scenario's ranking uses"),

@@ -8,24 +8,16 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from pathbench.campaign.files import plain
-from pathbench.studies.study import Block, Study, StudyResult
+from pathbench.studies.optimiser import TuneResult
+from pathbench.studies.study import Block, Study
+from pathbench.studies.study_run import StudyResult
 
 
 def write_summary(dest: FsPath, study: Study, result: StudyResult) -> None:
     from pathbench.results.store import write_json
 
-    tuned = {}
-    for trk, r in result.tuned.items():
-        best = r.best
-        tuned[trk] = {
-            "gains": best.gains,
-            "objective": best.objective,
-            "evaluations": len(r.evaluations),
-            "bounds": {b.name: [b.low, b.high, b.scale] for b in r.bounds},
-            "at_bound": r.at_bound,
-            "history": [e.objective for e in r.evaluations],
-            "wall_s": r.wall_s,
-        }
+    tuned = {trk: _tuning(r) for trk, r in result.tuned.items()}
+    replicates = {trk: [_tuning(r) for r in reps] for trk, reps in result.replicates.items()}
     write_json(
         dest / "study.json",
         {
@@ -41,10 +33,29 @@ def write_summary(dest: FsPath, study: Study, result: StudyResult) -> None:
             "train": [_block_text(b) for b in study.train],
             "test": [_block_text(b) for b in study.test],
             "tuned": tuned,
+            "replicates": replicates,
+            "conditions": [
+                {"name": c.name, "kind": c.kind, "folder": f"conditions/{c.slug}"}
+                for c in study.conditions
+            ],
             "wall_s": result.wall_s,
             "stages": result.stages,
         },
     )
+
+
+def _tuning(r: TuneResult) -> dict[str, Any]:
+    best = r.best
+    return {
+        "seed": r.seed,
+        "gains": best.gains,
+        "objective": best.objective,
+        "evaluations": len(r.evaluations),
+        "bounds": {b.name: [b.low, b.high, b.scale] for b in r.bounds},
+        "at_bound": r.at_bound,
+        "history": [e.objective for e in r.evaluations],
+        "wall_s": r.wall_s,
+    }
 
 
 def _block_text(b: Block) -> dict[str, Any]:

@@ -18,4 +18,5 @@ from pathbench.report.sections import (  # noqa: F401  (registration)
     robustness,
     study,
     variants,
+    verdict_robustness,
 )
