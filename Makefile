@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 PB     := $(VENV)/bin/pathbench
 STAMP  := $(VENV)/.installed
 
-.PHONY: install lock docs run matched readme readme-check check demo smoke test lint bench clean
+.PHONY: install lock docs run study-full matched readme readme-check check demo smoke test lint bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -24,7 +24,9 @@ lock:
 	$(PYTHON) tools/write_constraints.py /tmp/pathbench-lock/bin/python constraints.txt
 
 ## the main job: the paper's campaigns (lateral, longitudinal, robustness), the fair
-## comparison study (equal-budget tuning, held-out test), their reports; all resumable.
+## comparison study in brief (compare_quick: every axis of a verdict on fewer cells), their
+## reports; all resumable. The full studies, whose verdicts the README's headline gives,
+## are make study-full.
 ## --force: after the campaigns or pathbench change, the folders are brought up to date
 ## (results whose job ids still match and that this code made are kept, the rest run)
 run: install
@@ -42,9 +44,20 @@ run: install
 	for t in pure_pursuit stanley pid lqr mpc; do \
 	  $(PB) analyze $$t --speed-kmh 10:50:9 --sweep extra_steer_delay=0:0.2:11 --check \
 	    --out results/analyze/$$t || exit 1; done
+	$(PB) study campaigns/compare_quick.yaml --out results/compare_quick
+	$(PB) report results/compare_quick
+	@$(PY) tools/run_time.py results/.run_started results/run.json compare_quick
+
+## the full comparison studies (the README's headline): every tracker tuned three times on
+## the e2o and on CommonRoad's vehicle 2, held-out nominal, perturbed, with every replicate's
+## gains, on the EKF (5 seeds, with and without GNSS) and on CommonRoad's multi-body model
+study-full: install
+	@mkdir -p results && date +%s > results/.study_started
 	$(PB) study campaigns/compare.yaml --out results/compare
 	$(PB) report results/compare
-	@$(PY) tools/run_time.py results/.run_started results/run.json
+	$(PB) study campaigns/compare_bmw320i.yaml --out results/compare_bmw320i
+	$(PB) report results/compare_bmw320i
+	@$(PY) tools/run_time.py results/.study_started results/study_full.json compare compare_bmw320i
 
 ## the matched baselines of the longitudinal campaign (PIDs tuned to the adaptive
 ## controllers' nominal responses), written into campaigns/fragments/longitudinal_matched.yaml

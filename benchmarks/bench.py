@@ -275,17 +275,21 @@ def campaign_runs(repeats: int) -> dict[str, float]:
 
 
 def study_run() -> dict[str, float]:
-    """Wall time [s] of the whole compare study (tuning included), from scratch, -j 2."""
+    """Wall time [s] of the compare study's tuning and evaluation (one tuning replicate, no
+    conditions: the study as it was before issue 29, the speed issue's baseline), from
+    scratch, -j 2. The full study's stages are timed by make study-full (study.json)."""
+    import dataclasses
     from pathlib import Path
 
     from pathbench.studies.study import load_study
     from pathbench.studies.study_run import run_study
 
     root = Path(__file__).resolve().parent.parent
+    st = load_study(root / "campaigns" / "compare.yaml")
+    st = dataclasses.replace(st, tuning=dataclasses.replace(st.tuning, replicates=1), conditions=())
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        res = run_study(load_study(root / "campaigns" / "compare.yaml"), Path(tmp) / "c",
-                        workers=2)  # fmt: skip
+        res = run_study(st, Path(tmp) / "c", workers=2)
         out = {"total": time.perf_counter() - t0}
         out.update(res.stages)
         out["evaluations"] = float(sum(len(r.evaluations) for r in res.tuned.values()))

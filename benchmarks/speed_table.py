@@ -138,7 +138,8 @@ def speed_block(bench: dict, memory: dict, base: dict) -> str:
     if study:
         tune = sum(v for k, v in study.items() if k.startswith("tune "))
         rows.append((
-            "the comparison study `campaigns/compare.yaml` from scratch, `-j 2` (target < 3 min)",
+            "the comparison study `campaigns/compare.yaml`, one tuning replicate and no "
+            "conditions (its protocol before issue 29), from scratch, `-j 2` (target < 3 min)",
             f"{_s(study['total'])}: tuning {_s(tune)} ({study['evaluations']:.0f} evaluations; "
             + ", ".join(f"{k[5:]} {v:.1f} s" for k, v in study.items() if k.startswith("tune "))
             + f"), evaluation {_s(study['evaluate'])} ({study['jobs']:.0f} runs)",

@@ -198,6 +198,22 @@ def test_recovery_metrics_of_a_damped_return():
     assert m2["recovery_time"] == 0.0 and m2["recovery_overshoot"] == 0.0
 
 
+def test_a_band_entry_too_late_to_stay_2_s_is_no_recovery():
+    """Regression (issue 29's review): a run that enters the band less than the 2 s hold
+    before its end used to count as recovered there; EKF runs that never settled got a
+    recovery distance of nearly the course's length, which decided verdicts."""
+    path = build_course("straight").path
+    n = 2001  # 40 s at 0.02 s
+    t = np.linspace(0.0, 40.0, n)
+    late = np.where(t < 39.0, 0.5, 0.05)  # in the band for the last second only
+    m = metrics.compute(synthetic(n, cte=late), path)
+    assert math.isnan(m["recovery_time"]) and math.isnan(m["recovery_distance"])
+    held = np.where(t < 38.0, 0.5, 0.05)  # the last 2 s: a recovery at 38 s
+    assert metrics.compute(synthetic(n, cte=held), path)["recovery_time"] == pytest.approx(
+        38.0, abs=0.021
+    )
+
+
 def test_recovery_that_never_settles_is_nan_and_scenarios_are_columns():
     from pathbench.campaign.schema import loads_campaign
 

@@ -37,8 +37,8 @@ BLOCKS = re.findall(r"^```(\w*)\n(.*?)^```", README, re.S | re.M)
 
 #: commands in the README that this test does not run, and why
 NOT_RUN = {
-    "make run": "the main job (the paper campaigns and the compare study, ~5 min): run by "
-    "hand; its parts are tested",
+    "make run": "the main job (the paper campaigns and the comparison study in brief, ~6 min): "
+    "run by hand; its parts are tested",
     "make test": "this test suite itself",
     "make lint": "run by CI (.ci/run)",
     "make smoke": "run by CI (.ci/run); `pathbench run campaigns/smoke.yaml` is an example here",
@@ -247,7 +247,8 @@ def test_the_generated_blocks_have_their_markers_once():
 
     st = _speed_table()
     for a, b in ((rd.START, rd.END), (rd.HEAD_START, rd.HEAD_END), (rd.RUN_START, rd.RUN_END),
-                 (rd.TEST_START, rd.TEST_END), (st.START, st.END)):  # fmt: skip
+                 (rd.TEST_START, rd.TEST_END), (rd.STUDY_START, rd.STUDY_END),
+                 (st.START, st.END)):  # fmt: skip
         assert README.count(a) == 1 and README.count(b) == 1
         assert README.index(a) < README.index(b)
     readme = (ROOT / "README.md").read_text(encoding="utf-8")

@@ -94,7 +94,7 @@ def test_replicate_rows_select_each_replicates_gains():
 def test_combine_names_the_axes_that_disagree():
     a, b, c = (Verdict(t, t, (t,)) for t in ("lqr", "mpc", "pp"))
     kinds = {"nominal": "nominal", "EKF": "localisation", "MB": "plant model"}
-    assert combine({"nominal": a, "EKF": b, "MB": c}, kinds).label == "depends on: EKF, MB"
+    assert combine({"nominal": a, "EKF": b, "MB": c}, kinds).label == "depends on: EKF; MB"
     assert combine({"nominal": a, "EKF": b}, kinds).label == "localisation-dependent"
 
 
@@ -114,3 +114,19 @@ def test_kendall_tau_and_the_transfer_table():
     tie = rows({"lqr": 0.0200, "mpc": 0.0201, "pp": 0.040})
     t = transfer_table(ours, tie, [CELL], "rms_cte", 0.05)
     assert t.loc["c 30", "same winner"] == "a tie on MB, not a contradiction"
+
+
+def test_the_true_state_verdict_comes_apart_from_the_estimators_and_a_blind_axis_is_said():
+    nominal = rows({"lqr": 0.010, "mpc": 0.020})
+    soft = pd.concat([nominal.assign(variant="nominal"),
+                      rows({"lqr": 0.011, "mpc": 0.025}, variant="soft")])  # fmt: skip
+    lost = pd.concat([rows({"lqr": 1.0, "mpc": 1.0}, seed=s).assign(status="diverged")
+                      for s in range(5)])  # fmt: skip
+    axes = [Axis("EKF", "localisation", [lost]), Axis("nominal", "nominal", [nominal]),
+            Axis("perturbed cars", "perturbed cars", [soft])]  # fmt: skip
+    tbl, _ = robustness_table(axes, [CELL], "rms_cte", 0.05)
+    assert list(tbl.columns) == ["nominal", "perturbed cars", "true state: all axes", "EKF",
+                                 "overall"]  # fmt: skip
+    row = tbl.loc["c 30"]
+    assert row["true state: all axes"] == "lqr" and row["EKF"] == "none finished"
+    assert row["overall"] == "lqr (none finished: EKF)"

@@ -482,3 +482,9 @@ def test_replicated_tuning_and_the_conditions_of_the_held_out_test(tiny, tmp_pat
     assert head + " overall |" in md
     assert "### transfer to CommonRoad ST (tracking, test set)" in md
     assert "### wins and ties per axis (recovery, test set)" in md
+    # the README's headline is cut from such a report: per axis, tracking and recovery
+    from pathbench.report.readme import HEAD_END, HEAD_START, headline_block
+
+    block = headline_block({"compare": out / "report"})  # the second car's report is optional
+    assert block.startswith(HEAD_START) and block.endswith(HEAD_END)
+    assert block.count("| tracker (wins / ties) | nominal | perturbed cars | replicates (2) |") == 2

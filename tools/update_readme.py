@@ -48,14 +48,16 @@ def blocks(root: Path) -> list[tuple[str, tuple[str, str], Callable[[], str]]]:
     from pathbench.report import readme as rd
 
     res = root / "results"
-    folders = ("compare", "paper", "longitudinal", "identify", "robustness", "long_drive")
+    folders = ("compare", "paper", "longitudinal", "identify", "robustness", "long_drive",
+               "compare_bmw320i")  # fmt: skip
     reports = [res / f"{n}/report" for n in folders]
     out = []
     if (reports[0] / "report.md").is_file() and (reports[1] / "report.md").is_file():
         out.append(("findings (results/*/report)", (rd.START, rd.END),
                     lambda: rd.findings_block(*reports)))  # fmt: skip
         out.append(("headline (results/compare/report)", (rd.HEAD_START, rd.HEAD_END),
-                    lambda: rd.headline_block(reports[0])))  # fmt: skip
+                    lambda: rd.headline_block({"compare": reports[0],
+                                               "compare_bmw320i": reports[-1]})))  # fmt: skip
     timed = (("make run time (results/run.json)", "run.json", rd.run_time_text,
               (rd.RUN_START, rd.RUN_END)),
              ("make test time (results/test.json)", "test.json", rd.test_time_text,
@@ -108,7 +110,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     found = blocks(args.root)
     if not found:
-        print(f"no results in {args.root / 'results'}: run make run (and make bench) first")
+        print(
+            f"no results in {args.root / 'results'}: run make run, make study-full (and make "
+            "bench) first"
+        )
     stale, filled = [], []
     for page in pages(args.root):
         old = page.read_text(encoding="utf-8")

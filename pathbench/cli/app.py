@@ -336,8 +336,9 @@ def study(
 ) -> None:
     """Tune every tracker alike, then test the tuned gains.
 
-    Tunes each tracker with the same budget on the training set, then runs the tuned gains
-    on held-out courses and speeds, nominal and perturbed (resumable).
+    Tunes each tracker with the same budget on the training set (every replicate's seed),
+    then runs the tuned gains on held-out courses and speeds, nominal and perturbed, with
+    every replicate's gains and under each of the study's conditions (resumable).
     """
     from pathbench.studies.study import load_study
     from pathbench.studies.study_run import run_study
@@ -347,9 +348,12 @@ def study(
         raise ConfigError(f"must be >= 1, got {jobs}", key="-j")
     target = out or FsPath("results") / st.name
     stage = (lambda _m: None) if quiet else say
+    reps = st.tuning.replicates
     stage(
         f"study {st.name}: {len(st.trackers)} trackers, each tuned with "
-        f"{st.tuning.budget} evaluations → {target}"
+        f"{st.tuning.budget} evaluations"
+        + (f" × {reps} replicates" if reps > 1 else "")
+        + f" → {target}"
     )
 
     try:
@@ -367,9 +371,11 @@ def study(
         sys.stderr.write("pathbench: interrupted; finished runs are saved, rerun to resume\n")
         raise typer.Exit(130) from None
     show(tuned_table(res.tuned, st.tuning.budget))
+    more = (["replicates/"] if reps > 1 else []) + [f"conditions/{c.slug}/" for c in st.conditions]
     console.print(
         f"study took {res.wall_s:.1f} s; wrote {target}/study.json, "
-        f"{target}/tune.parquet, {target}/metrics.parquet",
+        f"{target}/tune.parquet, {target}/metrics.parquet"
+        + (f" and the folders {', '.join(more)}" if more else ""),
         markup=False,
     )
     raise typer.Exit(res.evaluation.exit_code if res.evaluation else 0)

@@ -136,8 +136,11 @@ def recovery_of(tr: Trace, ctx: MetricContext) -> Recovery | None:
     # runs of consecutive samples inside the band: [starts[k], stops[k])
     edges = np.diff(np.concatenate([[0], inside.astype(np.int8), [0]]))
     starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    # the whole hold must be seen: an entry too close to the end of the run to stay 2 s is
+    # no recovery (it counted as one until issue 29's review: late "recoveries" of runs
+    # that never settled, on the EKF, decided verdicts)
     for a, b in zip(starts, stops, strict=True):
-        if b == len(t) or t[b - 1] - t[a] >= ctx.recovery_hold:
+        if t[b - 1] - t[a] >= ctx.recovery_hold - 1e-9:
             end = int(np.searchsorted(t, t[a] + ctx.recovery_hold, side="right"))
             return Recovery(int(a), min(end, len(t)), side)
     return Recovery(None, len(t), side)

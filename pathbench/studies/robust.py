@@ -15,11 +15,12 @@ The **overall** verdict names a winner only when every axis names the same one. 
 trackers best in each axis share at least one, the cell is a tie among all of them; when
 they share none, the cell depends on the axis: **plant-dependent** (a plant model or the
 perturbed cars disagree), **localisation-dependent**, **optimiser-dependent**, or ``depends
-on: …`` naming the axes.
+on: …`` naming the axes (separated by ``;``: an axis's name may hold a comma).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -35,6 +36,10 @@ DEPENDENT = {
     "localisation": "localisation-dependent",
     "replicates": "optimiser-dependent",
 }
+
+
+#: the column of the verdict that survives every axis with the true state
+TRUE_STATE = "true state: all axes"
 
 
 @dataclass(frozen=True)
@@ -94,6 +99,12 @@ def combine(verdicts: Mapping[str, Verdict], kinds: Mapping[str, str]) -> Verdic
     lacking = [k for k, v in verdicts.items() if not v.complete]
     if lacking:
         return Verdict("incomplete: " + ", ".join(lacking), complete=False)
+    blind = [k for k, v in verdicts.items() if not v.best and not v.depends]
+    if blind and len(blind) < len(verdicts):
+        # an axis where no tracker finished ranks nobody: judged on the others, and said
+        rest = combine({k: v for k, v in verdicts.items() if k not in blind}, kinds)
+        note = f" (none finished: {', '.join(blind)})"
+        return dataclasses.replace(rest, label=rest.label + note)
     vs = list(verdicts.values())
     winners = {v.winner for v in vs}
     if len(winners) == 1 and None not in winners:
@@ -112,7 +123,7 @@ def combine(verdicts: Mapping[str, Verdict], kinds: Mapping[str, str]) -> Verdic
     words = {DEPENDENT.get(kinds.get(k, ""), "") for k in off}
     if len(words) == 1 and "" not in words:
         return Verdict(words.pop(), None, union, depends=tuple(off))
-    return Verdict("depends on: " + ", ".join(off), None, union, depends=tuple(off))
+    return Verdict("depends on: " + "; ".join(off), None, union, depends=tuple(off))
 
 
 def replicate_rows(
@@ -169,13 +180,25 @@ def robustness_table(
     """Per cell, each axis's verdict and the overall one (a table whose columns are the
     axes' names and ``overall``), and the verdicts themselves (cell label → axis → verdict).
 
-    The first axis is the reference the disagreements are named against (the nominal)."""
+    The first axis is the reference the disagreements are named against (the nominal). When
+    the study has localisation axes and others, the verdict that survives every axis with
+    the true state comes before the estimators' columns (:data:`TRUE_STATE`), so that the
+    verdict with a perfect state and the one with an estimator are never one verdict."""
+    axes = [a for a in axes if a.kind != "localisation"] + [
+        a for a in axes if a.kind == "localisation"
+    ]
     kinds = {a.name: a.kind for a in axes}
+    true_state = [a.name for a in axes if a.kind != "localisation"]
+    split = 1 < len(true_state) < len(axes)
     lines, verdicts = [], {}
     for key in cells:
         label = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in key.values())
         per = {a.name: judge_axis(a, key, metric, margin) for a in axes}
-        per["overall"] = combine(per, kinds)
+        if split:  # the verdict with the true state, then the estimators' columns
+            ts = combine({k: per[k] for k in true_state}, kinds)
+            per = {**{k: per[k] for k in true_state}, TRUE_STATE: ts,
+                   **{k: v for k, v in per.items() if k not in true_state}}  # fmt: skip
+        per["overall"] = combine({k: v for k, v in per.items() if k != TRUE_STATE}, kinds)
         verdicts[label] = per
         lines.append({"cell": label, **{k: v.label for k, v in per.items()}})
     tbl = pd.DataFrame(lines)

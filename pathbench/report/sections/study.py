@@ -19,9 +19,10 @@ def study(ctx, doc) -> None:
     obj = st["objective"]
     doc.text(
         "## Equal-budget tuning\n\n"
-        f"Every tracker was tuned by the same optimiser (SciPy differential evolution, seed "
-        f"{st['tuning']['seed']}, population {st['tuning']['population']}) with the same "
-        f"budget of **{st['budget']} closed-loop evaluations of the training set**, on the "
+        f"Every tracker was tuned by the same optimiser (SciPy differential evolution, "
+        f"{_seeds(st['tuning'])}, population {st['tuning']['population']}) with the same "
+        f"budget of **{st['budget']} closed-loop evaluations of the training set**"
+        f"{_per_replicate(st['tuning'])}, on the "
         f"same objective: J = mean over scenarios of the mean over runs of "
         f"ln {obj['accuracy']} + {obj['comfort_weight']:g} · ln {obj['comfort']} (a run "
         "that does not finish makes J infinite). Gains at an end of their search range are "
@@ -47,6 +48,7 @@ def study(ctx, doc) -> None:
             }
         )
     doc.table("Tuned gains", pd.DataFrame(rows).set_index("tracker"))
+    _replicates(doc, st)
     hist = {t: [np.inf if x is None else x for x in v["history"]] for t, v in st["tuned"].items()}
     doc.figure(
         "tuning_history",
@@ -54,6 +56,60 @@ def study(ctx, doc) -> None:
         "best objective so far against the evaluations spent (equal budgets)",
     )
     _train_vs_test(ctx, doc)
+
+
+def _seeds(tuning: dict) -> str:
+    n, s0 = int(tuning.get("replicates", 1)), int(tuning["seed"])
+    return f"seed {s0}" if n == 1 else f"seeds {s0}–{s0 + n - 1}"
+
+
+def _per_replicate(tuning: dict) -> str:
+    n = int(tuning.get("replicates", 1))
+    return "" if n == 1 else f" in each of {n} replicates (the tuned gains: the lowest J)"
+
+
+def _replicates(doc, st) -> None:
+    """Each tracker's tuning replicates: the gains and J of every seed, their spread, which
+    one is the tuned gains, and what each replicate's evaluations say against it."""
+    reps = st.get("replicates") or {}
+    if max((len(v) for v in reps.values()), default=0) < 2:
+        return
+    rows = []
+    for trk, rs in reps.items():
+        js = [np.inf if r["objective"] is None else r["objective"] for r in rs]
+        chosen = st["tuned"][trk].get("seed")
+        for r, j in zip(rs, js, strict=True):
+            rows.append(
+                {
+                    "tracker": trk,
+                    "seed": f"{r['seed']}" + (" (tuned gains)" if r["seed"] == chosen else ""),
+                    "gains": ", ".join(f"{k} = {v:.4g}" for k, v in r["gains"].items()),
+                    "J": "∞" if not np.isfinite(j) else f"{j:.3f}",
+                    "evidence": "; ".join(tuning_flags(r["history"])) or "-",
+                }
+            )
+        fin = [j for j in js if np.isfinite(j)]
+        spread = {
+            k: (min(r["gains"][k] for r in rs), max(r["gains"][k] for r in rs))
+            for k in rs[0]["gains"]
+        }
+        rows.append(
+            {
+                "tracker": trk,
+                "seed": "spread",
+                "gains": ", ".join(f"{k} {lo:.3g}–{hi:.3g}" for k, (lo, hi) in spread.items()),
+                "J": f"{max(fin) - min(fin):.3f}" if len(fin) > 1 else "-",
+                "evidence": "-",
+            }
+        )
+    doc.table(
+        "Tuning replicates",
+        pd.DataFrame(rows).set_index("tracker"),
+        f"Every tracker tuned {max(len(v) for v in reps.values())} times with the same budget, "
+        "seeds apart; the replicate with the lowest J gives the tuned gains. The spread row "
+        "gives each gain's range over the replicates and J's (max − min): a wide gain range "
+        "with a small J range is a flat objective, where the gains found say little.",
+    )
 
 
 def tuning_flags(history: list[float | None]) -> list[str]:
