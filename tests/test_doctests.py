@@ -14,7 +14,8 @@ MODULES = ("pathbench.core.jsonio", "pathbench.core.registry", "pathbench.sim.ru
            "pathbench.model.vehicle.params", "pathbench.model.vehicle_files",
            "pathbench.control.trackers.base", "pathbench.campaign.schema",
            "pathbench.execution.runner", "pathbench.studies.verdicts",
-           "pathbench.report.sections.study", "pathbench.studies.optimiser")  # fmt: skip
+           "pathbench.report.sections.study", "pathbench.studies.optimiser",
+           "pathbench.studies.robust", "pathbench.studies.conditions")  # fmt: skip
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -106,10 +106,11 @@ def test_kendall_tau_and_the_transfer_table():
     t = transfer_table(ours, theirs, [CELL], "rms_cte", 0.05)
     row = t.loc["c 30"]
     assert row["order on bicycle"] == "lqr < mpc < pp" and row["order on MB"] == "mpc < lqr < pp"
-    assert row["Kendall τ"] == f"{1 / 3:.2f}"
+    assert row["Kendall τ (both finished)"] == f"{1 / 3:.2f} (3)"
     assert row["same winner"] == "no: plant-dependent"
     t = transfer_table(ours, ours, [CELL], "rms_cte", 0.05)
-    assert t.loc["c 30", "same winner"] == "yes" and t.loc["c 30", "Kendall τ"] == "1.00"
+    assert t.loc["c 30", "same winner"] == "yes"
+    assert t.loc["c 30", "Kendall τ (both finished)"] == "1.00 (3)"
     # a winner on one plant that shares the best place on the other is no contradiction
     tie = rows({"lqr": 0.0200, "mpc": 0.0201, "pp": 0.040})
     t = transfer_table(ours, tie, [CELL], "rms_cte", 0.05)
@@ -130,3 +131,16 @@ def test_the_true_state_verdict_comes_apart_from_the_estimators_and_a_blind_axis
     row = tbl.loc["c 30"]
     assert row["true state: all axes"] == "lqr" and row["EKF"] == "none finished"
     assert row["overall"] == "lqr (none finished: EKF)"
+
+
+def test_lost_runs_and_the_order_name_what_did_not_finish():
+    from pathbench.studies.robust import lost_runs
+
+    ours = rows({"lqr": 0.010, "mpc": 0.020, "pp": 0.040})
+    theirs = rows({"lqr": 0.030, "mpc": 0.020, "pp": 0.050}).assign(status=["diverged", "ok", "ok"])
+    t = transfer_table(ours, theirs, [CELL], "rms_cte", 0.05)
+    assert t.loc["c 30", "order on MB"] == "mpc < pp; not finished: lqr"
+    assert t.loc["c 30", "Kendall τ (both finished)"] == "1.00 (2)"
+    lost = lost_runs([Axis("nominal", "nominal", [ours]), Axis("MB", "plant model", [theirs])],
+                     [CELL], "rms_cte")  # fmt: skip
+    assert lost.loc["lqr", "MB"] == "1 / 1" and lost.loc["lqr", "nominal"] == "0 / 1"

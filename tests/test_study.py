@@ -254,7 +254,8 @@ claims:
         ("      speeds_kmh: [20]", "      speeds_kmh: [20]\n      starts: [of]",
          "study.train[0].starts: unknown start 'of'", 16),
         ("budget: 10,", "budget: 12,", "study.tuning.budget", 19),
-        ("seed: 3}", "seed: 3, objective: {comfort: jerk}}", "study.tuning.objective.comfort", 19),
+        ("replicates: 1}", "replicates: 1, objective: {comfort: jerk}}",
+         "study.tuning.objective.comfort", 19),
         ("    offset: {initial_offset: 0.4}", "    offset: {initial_ofset: 0.4}",
          "study.starts.offset.initial_ofset: unknown start setting", 11),
     ],
@@ -478,8 +479,10 @@ def test_replicated_tuning_and_the_conditions_of_the_held_out_test(tiny, tmp_pat
     assert [r["seed"] for r in summary["replicates"]["stanley"]] == [3, 4]
     build_report(out)
     md = (out / "report" / "report.md").read_text()
-    head = "| cell | nominal | perturbed cars | replicates (2) | EKF, no GNSS | CommonRoad ST |"
-    assert head + " overall |" in md
+    head = ("| cell | nominal | perturbed cars | replicates (2) | CommonRoad ST | true state: all "
+            "axes | EKF, no GNSS | overall |")  # fmt: skip
+    assert head in md
+    assert "### runs lost per axis (tracking, test set)" in md
     assert "### transfer to CommonRoad ST (tracking, test set)" in md
     assert "### wins and ties per axis (recovery, test set)" in md
     # the README's headline is cut from such a report: per axis, tracking and recovery

@@ -283,3 +283,22 @@ def test_better_than_is_the_tie_rule_on_the_pair_over_held_out_cells(tmp_path: P
     # u — b leads on the soft plant: not better either; the min over seeds would say 'a'
     assert got["a_better"][0] == NOT and got["a_better"][1].startswith("better in 0 of 2")
     assert got["a_better_train"] == (HOLDS, "better in 1 of 1 comparisons")
+
+
+def test_a_tracker_that_lost_seeds_does_not_win_on_its_finished_ones():
+    """Issue 29's review: with failed seeds the interval used to collapse to the median,
+    which could call a win for a tracker that diverged in 2 of 5 seeds."""
+    import numpy as np
+
+    from pathbench.studies.verdicts import judge
+
+    a = [0.10, 0.11, 0.12, np.inf, np.inf]  # median 0.12, two seeds lost
+    b = [0.30, 0.31, 0.32, 0.33, 0.34]
+    cell = pd.DataFrame({"tracker": ["a"] * 5 + ["b"] * 5, "seed": list(range(5)) * 2,
+                         "status": ["ok"] * 3 + ["diverged"] * 2 + ["ok"] * 5,
+                         "rms_cte": [*a[:3], 1.0, 1.0, *b]})  # fmt: skip
+    v = judge(cell, "rms_cte")
+    assert v.basis == "seeds (5)" and v.intervals["a"][1] == float("inf")
+    assert v.label == "tie: a ≈ b"
+    sure = cell.assign(status="ok", rms_cte=[0.1, 0.11, 0.12, 0.13, 0.14, *b])
+    assert judge(sure, "rms_cte").label == "a"

@@ -61,7 +61,9 @@ def blocks(root: Path) -> list[tuple[str, tuple[str, str], Callable[[], str]]]:
     timed = (("make run time (results/run.json)", "run.json", rd.run_time_text,
               (rd.RUN_START, rd.RUN_END)),
              ("make test time (results/test.json)", "test.json", rd.test_time_text,
-              (rd.TEST_START, rd.TEST_END)))  # fmt: skip
+              (rd.TEST_START, rd.TEST_END)),
+             ("make study-full time (results/study_full.json)", "study_full.json",
+              rd.study_time_text, (rd.STUDY_START, rd.STUDY_END)))  # fmt: skip
     for name, file, text, marks in timed:
         if (res / file).is_file():
             record = json.loads((res / file).read_text(encoding="utf-8"))

@@ -261,6 +261,13 @@ def kendall_tau(a: Mapping[str, float], b: Mapping[str, float]) -> float:
     return float(res.statistic)
 
 
+def _order(values: Mapping[str, float]) -> str:
+    """``a < b < c; not finished: d, e`` (best first)."""
+    fin = [t for t, v in values.items() if np.isfinite(v)]
+    lost = [t for t, v in values.items() if not np.isfinite(v)]
+    return " < ".join(fin) + (f"; not finished: {', '.join(lost)}" if lost else "")
+
+
 def transfer_table(
     ours: pd.DataFrame,
     theirs: pd.DataFrame,
@@ -270,9 +277,10 @@ def transfer_table(
     names: tuple[str, str] = ("bicycle", "MB"),
 ) -> pd.DataFrame:
     """Per cell, the ranking on the plant the trackers were tuned on (``ours``: its nominal
-    rows) and on another (``theirs``), Kendall's τ between them, each plant's verdict, and
-    whether the winner is the same (a winner that changes with the plant is
-    ``plant-dependent``)."""
+    rows) and on another (``theirs``), Kendall's τ between them over the trackers that
+    finished on both (their number in brackets: shared failures would inflate τ), each
+    plant's verdict, and whether the winner is the same (a winner that changes with the
+    plant is ``plant-dependent``)."""
     lines = []
     for key in cells:
         label = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in key.values())
@@ -293,12 +301,15 @@ def transfer_table(
             same = f"a tie on {names[0] if a.winner is None else names[1]}, not a contradiction"
         else:
             same = "no: plant-dependent"
+        both = [t for t in a.values if np.isfinite(a.values[t]) and
+                np.isfinite(b.values.get(t, np.inf))]  # fmt: skip
+        tau = kendall_tau({t: a.values[t] for t in both}, {t: b.values[t] for t in both})
         lines.append(
             {
                 "cell": label,
-                f"order on {names[0]}": " < ".join(a.values),
-                f"order on {names[1]}": " < ".join(b.values),
-                "Kendall τ": f"{kendall_tau(a.values, b.values):.2f}",
+                f"order on {names[0]}": _order(a.values),
+                f"order on {names[1]}": _order(b.values),
+                "Kendall τ (both finished)": "-" if np.isnan(tau) else f"{tau:.2f} ({len(both)})",
                 f"verdict on {names[0]}": a.label,
                 f"verdict on {names[1]}": b.label,
                 "same winner": same,
@@ -306,3 +317,29 @@ def transfer_table(
         )
     tbl = pd.DataFrame(lines)
     return tbl.set_index("cell") if len(tbl) else tbl
+
+
+def lost_runs(
+    axes: Sequence[Axis], cells: Sequence[Mapping[str, object]], metric: str
+) -> pd.DataFrame:
+    """Per tracker and axis, the runs of ``cells`` that did not finish or never reached what
+    ``metric`` measures (``lost / runs``): what a tie or a dependent verdict may hide."""
+    out: dict[str, dict[str, str]] = {}
+    for ax in axes:
+        rows = pd.concat(list(ax.rows)) if ax.rows else pd.DataFrame()
+        if not len(rows):
+            continue
+        mask = np.zeros(len(rows), dtype=bool)
+        for key in cells:
+            m = np.ones(len(rows), dtype=bool)
+            for col, val in key.items():
+                m &= (rows[col] == val).to_numpy()
+            mask |= m
+        rows = rows[mask]
+        bad = (rows["status"] != "ok") | rows[metric].isna()
+        for trk, g in bad.groupby(rows["tracker"], sort=False):
+            out.setdefault(str(trk), {})[ax.name] = f"{int(g.sum())} / {len(g)}"
+    tbl = pd.DataFrame.from_dict(out, orient="index")
+    if len(tbl):
+        tbl.index.name = "tracker (lost / runs)"
+    return tbl

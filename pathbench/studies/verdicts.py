@@ -142,14 +142,25 @@ def differs(worse: float, better: float, margin: float, tolerance: float) -> boo
 
 
 def median_interval(x: np.ndarray, seed: int = 0) -> tuple[float, float]:
-    """Bootstrap 95 % interval of the median of ``x`` (percentile method)."""
+    """Bootstrap 95 % interval of the median of ``x`` (percentile method). A seed that did
+    not finish (∞) stays in the resamples, so a tracker that lost some seeds gets a wide
+    interval (up to ∞), not none: its lost seeds widen the ties it is in.
+
+    >>> median_interval(np.array([1.0, 1.1, 1.2, 1.3, np.inf]))[1]
+    inf
+    """
     x = np.asarray(x, dtype=float)
-    if len(x) < 2 or not np.all(np.isfinite(x)):
+    if len(x) < 2:
         m = float(np.median(x)) if len(x) else math.inf
         return m, m
+    if np.all(np.isinf(x)):
+        return math.inf, math.inf
     rng = np.random.default_rng(seed)
     meds = np.median(rng.choice(x, size=(BOOTSTRAP, len(x)), replace=True), axis=1)
-    lo, hi = np.percentile(meds, [2.5, 97.5])
+    if np.all(np.isfinite(x)):
+        lo, hi = np.percentile(meds, [2.5, 97.5])
+    else:  # order statistics: no interpolation towards ∞
+        lo, hi = np.percentile(meds, [2.5, 97.5], method="inverted_cdf")
     return float(lo), float(hi)
 
 

@@ -85,6 +85,7 @@ def _replicates(doc, st) -> None:
                     "seed": f"{r['seed']}" + (" (tuned gains)" if r["seed"] == chosen else ""),
                     "gains": ", ".join(f"{k} = {v:.4g}" for k, v in r["gains"].items()),
                     "J": "∞" if not np.isfinite(j) else f"{j:.3f}",
+                    "at a bound": ", ".join(f"{k} ({v})" for k, v in r["at_bound"].items()) or "-",
                     "evidence": "; ".join(tuning_flags(r["history"])) or "-",
                 }
             )
@@ -99,6 +100,7 @@ def _replicates(doc, st) -> None:
                 "seed": "spread",
                 "gains": ", ".join(f"{k} {lo:.3g}–{hi:.3g}" for k, (lo, hi) in spread.items()),
                 "J": f"{max(fin) - min(fin):.3f}" if len(fin) > 1 else "-",
+                "at a bound": "-",
                 "evidence": "-",
             }
         )

@@ -48,6 +48,7 @@ def _scenario(ctx, doc, scen, metric, margin, reps, conds) -> None:
     from pathbench.studies.robust import (
         Axis,
         axis_tally,
+        lost_runs,
         replicate_rows,
         robustness_table,
         transfer_table,
@@ -84,15 +85,29 @@ def _scenario(ctx, doc, scen, metric, margin, reps, conds) -> None:
         f"Each held-out cell judged by {metric} [{unit}] with the same tie rule along every "
         "axis this study measured: the tuned gains on the nominal car with the true state; "
         "on every perturbed car (the order must hold on each); with each tuning replicate's "
-        "gains apart (a winner must win with every replicate's); under each condition (its "
-        "seeds' intervals). **overall** names a winner only when every axis names the same "
-        "one; a tie when the trackers best along each axis share one; otherwise the cell "
-        "depends on the axis (plant-, localisation- or optimiser-dependent)."
+        "gains apart (a winner must win with every replicate's); under each condition (over "
+        "its seeds' bootstrap intervals where it has several; a lost seed stays in them). "
+        "**true state: all axes** names a winner only when every axis with the true state "
+        "names the same one, **overall** when every axis does; a tie when the trackers best "
+        "along each axis share one; otherwise the cell depends on the axis (plant-, "
+        "localisation- or optimiser-dependent). An axis where no tracker finished ranks "
+        "nobody (the cell says so). The table below it counts the runs each tracker lost "
+        "along each axis: what a tie may hide."
         + (f" Not run yet: {', '.join(missing)}." if missing else "")
         + "\n"
     )
     doc.table(f"### verdict per axis ({scen}, test set)", tbl)
-    doc.table(f"### wins and ties per axis ({scen}, test set)", axis_tally(verdicts))
+    tally = axis_tally(verdicts)
+    if len(tally):
+        tally["cells"] = len(cells)
+    doc.table(f"### wins and ties per axis ({scen}, test set)", tally)
+    doc.table(
+        f"### runs lost per axis ({scen}, test set)",
+        lost_runs(axes, cells, metric),
+        f"Runs of the held-out cells that did not finish, or never reached what {metric} "
+        "measures"
+        + (" (a recovery that never stays 2 s in the 0.1 m band)." if scen == "recovery" else "."),
+    )
     for per_cell in verdicts.items():
         label, per = per_cell
         ctx.findings.append(f"- {label} ({scen}, test set), every axis: {per['overall'].label}")
