@@ -65,7 +65,7 @@ matched: install
 	$(PB) match campaigns/longitudinal.yaml --reference adaptive_pid --label pid_matched --write campaigns/fragments/longitudinal_matched.yaml
 	$(PB) match campaigns/longitudinal.yaml --reference adaptive_pid_paper --label pid_matched_paper --write campaigns/fragments/longitudinal_matched.yaml
 
-## README's "What the benchmark finds", cut from the reports of make run
+## README's "What the benchmark finds", cut from the reports of make run and make study-full
 readme: install
 	$(PY) tools/update_readme.py
 

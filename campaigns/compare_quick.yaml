@@ -7,7 +7,7 @@ include: compare_bmw320i.yaml
 name: compare_quick
 description: >-
   The comparison study in brief (make run): CommonRoad vehicle 2, every tracker tuned three
-  times with a budget of 10 on 5 training runs, held-out on 5 cells, every axis of a verdict.
+  times with a budget of 10 on 5 training runs, 4 held-out runs, every axis of a verdict.
 study:
   train:
     - {courses: [straight, lane_change, circle, sinusoid], speeds_kmh: [35], starts: [on_path]}

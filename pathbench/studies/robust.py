@@ -205,10 +205,13 @@ def robustness_table(
     return (tbl.set_index("cell") if len(tbl) else tbl), verdicts
 
 
-def axis_tally(verdicts: Mapping[str, Mapping[str, Verdict]]) -> pd.DataFrame:
+def axis_tally(
+    verdicts: Mapping[str, Mapping[str, Verdict]], every: Sequence[str] = ()
+) -> pd.DataFrame:
     """Per tracker and axis: ``wins / ties`` over the cells (the overall column last); a
-    cell that depends on an axis is neither."""
-    trackers: dict[str, None] = {}
+    cell that depends on an axis is neither. ``every``: trackers to list even if best
+    nowhere (``0 / 0``)."""
+    trackers: dict[str, None] = dict.fromkeys(every)
     cols: dict[str, None] = {}
     for per in verdicts.values():
         for axis, v in per.items():

@@ -97,7 +97,7 @@ def _scenario(ctx, doc, scen, metric, margin, reps, conds) -> None:
         + "\n"
     )
     doc.table(f"### verdict per axis ({scen}, test set)", tbl)
-    tally = axis_tally(verdicts)
+    tally = axis_tally(verdicts, list(dict.fromkeys(nominal["tracker"])))
     if len(tally):
         tally["cells"] = len(cells)
     doc.table(f"### wins and ties per axis ({scen}, test set)", tally)
