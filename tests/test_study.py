@@ -491,3 +491,10 @@ def test_replicated_tuning_and_the_conditions_of_the_held_out_test(tiny, tmp_pat
     block = headline_block({"compare": out / "report"})  # the second car's report is optional
     assert block.startswith(HEAD_START) and block.endswith(HEAD_END)
     assert block.count("| tracker (wins / ties) | nominal | perturbed cars | replicates (2) |") == 2
+    # a rerun runs nothing in any stage (tuning replicates, evaluation, replicates, conditions)
+    parts = {p: p.stat().st_mtime_ns for p in out.rglob("records/*.parquet")}
+    _run(f, out, workers=2)
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("records/*.parquet")} == parts
+    assert any("conditions" in p.parts for p in parts) and any(
+        "replicates" in p.parts for p in parts
+    )
