@@ -498,3 +498,20 @@ def test_replicated_tuning_and_the_conditions_of_the_held_out_test(tiny, tmp_pat
     assert any("conditions" in p.parts for p in parts) and any(
         "replicates" in p.parts for p in parts
     )
+
+
+@pytest.mark.parametrize(("old", "new", "key"), [
+    ("estimator: ekf, seeds: 2}", "estimator: ekff, seeds: 2}", "study.conditions[0].estimator"),
+    ("cornering_stiffness_scale: 0.9", "cornering_stiffnes_scale: 0.9",
+     "study.uncertainty[0].plant.cornering_stiffnes_scale"),
+])  # fmt: skip
+def test_a_mistake_in_a_condition_or_a_variant_names_its_entry(tmp_path, old, new, key):
+    """A new user's finding: the key of such a mistake lost its study entry."""
+    text = (ROOT / "campaigns" / "compare_smoke.yaml").read_text().replace(old, new)
+    f = tmp_path / "s.yaml"
+    f.write_text(text.replace("claims: claims/paper.yaml\n", ""))
+    with pytest.raises(ConfigError) as err:
+        load_study(f)
+    line = next(i for i, ln in enumerate(text.replace("claims: claims/paper.yaml\n", "")
+                                         .splitlines(), 1) if new in ln)  # fmt: skip
+    assert err.value.key == key and err.value.line == line, str(err.value)

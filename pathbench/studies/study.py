@@ -40,7 +40,9 @@ stage resumes: a rerun runs only what is missing. Running it is
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
@@ -233,12 +235,26 @@ def load_study(path: str | FsPath) -> Study:
                 exc.message, base["trackers"], t, key=f"trackers.{t}", hint=exc.hint
             ) from None
     study.campaign(study.test)
-    for v in study.variants[1:]:
-        study.campaign(study.blocks[:1], v)
+    for i, v in enumerate(study.variants[1:]):
+        with _under(f"study.uncertainty[{i}]"):
+            study.campaign(study.blocks[:1], v)
     conditions = parse_conditions(node)
-    for c in conditions:
-        study.campaign(study.test, extra=c.keys)
+    for i, c in enumerate(conditions):
+        with _under(f"study.conditions[{i}]"):
+            study.campaign(study.test, extra=c.keys)
     return dataclasses.replace(study, trackers=trackers, resolved=plain(raw), conditions=conditions)
+
+
+@contextlib.contextmanager
+def _under(prefix: str) -> Iterator[None]:
+    """A mistake found while building a variant's or a condition's campaign, its key put
+    under the study entry that set it (``study.conditions[0].estimator``)."""
+    try:
+        yield
+    except ConfigError as exc:
+        if exc.key and not exc.key.startswith("study."):
+            exc.key = f"{prefix}.{exc.key}"
+        raise
 
 
 def _starts(node: LocatedDict) -> dict[str, LocatedDict]:
