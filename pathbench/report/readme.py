@@ -28,6 +28,12 @@ PARTS = (
      "Tracking, held-out test set: wins and ties"),
     ("compare", "### rms_cte per cell (tracking, test set)",
      "Tracking, held-out test set: RMS cte [m] per cell"),
+    ("compare", "### wins and ties by the tuning objective (tracking, test set)",
+     "Tracking, held-out test set: wins and ties by the tuning objective (nominal and "
+     "perturbed cars)"),
+    ("compare", "### wins and ties by the tuning objective (recovery, test set)",
+     "Recovery, held-out test set: wins and ties by the tuning objective (nominal and "
+     "perturbed cars)"),
     ("compare?", "### variant against its base",
      "Variants: what MPC's dynamic prediction model is worth"),
     ("compare", "### wins and ties (recovery, test set)",

@@ -151,14 +151,24 @@ def replicate_rows(
     return out
 
 
+def in_cell(rows: pd.DataFrame, key: Mapping[str, object]) -> np.ndarray:
+    """The rows of one cell (``key``: column → value), as a boolean mask."""
+    mask = np.ones(len(rows), dtype=bool)
+    for col, val in key.items():
+        mask &= (rows[col] == val).to_numpy()
+    return mask
+
+
+def cell_label(key: Mapping[str, object]) -> str:
+    """``figure_eight 15``: a cell's values, as the tables name it."""
+    return " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in key.values())
+
+
 def judge_axis(axis: Axis, cell_key: Mapping[str, object], metric: str, margin: float) -> Verdict:
     """One axis's verdict of one cell (``cell_key``: column → value)."""
 
     def pick(rows: pd.DataFrame) -> pd.DataFrame:
-        mask = np.ones(len(rows), dtype=bool)
-        for col, val in cell_key.items():
-            mask &= (rows[col] == val).to_numpy()
-        return rows[mask]
+        return rows[in_cell(rows, cell_key)]
 
     trackers = tuple(dict.fromkeys(pick(axis.rows[0])["tracker"])) if axis.rows else ()
     per = []
@@ -192,7 +202,7 @@ def robustness_table(
     split = 1 < len(true_state) < len(axes)
     lines, verdicts = [], {}
     for key in cells:
-        label = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in key.values())
+        label = cell_label(key)
         per = {a.name: judge_axis(a, key, metric, margin) for a in axes}
         if split:  # the verdict with the true state, then the estimators' columns
             ts = combine({k: per[k] for k in true_state}, kinds)
@@ -286,13 +296,10 @@ def transfer_table(
     plant is ``plant-dependent``)."""
     lines = []
     for key in cells:
-        label = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in key.values())
+        label = cell_label(key)
         v = {}
         for side, rows in zip(names, (ours, theirs), strict=True):
-            mask = np.ones(len(rows), dtype=bool)
-            for col, val in key.items():
-                mask &= (rows[col] == val).to_numpy()
-            v[side] = judge(rows[mask], metric, margin=margin)
+            v[side] = judge(rows[in_cell(rows, key)], metric, margin=margin)
         a, b = v[names[0]], v[names[1]]
         if a.missing or b.missing:
             same = "incomplete"
@@ -334,10 +341,7 @@ def lost_runs(
             continue
         mask = np.zeros(len(rows), dtype=bool)
         for key in cells:
-            m = np.ones(len(rows), dtype=bool)
-            for col, val in key.items():
-                m &= (rows[col] == val).to_numpy()
-            mask |= m
+            mask |= in_cell(rows, key)
         rows = rows[mask]
         bad = (rows["status"] != "ok") | rows[metric].isna()
         for trk, g in bad.groupby(rows["tracker"], sort=False):
