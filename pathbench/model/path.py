@@ -36,12 +36,13 @@ is missing or lost.
 
 from __future__ import annotations
 
-import bisect
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
+from pathbench.model import path_kernels
 from pathbench.model.projection import _ARC, _CUBIC, _LINE, Projecting, Projection, wrap_angle
 
 __all__ = ["Path", "Projection", "WaypointError", "wrap_angle"]
@@ -121,6 +122,11 @@ class Path(Projecting):
             raise ValueError("a path needs at least one segment")
         self._seg = segments
         self._s0 = [seg[1] for seg in segments]
+        # the same records as one array, for the compiled kernels (path_kernels)
+        self._segs = np.zeros((len(segments), path_kernels.N_COLS))
+        for i, seg in enumerate(segments):
+            self._segs[i, : len(seg)] = seg
+        self._s0a = np.array(self._s0, dtype=float)
         last = segments[-1]
         self.length: float = last[1] + last[2]
         self.window = float(window)
@@ -134,6 +140,19 @@ class Path(Projecting):
         )
         #: length of one lap [m] (``length`` unless built by :meth:`repeat`)
         self.lap_length: float = float(lap_length or self.length)
+        self._meta_t = (
+            self.length,
+            float(self.closed),
+            self.window,
+            self.lap_length,
+            sx,
+            sy,
+            sth,
+            ex,
+            ey,
+            eth,
+        )
+        self._meta = np.array(self._meta_t)
         self.laps: int = max(1, round(self.length / self.lap_length))
         self._widths = widths
         # dense samples of one lap for the global search (and, tiled, the preview)
@@ -346,33 +365,7 @@ class Path(Projecting):
 
     # ------------------------------------------------------------- evaluation
     def _eval_seg(self, i: int, u: float) -> tuple[float, float, float, float]:
-        seg = self._seg[i]
-        kind = seg[0]
-        if kind == _LINE:
-            th = seg[5]
-            return seg[3] + u * math.cos(th), seg[4] + u * math.sin(th), th, 0.0
-        if kind == _ARC:
-            th0, k = seg[5], seg[6]
-            th = th0 + k * u
-            return (
-                seg[3] + (math.sin(th) - math.sin(th0)) / k,
-                seg[4] - (math.cos(th) - math.cos(th0)) / k,
-                wrap_angle(th),
-                k,
-            )
-        _, _, _, ax, bx, cx, dx, ay, by, cy, dy = seg
-        x = ((dx * u + cx) * u + bx) * u + ax
-        y = ((dy * u + cy) * u + by) * u + ay
-        x1 = (3.0 * dx * u + 2.0 * cx) * u + bx
-        y1 = (3.0 * dy * u + 2.0 * cy) * u + by
-        x2 = 6.0 * dx * u + 2.0 * cx
-        y2 = 6.0 * dy * u + 2.0 * cy
-        v2 = x1 * x1 + y1 * y1
-        return x, y, math.atan2(y1, x1), (x1 * y2 - y1 * x2) / (v2 * math.sqrt(v2))
-
-    def _index(self, s: float) -> int:
-        i = bisect.bisect_right(self._s0, s) - 1
-        return 0 if i < 0 else i
+        return path_kernels.eval_seg(self._seg, i, u)
 
     def evaluate(self, s: float) -> tuple[float, float, float, float]:
         """``(x [m], y [m], heading [rad], curvature [1/m])`` at arc length ``s``.
@@ -380,33 +373,36 @@ class Path(Projecting):
         Outside ``[0, length]`` an open path continues straight along its end tangent; a
         closed one is periodic.
         """
-        if self.closed and not 0.0 <= s <= self.length:
-            s %= self.length
-        if s < 0.0:
-            x, y, th = self._start
-            return x + s * math.cos(th), y + s * math.sin(th), th, 0.0
-        if s > self.length:
-            x, y, th = self._end
-            d = s - self.length
-            return x + d * math.cos(th), y + d * math.sin(th), th, 0.0
-        i = self._index(s)
-        return self._eval_seg(i, s - self._s0[i])
+        if path_kernels.is_compiled():
+            return path_kernels.compiled()["evaluate"](self._segs, self._s0a, self._meta, float(s))
+        return path_kernels.evaluate(self._seg, self._s0, self._meta_t, s)
 
     def position(self, s: float, lateral: float = 0.0) -> tuple[float, float]:
         """World position [m] of the point at arc length ``s`` and ``lateral`` offset (left +)."""
         x, y, th, _ = self.evaluate(s)
         return x - lateral * math.sin(th), y + lateral * math.cos(th)
 
+    def kernel_arrays(self) -> tuple[np.ndarray, ...]:
+        """``(segs, s0, meta, gs, gx, gy, gk)``: what the compiled kernels read
+        (:mod:`pathbench.model.path_kernels`)."""
+        return (self._segs, self._s0a, self._meta, self._gs, self._gx, self._gy, self._gk)
+
+    def python_arrays(self) -> tuple[Any, ...]:
+        """The same for the kernels' Python source: the records as lists and tuples."""
+        return (self._seg, self._s0, self._meta_t, self._gs, self._gx, self._gy, self._gk)
+
     def curvature_preview(self, s: np.ndarray) -> np.ndarray:
         """Curvature [1/m] at many arc lengths at once, interpolated from 0.25 m samples.
 
-        For look-ahead (e.g. an MPC's preview); 0 beyond the ends of an open path,
-        periodic on a closed one. Exact on arcs and lines, smeared over one sample at a
-        curvature step.
+        For look-ahead (e.g. an MPC's preview, which calls
+        :func:`pathbench.model.path_kernels.preview` itself); 0 beyond the ends of an open
+        path, periodic on a closed one. Exact on arcs and lines, smeared over one sample at
+        a curvature step.
         """
-        if self.closed:
-            return np.interp(s, self._gs, self._gk, period=self.lap_length)
-        return np.interp(s, self._gs, self._gk, left=0.0, right=0.0)
+        q = np.ascontiguousarray(s, dtype=float).ravel()
+        out = np.empty_like(q)
+        path_kernels.compiled()["curvatures"](self._gs, self._gk, self._meta, q, out)
+        return out.reshape(np.shape(s))
 
     def widths(self, s: float | np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """``(left, right)``: distances [m] from the centre line to the left and right track
