@@ -134,8 +134,9 @@ def test_bound_checks_its_arrays():
 
 
 def test_campaign_without_compiler_prints_one_notice(tmp_path):
-    """Eight MPC jobs (both models) on two worker processes, no compiler: every job runs
-    (interpreted) and the notice appears once, from the parent."""
+    """Eight MPC jobs (both models) with CasADi's qrqp step on two worker processes, no
+    compiler: every job runs (interpreted) and the notice appears once, from the parent.
+    (The default step, numba's, needs no C compiler.)"""
     camp = tmp_path / "c.yaml"
     camp.write_text(
         textwrap.dedent("""
@@ -143,7 +144,7 @@ def test_campaign_without_compiler_prints_one_notice(tmp_path):
         courses: [straight, lane_change]
         speeds_kmh: [10, 20]
         trackers:
-          mpc: {model: [kinematic, dynamic]}
+          mpc: {model: [kinematic, dynamic], solver: qrqp}
     """)
     )
     env = {**os.environ, "CC": "/nonexistent/cc", "PATHBENCH_CACHE": str(tmp_path / "cache")}

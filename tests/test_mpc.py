@@ -1,6 +1,7 @@
-"""MPC: fast mode agrees with IPOPT, hard constraints hold, failures fall back; the dynamic
-model removes the kinematic model's steady-state error and its first move is the dense
-least-squares solution of its own QP; compiled and interpreted solvers give one closed loop."""
+"""MPC: fast mode agrees with IPOPT and with the previous solver (CasADi's qrqp), the real-time
+iteration with the SQP, hard constraints hold, failures fall back; the dynamic model removes
+the kinematic model's steady-state error and its first move is the dense least-squares
+solution of its own QP; compiled and interpreted solvers give one closed loop."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ from tests.conftest import run
 def sinusoid_runs():
     veh = VEHICLES.get("e2o")
     return {s: run("sinusoid", veh, "mpc", 35.0, {"solver": s}, initial_offset=0.5)
-            for s in ("sqp", "ipopt")}  # fmt: skip
+            for s in ("sqp", "ipopt", "qrqp", "rti")}  # fmt: skip
 
 
 def test_fast_mode_agrees_with_ipopt(sinusoid_runs):
@@ -32,6 +33,20 @@ def test_fast_mode_agrees_with_ipopt(sinusoid_runs):
     diff = np.abs(sinusoid_runs["sqp"].trace["cte"] - sinusoid_runs["ipopt"].trace["cte"])
     assert diff.max() < 1e-3
     assert fast["solver_failures"] == 0
+
+
+def test_the_compiled_sqp_is_casadis_qrqp_sqp_and_rti_is_within_a_percent(sinusoid_runs):
+    """The dense Goldfarb–Idnani QP and the hand-derived sensitivities converge to the same
+    Gauss–Newton solution as CasADi's qrqp on its automatic derivatives (the previous
+    solver); one iteration per step (rti) stays within 1 % RMS cte."""
+    new, old, rti = (sinusoid_runs[k] for k in ("sqp", "qrqp", "rti"))
+    assert new.status == old.status == rti.status == "ok"
+    # to the Gauss–Newton tolerance (the last step below 1e-5 rad, quadratic convergence)
+    assert np.abs(new.trace["cte"] - old.trace["cte"]).max() < 1e-7
+    assert np.abs(new.trace["steer_cmd"] - old.trace["steer_cmd"]).max() < 1e-7
+    assert rti.metrics["rms_cte"] == pytest.approx(new.metrics["rms_cte"], rel=0.01)
+    for res in (new, old, rti):
+        assert res.metrics["solver_fallbacks"] == res.metrics["solver_failures"] == 0
 
 
 def test_rate_and_angle_constraints_hold_in_the_trace(sinusoid_runs):
@@ -45,15 +60,17 @@ def test_rate_and_angle_constraints_hold_in_the_trace(sinusoid_runs):
 
 
 def test_failures_fall_back_and_are_counted(monkeypatch):
+    from pathbench.control.trackers import mpc_kernel
+
     veh = VEHICLES.get("e2o")
     cls = TRACKERS.get("mpc")
 
-    def broken(self):  # the fast step returns NaN
-        for o in self.out:
-            o[:] = np.nan
+    def broken(model, u, *args):  # the fast step returns NaN
+        u[:] = np.nan
+        args[-1][:] = np.nan
         return 0
 
-    monkeypatch.setattr(codegen.BufferedCall, "__call__", broken)
+    monkeypatch.setattr(mpc_kernel, "compiled", lambda: (None, broken))
     res = run("lane_change", veh, "mpc", 20.0)
     assert res.status == "ok"
     n_ctrl = len(res.trace)
@@ -72,7 +89,7 @@ def test_failures_fall_back_and_are_counted(monkeypatch):
     ("params", "needle"),
     [({"horizon": 0}, "horizon: must be between 1 and 200"),
      ({"step": 0}, "step: must be > 0"),
-     ({"solver": "osqp"}, "solver: expected one of sqp, ipopt"),
+     ({"solver": "osqp"}, "solver: expected one of rti, sqp, qrqp, ipopt"),
      ({"model": "dynamc"}, "model: expected one of kinematic, dynamic"),
      ({"w_cte": 0, "w_psi": 0}, "cannot both be 0"),
      ({"horizn": 10}, "horizn: unknown parameter (did you mean 'horizon'?)")],
@@ -162,15 +179,36 @@ def test_dynamic_first_move_is_the_dense_least_squares_solution():
 
 @pytest.mark.parametrize("model", ["kinematic", "dynamic"])
 def test_compiled_and_interpreted_give_the_same_closed_loop(model, monkeypatch):
+    """CasADi's qrqp step compiled to C and on CasADi's virtual machine."""
     if codegen.compiler() is None:
         pytest.skip("no C compiler on this machine")
     veh = VEHICLES.get("e2o")
-    fast = run("sinusoid", veh, "mpc", 35.0, {"model": model}, initial_offset=0.5)
+    par = {"model": model, "solver": "qrqp"}
+    fast = run("sinusoid", veh, "mpc", 35.0, par, initial_offset=0.5)
     monkeypatch.setenv("PATHBENCH_COMPILE", "0")
     from pathbench.control.trackers import mpc_problem
 
     monkeypatch.setattr(mpc_problem, "_BUILT", {})
-    slow = run("sinusoid", veh, "mpc", 35.0, {"model": model}, initial_offset=0.5)
-    assert TRACKERS.get("mpc")({"model": model}, veh).compiled is False
+    slow = run("sinusoid", veh, "mpc", 35.0, par, initial_offset=0.5)
+    assert TRACKERS.get("mpc")(par, veh).compiled is False
     assert fast.status == slow.status == "ok"
     assert np.abs(fast.trace["cte"] - slow.trace["cte"]).max() < 1e-9
+
+
+@pytest.mark.parametrize("model", ["kinematic", "dynamic"])
+def test_numba_and_python_steps_give_the_identical_closed_loop(model, monkeypatch):
+    """The default step compiled by numba and run as its Python source (PATHBENCH_JIT=0):
+    the same trace bit for bit (a short horizon keeps the Python run short)."""
+    from pathbench.core import jit
+
+    veh = VEHICLES.get("e2o")
+    par = {"model": model, "horizon": 15}
+    fast = run("lane_change", veh, "mpc", 20.0, par, initial_offset=0.5)
+    assert TRACKERS.get("mpc")(par, veh).compiled is jit.enabled()
+    monkeypatch.setenv("PATHBENCH_JIT", "0")
+    monkeypatch.setattr(jit, "_BUILT", {})
+    slow = run("lane_change", veh, "mpc", 20.0, par, initial_offset=0.5)
+    assert TRACKERS.get("mpc")(par, veh).compiled is False
+    assert fast.status == slow.status == "ok"
+    for col in ("cte", "steer_cmd", "x", "y"):
+        assert np.array_equal(fast.trace[col], slow.trace[col])

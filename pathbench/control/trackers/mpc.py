@@ -55,33 +55,45 @@ horizon step ``h`` after), so the issued commands respect the steering rate.
 
 The problem is built **once** per process and shape (model and horizon): the state,
 previous command, speed, weights, vehicle figures, previewed curvature and the bounds
-are all inputs. It is solved every control period, warm-started in primal and dual
-variables from the previous solution shifted by one control period. Two solvers:
+are all inputs. It is solved every control period, warm-started from the previous solution
+shifted by one control period. The cost is a sum of squared residuals ``r(u)``, so a
+Gauss–Newton step needs no second derivatives: ``H = 2 JᵀJ`` (positive definite with
+``w_delta`` or ``w_ddelta`` > 0, no convexification needed) and ``∇f = 2 Jᵀ r``, and each
+iteration solves one condensed N-variable QP. Four solvers:
 
-* ``solver: sqp`` (default) — a Gauss–Newton SQP: the cost is a sum of squared
-  residuals ``r(u)``, so ``H = 2 JᵀJ`` (positive semi-definite, no
-  convexification needed) and ``∇f = 2 Jᵀ r``, and each iteration solves one
-  N-variable QP with CasADi's ``qrqp`` active-set solver, warm-started. The
-  iterations (two for ``kinematic``; one for ``dynamic``, whose residuals are linear
-  in ``u``, so one QP is the exact solution), the warm-start shift, the stationarity
-  residual and the constraint violation are one CasADi Function, **compiled to C**
-  (:mod:`pathbench.core.codegen`: once per user and shape, cached; interpreted when no C
-  compiler is found) and called through its buffer, with no argument conversion. The
-  kinematic result is accepted once the last step is below 1e-5 rad (up to four calls,
-  each continuing from the last; measured median first step 2.5e-3 rad, second 6e-7
-  rad on the sinusoid at 35 km/h); for both, the QP's stationarity residual must be
-  below 1e-4 and the result finite and feasible, else the step counts as
-  non-converged.
+* ``solver: rti`` (default) — one Gauss–Newton iteration per control step from the shifted
+  previous solution, the real-time iteration of acados: :mod:`pathbench.control.trackers.mpc_kernel`
+  compiled by numba — the rollout and its sensitivities (derived by hand; tested against
+  CasADi's automatic derivatives), ``JᵀJ`` from the structure of ``J``, and the QP by a dense
+  Goldfarb–Idnani dual active-set method (:mod:`pathbench.control.trackers.mpc_qp`; tested
+  against qpOASES). For the dynamic model, whose residuals are linear in ``u``, the one
+  iteration is the exact solution; for the kinematic model its closed loop is that of the
+  converged SQP to 0.0006 % RMS cte on every cell of the paper's grid (4 courses × 3 speeds,
+  on the path and 0.5 m off) and to 0.007 % at the corners of the tuning box (measured; the
+  issue's criterion for adopting it was 1 %; a test checks 1 % on the sinusoid).
+* ``solver: sqp`` — the same step iterated until the last step is below 1e-5 rad (at
+  least two iterations, at most eight), the converged Gauss–Newton solution.
+* ``solver: qrqp`` — the SQP as it was before (issue 30): two iterations of CasADi's
+  ``qrqp`` sparse active-set QP per call, the warm-start shift, the stationarity residual
+  and the constraint violation in one CasADi Function **compiled to C**
+  (:mod:`pathbench.core.codegen`; interpreted when no C compiler is found), up to four calls.
+  Kept as the reference of the compiled step (their closed loops agree to 1e-7 m) and for
+  ``make bench``'s A/B.
 * ``solver: ipopt`` — interior point (IPOPT), the paper's choice; the reference.
+
+For every fast solver the QP's stationarity residual must be below 1e-4 and the result
+finite and feasible (``sqp``, ``qrqp``: converged too), else the step counts as
+non-converged.
 
 Tuning ranges (``Params`` metadata, used by ``pathbench study``): w_cte and w_psi 1–100,
 w_ddelta 5–500, a factor 10 around the defaults like every tracker's. That box is also where
-the fast solver converges: beyond it (e.g. w_cte 476, w_psi 183, w_ddelta 0.18) the full-step
+the Gauss–Newton iteration converges (measured with ``qrqp`` before issue 30): beyond it
+(e.g. w_cte 476, w_psi 183, w_ddelta 0.18) the full-step
 Gauss–Newton iteration oscillates (median last step 0.03 rad), nearly every step falls back
 to IPOPT, and a run costs 10× more for an RMS cte within 0.2 % (measured on the 20 m circle
 at 35 km/h).
 
-A failed or non-converged solve never stops the run: in ``sqp`` mode the step
+A failed or non-converged solve never stops the run: with a fast solver the step
 is solved again with IPOPT (counted in ``solver_fallbacks``); if that fails
 too, the previous plan shifted to the current time is applied (counted in
 ``solver_failures``).
@@ -95,11 +107,14 @@ from typing import Any, Literal
 
 import numpy as np
 
+from pathbench.control.trackers import mpc_kernel
 from pathbench.control.trackers.base import TRACKERS, Observation, Tracker
 from pathbench.control.trackers.lqr import SPEED_BAND, V_MIN
 from pathbench.control.trackers.mpc_problem import (
+    _BUILT,
     FEAS_TOL,
     GN_CALLS,
+    GN_ITERS,
     GN_TOL,
     HEAD,
     KKT_TOL,
@@ -107,9 +122,12 @@ from pathbench.control.trackers.mpc_problem import (
     MODELS,
     built,
     dynamic_model,
+    n_params,
+    problem,
 )
 from pathbench.core import codegen
 from pathbench.core.config import ParamError, require
+from pathbench.model import path_kernels
 from pathbench.model.path import Path, wrap_angle
 from pathbench.model.vehicle.params import VehicleParams
 
@@ -158,9 +176,13 @@ class MPC(Tracker):
             metadata={"doc": "prediction model: kinematic (the paper's) or dynamic "
                              "(linear tyres, LQR's model)", "unit": ""},
         )  # fmt: skip
-        solver: Literal["sqp", "ipopt"] = field(
-            default="sqp", metadata={"doc": "sqp (fast, qrqp) or ipopt (reference)", "unit": ""}
-        )
+        solver: Literal["rti", "sqp", "qrqp", "ipopt"] = field(
+            default="rti",
+            metadata={"doc": "rti (one Gauss-Newton iteration per step, compiled dense QP), "
+                             "sqp (the same iterated to convergence), qrqp (the SQP with "
+                             "CasADi's qrqp, the previous solver) or ipopt (the reference)",
+                      "unit": ""},
+        )  # fmt: skip
         max_iter: int = field(default=100, metadata={"doc": "IPOPT iteration limit", "unit": "-"})
 
         def __post_init__(self) -> None:
@@ -179,22 +201,27 @@ class MPC(Tracker):
         p = self.params
         n = self.n = p.horizon
         self.model = p.model
-        b = built(p.model, n)
-        self._nlp = b["nlp"]
-        self._step = codegen.BufferedCall(b["step"])
+        if p.solver == "qrqp":  # CasADi's step: its input arrays are the parameters' home
+            step = codegen.BufferedCall(built(p.model, n)["step"])
+            self._step: codegen.BufferedCall | None = step
+            args = step.args
+        else:
+            self._step = None
+            _, self._gn = mpc_kernel.compiled()
+            args = [np.zeros(n) for _ in range(3)] + [np.zeros(n_params(p.model, n))]
+            args += [np.zeros(n) for _ in range(4)]
+            self._gn_out = [np.zeros(n) for _ in range(3)]  # u, lam_x, lam_a
+            self._info = np.zeros(4)
+        self._args = args
         self._ipopt: Any = None
         if p.solver == "ipopt":
             self._solver_ipopt()
         dmax = vehicle.max_steer
-        self._lbx = np.full(n, -dmax)
-        self._ubx = np.full(n, dmax)
         rate = vehicle.max_steer_rate
-        self._ubg = np.array([rate * (dt if k == 0 else p.step) for k in range(n)])
-        self._lbg = -self._ubg
-        args = self._step.args
-        bounds = (self._lbx, self._ubx, self._lbg, self._ubg)
-        for i, bound in zip((4, 5, 6, 7), bounds, strict=True):
+        ubg = np.array([rate * (dt if k == 0 else p.step) for k in range(n)])
+        for i, bound in zip((4, 5, 6, 7), (-dmax, dmax, -ubg, ubg), strict=True):
             args[i][:] = bound
+        self._lbx, self._ubx, self._lbg, self._ubg = args[4], args[5], args[6], args[7]
         self._pvec = args[3]  # written in place every step
         self._pvec[4:8] = np.sqrt((p.w_cte, p.w_psi, p.w_delta, p.w_ddelta))
         m0 = len(HEAD)
@@ -212,17 +239,25 @@ class MPC(Tracker):
         self._models: dict[int, np.ndarray] = {}  # dynamic: [A_d B_d E_d] by speed band
         self._band = -1
         self._shift = min(dt / p.step, 1.0)
-        self._preview_k = np.arange(n) + 0.5  # curvature at the middle of each step
+        self._kappa = self._pvec[self._k0 :]  # the previewed curvature (a view, written in place)
+        # Gauss–Newton iterations of the compiled step: at least, at most (see _solve)
+        if p.model == "dynamic" or p.solver == "rti":
+            self._iters = (1, 1)
+        else:
+            self._iters = (GN_ITERS["kinematic"], GN_CALLS * GN_ITERS["kinematic"])
 
     @property
     def compiled(self) -> bool:
-        """Whether the fast step runs compiled C (False: CasADi's virtual machine)."""
-        return self._step.fn is not built(self.model, self.n)["interpreted"]
+        """Whether the fast step runs compiled (``qrqp``: C, else CasADi's virtual machine;
+        ``sqp``/``rti``: numba, else Python)."""
+        if self._step is not None:
+            return self._step.fn is not built(self.model, self.n)["interpreted"]
+        return self._gn is not mpc_kernel.gn_step
 
     def _solver_ipopt(self) -> Any:
         """The IPOPT solver (built on first use: it is the reference and the fall-back)."""
         key = ("ipopt", self.params.max_iter)
-        b = built(self.model, self.n)
+        b = _BUILT.setdefault((self.model, self.n), {})
         s = b.get(key)
         if s is None:
             import casadi as ca
@@ -238,15 +273,15 @@ class MPC(Tracker):
                 "ipopt.warm_start_mult_bound_push": 1e-6,
                 "ipopt.warm_start_slack_bound_push": 1e-6, "error_on_fail": False,
             }  # fmt: skip
-            nlp = {k: self._nlp[k] for k in ("x", "p", "f", "g")}
+            nlp = {k: problem(self.model, self.n)[k] for k in ("x", "p", "f", "g")}
             s = b[key] = ca.nlpsol("mpc_ipopt", "ipopt", nlp, opts)
         return s
 
     def reset(self) -> None:
         super().reset()
-        # the last accepted solution and multipliers live in the fast step's own input
-        # arrays: the next call warm-starts from them (shifted inside) without a copy
-        args = self._step.args
+        # the last accepted solution and multipliers live in the step's own input arrays
+        # (qrqp: the next call warm-starts from them, shifted inside, without a copy)
+        args = self._args
         self._w, self._lam_x, self._lam_g = args[0], args[1], args[2]
         for a in (self._w, self._lam_x, self._lam_g):
             a[:] = 0.0
@@ -298,9 +333,11 @@ class MPC(Tracker):
             pv[10] = obs.yaw_rate - v * ref.curvature
             v = v if v > 0.1 else 0.1
         pv[3] = v
-        pv[self._k0 :] = path.curvature_preview(ref.s + v * p.step * self._preview_k)
-        sol = self._solve(p.solver)
-        if sol is None and p.solver == "sqp":
+        path_kernels.compiled()["preview"](
+            path._gs, path._gk, path._meta, ref.s, v * p.step, self._kappa
+        )
+        sol = self._solve(p.solver if p.solver in ("ipopt", "qrqp") else "gn")
+        if sol is None and p.solver != "ipopt":
             self.fallbacks += 1
             sol = self._solve("ipopt")
             if sol is not None:
@@ -313,7 +350,12 @@ class MPC(Tracker):
             self._plan_age += self.dt
             delta = self._from_plan()
         else:
-            self._w[:], self._lam_x[:], self._lam_g[:] = sol
+            if self._step is None and sol[0] is self._gn_out[0]:
+                # the compiled step's result: swap it in (the old arrays are the next work)
+                self._gn_out = [self._w, self._lam_x, self._lam_g]
+                self._w, self._lam_x, self._lam_g = sol
+            else:
+                self._w[:], self._lam_x[:], self._lam_g[:] = sol
             self._plan = self._w
             self._plan_age = 0.0
             delta = float(self._w[0])
@@ -344,6 +386,8 @@ class MPC(Tracker):
             if not ok or not np.all(np.isfinite(w)):
                 return None
             return w, np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()
+        if kind == "gn":
+            return self._solve_gn()
         # Gauss–Newton SQP: up to GN_CALLS calls, the first from the shifted previous
         # solution, each next one continuing from the last (with the multipliers reset
         # when the last QP did not reach stationarity: measured once in a 1310-step run on
@@ -375,6 +419,25 @@ class MPC(Tracker):
         if viol > FEAS_TOL:
             return self._restore(saved)
         return u_out, out[1], out[2]
+
+    def _solve_gn(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The compiled Gauss–Newton step (:func:`mpc_kernel.gn_step`) from the shifted
+        previous solution; ``None`` unless it converged (the kinematic model: the last step
+        below :data:`GN_TOL`, but with ``rti``), the QP reached stationarity and the result
+        is finite and feasible."""
+        u, lam_x, lam_a = self._gn_out
+        u[:] = self._w
+        lo, hi = self._iters
+        status = self._gn(
+            0 if self.model == "kinematic" else 1, u, self._pvec, self._lbx, self._ubx,
+            self._lbg, self._ubg, self._shift, lo, hi, GN_TOL, lam_x, lam_a, self._info,
+        )  # fmt: skip
+        last, kkt, viol = self._info[0], self._info[1], self._info[2]
+        if status != 0 or not (math.isfinite(last) and math.isfinite(kkt) and viol <= FEAS_TOL):
+            return None
+        if kkt >= KKT_TOL or (lo < hi and last >= GN_TOL):
+            return None
+        return u, lam_x, lam_a
 
     def _restore(self, saved: tuple[np.ndarray, ...] | None) -> None:
         """Put back the last accepted solution (if continuing overwrote it); ``None``."""

@@ -1,8 +1,10 @@
 """MPC's optimisation problem, built once per shape (model, horizon) and process: the
-parameter vector's layout, the problem for IPOPT, the Gauss–Newton SQP step as one CasADi
-Function (compiled where possible), the cache :data:`_BUILT`, and the dynamic prediction
-model's discretisation. The tracker that solves it is :mod:`pathbench.control.trackers.mpc`
-(whose docstring states the formulation).
+parameter vector's layout, the problem for IPOPT, CasADi's Gauss–Newton step with qrqp
+(``solver: qrqp``, the previous fast solver, kept as a reference) as one Function compiled
+where possible, the cache :data:`_BUILT`, and the dynamic prediction model's
+discretisation. The default solver's step is :mod:`pathbench.control.trackers.mpc_kernel`;
+the tracker that solves it is :mod:`pathbench.control.trackers.mpc` (whose docstring
+states the formulation).
 """
 
 from __future__ import annotations
@@ -174,14 +176,22 @@ def _build_step(model: str, n: int, nlp: dict[str, Any]) -> Any:
 _BUILT: dict[tuple[str, int], dict[str, Any]] = {}
 
 
+def problem(model: str, n: int) -> dict[str, Any]:
+    """The NLP of a shape (:func:`_build_problem`), built once per process."""
+    b = _BUILT.setdefault((model, n), {})
+    if "nlp" not in b:
+        b["nlp"] = _build_problem(model, n)
+    return b["nlp"]
+
+
 def built(model: str, n: int) -> dict[str, Any]:
-    """The problem (``nlp``) and fast step (``step``: compiled if possible) of a shape."""
-    b = _BUILT.get((model, n))
-    if b is None:
-        nlp = _build_problem(model, n)
-        step = _build_step(model, n, nlp)
-        b = {"nlp": nlp, "interpreted": step, "step": codegen.compiled(step, codegen.lenient_qp)}
-        _BUILT[(model, n)] = b
+    """The problem (``nlp``) and CasADi's qrqp step (``step``: compiled to C if possible,
+    ``interpreted``) of a shape: the ``solver: qrqp`` reference."""
+    b = _BUILT.setdefault((model, n), {})
+    if "step" not in b:
+        step = _build_step(model, n, problem(model, n))
+        b["interpreted"] = step
+        b["step"] = codegen.compiled(step, codegen.lenient_qp)
     return b
 
 
