@@ -119,6 +119,7 @@ def test_import_pathbench_loads_nothing_heavy():
 #: functions allowed to be long, and why (each also says so in a comment at its head)
 LONG_FUNCTIONS = {
     "closed_loop": "the simulation hot loop: one flat loop of scalar math, no calls to split",
+    "run": "sim/loop_kernel.run, closed_loop's compiled twin, step for step (to compare them)",
 }
 
 

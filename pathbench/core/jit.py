@@ -128,3 +128,40 @@ def _compile(fns: tuple[Kernel, ...]) -> tuple[Callable[..., Any], ...]:
         done[fn.__name__] = compiled
         out.append(compiled)
     return tuple(out)
+
+
+_CLOCK: list[Any] = []
+
+
+def clock_ns() -> Callable[[], int]:
+    """A compiled function of no argument returning ``CLOCK_MONOTONIC`` in nanoseconds, the
+    clock of :func:`time.perf_counter_ns` (a call to the C library's ``clock_gettime``
+    emitted by a numba intrinsic, so that it is cached like any kernel); for compiled code
+    to time what it calls."""
+    if not _CLOCK:
+        from llvmlite import ir
+        from numba.core import cgutils, types
+        from numba.core.extending import intrinsic
+
+        @intrinsic
+        def _monotonic(typingctx: Any) -> Any:
+            def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+                i64, i32 = ir.IntType(64), ir.IntType(32)
+                ts_t = ir.LiteralStructType([i64, i64])
+                fnty = ir.FunctionType(i32, [i32, ts_t.as_pointer()])
+                fn = cgutils.get_or_insert_function(builder.module, fnty, "clock_gettime")
+                ts = cgutils.alloca_once(builder, ts_t)
+                builder.call(fn, [ir.Constant(i32, 1), ts])  # CLOCK_MONOTONIC
+                sec = builder.load(cgutils.gep_inbounds(builder, ts, 0, 0))
+                nsec = builder.load(cgutils.gep_inbounds(builder, ts, 0, 1))
+                return builder.add(builder.mul(sec, ir.Constant(i64, 1_000_000_000)), nsec)
+
+            return types.int64(), codegen
+
+        _CLOCK.append(compile_copy(_clock_source, {"_monotonic": _monotonic}, signature="int64()"))
+    return _CLOCK[0]
+
+
+def _clock_source() -> int:
+    """:func:`clock_ns`'s code (``_monotonic`` is bound to the intrinsic when compiled)."""
+    return _monotonic()  # noqa: F821

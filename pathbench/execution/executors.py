@@ -113,9 +113,8 @@ def run_serial(
 
 
 def _warm() -> None:
-    """Import the simulator and load its compiled vehicle model (:mod:`pathbench.core.jit`: about
+    """Import the simulator and load its compiled kernels (:mod:`pathbench.core.jit`: about
     0.5 s once per process) before the first job, so that no job's time includes it."""
-    import pathbench.sim.loop  # noqa: F401
-    from pathbench.model.vehicle.models import compiled
+    from pathbench.sim.loop import compile_kernels
 
-    compiled()
+    compile_kernels()

@@ -32,6 +32,7 @@ import random
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import Any, Literal
 
 import numpy as np
@@ -48,6 +49,7 @@ from pathbench.model.path import Path, wrap_angle
 from pathbench.model.vehicle.actuators import Powertrain, SteeringActuator, resistance_force
 from pathbench.model.vehicle.models import BicycleModel
 from pathbench.model.vehicle.params import VehicleParams
+from pathbench.sim import loop_kernel
 from pathbench.sim import metrics as _metrics
 from pathbench.sim.runspec import RunSpec
 from pathbench.sim.settings import SimSettings
@@ -86,6 +88,19 @@ class SimResult:
     def to_pandas(self) -> Any:
         """The trace as a DataFrame."""
         return self.trace.to_pandas()
+
+
+def compile_kernels() -> None:
+    """Compile (or load from the cache) every numba kernel a run may use — the vehicle model,
+    the path's projection, the MPC's step — in this process (about 0.5 s from the cache):
+    worker processes forked after it inherit them (:mod:`pathbench.core.jit`)."""
+    from pathbench.control.trackers import mpc_kernel
+    from pathbench.model import path_kernels
+    from pathbench.model.vehicle.models import compiled
+
+    compiled()
+    path_kernels.compiled()
+    mpc_kernel.compiled()
 
 
 def simulate(spec: RunSpec) -> SimResult:
@@ -150,6 +165,7 @@ def closed_loop(
     seed: int = 0,
     sensors: SensorSpec | None = None,
     road: RoadSpec | None = None,
+    loop: Literal["auto", "python"] = "auto",
 ) -> SimResult:
     """Run one closed loop of already-built controllers (for test doubles and tools that
     are not registered components; :func:`simulate` is the way to run a spec).
@@ -179,6 +195,10 @@ def closed_loop(
         (``estimator: ekf``); ``None`` = the true state.
     road
         Road disturbances (default: none).
+    loop
+        ``auto`` runs the compiled loop (:mod:`pathbench.sim.loop_kernel`) where it covers
+        the run, else this Python loop; ``python`` always this loop (the reference: the two
+        give the same trace bit for bit).
 
     Returns
     -------
@@ -260,17 +280,36 @@ def closed_loop(
         dist_gen = RoadDisturbance(road, car.mass, seed ^ 0x20AD, car.c_rr)
         set_external = model.set_external
         set_external(*dist_gen.forces(0.0, 0.0))
+    status: Status = "timeout"
+    reason = f"simulated time limit {t_max:.1f} s reached"
+    plain = suite is None and not noisy and dist_gen is None and not cfg.commonroad
+    if loop == "auto" and loop_kernel.supported(tracker, speed, v_ref, plain=plain):
+        _, _, vh, by_dist, v_const = loop_kernel.speed_table(v_ref)
+        cfg_v = np.array(
+            [dt, n_ctrl, dt_ctrl, max_steer, length, div, duration, max_steps, v_const, by_dist, vh]
+        )
+        st = np.zeros(loop_kernel.N_STATE + tracker.ts.shape[0])  # type: ignore[attr-defined]
+        st[1:7] = (x, y, yaw, vx, vy, r)
+        st[10] = pt.force
+        wall0 = perf()
+        data, code = loop_kernel.run_loop(
+            model, steer_act, pt, tracker, speed, path, cfg_v, v_ref, st
+        )
+        wall = perf() - wall0
+        k = int(st[0])
+        status, reason = _outcome(code, st, t_max, div, duration) or (status, reason)
+        return _result(data, status, reason, path, tracker, speed, k, wall)
     tracker_steer = tracker.steer
     speed_cmd = speed.command
-    steer_cmd_fn = steer_act.command
-    steer_adv = steer_act.advance
-    pt_adv = pt.advance
+    act = _actuators()
+    steer_cmd_fn = partial(act["steer_command"], steer_act.state)
+    steer_adv = partial(act["steer_advance"], steer_act.state)
+    pt_adv = partial(act["pt_advance"], pt.state)
+    steer_state = steer_act.state
 
     rows: list[tuple[float, ...]] = []  # one tuple per sample, in COLUMNS order
     record = rows.append
 
-    status: Status = "timeout"
-    reason = f"simulated time limit {t_max:.1f} s reached"
     s_hint = 0.0
     dist = 0.0
     u = 0.0
@@ -281,7 +320,7 @@ def closed_loop(
         if suite is not None:
             ay = 0.0
             if need_ay and k % n_imu == 0:
-                ay = lat_accel(vx, vy, r, steer_act.delta, 0.0, fx)
+                ay = lat_accel(vx, vy, r, steer_state[7], 0.0, fx)
             suite_step(k, x, y, vx, r, ay)
         if k % n_ctrl == 0:
             t = k * dt
@@ -312,7 +351,7 @@ def closed_loop(
                 obs.vx = vx
                 obs.vy = vy
                 obs.yaw_rate = r
-            obs.steer = steer_act.delta  # the measured angle, before this period's command
+            obs.steer = steer_state[7]  # the measured angle, before this period's command
             obs.v_ref = vr
             if noisy:
                 obs.x += gauss(0.0, n_pos)
@@ -373,6 +412,20 @@ def closed_loop(
         k += 1
     wall = perf() - wall0
     data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
+    return _result(data, status, reason, path, tracker, speed, k, wall)
+
+
+def _result(
+    data: np.ndarray,
+    status: Status,
+    reason: str,
+    path: Path,
+    tracker: Tracker,
+    speed: SpeedController,
+    steps: int,
+    wall: float,
+) -> SimResult:
+    """The :class:`SimResult` of a finished loop: its trace, metrics and tracker stats."""
     trace = Trace(
         dict(zip(COLUMNS, data.T, strict=True)), meta={"status": status, "reason": reason}
     )
@@ -385,4 +438,43 @@ def closed_loop(
         trace.columns.update({k: np.asarray(v, dtype=float) for k, v in extra.items()})
     m.update(tracker.stats())
     m.update(speed.stats())
-    return SimResult(trace, status, reason, m, k, wall)
+    return SimResult(trace, status, reason, m, steps, wall)
+
+
+def _outcome(
+    code: int, st: np.ndarray, t_max: float, div: float, duration: float
+) -> tuple[Status, str] | None:
+    """The status and reason of a compiled run's return code (None: the time limit)."""
+    if code == loop_kernel.END:
+        return "ok", END_OF_COURSE
+    if code == loop_kernel.DURATION:
+        return "ok", f"duration {duration:g} s reached"
+    if code == loop_kernel.DIVERGED:
+        cte, s = float(st[13]), float(st[14])
+        return "diverged", f"cross-track error {abs(cte):.2f} m > {div:g} m at s = {s:.1f} m"
+    if code == loop_kernel.NONFINITE:
+        return "diverged", f"non-finite state at t = {float(st[13]):.2f} s"
+    if code == loop_kernel.BAD_STEER:
+        t = float(st[13])
+        return "diverged", f"tracker returned a non-finite steering command at t = {t:.2f} s"
+    return None
+
+
+def _actuators() -> dict[str, Callable[..., Any]]:
+    """The actuators' step functions, compiled once this process has compiled the path's
+    kernels (the Python functions otherwise: the same results)."""
+    from pathbench.model import path_kernels
+    from pathbench.model.vehicle import actuators
+
+    if not path_kernels.is_compiled():
+        return {k: getattr(actuators, k) for k in actuators.SIGNATURES}
+    if not _ACTUATORS:
+        from pathbench.core.jit import kernels
+
+        names = list(actuators.SIGNATURES)
+        fns = kernels(*((getattr(actuators, k), actuators.SIGNATURES[k]) for k in names))
+        _ACTUATORS.update(zip(names, fns, strict=True))
+    return _ACTUATORS
+
+
+_ACTUATORS: dict[str, Callable[..., Any]] = {}

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from pathbench.control.observation import Observation
 from pathbench.control.speed.base import SPEED_CONTROLLERS, SpeedController
 from pathbench.core.config import require
@@ -37,6 +39,21 @@ def pid_output(
     return (1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)), integral
 
 
+def pid_speed_law(sp: np.ndarray, ss: np.ndarray, v_ref: float, v: float, dt: float) -> float:
+    """One command of the ``pid`` controller: ``sp = [kp, ki, kd]``, ``ss = [u0, integral,
+    previous speed, 1 once there is one]`` (the function the compiled loop runs)."""
+    e = v_ref - v
+    dv = 0.0 if ss[3] == 0.0 else (v - ss[2]) / dt
+    ss[2] = v
+    ss[3] = 1.0
+    u, ss[1] = pid_output(ss[0], sp[0], sp[1], e, ss[1], dt, -sp[2] * dv)
+    return u
+
+
+SPEED_LAW_SIGNATURE = "float64(float64[::1], float64[::1], float64, float64, float64)"
+PID_OUTPUT_SIGNATURE = "UniTuple(float64, 2)(" + ", ".join(["float64"] * 7) + ")"
+
+
 @SPEED_CONTROLLERS.register("pid")
 class PIDSpeed(SpeedController):
     """Fixed-gain PID on speed error."""
@@ -51,15 +68,9 @@ class PIDSpeed(SpeedController):
             require(self, non_negative=("kp", "ki", "kd"))
 
     def reset(self, u0: float = 0.0) -> None:
-        self._u0 = u0
-        self._integral = 0.0
-        self._v_prev: float | None = None
+        p = self.params
+        self.sp = np.array([p.kp, p.ki, p.kd])
+        self.ss = np.array([u0, 0.0, 0.0, 0.0])
 
     def command(self, v_ref: float, obs: Observation, dt: float) -> float:
-        p = self.params
-        v = obs.vx
-        e = v_ref - v
-        dv = 0.0 if self._v_prev is None else (v - self._v_prev) / dt
-        self._v_prev = v
-        u, self._integral = pid_output(self._u0, p.kp, p.ki, e, self._integral, dt, -p.kd * dv)
-        return u
+        return pid_speed_law(self.sp, self.ss, v_ref, obs.vx, dt)

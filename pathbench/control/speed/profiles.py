@@ -138,6 +138,19 @@ class Sine:
         return lambda t: v + a * math.sin(w * t)
 
 
+def table_speed(grid: Any, vals: Any, h: float, x: float) -> float:
+    """The speed at ``x`` of a table on the uniform grid ``grid`` (step ``h``): linear
+    between its points, its first value before it and its last after it (compilable)."""
+    if x <= 0.0:
+        return vals[0]
+    last = len(grid) - 1
+    i = int(x / h)
+    if i >= last:
+        return vals[last]
+    w = (x - grid[i]) / h
+    return vals[i] + w * (vals[i + 1] - vals[i])
+
+
 @PROFILES.register("curvature")
 class Curvature:
     """Speed limited by curvature and by acceleration and braking, by distance.
@@ -187,18 +200,14 @@ class Curvature:
         if path is None:
             raise ParamError("speed_profile", "the curvature profile needs the course")
         s, vv = Curvature.speeds(v, p, path)
-        grid, vals, h, last = s.tolist(), vv.tolist(), float(s[1] - s[0]), len(s) - 1
+        grid, vals, h = s.tolist(), vv.tolist(), float(s[1] - s[0])
 
         def f(x: float) -> float:
-            if x <= 0.0:
-                return vals[0]
-            i = int(x / h)
-            if i >= last:
-                return vals[last]
-            w = (x - grid[i]) / h
-            return vals[i] + w * (vals[i + 1] - vals[i])
+            return table_speed(grid, vals, h, x)
 
         f.by_distance = True  # type: ignore[attr-defined]
+        #: the table, for the compiled loop (which calls table_speed compiled)
+        f.table = (s.copy(), vv.copy(), h)  # type: ignore[attr-defined]
         # the time the profile takes over the course, segment by segment (v linear in s)
         seg = np.maximum(0.5 * (vv[1:] + vv[:-1]), 1e-3)
         f.duration = float(np.sum(np.diff(s) / seg))  # type: ignore[attr-defined]

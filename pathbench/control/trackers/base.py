@@ -11,15 +11,27 @@ they know nothing of campaigns, files or the simulator's internals. Each tracker
 chooses its own reference point (pure pursuit: rear axle; Stanley: front axle;
 PID/LQR: CG) and projects it on the path itself with :meth:`Tracker.project`,
 which keeps the search hint between calls.
+
+A **law tracker** (:class:`LawTracker`: the built-in closed-form ones) states its law as one
+module-level function of floats and arrays (:data:`LAW_SIGNATURE`), its gains in a float
+array ``tp`` and its state in ``ts`` (``ts[0]`` the projection hint, ``ts[1]`` a request
+to Python, 0 if none). :meth:`LawTracker.steer` calls that function compiled by numba
+(:func:`pathbench.core.jit.compile_copy`), and the simulator's compiled loop
+(:mod:`pathbench.sim.loop_kernel`) calls the same compiled function: one source for both
+loops.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, ClassVar
+
+import numpy as np
 
 from pathbench.control.observation import Observation
 from pathbench.core.config import build
 from pathbench.core.registry import Registry
+from pathbench.model import path_kernels
 from pathbench.model.path import Path, Projection
 from pathbench.model.vehicle.params import VehicleParams
 
@@ -28,7 +40,14 @@ Reference = Projection
 
 TRACKERS: Registry[type[Tracker]] = Registry("tracker")
 
-__all__ = ["TRACKERS", "Observation", "Reference", "Tracker"]
+__all__ = ["LAW_SIGNATURE", "TRACKERS", "LawTracker", "Observation", "Reference", "Tracker"]
+
+#: the path's kernel arrays a law reads, as numba types: ``(segs, s0, meta, gs, gx, gy, gk)``
+PATH_TUPLE = "Tuple((float64[:, ::1], " + ", ".join(["float64[::1]"] * 6) + "))"
+#: numba signature of a law: ``law(tp, ts, pk, ob) -> δ_cmd``: gains, state, the path's arrays
+#: (:data:`PATH_TUPLE`) and the observation ``ob = [x, y, yaw, vx, vy, yaw rate, measured
+#: road-wheel angle]`` (m, rad, m/s, rad/s)
+LAW_SIGNATURE = f"float64(float64[::1], float64[::1], {PATH_TUPLE}, float64[::1])"
 
 
 class Tracker:
@@ -103,3 +122,86 @@ class Tracker:
     def stats(self) -> dict[str, float]:
         """Extra per-run figures for the metrics (e.g. solver fall-backs)."""
         return {}
+
+
+_LAWS: dict[Callable[..., float], Callable[..., float]] = {}
+
+
+def compiled_law(cls: type[LawTracker]) -> Callable[..., float]:
+    """``cls.law`` compiled in this process (once; from the cache), the path's functions and
+    ``cls.law_helpers`` in it compiled too; the Python function when the JIT is off."""
+    law = cls.law
+    fn = _LAWS.get(law)
+    if fn is None:
+        kern = path_kernels.compiled()
+        if not path_kernels.is_compiled():
+            fn = law
+        else:
+            from pathbench.core import fmath
+            from pathbench.core.jit import compile_copy, kernels
+
+            env: dict[str, Any] = dict(kern)
+            names = list(fmath.SIGNATURES)
+            fns = kernels(*((getattr(fmath, k), fmath.SIGNATURES[k]) for k in names))
+            env.update(zip(names, fns, strict=True))
+            for helper, sig in cls.law_helpers:
+                env[helper.__name__] = compile_copy(helper, env, signature=sig)
+            fn = compile_copy(law, env, signature=LAW_SIGNATURE)
+        _LAWS[law] = fn
+    return fn
+
+
+class LawTracker(Tracker):
+    """A tracker whose law is one compilable function (see the module's docstring).
+
+    Subclasses set :attr:`law` (a module-level function with :data:`LAW_SIGNATURE`; the
+    path's arrays and the observation are unpacked at its head),
+    :attr:`law_state` (the length of ``ts``, at least 2) and :meth:`law_params`; they may
+    serve requests (:meth:`serve`). A subclass that overrides :meth:`steer` is run by the
+    Python loop only.
+    """
+
+    law: ClassVar[Callable[..., float]]
+    law_state: ClassVar[int] = 2
+    #: whether the law may ask Python for something (``ts[1]``; :meth:`serve`)
+    requests: ClassVar[bool] = False
+    #: module-level functions the law calls, with their numba signatures
+    law_helpers: ClassVar[tuple[tuple[Callable[..., Any], str], ...]] = ()
+
+    def __init__(self, params: Any, vehicle: VehicleParams, dt: float = 0.02) -> None:
+        super().__init__(params, vehicle, dt)
+        self.tp = np.ascontiguousarray(self.law_params(), dtype=float)
+        self.ts = np.zeros(self.law_state)
+        self._ob = np.zeros(7)
+
+    def law_params(self) -> np.ndarray:
+        """The law's gains and constants, ``tp``."""
+        raise NotImplementedError
+
+    def reset(self) -> None:
+        super().reset()
+        self.ts[:] = 0.0
+
+    def serve(self, asked: np.ndarray) -> None:
+        """Answer the law's request (``asked``: its state when it asked, ``asked[1] != 0``)
+        by changing ``tp``; the step is then made again from the state before it."""
+        raise RuntimeError(f"{type(self).__name__}: unexpected request {asked[1]}")
+
+    def steer(self, obs: Observation, path: Path) -> float:
+        law = type(self).law
+        fn = _LAWS.get(law) or compiled_law(type(self))
+        pk = path.python_arrays() if fn is law else path.kernel_arrays()
+        ob = self._ob
+        ob[0], ob[1], ob[2], ob[3] = obs.x, obs.y, obs.yaw, obs.vx
+        ob[4], ob[5], ob[6] = obs.vy, obs.yaw_rate, obs.steer
+        ts = self.ts
+        if not self.requests:
+            return fn(self.tp, ts, pk, ob)
+        while True:
+            saved = ts.copy()
+            d = fn(self.tp, ts, pk, ob)
+            if ts[1] == 0.0:
+                return d
+            asked = ts.copy()
+            ts[:] = saved  # the step is made again once the request is served
+            self.serve(asked)

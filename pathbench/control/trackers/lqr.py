@@ -50,13 +50,42 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pathbench.control.trackers.base import TRACKERS, Observation, Tracker
+from pathbench.control.trackers.base import TRACKERS, LawTracker
 from pathbench.core.config import ParamError, require
-from pathbench.model.path import Path, wrap_angle
+from pathbench.model.path_kernels import evaluate, project, wrap
 from pathbench.model.vehicle.params import VehicleParams
 
 SPEED_BAND = 0.25  #: width of the speed bands of the gain schedule [m/s]
 V_MIN = 1.0  #: lowest design speed [m/s]
+_HEAD = 7  #: tp's figures before the gain table (see lqr_law)
+
+
+def lqr_law(tp: np.ndarray, ts: np.ndarray, pk: tuple, ob: np.ndarray) -> float:
+    """The law (:data:`~.base.LAW_SIGNATURE`). ``tp = [feedforward, preview [s], understeer
+    gradient, ss_k, lr, wheelbase, bands, then (k1, k2, k3, k4) per speed band]``, NaN for
+    a band not designed yet: the law then asks for it (``ts[1] = 1``, ``ts[2]`` the band)."""
+    segs, s0, meta, gs, gx, gy, _ = pk
+    x, y, yaw, vx, vy, r = ob[0], ob[1], ob[2], ob[3], ob[4], ob[5]
+    s, e1, heading, kappa, _, _ = project(segs, s0, meta, gs, gx, gy, x, y, ts[0], True)
+    ts[0] = s
+    v = vx if vx > 0.0 else 0.0
+    e2 = wrap(yaw - heading)
+    de1 = vy * math.cos(e2) + v * math.sin(e2)
+    de2 = r - v * kappa
+    band = int((V_MIN if v < V_MIN else v) / SPEED_BAND + 0.5)
+    i = _HEAD + 4 * band
+    if band >= tp[6] or tp[i] != tp[i]:
+        ts[1] = 1.0
+        ts[2] = band
+        return math.nan
+    k1, k2, k3, k4 = tp[i], tp[i + 1], tp[i + 2], tp[i + 3]
+    delta = -(k1 * e1 + k2 * de1 + k3 * e2 + k4 * de2)
+    if tp[0] != 0.0:
+        if tp[1] > 0.0:
+            kappa = evaluate(segs, s0, meta, s + v * tp[1])[3]
+        e2_ss = -tp[4] * kappa + tp[3] * v * v * kappa
+        delta += tp[5] * kappa + tp[2] * v * v * kappa + k3 * e2_ss
+    return delta
 
 
 def error_model(vehicle: VehicleParams, v: float) -> tuple[np.ndarray, np.ndarray]:
@@ -102,8 +131,12 @@ def discrete_gain(
 
 
 @TRACKERS.register("lqr")
-class LQR(Tracker):
+class LQR(LawTracker):
     """Discrete LQR on the dynamic error model, speed-scheduled, with feed-forward."""
+
+    law = staticmethod(lqr_law)
+    law_state = 3
+    requests = True
 
     @dataclass(frozen=True)
     class Params:
@@ -137,42 +170,50 @@ class LQR(Tracker):
                 )
 
     def __init__(self, params: object, vehicle: VehicleParams, dt: float = 0.02) -> None:
+        self._q: np.ndarray | None = None
         super().__init__(params, vehicle, dt)
         p = self.params
         self._q = np.diag([p.q1, p.q2, p.q3, p.q4])
-        self._gains: dict[int, tuple[float, float, float, float]] = {}
-        veh = vehicle
-        self._kus = veh.understeer_gradient
-        self._ss_k = veh.lf * veh.mass / (veh.cr * veh.wheelbase)
-        pre = p.preview_s
-        self._preview = veh.steer_tau + veh.steer_delay if pre == -1.0 else pre
+
+    def law_params(self) -> np.ndarray:
+        veh = self.vehicle
+        pre = self.params.preview_s
+        preview = veh.steer_tau + veh.steer_delay if pre == -1.0 else pre
+        ss_k = veh.lf * veh.mass / (veh.cr * veh.wheelbase)
+        bands = 64  # 16 m/s; more on demand
+        head = [
+            float(self.params.feedforward),
+            preview,
+            veh.understeer_gradient,
+            ss_k,
+            veh.lr,
+            veh.wheelbase,
+            bands,
+        ]
+        return np.concatenate([head, np.full(4 * bands, np.nan)])
+
+    def _design(self, band: int) -> None:
+        """Put the discrete LQR gain of speed band ``band`` into the table (growing it)."""
+        if band >= self.tp[6]:
+            bands = max(2 * int(self.tp[6]), band + 1)
+            grown = np.full(_HEAD + 4 * bands, np.nan)
+            grown[: self.tp.size] = self.tp
+            grown[6] = bands
+            self.tp = grown
+        assert self._q is not None
+        kk, _, _ = discrete_gain(
+            self.vehicle, max(band * SPEED_BAND, V_MIN), self.dt, self._q, self.params.r
+        )
+        self.tp[_HEAD + 4 * band : _HEAD + 4 * band + 4] = kk[0, :4]
+
+    def serve(self, asked: np.ndarray) -> None:
+        self._design(int(asked[2]))
 
     def gain(self, v: float) -> tuple[float, float, float, float]:
         """Scheduled gain ``(k1, k2, k3, k4)`` for forward speed ``v`` [m/s]."""
         band = int(max(v, V_MIN) / SPEED_BAND + 0.5)
-        k = self._gains.get(band)
-        if k is None:
-            kk, _, _ = discrete_gain(
-                self.vehicle, max(band * SPEED_BAND, V_MIN), self.dt, self._q, self.params.r
-            )
-            k = (float(kk[0, 0]), float(kk[0, 1]), float(kk[0, 2]), float(kk[0, 3]))
-            self._gains[band] = k
-        return k
-
-    def steer(self, obs: Observation, path: Path) -> float:
-        ref = self.project(obs.x, obs.y, path)
-        v = obs.vx if obs.vx > 0.0 else 0.0
-        kappa = ref.curvature
-        e1 = ref.cte
-        e2 = wrap_angle(obs.yaw - ref.heading)
-        de1 = obs.vy * math.cos(e2) + v * math.sin(e2)
-        de2 = obs.yaw_rate - v * kappa
-        k1, k2, k3, k4 = self.gain(v)
-        delta = -(k1 * e1 + k2 * de1 + k3 * e2 + k4 * de2)
-        if self.params.feedforward:
-            veh = self.vehicle
-            if self._preview > 0.0:
-                kappa = path.curvature(ref.s + v * self._preview)
-            e2_ss = -veh.lr * kappa + self._ss_k * v * v * kappa
-            delta += veh.wheelbase * kappa + self._kus * v * v * kappa + k3 * e2_ss
-        return delta
+        i = _HEAD + 4 * band
+        if band >= self.tp[6] or self.tp[i] != self.tp[i]:
+            self._design(band)
+        k = self.tp[i : i + 4]
+        return (float(k[0]), float(k[1]), float(k[2]), float(k[3]))

@@ -18,14 +18,40 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from pathbench.control.trackers.base import TRACKERS, Observation, Tracker
+import numpy as np
+
+from pathbench.control.trackers.base import TRACKERS, LawTracker
 from pathbench.core.config import require
-from pathbench.model.path import Path
+from pathbench.model.path_kernels import project
+
+
+def pid_law(tp: np.ndarray, ts: np.ndarray, pk: tuple, ob: np.ndarray) -> float:
+    """The law (``tp = [kp, ki, kd, tf, dt, max_steer]``, ``ts[2:6] = [integral, previous
+    error, 1 once there is one, filtered derivative]``; :data:`~.base.LAW_SIGNATURE`)."""
+    segs, s0, meta, gs, gx, gy, _ = pk
+    x, y = ob[0], ob[1]
+    kp, ki, kd, tf, dt, limit = tp[0], tp[1], tp[2], tp[3], tp[4], tp[5]
+    s, e, _, _, _, _ = project(segs, s0, meta, gs, gx, gy, x, y, ts[0], True)
+    ts[0] = s
+    if ts[4] != 0.0:
+        raw = (e - ts[3]) / dt
+        ts[5] += dt / (tf + dt) * (raw - ts[5])
+    ts[3] = e
+    ts[4] = 1.0
+    integral = ts[2] + e * dt
+    delta = -(kp * e + ki * integral + kd * ts[5])
+    saturated = abs(delta) >= limit and math.copysign(1.0, delta) == -math.copysign(1.0, e)
+    if not saturated:
+        ts[2] = integral
+    return delta
 
 
 @TRACKERS.register("pid")
-class PIDSteer(Tracker):
+class PIDSteer(LawTracker):
     """PID steering on the CG cross-track error."""
+
+    law = staticmethod(pid_law)
+    law_state = 6
 
     @dataclass(frozen=True)
     class Params:
@@ -48,24 +74,6 @@ class PIDSteer(Tracker):
         def __post_init__(self) -> None:
             require(self, non_negative=("kp", "ki", "kd", "tf"))
 
-    def reset(self) -> None:
-        super().reset()
-        self._integral = 0.0
-        self._e_prev: float | None = None
-        self._de = 0.0
-
-    def steer(self, obs: Observation, path: Path) -> float:
+    def law_params(self) -> np.ndarray:
         p = self.params
-        dt = self.dt
-        e = self.project(obs.x, obs.y, path).cte
-        if self._e_prev is not None:
-            raw = (e - self._e_prev) / dt
-            self._de += dt / (p.tf + dt) * (raw - self._de)
-        self._e_prev = e
-        limit = self.vehicle.max_steer
-        integral = self._integral + e * dt
-        delta = -(p.kp * e + p.ki * integral + p.kd * self._de)
-        saturated = abs(delta) >= limit and math.copysign(1.0, delta) == -math.copysign(1.0, e)
-        if not saturated:
-            self._integral = integral
-        return delta
+        return np.array([p.kp, p.ki, p.kd, p.tf, self.dt, self.vehicle.max_steer])

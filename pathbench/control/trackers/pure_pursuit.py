@@ -17,14 +17,74 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from pathbench.control.trackers.base import TRACKERS, Observation, Tracker
+import numpy as np
+
+from pathbench.control.trackers.base import TRACKERS, LawTracker
 from pathbench.core.config import require
 from pathbench.model.path import Path
+from pathbench.model.path_kernels import evaluate, project
+
+
+def goal_point(
+    segs: np.ndarray,
+    s0: np.ndarray,
+    meta: np.ndarray,
+    px: float,
+    py: float,
+    s_ref: float,
+    cte: float,
+    ld: float,
+) -> tuple[float, float]:
+    """Path point ahead of ``s_ref`` at distance ``ld`` from ``(px, py)`` (Newton on s)."""
+    if abs(cte) >= ld:
+        x, y, th, _ = evaluate(segs, s0, meta, s_ref)
+        return x - 0.0 * math.sin(th), y + 0.0 * math.cos(th)  # Path.position(s_ref)
+    s = s_ref + math.sqrt(ld * ld - cte * cte)
+    ld2 = ld * ld
+    for _ in range(5):
+        x, y, th, _ = evaluate(segs, s0, meta, s)
+        dx, dy = x - px, y - py
+        g = dx * dx + dy * dy - ld2
+        gp = 2.0 * (dx * math.cos(th) + dy * math.sin(th))
+        if gp <= 1e-9:
+            break
+        step = g / gp
+        s -= step
+        if -1e-5 < step < 1e-5:  # 0.01 mm
+            break
+    if s < s_ref:
+        s = s_ref
+    x, y, _, _ = evaluate(segs, s0, meta, s)
+    return x, y
+
+
+_GOAL_SIG = (
+    "UniTuple(float64, 2)(float64[:, ::1], float64[::1], float64[::1], float64, float64, "
+    "float64, float64, float64)"
+)
+
+
+def pure_pursuit_law(tp: np.ndarray, ts: np.ndarray, pk: tuple, ob: np.ndarray) -> float:
+    """The law (``tp = [k, d, lr, wheelbase]``; :data:`~.base.LAW_SIGNATURE`)."""
+    segs, s0, meta, gs, gx, gy, _ = pk
+    x, y, yaw, vx = ob[0], ob[1], ob[2], ob[3]
+    k, d, lr, wb = tp[0], tp[1], tp[2], tp[3]
+    c, s = math.cos(yaw), math.sin(yaw)
+    xr, yr = x - lr * c, y - lr * s
+    ps, cte, _, _, _, _ = project(segs, s0, meta, gs, gx, gy, xr, yr, ts[0], True)
+    ts[0] = ps
+    ld = k * (0.0 if vx < 0.0 else vx) + d
+    gx_, gy_ = goal_point(segs, s0, meta, xr, yr, ps, cte, ld)
+    alpha = math.atan2(gy_ - yr, gx_ - xr) - yaw
+    return math.atan2(2.0 * wb * math.sin(alpha), ld)
 
 
 @TRACKERS.register("pure_pursuit")
-class PurePursuit(Tracker):
+class PurePursuit(LawTracker):
     """Pure pursuit with speed-proportional look-ahead, from the rear axle."""
+
+    law = staticmethod(pure_pursuit_law)
+    law_helpers = ((goal_point, _GOAL_SIG),)
 
     @dataclass(frozen=True)
     class Params:
@@ -48,38 +108,13 @@ class PurePursuit(Tracker):
         def __post_init__(self) -> None:
             require(self, positive=("d",), non_negative=("k",))
 
-    def steer(self, obs: Observation, path: Path) -> float:
+    def law_params(self) -> np.ndarray:
         p = self.params
-        c, s = math.cos(obs.yaw), math.sin(obs.yaw)
-        lr = self.vehicle.lr
-        xr, yr = obs.x - lr * c, obs.y - lr * s
-        ref = self.project(xr, yr, path)
-        ld = p.k * max(obs.vx, 0.0) + p.d
-        goal = self.goal_point(path, xr, yr, ref.s, ref.cte, ld)
-        alpha = math.atan2(goal[1] - yr, goal[0] - xr) - obs.yaw
-        return math.atan2(2.0 * self.vehicle.wheelbase * math.sin(alpha), ld)
+        return np.array([p.k, p.d, self.vehicle.lr, self.vehicle.wheelbase])
 
     @staticmethod
     def goal_point(
         path: Path, px: float, py: float, s0: float, cte: float, ld: float
     ) -> tuple[float, float]:
         """Path point ahead of ``s0`` at distance ``ld`` from ``(px, py)`` (Newton on s)."""
-        if abs(cte) >= ld:
-            return path.position(s0)
-        s = s0 + math.sqrt(ld * ld - cte * cte)
-        ld2 = ld * ld
-        for _ in range(5):
-            x, y, th, _ = path.evaluate(s)
-            dx, dy = x - px, y - py
-            g = dx * dx + dy * dy - ld2
-            gp = 2.0 * (dx * math.cos(th) + dy * math.sin(th))
-            if gp <= 1e-9:
-                break
-            step = g / gp
-            s -= step
-            if -1e-5 < step < 1e-5:  # 0.01 mm
-                break
-        if s < s0:
-            s = s0
-        x, y, _, _ = path.evaluate(s)
-        return x, y
+        return goal_point(path._seg, path._s0, path._meta_t, px, py, s0, cte, ld)

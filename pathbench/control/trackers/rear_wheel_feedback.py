@@ -36,14 +36,38 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from pathbench.control.trackers.base import TRACKERS, Observation, Tracker
+import numpy as np
+
+from pathbench.control.trackers.base import TRACKERS, LawTracker
 from pathbench.core.config import require
-from pathbench.model.path import Path, wrap_angle
+from pathbench.model.path_kernels import project, wrap
+
+
+def rear_wheel_feedback_law(tp: np.ndarray, ts: np.ndarray, pk: tuple, ob: np.ndarray) -> float:
+    """The law (``tp = [k_e, k_theta, lr, wheelbase]``; :data:`~.base.LAW_SIGNATURE`)."""
+    segs, s0, meta, gs, gx, gy, _ = pk
+    x, y, yaw, vx = ob[0], ob[1], ob[2], ob[3]
+    k_e, k_theta, lr, wb = tp[0], tp[1], tp[2], tp[3]
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    s, e, heading, k, _, _ = project(
+        segs, s0, meta, gs, gx, gy, x - lr * cy, y - lr * sy, ts[0], True
+    )
+    ts[0] = s
+    th = wrap(yaw - heading)
+    sinc = 1.0 - th * th / 6.0 if abs(th) < 1e-4 else math.sin(th) / th
+    den = 1.0 - k * e
+    den = 0.1 if den < 0.1 else den  # max(1 − κe, 0.1), as Python's max
+    sign = 1.0 if vx >= 0.0 else -1.0
+    # ω / v, so that δ = atan(L ω / v) needs no division by v
+    w_over_v = k * math.cos(th) / den - k_theta * sign * th - k_e * sinc * e
+    return math.atan(wb * w_over_v)
 
 
 @TRACKERS.register("rear_wheel_feedback")
-class RearWheelFeedback(Tracker):
+class RearWheelFeedback(LawTracker):
     """Samson's rear-wheel feedback law on the rear axle."""
+
+    law = staticmethod(rear_wheel_feedback_law)
 
     @dataclass(frozen=True)
     class Params:
@@ -59,17 +83,6 @@ class RearWheelFeedback(Tracker):
         def __post_init__(self) -> None:
             require(self, non_negative=("k_e", "k_theta"))
 
-    def steer(self, obs: Observation, path: Path) -> float:
+    def law_params(self) -> np.ndarray:
         p = self.params
-        lr = self.vehicle.lr
-        cy, sy = math.cos(obs.yaw), math.sin(obs.yaw)
-        ref = self.project(obs.x - lr * cy, obs.y - lr * sy, path)
-        e = ref.cte
-        th = wrap_angle(obs.yaw - ref.heading)
-        k = ref.curvature
-        sinc = 1.0 - th * th / 6.0 if abs(th) < 1e-4 else math.sin(th) / th
-        den = max(1.0 - k * e, 0.1)
-        sign = 1.0 if obs.vx >= 0.0 else -1.0
-        # ω / v, so that δ = atan(L ω / v) needs no division by v
-        w_over_v = k * math.cos(th) / den - p.k_theta * sign * th - p.k_e * sinc * e
-        return math.atan(self.vehicle.wheelbase * w_over_v)
+        return np.array([p.k_e, p.k_theta, self.vehicle.lr, self.vehicle.wheelbase])

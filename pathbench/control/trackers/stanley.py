@@ -17,14 +17,35 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from pathbench.control.trackers.base import TRACKERS, Observation, Tracker
+import numpy as np
+
+from pathbench.control.trackers.base import TRACKERS, LawTracker
 from pathbench.core.config import require
-from pathbench.model.path import Path, wrap_angle
+from pathbench.model.path_kernels import project, wrap
+
+
+def stanley_law(tp: np.ndarray, ts: np.ndarray, pk: tuple, ob: np.ndarray) -> float:
+    """The law (``tp = [k, k_soft, k_yaw, lf]``; :data:`~.base.LAW_SIGNATURE`)."""
+    segs, s0, meta, gs, gx, gy, _ = pk
+    x, y, yaw, vx, r = ob[0], ob[1], ob[2], ob[3], ob[5]
+    k, k_soft, k_yaw, lf = tp[0], tp[1], tp[2], tp[3]
+    xf = x + lf * math.cos(yaw)
+    yf = y + lf * math.sin(yaw)
+    s, cte, heading, kappa, _, _ = project(segs, s0, meta, gs, gx, gy, xf, yf, ts[0], True)
+    ts[0] = s
+    v = 0.0 if vx < 0.0 else vx  # max(vx, 0.0), as Python's max treats NaN
+    theta_e = wrap(heading - yaw)
+    delta = theta_e + math.atan2(-k * cte, k_soft + v)
+    if k_yaw != 0.0:
+        delta += k_yaw * (v * kappa - r)
+    return delta
 
 
 @TRACKERS.register("stanley")
-class Stanley(Tracker):
+class Stanley(LawTracker):
     """Stanley front-axle tracker."""
+
+    law = staticmethod(stanley_law)
 
     @dataclass(frozen=True)
     class Params:
@@ -40,15 +61,6 @@ class Stanley(Tracker):
         def __post_init__(self) -> None:
             require(self, positive=("k_soft",), non_negative=("k", "k_yaw"))
 
-    def steer(self, obs: Observation, path: Path) -> float:
+    def law_params(self) -> np.ndarray:
         p = self.params
-        lf = self.vehicle.lf
-        xf = obs.x + lf * math.cos(obs.yaw)
-        yf = obs.y + lf * math.sin(obs.yaw)
-        ref = self.project(xf, yf, path)
-        v = max(obs.vx, 0.0)
-        theta_e = wrap_angle(ref.heading - obs.yaw)
-        delta = theta_e + math.atan2(-p.k * ref.cte, p.k_soft + v)
-        if p.k_yaw:
-            delta += p.k_yaw * (v * ref.curvature - obs.yaw_rate)
-        return delta
+        return np.array([p.k, p.k_soft, p.k_yaw, self.vehicle.lf])
