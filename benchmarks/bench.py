@@ -12,9 +12,11 @@ Reports, on one core:
   workers (cluster start-up reported separately);
 * the same with the EKF on simulated sensors, and with road disturbances;
 * ``pathbench score`` throughput on a recorded 1 km drive;
+* the compiled closed loop against the Python loop on the same job, alternating pairs;
 * the MPC's solve time in closed loop (sinusoid, 35 km/h, N = 20): kinematic and dynamic
-  prediction model, compiled and interpreted fast solver, and IPOPT; the time to compile
-  each solver into an empty cache;
+  prediction model, the compiled dense-QP SQP, its real-time iteration, CasADi's qrqp SQP
+  (the solver before it, compiled and interpreted; alternating, with the ratios), and IPOPT;
+  the time to compile each solver into an empty cache;
 * the EKF's cost per simulation step, fused (compiled) and as the NumPy reference;
 * the robustness campaign (``campaigns/robustness.yaml``) at ``-j 2``;
 * peak resident memory of this (parent) process.
@@ -98,19 +100,35 @@ def jit_costs() -> dict[str, float]:
 
 
 def closed_loop(
-    veh: pb.VehicleParams, tracker: str, repeats: int, **kw: object
+    veh: pb.VehicleParams, tracker: str, repeats: int, *, loop: str = "auto", **kw: object
 ) -> tuple[float, int, str]:
-    """Median closed-loop steps/s of one job (``kw``: sensors, road for simulate)."""
+    """Median closed-loop steps/s of one job (``loop``: ``auto`` runs the compiled loop where
+    it covers the run, ``python`` the Python loop; ``kw``: sensors, road for closed_loop)."""
     course = build_course("sinusoid", {"periods": 20.0})  # 1 km
     rates = []
     res = None
     for _ in range(repeats):
         trk = TRACKERS.get(tracker)({}, veh)
         spd = SPEED_CONTROLLERS.get("pid")({}, veh)
-        res = pb.closed_loop(course, veh, trk, spd, 35 / 3.6, **kw)
+        res = pb.closed_loop(course, veh, trk, spd, 35 / 3.6, loop=loop, **kw)
         rates.append(res.steps / res.wall_s)
     assert res is not None
     return statistics.median(rates), res.steps, res.status
+
+
+def loop_pairs(veh: pb.VehicleParams, tracker: str, repeats: int) -> dict[str, float]:
+    """The compiled loop against the Python loop (the reference, which the compiled one
+    replaces for built-in trackers) on the same job, alternating: each one's median
+    steps/s and the median of the pairs' ratios."""
+    fast, slow, ratios = [], [], []
+    for _ in range(repeats):
+        a = closed_loop(veh, tracker, 1)[0]
+        b = closed_loop(veh, tracker, 1, loop="python")[0]
+        fast.append(a)
+        slow.append(b)
+        ratios.append(a / b)
+    return {"compiled": statistics.median(fast), "python": statistics.median(slow),
+            "ratio": statistics.median(ratios)}  # fmt: skip
 
 
 def score_rate(veh: pb.VehicleParams) -> float:
@@ -132,9 +150,12 @@ def score_rate(veh: pb.VehicleParams) -> float:
 
 def mpc_solve_times(repeats: int = 3) -> dict[str, float]:
     """Median and p99 MPC solve time [ms] in closed loop, sinusoid at 35 km/h, N = 20, per
-    prediction model and solver (compiled, interpreted, IPOPT): the median over ``repeats``
-    closed loops of each run's median and p99, and the range of the run medians (this
-    shared machine changes speed by up to 50 % from one run to the next)."""
+    prediction model and solver — ``sqp`` (the compiled dense QP, the default), ``rti`` (one
+    Gauss–Newton iteration), ``qrqp`` (CasADi's qrqp SQP compiled to C, the solver before
+    issue 30), ``qrqp_interpreted`` (the same on CasADi's virtual machine: no C compiler)
+    and ``ipopt`` — the runs of one repeat alternating: the median over ``repeats`` closed
+    loops of each run's median and p99, the range of the run medians, and the median over
+    the repeats of sqp's (and rti's) median against qrqp's in the same repeat."""
     import os
 
     import numpy as np
@@ -144,42 +165,60 @@ def mpc_solve_times(repeats: int = 3) -> dict[str, float]:
     veh = pb.load_vehicle("e2o")
     course = build_course("sinusoid")
     out: dict[str, float] = {}
-    cases = [("kinematic", "compiled"), ("kinematic", "interpreted"), ("kinematic", "ipopt"),
-             ("dynamic", "compiled"), ("dynamic", "interpreted")]  # fmt: skip
+    cases = [("kinematic", "sqp"), ("kinematic", "rti"), ("kinematic", "qrqp"),
+             ("kinematic", "qrqp_interpreted"), ("kinematic", "ipopt"), ("dynamic", "sqp"),
+             ("dynamic", "qrqp")]  # fmt: skip
+    trackers = {}
     for model, how in cases:
-        params = {"model": model, "solver": "ipopt" if how == "ipopt" else "sqp"}
-        if how == "interpreted":  # build this shape again with compilation off
+        params = {"model": model, "solver": how.removesuffix("_interpreted")}
+        if how == "qrqp_interpreted":  # build this shape again with compilation off
             os.environ["PATHBENCH_COMPILE"] = "0"
             saved = mpc_problem._BUILT.pop((model, 20), None)
-            trk = TRACKERS.get("mpc")(params, veh)
+            trackers[model, how] = TRACKERS.get("mpc")(params, veh)
             del os.environ["PATHBENCH_COMPILE"]
             if saved is not None:
                 mpc_problem._BUILT[(model, 20)] = saved
         else:
-            trk = TRACKERS.get("mpc")(params, veh)
-        if how == "compiled" and not trk.compiled:
-            out[f"{model}.{how}.median_ms"] = math.nan
-            continue
-        meds, p99s = [], []
-        for _ in range(repeats if how != "ipopt" else 1):
+            trackers[model, how] = TRACKERS.get("mpc")(params, veh)
+    runs: dict[tuple[str, str], list[tuple[float, float]]] = {c: [] for c in cases}
+    last = {}
+    for rep in range(repeats):
+        for case in cases:
+            trk = trackers[case]
+            if case[1] == "qrqp" and not trk.compiled:
+                continue
+            if case[1] == "ipopt" and rep:
+                continue
             spd = SPEED_CONTROLLERS.get("pid")({}, veh)
             res = pb.closed_loop(course, veh, trk, spd, 35 / 3.6)
             ms = res.trace["ctrl_ms"]
-            meds.append(float(np.median(ms)))
-            p99s.append(float(np.percentile(ms, 99)))
+            runs[case].append((float(np.median(ms)), float(np.percentile(ms, 99))))
+            last[case] = res
+    for (model, how), got in runs.items():
         key = f"{model}.{how}"
+        if not got:
+            out[f"{key}.median_ms"] = math.nan
+            continue
+        meds = [g[0] for g in got]
         out[f"{key}.median_ms"] = float(np.median(meds))
         out[f"{key}.median_ms_min"], out[f"{key}.median_ms_max"] = min(meds), max(meds)
-        out[f"{key}.p99_ms"] = float(np.median(p99s))
+        out[f"{key}.p99_ms"] = float(np.median([g[1] for g in got]))
         out[f"{key}.runs"] = float(len(meds))
-        out[f"{key}.rms_cte"] = res.metrics["rms_cte"]
-        out[f"{key}.fallbacks"] = res.metrics["solver_fallbacks"]
+        out[f"{key}.rms_cte"] = last[model, how].metrics["rms_cte"]
+        out[f"{key}.fallbacks"] = last[model, how].metrics["solver_fallbacks"]
+    for model, how in (("kinematic", "sqp"), ("kinematic", "rti"), ("dynamic", "sqp")):
+        new, ref = runs[model, how], runs[model, "qrqp"]
+        if new and len(ref) == len(new):
+            out[f"{model}.{how}.vs_qrqp"] = float(
+                np.median([a[0] / b[0] for a, b in zip(new, ref, strict=True)])
+            )
     return out
 
 
 def compile_times() -> dict[str, float]:
-    """Seconds to build and compile each MPC solver and the EKF step into an empty cache
-    (a fresh process each, so nothing is loaded already)."""
+    """Seconds to build and compile each MPC qrqp solver (C), the EKF step (C) and every
+    numba kernel (the model, the path, the MPC step, the compiled loop of each built-in law
+    tracker) into an empty cache (a fresh process each, so nothing is loaded already)."""
     import os
     import subprocess
 
@@ -187,6 +226,11 @@ def compile_times() -> dict[str, float]:
         "mpc kinematic": "from pathbench.control.trackers import mpc; mpc.built('kinematic', 20)",
         "mpc dynamic": "from pathbench.control.trackers import mpc; mpc.built('dynamic', 20)",
         "ekf step": "from pathbench.control.ekf_fused import filter_step; filter_step()",
+        "numba kernels": "from pathbench.sim.loop import compile_kernels; compile_kernels(); "
+        "from pathbench.sim import loop_kernel as k; from pathbench.control.trackers import "
+        "TRACKERS; from pathbench.control.speed.pid import PIDSpeed; "
+        "[k.compiled(TRACKERS.get(n), PIDSpeed) for n in ('stanley', 'pure_pursuit', 'pid', "
+        "'rear_wheel_feedback', 'lqr')]",
     }
     out: dict[str, float] = {}
     for label, c in code.items():
@@ -401,6 +445,16 @@ def main(argv: list[str] | None = None) -> int:
         rate, steps, status = closed_loop(veh, name, args.repeats)
         out[f"closed_loop_steps_per_s.{name}"] = rate
         print(f"  {name:14s} {rate:10,.0f} steps/s   ({steps} steps per job, status {status})")
+    print("compiled loop against the Python loop, same job, alternating pairs:")
+    for name in ("stanley", "pure_pursuit", "lqr"):
+        pair = loop_pairs(veh, name, args.repeats)
+        out.update({f"loop_pairs.{name}.{k}": v for k, v in pair.items()})
+        print(f"  {name:14s} compiled {pair['compiled']:10,.0f}  Python {pair['python']:10,.0f}"
+              f" steps/s   ratio {pair['ratio']:.1f}")  # fmt: skip
+    per_ctrl = 1e6 / out["closed_loop_steps_per_s.stanley"] * 2  # two steps per control step
+    out["stanley_control_step_us"] = per_ctrl
+    print(f"  a Stanley control step (two simulation steps): {per_ctrl:.2f} us, "
+          f"{per_ctrl / (2 * us):.1f}x two bare model steps called from Python")  # fmt: skip
     from pathbench.control.estimation import SensorSpec
     from pathbench.model.disturbances import RoadSpec
 
@@ -423,22 +477,24 @@ def main(argv: list[str] | None = None) -> int:
     out.update({f"ekf_step_us.{k}": v for k, v in e.items()})
     m = mpc_solve_times()
     print("MPC in closed loop (sinusoid, 35 km/h, N = 20; tracker call incl. Python work):")
-    for key in ("kinematic.compiled", "kinematic.interpreted", "kinematic.ipopt",
-                "dynamic.compiled", "dynamic.interpreted"):  # fmt: skip
+    for key in ("kinematic.sqp", "kinematic.rti", "kinematic.qrqp", "kinematic.qrqp_interpreted",
+                "kinematic.ipopt", "dynamic.sqp", "dynamic.qrqp"):  # fmt: skip
         if not math.isfinite(m.get(key + ".median_ms", math.nan)):
-            print(f"  {key:22s} not compiled (no C compiler?)")
+            print(f"  {key:26s} not compiled (no C compiler?)")
             continue
+        vs = m.get(key + ".vs_qrqp")
         print(
-            f"  {key:22s} median {m[key + '.median_ms']:.3f} ms "
+            f"  {key:26s} median {m[key + '.median_ms']:.3f} ms "
             f"({m[key + '.median_ms_min']:.3f}–{m[key + '.median_ms_max']:.3f} over "
             f"{m[key + '.runs']:.0f} runs)   p99 {m[key + '.p99_ms']:.3f} ms"
             f"   RMS cte {m[key + '.rms_cte']:.5f} m   fall-backs {m[key + '.fallbacks']:.0f}"
+            + (f"   {vs:.2f}x qrqp's median" if vs else "")
         )
     out.update({f"mpc.{k}": v for k, v in m.items()})
     ct = compile_times()
     print("build + compile into an empty cache (fresh process; then from the cache): "
           + ", ".join(f"{k} {ct[k]:.1f} s / {ct[k + ' (cached)']:.1f} s"
-                      for k in ("mpc kinematic", "mpc dynamic", "ekf step")))  # fmt: skip
+                      for k in ct if not k.endswith("(cached)")))  # fmt: skip
     out.update({f"compile_s.{k}": v for k, v in ct.items()})
     ag = analysis_grid()
     print("linear analysis, 41 speeds x 21 gains, one core (target < 5 s): "

@@ -36,6 +36,12 @@ def _s(v: float | None) -> str:
     return "–" if v is None or not math.isfinite(v) else f"{v:.1f} s"
 
 
+def _vs(d: dict, key: str) -> str:
+    """``key``'s median against qrqp's in the same runs, where measured."""
+    v = d.get(f"{key}.vs_qrqp")
+    return "" if v is None or not math.isfinite(v) else f"; {v:.2f}× qrqp's median"
+
+
 def _ms(d: dict, key: str) -> str:
     med, p99 = d.get(f"{key}.median_ms"), d.get(f"{key}.p99_ms")
     if med is None or not math.isfinite(med):
@@ -70,6 +76,17 @@ def speed_block(bench: dict, memory: dict, base: dict) -> str:
     for name in ("pure_pursuit", "pid", "lqr", "rear_wheel_feedback"):
         if cl + name in b:
             rows.append((f"the same with {name}", _rate(b[cl + name]), _rate(old.get(cl + name))))
+    for name in ("stanley", "pure_pursuit", "lqr"):
+        lp = {k: b.get(f"loop_pairs.{name}.{k}") for k in ("compiled", "python", "ratio")}
+        if lp["ratio"] is not None:
+            rows.append((f"{name}: the compiled loop against the Python loop (the reference), "
+                         "same job, alternating pairs", f"{_rate(lp['compiled'])} / "
+                         f"{_rate(lp['python'])}: {lp['ratio']:.1f}×", ""))  # fmt: skip
+    if b.get("stanley_control_step_us") is not None:
+        step = b["stanley_control_step_us"]
+        rows.append(("a Stanley control step (two simulation steps) against two bare model "
+                     "steps (target ≤ 3×)", f"{step:.2f} µs: "
+                     f"{step / (2 * b['rk4_step_us']):.1f}×", ""))  # fmt: skip
     rows.append(("the same with MPC (kinematic model, compiled)", _rate(b.get(cl + "mpc")),
                  _rate(old.get(cl + "mpc"))))  # fmt: skip
     rows += [
@@ -84,19 +101,27 @@ def speed_block(bench: dict, memory: dict, base: dict) -> str:
         ("`pathbench score` of a recorded 1 km drive (read, project, metrics)",
          _per_s(b.get("score_samples_per_s")), _per_s(old.get("score_samples_per_s"))),
         ("MPC solve in closed loop, sinusoid 35 km/h, N = 20 (median over runs of each run's "
-         "median and p99): kinematic, compiled (targets median ≤ 0.10 ms, p99 ≤ 0.5 ms)",
-         _ms(m, "kinematic.compiled"),
+         "median and p99): kinematic, the real-time iteration (`solver: rti`, the default: one "
+         "Gauss–Newton step, compiled dense QP; target ≤ 0.25× qrqp's median, p99 ≤ 3× its "
+         "median)", _ms(m, "kinematic.rti") + _vs(m, "kinematic.rti"),
          _ms(om, "kinematic.compiled") if om else ""),
-        ("the same, kinematic, interpreted (no compiler)", _ms(m, "kinematic.interpreted"), ""),
+        ("the same, kinematic, iterated to convergence (`solver: sqp`)",
+         _ms(m, "kinematic.sqp") + _vs(m, "kinematic.sqp"), ""),
+        ("the same, kinematic, CasADi's qrqp SQP compiled to C (`solver: qrqp`, the solver "
+         "before issue 30; alternating with the above)", _ms(m, "kinematic.qrqp"), ""),
+        ("the same, qrqp interpreted (no C compiler)", _ms(m, "kinematic.qrqp_interpreted"), ""),
         ("the same, kinematic, IPOPT", _ms(m, "kinematic.ipopt"),
          _ms(om, "kinematic.ipopt") if om else ""),
-        ("the same, dynamic model, compiled (target median ≤ 0.15 ms)",
-         _ms(m, "dynamic.compiled"), ""),
-        ("the same, dynamic model, interpreted", _ms(m, "dynamic.interpreted"), ""),
+        ("the same, dynamic model, compiled dense QP (`rti` = `sqp`: one exact step; target "
+         "≤ 0.3× qrqp's median)",
+         _ms(m, "dynamic.sqp") + _vs(m, "dynamic.sqp"), _ms(om, "dynamic.compiled") if om else ""),
+        ("the same, dynamic model, qrqp", _ms(m, "dynamic.qrqp"), ""),
         ("build + compile into an empty cache, fresh process (then from the cache): MPC "
-         "kinematic / dynamic / EKF step",
+         "qrqp kinematic / dynamic / EKF step / every numba kernel (model, path, MPC step, the "
+         "compiled loop of each law tracker)",
          " / ".join(f"{comp[k]:.1f} s ({comp[k + ' (cached)']:.1f} s)"
-                    for k in ("mpc kinematic", "mpc dynamic", "ekf step")) if comp else "–",
+                    for k in ("mpc kinematic", "mpc dynamic", "ekf step", "numba kernels")
+                    if k in comp) if comp else "–",
          ""),
     ]  # fmt: skip
     ag = {k.removeprefix("analysis_grid_s."): v for k, v in b.items()

@@ -15,7 +15,8 @@ MODULES = ("pathbench.core.jsonio", "pathbench.core.registry", "pathbench.sim.ru
            "pathbench.control.trackers.base", "pathbench.campaign.schema",
            "pathbench.execution.runner", "pathbench.studies.verdicts",
            "pathbench.report.sections.study", "pathbench.studies.optimiser",
-           "pathbench.studies.robust", "pathbench.studies.conditions")  # fmt: skip
+           "pathbench.studies.robust", "pathbench.studies.conditions",
+           "pathbench.control.trackers.mpc_qp", "pathbench.core.fmath")  # fmt: skip
 
 
 @pytest.mark.parametrize("name", MODULES)

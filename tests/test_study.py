@@ -136,8 +136,20 @@ def _run(study_file: Path, out: Path, **kw):
     return run_study(load_study(study_file), out, **kw)
 
 
-def test_equal_budget_tuning_is_reproducible_and_resumes(tiny, tmp_path):
+def test_equal_budget_tuning_is_reproducible_and_resumes(tiny, tmp_path, monkeypatch):
+    from pathbench.execution import pool
+
+    started = []
+    init = pool.ProcessPool.__init__
+
+    def counted(self, *args, **kwargs):
+        started.append(args)
+        init(self, *args, **kwargs)
+
+    monkeypatch.setattr(pool.ProcessPool, "__init__", counted)
     a = _run(tiny, tmp_path / "a", workers=2)
+    assert len(started) == 1  # one pool for every generation and stage (issue 30)
+    monkeypatch.setattr(pool.ProcessPool, "__init__", init)
     # every tracker, the plugin's included, got exactly the budget
     assert {t: len(r.evaluations) for t, r in a.tuned.items()} == {"stanley": 10, "heading_p": 10}
     tune = pq.read_table(tmp_path / "a" / "tune.parquet").to_pandas()

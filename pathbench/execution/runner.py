@@ -147,6 +147,7 @@ def run_campaign(
     progress: Progress | None = None,
     keep_traces: bool = True,
     traces: TracePolicy | None = None,
+    pool: ProcessPool | None = None,
 ) -> RunSummary:
     """Run a campaign into a results folder, resuming what is already there.
 
@@ -158,6 +159,10 @@ def run_campaign(
         Results folder (default ``results/<campaign name>``).
     executor
         ``serial``, ``process`` or ``dask``.
+    pool
+        With ``process``: a running :class:`~pathbench.execution.pool.ProcessPool` to use
+        (and leave running) instead of starting one for this run — a study's or a
+        tuning's many short runs share one (its workers must have the campaign's plugins).
     workers
         Worker processes (default: all cores).
     address
@@ -243,8 +248,8 @@ def run_campaign(
     summary.traces = policy.describe(len(all_jobs))
     on_result = _Recorder(res, summary, done, progress)
     if progress:
-        pool = 1 if executor == "serial" else max(1, min(n_workers, len(todo)))
-        progress.start(len(selected), summary.skipped, pool, executor)
+        n_pool = 1 if executor == "serial" else max(1, min(n_workers, len(todo)))
+        progress.start(len(selected), summary.skipped, n_pool, executor)
     t0 = time.perf_counter()
     state = "finished"
     try:
@@ -259,6 +264,7 @@ def run_campaign(
             campaign,
             keep,
             str(res.traces_dir),
+            pool,
         )
     except KeyboardInterrupt:
         state = "interrupted"
@@ -414,6 +420,7 @@ def _dispatch(
     campaign: Campaign,
     keep: dict[str, str],
     trace_dir: str,
+    pool: ProcessPool | None = None,
 ) -> None:
     """Run ``todo`` on the executor, handing each outcome to ``on_result`` (serial and
     process workers write the traces they keep into ``trace_dir``; Dask sends them back)."""
@@ -430,9 +437,11 @@ def _dispatch(
             keep=keep,
             trace_dir=trace_dir,
         )
+    elif executor == "process" and pool is not None and pool.plugins == list(campaign.plugins):
+        pool.run(todo, on_result, timeout=timeout, keep=keep, trace_dir=trace_dir)
     elif executor == "process":
-        with ProcessPool(min(n_workers, len(todo)), campaign.plugins) as pool:
-            pool.run(todo, on_result, timeout=timeout, keep=keep, trace_dir=trace_dir)
+        with ProcessPool(min(n_workers, len(todo)), campaign.plugins) as own:
+            own.run(todo, on_result, timeout=timeout, keep=keep, trace_dir=trace_dir)
     else:
         # chunks of about CHUNK_S of work, from the estimated job time (~1/500 of the
         # simulated time per unit of tracker cost: conservative, so chunks stay small)

@@ -44,10 +44,11 @@ budget learning nothing (issue 29: 10 of 15 of PID's evaluations).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
@@ -315,6 +316,23 @@ def initial_population(
     return np.vstack([first, lo + rest * (hi - lo)])
 
 
+@contextlib.contextmanager
+def one_pool(run_kwargs: dict[str, Any], plugins: Any) -> Iterator[dict[str, Any]]:
+    """The run arguments with one process pool for every generation (``executor: process``
+    and no pool given: forked once, after this process has compiled the kernels)."""
+    if run_kwargs.get("executor", "process") != "process" or run_kwargs.get("pool") is not None:
+        yield run_kwargs
+        return
+    import os
+
+    from pathbench.execution.pool import ProcessPool
+    from pathbench.sim.loop import compile_kernels
+
+    compile_kernels()  # the workers fork with them
+    with ProcessPool(run_kwargs.get("workers") or os.cpu_count() or 1, plugins) as pool:
+        yield {**run_kwargs, "pool": pool}
+
+
 def tune_tracker(
     base: Campaign,
     tracker: str,
@@ -343,10 +361,7 @@ def tune_tracker(
     lo = np.array([b.unit_bounds[0] for b in bounds])
     hi = np.array([b.unit_bounds[1] for b in bounds])
     init = initial_population(bounds, settings, _defaults(train[0], bounds))
-    if run_kwargs.get("executor", "process") == "process":
-        from pathbench.model.vehicle.models import compiled
-
-        compiled()  # each generation forks a pool: its workers inherit the compiled model
+    shared = dict(run_kwargs)
 
     def batch(_func: Any, xs: Any) -> list[float]:
         points = [{b.name: b.from_unit(u) for b, u in zip(bounds, x, strict=True)} for x in xs]
@@ -355,7 +370,7 @@ def tune_tracker(
         camp = as_campaign(
             base, f"{base.name}-{tracker}-g{gen}", [j for js in per_point for j in js]
         )
-        run_campaign(camp, out, force=True, keep_traces=False, **run_kwargs)
+        run_campaign(camp, out, force=True, keep_traces=False, **shared)
         from pathbench.results.store import ResultsDir
 
         res = ResultsDir(out)
@@ -381,20 +396,22 @@ def tune_tracker(
             )
         return energies
 
-    differential_evolution(
-        lambda x: math.nan,  # never called: the batch map evaluates every point
-        list(zip(lo, hi, strict=True)),
-        init=init,
-        maxiter=settings.generations,
-        tol=0.0,
-        atol=-1.0,  # never "converged": the whole budget is spent
-        polish=False,
-        updating="deferred",
-        workers=batch,
-        mutation=settings.mutation,
-        recombination=settings.recombination,
-        rng=settings.seed,
-    )
+    with one_pool(run_kwargs, base.plugins) as kw:
+        shared.update(kw)  # what batch runs with: the pool of every generation
+        differential_evolution(
+            lambda x: math.nan,  # never called: the batch map evaluates every point
+            list(zip(lo, hi, strict=True)),
+            init=init,
+            maxiter=settings.generations,
+            tol=0.0,
+            atol=-1.0,  # never "converged": the whole budget is spent
+            polish=False,
+            updating="deferred",
+            workers=batch,
+            mutation=settings.mutation,
+            recombination=settings.recombination,
+            rng=settings.seed,
+        )
     result.wall_s = time.perf_counter() - t0
     return result
 

@@ -65,8 +65,8 @@ def run_study(
     dest.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     result = StudyResult(dest, {})
-    with _shared_cluster(run_kwargs) as kwargs:
-        train = study.campaign(study.train)
+    train = study.campaign(study.train)
+    with _shared_cluster(run_kwargs, train.plugins) as kwargs:
         for trk in study.trackers:
             reps = result.replicates.setdefault(trk, [])
             for k in range(study.tuning.replicates):
@@ -154,15 +154,27 @@ def evaluation_campaign(study: Study, gains: dict[str, dict[str, float]]) -> Cam
 
 
 class _shared_cluster:
-    """With ``executor: dask`` and no address, one local cluster for every stage (instead
-    of one per generation); otherwise the run arguments as they are."""
+    """One set of workers for every stage and generation of a study (instead of one per
+    generation): with ``executor: process`` (the default) a process pool, forked once after
+    this process has compiled the simulator's kernels; with ``dask`` and no address a local
+    cluster; otherwise the run arguments as they are."""
 
-    def __init__(self, kwargs: dict[str, Any]) -> None:
+    def __init__(self, kwargs: dict[str, Any], plugins: Any = ()) -> None:
         self.kwargs = dict(kwargs)
+        self.plugins = plugins
         self._ctx: Any = None
 
     def __enter__(self) -> dict[str, Any]:
-        if self.kwargs.get("executor") == "dask" and not self.kwargs.get("address"):
+        if self.kwargs.get("executor", "process") == "process" and "pool" not in self.kwargs:
+            import os
+
+            from pathbench.execution.pool import ProcessPool
+            from pathbench.sim.loop import compile_kernels
+
+            compile_kernels()  # the workers fork with them
+            self._ctx = ProcessPool(self.kwargs.get("workers") or os.cpu_count() or 1, self.plugins)
+            self.kwargs["pool"] = self._ctx.__enter__()
+        elif self.kwargs.get("executor") == "dask" and not self.kwargs.get("address"):
             import os
 
             from pathbench.execution.dask import dask_client
