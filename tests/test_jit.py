@@ -81,7 +81,26 @@ def test_turned_off_it_is_the_python_source_and_the_cache_is_per_user(tmp_path):
     on = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert on.stdout.strip() == "False", on.stderr
     cached = sorted(p.name.split("-")[0] for p in (tmp_path / "numba").rglob("*.nbi"))
-    assert cached == ["models._deriv", "models._lat_accel", "models._rhs", "models._step"]
+    # each named with a hash of what it calls (jit._key)
+    assert [c.rsplit("_", 1)[0] for c in cached] == [
+        "models._deriv", "models._lat_accel", "models._rhs", "models._step"]  # fmt: skip
+    assert all(len(c.rsplit("_", 1)[1]) == 16 for c in cached)
+
+
+def test_the_cache_key_sees_the_functions_a_kernel_calls():
+    """numba's cache does not: two helpers of the same name and signature, other code."""
+
+    def one(x: float) -> float:
+        return x + 1.0
+
+    def two(x: float) -> float:
+        return x + 2.0
+
+    def caller(x: float) -> float:
+        return helper(x)  # noqa: F821
+
+    assert jit._key(caller, {"helper": one}) != jit._key(caller, {"helper": two})
+    assert jit._key(caller, {"helper": one}) == jit._key(caller, {"helper": one})
 
 
 def _not_compilable(x: float) -> float:

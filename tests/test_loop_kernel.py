@@ -5,6 +5,8 @@ Python."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -22,17 +24,32 @@ COURSES = ["straight", "lane_change", "circle", "sinusoid", "figure_eight", "u_t
            "stadium", "road_3km", "circuit"]  # fmt: skip
 
 
-def _both(course, tracker, kmh, *, params=None, vehicle="e2o", **settings):
+CALLS: list[int] = []  # the runs the compiled loop made, so a test sees which loop ran
+
+
+@pytest.fixture(autouse=True)
+def _count(monkeypatch):
+    real = loop_kernel.run_loop
+
+    def counted(*args, **kwargs):
+        CALLS.append(1)
+        return real(*args, **kwargs)
+
+    CALLS.clear()
+    monkeypatch.setattr(loop_kernel, "run_loop", counted)
+
+
+def _both(course, tracker, kmh, *, params=None, vehicle="e2o", plant=None, **settings):
     veh = pb.load_vehicle(vehicle)
     path = pb.load_course(course)
     out = []
     for loop in ("auto", "python"):
         trk = TRACKERS.get(tracker)(params or {}, veh)
         spd = SPEED_CONTROLLERS.get("pid")({}, veh)
+        before = len(CALLS)
         out.append(closed_loop(path, veh, trk, spd, kmh / 3.6, pb.SimSettings(**settings),
-                               loop=loop))  # fmt: skip
-        if loop == "auto":  # the compiled loop ran
-            assert (type(trk), type(spd)) in loop_kernel._BUILT
+                               plant=plant, loop=loop))  # fmt: skip
+        assert len(CALLS) == before + (loop == "auto")  # the compiled loop ran, then Python
     return out
 
 
@@ -60,11 +77,51 @@ def test_compiled_loop_is_the_python_loop_bit_for_bit(course, tracker):
 @pytest.mark.parametrize(
     "settings",
     [{"start": "standing"}, {"ideal_steer": True}, {"model": "kinematic"},
-     {"duration_s": 3.0}, {"initial_heading": 0.4, "initial_offset": -1.0}],
+     {"duration_s": 3.0}, {"initial_heading": 0.4, "initial_offset": -1.0},
+     {"control_hz": 100.0}, {"control_hz": 20.0}, {"max_time_s": 4.0}],
 )  # fmt: skip
 @pytest.mark.parametrize("tracker", LAWS)
 def test_every_setting_the_compiled_loop_covers(tracker, settings):
     _same(*_both("lane_change", tracker, 20.0, **settings))
+
+
+def test_a_perturbed_plant_a_long_straight_and_lqr_beyond_its_first_table():
+    """A plant other than the nominal car (the studies' variants), the 2 km straight, and LQR
+    at 80 km/h, where the gain table grows past its first 64 bands (16 m/s)."""
+    plant = pb.load_vehicle("e2o").replace(mass=1100.0, cf=0.9 * pb.load_vehicle("e2o").cf)
+    _same(*_both("sinusoid", "stanley", 35.0, plant=plant, initial_offset=0.5))
+    _same(*_both("long_straight", "pure_pursuit", 35.0, initial_offset=0.5))
+    fast, slow = _both("straight", "lqr", 80.0, initial_offset=0.5)
+    _same(fast, slow)
+    assert fast.trace["vx"].max() > 16.0
+
+
+def test_the_timeout_and_a_non_finite_law_end_the_same_way():
+    from pathbench.control.trackers.base import LawTracker
+    from pathbench.control.trackers.stanley import Stanley
+
+    fast, slow = _both("straight", "stanley", 10.0, max_time_s=2.0)
+    assert fast.status == "timeout"
+    _same(fast, slow)
+
+    def nan_law(tp, ts, pk, ob):  # NaN from t = 1 s (ob[3] is the speed; tp[0] a switch)
+        ts[0] = ts[0] + tp[0]
+        return math.nan if ts[0] > 50.0 else 0.0
+
+    class Broken(LawTracker):  # a plugin's law tracker: compiled like the built-in ones
+        law = staticmethod(nan_law)
+        Params = Stanley.Params
+
+        def law_params(self):
+            return np.array([1.0])
+
+    veh = pb.load_vehicle("e2o")
+    out = []
+    for loop in ("auto", "python"):
+        out.append(closed_loop(pb.load_course("straight"), veh, Broken({}, veh),
+                               SPEED_CONTROLLERS.get("pid")({}, veh), 5.0, loop=loop))  # fmt: skip
+    _same(*out)
+    assert out[0].status == "diverged" and "non-finite steering" in out[0].reason
 
 
 def test_a_divergence_and_the_lqr_gain_requests_are_the_same():

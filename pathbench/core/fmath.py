@@ -48,8 +48,12 @@ def hypot(a: float, b: float) -> float:
     if mx == 0.0:
         return mx
     _, max_e = math.frexp(mx)
-    if max_e < -1023:  # subnormal: scale up first
-        return _DBL_MIN * hypot(x0 / _DBL_MIN, x1 / _DBL_MIN)
+    back = 1.0
+    if max_e < -1023:  # subnormal: scale up first (CPython recurses once, the same floats)
+        x0 /= _DBL_MIN
+        x1 /= _DBL_MIN
+        back = _DBL_MIN
+        _, max_e = math.frexp(mx / _DBL_MIN)
     scale = math.ldexp(1.0, -max_e)
     csum = 1.0
     frac1 = 0.0
@@ -68,7 +72,7 @@ def hypot(a: float, b: float) -> float:
     frac1 += lo
     x = csum - 1.0 + (frac1 + frac2)
     h += x / (2.0 * h)
-    return h / scale
+    return back * (h / scale)
 
 
 SIGNATURES = {

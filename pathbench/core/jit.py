@@ -18,8 +18,11 @@ its generations forks workers that have it).
 
 Cache
     Machine code is kept in ``cache_dir()/numba`` (:func:`pathbench.core.codegen.cache_dir`: the
-    same per-user folder as the compiled solvers; a user's own ``NUMBA_CACHE_DIR`` wins),
-    keyed by numba on a hash of the source file and the signature. Forked worker processes
+    same per-user folder as the compiled solvers; a user's own ``NUMBA_CACHE_DIR`` wins).
+    numba keys an entry on the function's name, its bytecode, its source file's time stamp and
+    the signature, not on the functions it calls; :func:`compile_copy` therefore puts a hash of
+    the code of everything it binds (transitively: each function it compiles carries its key)
+    into the name, so that editing a helper in another file compiles anew. Forked worker processes
     inherit what their parent loaded. Where no cache folder is writable, each process
     compiles for itself.
 Turning it off
@@ -104,7 +107,10 @@ def compile_copy(
     from numba.core import config
 
     copy = types.FunctionType(fn.__code__, {**fn.__globals__, **env}, fn.__name__, fn.__defaults__)
-    copy.__qualname__ = name or fn.__qualname__
+    key = _key(fn, env)
+    # numba keys its cache on the qualname, this function's bytecode and its file, not on the
+    # functions it calls: the key of everything bound through env goes into the name
+    copy.__qualname__ = f"{name or fn.__qualname__}_{key[:16]}"
     copy.__module__ = fn.__module__
     copy.__doc__ = fn.__doc__
     args = (signature,) if signature is not None else ()
@@ -112,11 +118,40 @@ def compile_copy(
     if not saved:  # a user's own NUMBA_CACHE_DIR wins
         config.CACHE_DIR = str(cache_dir() / "numba")
     try:
-        return numba.njit(*args, cache=True, **options)(copy)
+        out = numba.njit(*args, cache=True, **options)(copy)
     except RuntimeError:  # no writable cache folder: compile for this process only
-        return numba.njit(*args, **options)(copy)
+        out = numba.njit(*args, **options)(copy)
     finally:
         config.CACHE_DIR = saved
+    out._pathbench_key = key
+    return out
+
+
+def _code_key(code: types.CodeType) -> bytes:
+    """The bytes that make a code object what it is (nested code objects included)."""
+    parts = [code.co_code, repr(code.co_names).encode(), repr(code.co_varnames).encode()]
+    for c in code.co_consts:
+        parts.append(_code_key(c) if isinstance(c, types.CodeType) else repr(c).encode())
+    return b"\0".join(parts)
+
+
+def _key(fn: Callable[..., Any], env: dict[str, Any]) -> str:
+    """A hash of ``fn``'s code and of everything ``env`` binds: a function compiled here
+    carries its own key (so a change anywhere below it shows), another function its code,
+    anything else its name."""
+    import hashlib
+
+    h = hashlib.sha256(_code_key(fn.__code__))
+    for k in sorted(env):
+        v = env[k]
+        sub = getattr(v, "_pathbench_key", None)
+        if sub is None:
+            code = getattr(getattr(v, "py_func", v), "__code__", None)
+            sub = (
+                _code_key(code).hex() if code is not None else getattr(v, "__name__", repr(type(v)))
+            )
+        h.update(f"{k}={sub};".encode())
+    return h.hexdigest()
 
 
 def _compile(fns: tuple[Kernel, ...]) -> tuple[Callable[..., Any], ...]:

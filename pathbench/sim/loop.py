@@ -91,16 +91,25 @@ class SimResult:
 
 
 def compile_kernels() -> None:
-    """Compile (or load from the cache) every numba kernel a run may use — the vehicle model,
-    the path's projection, the MPC's step — in this process (about 0.5 s from the cache):
-    worker processes forked after it inherit them (:mod:`pathbench.core.jit`)."""
-    from pathbench.control.trackers import mpc_kernel
+    """Compile (or load from the cache) every numba kernel a run of a built-in tracker may
+    use — the vehicle model, the path, the actuators, the MPC's step, each law tracker's law
+    and its compiled loop — in this process: worker processes forked after it inherit them
+    (:mod:`pathbench.core.jit`), and no job's time includes them."""
+    from pathbench.control.speed.pid import PIDSpeed
+    from pathbench.control.trackers import TRACKERS, mpc_kernel
+    from pathbench.control.trackers.base import LawTracker
     from pathbench.model import path_kernels
     from pathbench.model.vehicle.models import compiled
 
     compiled()
     path_kernels.compiled()
     mpc_kernel.compiled()
+    _actuators()
+    if path_kernels.is_compiled():
+        for name in TRACKERS.names():
+            cls = TRACKERS.get(name)
+            if issubclass(cls, LawTracker) and cls.__module__.startswith("pathbench."):
+                loop_kernel.compiled(cls, PIDSpeed)
 
 
 def simulate(spec: RunSpec) -> SimResult:

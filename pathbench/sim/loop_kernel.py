@@ -3,9 +3,11 @@ as machine code, the same trace bit for bit as :func:`pathbench.sim.loop.closed_
 
 :func:`run` is the Python loop's step sequence for the runs it covers (see
 :func:`supported`): true state, no sensor noise, no EKF, no road disturbances, pathbench's
-bicycle model, a constant reference speed, a :class:`~pathbench.control.trackers.base.LawTracker`
-and the ``pid`` speed controller. It calls the functions the Python loop's parts call — the
-tracker's law, :func:`~pathbench.control.speed.pid.pid_speed_law`, the actuators'
+bicycle model (any plant parameters), a constant reference speed or the curvature profile's
+table by distance, a :class:`~pathbench.control.trackers.base.LawTracker` (built in, or a
+plugin's whose law compiles) and the ``pid`` speed controller. It calls the functions the
+Python loop's parts call — the tracker's law,
+:func:`~pathbench.control.speed.pid.pid_speed_law`, the actuators'
 :func:`~pathbench.model.vehicle.actuators.steer_advance` and ``pt_advance``, the model's RK4
 step, the path's projection and CPython's ``hypot`` (:mod:`pathbench.core.fmath`) — compiled,
 so both loops compute the same floats in the same order; ``tests/test_loop_kernel.py`` runs
@@ -16,9 +18,11 @@ bit. ``ctrl_ms`` is the law's wall time read from the same monotonic clock.
 (:func:`pathbench.core.jit.compile_copy`, cached per user). All the loop's state lives in the
 array ``st``: when the law asks Python for something (LQR: a speed band's gain), :func:`run`
 returns :data:`REQUEST` with the state as it was before that control step, the tracker serves
-the request and :func:`run` is called again. Everything else — plugin trackers, the MPC,
-the adaptive PID, noise, the EKF, road disturbances, CommonRoad's plants, speed profiles —
-and ``PATHBENCH_JIT=0`` run the Python loop.
+the request (its Python time is added to that step's ``ctrl_ms``, as the Python loop times
+it) and :func:`run` is called again; so too when the trace rows are full (:data:`FULL`: the
+array doubles). Everything else — trackers that override ``steer``, the MPC, the adaptive PID,
+noise, the EKF, road disturbances, CommonRoad's plants, speed profiles in time — and
+``PATHBENCH_JIT=0`` run the Python loop.
 """
 
 from __future__ import annotations
@@ -30,11 +34,14 @@ from typing import Any
 import numpy as np
 
 from pathbench.control.speed.profiles import table_speed
+from pathbench.control.trackers.base import MAX_REQUESTS
 from pathbench.core.fmath import hypot
 from pathbench.model.path_kernels import project, wrap
 
 # run's return codes (the status of the run, or a request to Python)
-TIMEOUT, END, DURATION, DIVERGED, NONFINITE, BAD_STEER, REQUEST = range(7)
+TIMEOUT, END, DURATION, DIVERGED, NONFINITE, BAD_STEER, REQUEST, FULL = range(8)
+#: trace rows allocated at first (then doubled when full: FULL)
+FIRST_ROWS = 4096
 #: the layout of ``st`` (then, from index 16, the law's state when it asked)
 STATE = (
     "k",
@@ -135,6 +142,9 @@ def run(
     ddelta = 0.0
     while k <= max_steps:
         if k % n_ctrl == 0:
+            if n == rows.shape[0]:  # no row left: Python grows the array, then resumes here
+                status = FULL
+                break
             t = k * dt
             if not (
                 math.isfinite(x) and math.isfinite(y) and math.isfinite(yaw) and math.isfinite(vy)
@@ -200,7 +210,8 @@ def run(
             row[15] = delta
             row[16] = u
             row[17] = lat_accel(mp, vx, vy, r, delta, 0.0, fx)
-            row[18] = (c1 - c0) * 1e-6
+            row[18] = (c1 - c0) * 1e-6 + st[15]  # with the Python time of its requests
+            st[15] = 0.0
             row[19] = hypot(x - x, y - y)
             row[20] = wrap(yaw - yaw)
             n += 1
@@ -212,7 +223,7 @@ def run(
         dist += ds
         x, y = xn, yn
         k += 1
-    # on a request this is the state before the control step: nothing after it has run
+    # on a request (or a full trace) this is the state before the control step
     st[0] = k
     st[1], st[2], st[3], st[4], st[5], st[6] = x, y, yaw, vx, vy, r
     st[7], st[8], st[9], st[10] = s_hint, dist, u, fx
@@ -228,10 +239,10 @@ _BUILT: dict[tuple[type, type], Callable[..., int]] = {}
 
 
 def supported(tracker: Any, speed: Any, v_ref: Any, *, plain: bool) -> bool:
-    """Whether :func:`run` covers this run: a law tracker whose ``steer`` is the law's, the
-    ``pid`` speed controller, a constant reference speed or a table by distance (the
-    curvature profile's ``table``) and a ``plain`` run (true state, no noise, no road,
-    pathbench's model); and the JIT on."""
+    """Whether :func:`run` covers this run: a law tracker (built in, or a plugin's) whose
+    ``steer`` is the law's and whose law compiled, the ``pid`` speed controller, a constant
+    reference speed or the curvature profile's table by distance, and a ``plain`` run (true
+    state, no noise, no road, pathbench's model); and the JIT on."""
     from pathbench.control.speed.pid import PIDSpeed
     from pathbench.control.trackers.base import LawTracker
     from pathbench.model import path_kernels
@@ -241,18 +252,22 @@ def supported(tracker: Any, speed: Any, v_ref: Any, *, plain: bool) -> bool:
         and (not callable(v_ref) or _table(v_ref) is not None)
         and isinstance(tracker, LawTracker)
         and type(tracker).steer is LawTracker.steer
+        and "steer" not in vars(tracker)  # no steer set on the instance either
         and type(speed) is PIDSpeed
+        and "command" not in vars(speed)
     ):
         return False
+    from pathbench.control.trackers.base import compiled_law
+
     path_kernels.compiled()  # compiles them if the JIT is on
-    return path_kernels.is_compiled()
+    return path_kernels.is_compiled() and compiled_law(type(tracker)) is not type(tracker).law
 
 
 def _table(v_ref: Any) -> tuple[np.ndarray, np.ndarray, float] | None:
-    """The speed table of a profile by distance (None for any other function)."""
-    if callable(v_ref) and getattr(v_ref, "by_distance", False):
-        return getattr(v_ref, "table", None)
-    return None
+    """The speed table of a profile by distance (None for any other function, a wrapper of
+    one included)."""
+    by_s = callable(v_ref) and getattr(v_ref, "by_distance", False)
+    return v_ref.table if by_s and getattr(v_ref, "table_of", None) is v_ref else None
 
 
 def speed_table(v_ref: Any) -> tuple[np.ndarray, np.ndarray, float, float, float]:
@@ -317,29 +332,31 @@ def run_loop(
 ) -> tuple[np.ndarray, int]:
     """Run :func:`run` to the end of the run, serving the law's requests; the trace rows and
     the status code."""
+    import time
+
     from pathbench.sim.trace import COLUMNS
 
     fn = compiled(type(tracker), type(speed))
-    rows = np.empty((int(cfg[7]) // int(cfg[1]) + 2, len(COLUMNS)))
+    rows = np.empty((min(int(cfg[7]) // int(cfg[1]) + 2, FIRST_ROWS), len(COLUMNS)))
     pa = (path._segs, path._s0a, path._meta, path._gs, path._gx, path._gy, path._gk)
     nts = tracker.ts.shape[0]
     vs, vv, *_ = speed_table(v_ref)
+    asked_at, asks = -1.0, 0
     while True:
-        status = fn(
-            model._p,
-            steer.state,
-            power.state,
-            tracker.tp,
-            tracker.ts,
-            speed.sp,
-            speed.ss,
-            *pa,
-            cfg,
-            vs,
-            vv,
-            st,
-            rows,
-        )
+        status = fn(model._p, steer.state, power.state, tracker.tp, tracker.ts, speed.sp,
+                    speed.ss, *pa, cfg, vs, vv, st, rows)  # fmt: skip
+        if status == FULL:
+            grown = np.empty((2 * rows.shape[0], rows.shape[1]))
+            grown[: rows.shape[0]] = rows
+            rows = grown
+            continue
         if status != REQUEST:
-            return rows[: int(st[11])], status
+            return rows[: int(st[11])].copy(), status
+        asks = asks + 1 if st[0] == asked_at else 1
+        asked_at = st[0]
+        if asks > MAX_REQUESTS:
+            raise RuntimeError(f"{type(tracker).__name__}: its law asked {MAX_REQUESTS} times "
+                               "in one step (serve() does not answer it)")  # fmt: skip
+        t0 = time.perf_counter()
         tracker.serve(st[N_STATE : N_STATE + nts].copy())
+        st[15] += (time.perf_counter() - t0) * 1e3  # counted in the step's ctrl_ms

@@ -206,8 +206,10 @@ class Curvature:
             return table_speed(grid, vals, h, x)
 
         f.by_distance = True  # type: ignore[attr-defined]
-        #: the table, for the compiled loop (which calls table_speed compiled)
+        #: the table, for the compiled loop (which calls table_speed compiled); ``table_of``
+        #: tells a wrapper that copied the attributes from the function itself
         f.table = (s.copy(), vv.copy(), h)  # type: ignore[attr-defined]
+        f.table_of = f  # type: ignore[attr-defined]
         # the time the profile takes over the course, segment by segment (v linear in s)
         seg = np.maximum(0.5 * (vv[1:] + vv[:-1]), 1e-3)
         f.duration = float(np.sum(np.diff(s) / seg))  # type: ignore[attr-defined]

@@ -14,9 +14,9 @@ which keeps the search hint between calls.
 
 A **law tracker** (:class:`LawTracker`: the built-in closed-form ones) states its law as one
 module-level function of floats and arrays (:data:`LAW_SIGNATURE`), its gains in a float
-array ``tp`` and its state in ``ts`` (``ts[0]`` the projection hint, ``ts[1]`` a request
-to Python, 0 if none). :meth:`LawTracker.steer` calls that function compiled by numba
-(:func:`pathbench.core.jit.compile_copy`), and the simulator's compiled loop
+array ``tp`` and its state in ``ts`` (``ts[0]`` the projection hint, ``ts[1]`` reserved for a
+request to Python, 0 if none, in every law). :meth:`LawTracker.steer` calls that function
+compiled by numba (:func:`pathbench.core.jit.compile_copy`), and the simulator's compiled loop
 (:mod:`pathbench.sim.loop_kernel`) calls the same compiled function: one source for both
 loops.
 """
@@ -125,6 +125,8 @@ class Tracker:
 
 
 _LAWS: dict[Callable[..., float], Callable[..., float]] = {}
+#: requests a law may make in one control step before it counts as stuck
+MAX_REQUESTS = 8
 
 
 def compiled_law(cls: type[LawTracker]) -> Callable[..., float]:
@@ -144,9 +146,19 @@ def compiled_law(cls: type[LawTracker]) -> Callable[..., float]:
             names = list(fmath.SIGNATURES)
             fns = kernels(*((getattr(fmath, k), fmath.SIGNATURES[k]) for k in names))
             env.update(zip(names, fns, strict=True))
-            for helper, sig in cls.law_helpers:
-                env[helper.__name__] = compile_copy(helper, env, signature=sig)
-            fn = compile_copy(law, env, signature=LAW_SIGNATURE)
+            try:
+                for helper, sig in cls.law_helpers:
+                    env[helper.__name__] = compile_copy(helper, env, signature=sig)
+                fn = compile_copy(law, env, signature=LAW_SIGNATURE)
+            except Exception as exc:  # a plugin's law numba cannot compile: run it in Python
+                import warnings
+
+                warnings.warn(
+                    f"pathbench: {cls.__name__}'s law runs as Python, slower (numba could not "
+                    f"compile it: {type(exc).__name__}: {str(exc).splitlines()[0]})",
+                    stacklevel=2,
+                )
+                fn = law
         _LAWS[law] = fn
     return fn
 
@@ -170,6 +182,11 @@ class LawTracker(Tracker):
 
     def __init__(self, params: Any, vehicle: VehicleParams, dt: float = 0.02) -> None:
         super().__init__(params, vehicle, dt)
+        if self.law_state < 2:
+            raise TypeError(
+                f"{type(self).__name__}.law_state must be >= 2 (ts[0] is the "
+                "projection hint, ts[1] the request slot)"
+            )
         self.tp = np.ascontiguousarray(self.law_params(), dtype=float)
         self.ts = np.zeros(self.law_state)
         self._ob = np.zeros(7)
@@ -197,7 +214,7 @@ class LawTracker(Tracker):
         ts = self.ts
         if not self.requests:
             return fn(self.tp, ts, pk, ob)
-        while True:
+        for _ in range(MAX_REQUESTS):
             saved = ts.copy()
             d = fn(self.tp, ts, pk, ob)
             if ts[1] == 0.0:
@@ -205,3 +222,7 @@ class LawTracker(Tracker):
             asked = ts.copy()
             ts[:] = saved  # the step is made again once the request is served
             self.serve(asked)
+        raise RuntimeError(
+            f"{type(self).__name__}: its law asked {MAX_REQUESTS} times in one "
+            "step (serve() does not answer it)"
+        )

@@ -285,6 +285,8 @@ class MPC(Tracker):
         self._w, self._lam_x, self._lam_g = args[0], args[1], args[2]
         for a in (self._w, self._lam_x, self._lam_g):
             a[:] = 0.0
+        if self._step is None:  # the compiled step's work arrays: never the solution's
+            self._gn_out = [np.zeros(self.n) for _ in range(3)]
         self._d_prev = 0.0
         self._plan: np.ndarray | None = None
         self._plan_age = 0.0

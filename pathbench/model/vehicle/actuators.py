@@ -60,6 +60,8 @@ def steer_reset(sa: np.ndarray, delta: float) -> None:
 def steer_command(sa: np.ndarray, cmd: float) -> None:
     """Issue a steering command [rad]; it acts after the transport delay."""
     cap = (sa.shape[0] - 12) // 2
+    if sa[11] >= cap:
+        raise ValueError("steering actuator: more commands pending than its queue holds")
     i = (int(sa[10]) + int(sa[11])) % cap
     sa[12 + 2 * i] = sa[9] + sa[4]
     sa[13 + 2 * i] = cmd
@@ -142,7 +144,8 @@ class SteeringActuator:
     def __init__(self, params: VehicleParams, dt: float, *, ideal: bool = False) -> None:
         delay = 0 if ideal else int(round(params.steer_delay / dt))
         a = 1.0 - math.exp(-dt / params.steer_tau) if params.steer_tau > 0 else 1.0
-        # at most one command per step is pending for ``delay`` steps
+        # the queue holds delay + 2 commands: the closed loop issues at most one per
+        # control period (one per step at most); more pending at once is an error
         self.state = np.zeros(12 + 2 * (delay + 2))
         deadband = 0.0 if ideal else params.steer_deadband
         self.state[:7] = (
@@ -166,7 +169,8 @@ class SteeringActuator:
         steer_reset(self.state, delta)
 
     def command(self, cmd: float) -> None:
-        """Issue a steering command [rad]; it acts after the transport delay."""
+        """Issue a steering command [rad]; it acts after the transport delay (at most one
+        per step: ``ValueError`` when more than ``delay + 2`` are pending)."""
         steer_command(self.state, cmd)
 
     def advance(self) -> tuple[float, float]:
