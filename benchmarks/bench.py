@@ -14,9 +14,9 @@ Reports, on one core:
 * ``pathbench score`` throughput on a recorded 1 km drive;
 * the compiled closed loop against the Python loop on the same job, alternating pairs;
 * the MPC's solve time in closed loop (sinusoid, 35 km/h, N = 20): kinematic and dynamic
-  prediction model, the compiled dense-QP SQP, its real-time iteration, CasADi's qrqp SQP
-  (the solver before it, compiled and interpreted; alternating, with the ratios), and IPOPT;
-  the time to compile each solver into an empty cache;
+  prediction model, the compiled dense-QP SQP (one iteration per step, and converged),
+  CasADi's qrqp SQP (the solver before it, compiled and interpreted; alternating, with the
+  ratios), and IPOPT; the time to compile each solver into an empty cache;
 * the EKF's cost per simulation step, fused (compiled) and as the NumPy reference;
 * the robustness campaign (``campaigns/robustness.yaml``) at ``-j 2``;
 * peak resident memory of this (parent) process.
@@ -150,12 +150,13 @@ def score_rate(veh: pb.VehicleParams) -> float:
 
 def mpc_solve_times(repeats: int = 3) -> dict[str, float]:
     """Median and p99 MPC solve time [ms] in closed loop, sinusoid at 35 km/h, N = 20, per
-    prediction model and solver — ``sqp`` (the compiled dense QP, the default), ``rti`` (one
-    Gauss–Newton iteration), ``qrqp`` (CasADi's qrqp SQP compiled to C, the solver before
-    issue 30), ``qrqp_interpreted`` (the same on CasADi's virtual machine: no C compiler)
-    and ``ipopt`` — the runs of one repeat alternating: the median over ``repeats`` closed
+    prediction model and solver — ``sqp`` (the default: the compiled dense QP, one
+    Gauss–Newton iteration per step), ``sqp_converged`` (iterated to convergence),
+    ``qrqp`` (CasADi's qrqp SQP compiled to C, the solver before issue 30),
+    ``qrqp_interpreted`` (the same on CasADi's virtual machine: no C compiler) and
+    ``ipopt`` — the runs of one repeat alternating: the median over ``repeats`` closed
     loops of each run's median and p99, the range of the run medians, and the median over
-    the repeats of sqp's (and rti's) median against qrqp's in the same repeat."""
+    the repeats of sqp's (and sqp_converged's) median against qrqp's in the same repeat."""
     import os
 
     import numpy as np
@@ -165,7 +166,7 @@ def mpc_solve_times(repeats: int = 3) -> dict[str, float]:
     veh = pb.load_vehicle("e2o")
     course = build_course("sinusoid")
     out: dict[str, float] = {}
-    cases = [("kinematic", "sqp"), ("kinematic", "rti"), ("kinematic", "qrqp"),
+    cases = [("kinematic", "sqp"), ("kinematic", "sqp_converged"), ("kinematic", "qrqp"),
              ("kinematic", "qrqp_interpreted"), ("kinematic", "ipopt"), ("dynamic", "sqp"),
              ("dynamic", "qrqp")]  # fmt: skip
     trackers = {}
@@ -206,7 +207,7 @@ def mpc_solve_times(repeats: int = 3) -> dict[str, float]:
         out[f"{key}.runs"] = float(len(meds))
         out[f"{key}.rms_cte"] = last[model, how].metrics["rms_cte"]
         out[f"{key}.fallbacks"] = last[model, how].metrics["solver_fallbacks"]
-    for model, how in (("kinematic", "sqp"), ("kinematic", "rti"), ("dynamic", "sqp")):
+    for model, how in (("kinematic", "sqp"), ("kinematic", "sqp_converged"), ("dynamic", "sqp")):
         new, ref = runs[model, how], runs[model, "qrqp"]
         if new and len(ref) == len(new):
             out[f"{model}.{how}.vs_qrqp"] = float(
@@ -477,7 +478,8 @@ def main(argv: list[str] | None = None) -> int:
     out.update({f"ekf_step_us.{k}": v for k, v in e.items()})
     m = mpc_solve_times()
     print("MPC in closed loop (sinusoid, 35 km/h, N = 20; tracker call incl. Python work):")
-    for key in ("kinematic.sqp", "kinematic.rti", "kinematic.qrqp", "kinematic.qrqp_interpreted",
+    for key in ("kinematic.sqp", "kinematic.sqp_converged", "kinematic.qrqp",
+                "kinematic.qrqp_interpreted",
                 "kinematic.ipopt", "dynamic.sqp", "dynamic.qrqp"):  # fmt: skip
         if not math.isfinite(m.get(key + ".median_ms", math.nan)):
             print(f"  {key:26s} not compiled (no C compiler?)")

@@ -51,8 +51,9 @@ def _ms(d: dict, key: str) -> str:
     return f"median {med:.3f} ms{spread}, p99 {p99:.3f} ms"
 
 
-def speed_block(bench: dict, memory: dict, base: dict) -> str:
-    """The markdown table of the benchmark's figures (``base``: the figures before)."""
+def speed_block(bench: dict, memory: dict, base: dict, full: dict | None = None) -> str:
+    """The markdown table of the benchmark's figures (``base``: the figures before; ``full``:
+    ``make study-full``'s times, ``results/study_full.json``)."""
     b, old = bench, base.get("figures", {})
     cl = "closed_loop_steps_per_s."
     m = {k.removeprefix("mpc."): v for k, v in b.items() if k.startswith("mpc.")}
@@ -101,18 +102,18 @@ def speed_block(bench: dict, memory: dict, base: dict) -> str:
         ("`pathbench score` of a recorded 1 km drive (read, project, metrics)",
          _per_s(b.get("score_samples_per_s")), _per_s(old.get("score_samples_per_s"))),
         ("MPC solve in closed loop, sinusoid 35 km/h, N = 20 (median over runs of each run's "
-         "median and p99): kinematic, the real-time iteration (`solver: rti`, the default: one "
+         "median and p99): kinematic, `solver: sqp`, the default (the real-time iteration: one "
          "Gauss–Newton step, compiled dense QP; target ≤ 0.25× qrqp's median, p99 ≤ 3× its "
-         "median)", _ms(m, "kinematic.rti") + _vs(m, "kinematic.rti"),
+         "median)", _ms(m, "kinematic.sqp") + _vs(m, "kinematic.sqp"),
          _ms(om, "kinematic.compiled") if om else ""),
-        ("the same, kinematic, iterated to convergence (`solver: sqp`)",
-         _ms(m, "kinematic.sqp") + _vs(m, "kinematic.sqp"), ""),
+        ("the same, kinematic, iterated to convergence (`solver: sqp_converged`)",
+         _ms(m, "kinematic.sqp_converged") + _vs(m, "kinematic.sqp_converged"), ""),
         ("the same, kinematic, CasADi's qrqp SQP compiled to C (`solver: qrqp`, the solver "
          "before issue 30; alternating with the above)", _ms(m, "kinematic.qrqp"), ""),
         ("the same, qrqp interpreted (no C compiler)", _ms(m, "kinematic.qrqp_interpreted"), ""),
         ("the same, kinematic, IPOPT", _ms(m, "kinematic.ipopt"),
          _ms(om, "kinematic.ipopt") if om else ""),
-        ("the same, dynamic model, compiled dense QP (`rti` = `sqp`: one exact step; target "
+        ("the same, dynamic model, `sqp` (one step, exact for this model; target "
          "≤ 0.3× qrqp's median)",
          _ms(m, "dynamic.sqp") + _vs(m, "dynamic.sqp"), _ms(om, "dynamic.compiled") if om else ""),
         ("the same, dynamic model, qrqp", _ms(m, "dynamic.qrqp"), ""),
@@ -169,6 +170,19 @@ def speed_block(bench: dict, memory: dict, base: dict) -> str:
             + ", ".join(f"{k[5:]} {v:.1f} s" for k, v in study.items() if k.startswith("tune "))
             + f"), evaluation {_s(study['evaluate'])} ({study['jobs']:.0f} runs)",
             _s(old.get("study.total"))))  # fmt: skip
+    f_compare = (full or {}).get("studies", {}).get("compare")
+    if f_compare:
+        before = old.get("study.total")
+        ratio = (
+            f": {f_compare / before:.2f}× the study before issue 29 on the code before"
+            if before
+            else ""
+        )
+        rows.append((
+            "the full robust comparison study `campaigns/compare.yaml` (3 tuning replicates, "
+            "3 perturbed cars, the EKF with and without GNSS × 5 seeds; `make study-full`) "
+            "against the row above on the code before (target ≤ 1.3×)",
+            f"{_s(f_compare)}{ratio}", _s(before)))  # fmt: skip
     rows.append(("peak resident memory of the benchmark process (incl. the Dask client and "
                  "the study)", f"{b['peak_rss_mb']:.0f} MB", ""))  # fmt: skip
     if memory:
@@ -233,4 +247,4 @@ def block_from(root: Path) -> str | None:
         return None
     memory = _load(root / "results" / "memory.json")
     base = _load(root / "benchmarks" / "baseline.json")
-    return speed_block(bench, memory, base)
+    return speed_block(bench, memory, base, _load(root / "results" / "study_full.json"))

@@ -22,7 +22,7 @@ from tests.conftest import run
 def sinusoid_runs():
     veh = VEHICLES.get("e2o")
     return {s: run("sinusoid", veh, "mpc", 35.0, {"solver": s}, initial_offset=0.5)
-            for s in ("sqp", "ipopt", "qrqp", "rti")}  # fmt: skip
+            for s in ("sqp", "ipopt", "qrqp", "sqp_converged")}  # fmt: skip
 
 
 def test_fast_mode_agrees_with_ipopt(sinusoid_runs):
@@ -35,11 +35,14 @@ def test_fast_mode_agrees_with_ipopt(sinusoid_runs):
     assert fast["solver_failures"] == 0
 
 
-def test_the_compiled_sqp_is_casadis_qrqp_sqp_and_rti_is_within_a_percent(sinusoid_runs):
+def test_the_compiled_sqp_is_casadis_qrqp_sqp_and_one_iteration_is_within_a_percent(
+    sinusoid_runs,
+):
     """The dense Goldfarb–Idnani QP and the hand-derived sensitivities converge to the same
     Gauss–Newton solution as CasADi's qrqp on its automatic derivatives (the previous
-    solver); one iteration per step (rti) stays within 1 % RMS cte."""
-    new, old, rti = (sinusoid_runs[k] for k in ("sqp", "qrqp", "rti"))
+    solver); one iteration per step (the default, the real-time iteration) stays within 1 %
+    RMS cte of it."""
+    new, old, rti = (sinusoid_runs[k] for k in ("sqp_converged", "qrqp", "sqp"))
     assert new.status == old.status == rti.status == "ok"
     # to the Gauss–Newton tolerance (the last step below 1e-5 rad, quadratic convergence)
     assert np.abs(new.trace["cte"] - old.trace["cte"]).max() < 1e-7
@@ -89,7 +92,7 @@ def test_failures_fall_back_and_are_counted(monkeypatch):
     ("params", "needle"),
     [({"horizon": 0}, "horizon: must be between 1 and 200"),
      ({"step": 0}, "step: must be > 0"),
-     ({"solver": "osqp"}, "solver: expected one of rti, sqp, qrqp, ipopt"),
+     ({"solver": "osqp"}, "solver: expected one of sqp, sqp_converged, qrqp, ipopt"),
      ({"model": "dynamc"}, "model: expected one of kinematic, dynamic"),
      ({"w_cte": 0, "w_psi": 0}, "cannot both be 0"),
      ({"horizn": 10}, "horizn: unknown parameter (did you mean 'horizon'?)")],

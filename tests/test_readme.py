@@ -302,13 +302,16 @@ def test_speed_table_rows_carry_the_measured_figures():
     bench = {"rk4_step_us": 5.0, "closed_loop_steps_per_s.stanley": 61234.0,
              "closed_loop_steps_per_s.mpc": 16000.0, "ekf_step_us.fused": 2.5,
              "ekf_step_us.numpy": 16.0, "score_samples_per_s": 80000.0,
-             "mpc.kinematic.rti.median_ms": 0.0276, "mpc.kinematic.rti.p99_ms": 0.06,
-             "mpc.kinematic.rti.vs_qrqp": 0.23, "mpc.kinematic.qrqp.median_ms": 0.12,
+             "mpc.kinematic.sqp.median_ms": 0.0276, "mpc.kinematic.sqp.p99_ms": 0.06,
+             "mpc.kinematic.sqp.vs_qrqp": 0.23, "mpc.kinematic.qrqp.median_ms": 0.12,
              "mpc.kinematic.qrqp.p99_ms": 0.2, "mpc.dynamic.qrqp.median_ms": float("nan"),
              "loop_pairs.stanley.compiled": 500000.0, "loop_pairs.stanley.python": 62500.0,
              "loop_pairs.stanley.ratio": 8.0, "peak_rss_mb": 300.0}  # fmt: skip
-    base = {"measured": "2026-01-01", "figures": {"closed_loop_steps_per_s.stanley": 50000.0}}
-    block = st.speed_block(bench, {"100": 126.0, "2000": 158.0}, base)
+    base = {"measured": "2026-01-01", "figures": {"closed_loop_steps_per_s.stanley": 50000.0,
+                                                  "study.total": 200.0}}  # fmt: skip
+    block = st.speed_block(bench, {"100": 126.0, "2000": 158.0}, base,
+                           {"studies": {"compare": 240.0}})  # fmt: skip
+    assert "| 240.0 s: 1.20× the study before issue 29 on the code before | 200.0 s |" in block
     assert block.startswith(st.START) and block.endswith(st.END)
     assert "| 61,234 steps/s | 50,000 steps/s |" in block
     assert "median 0.028 ms, p99 0.060 ms; 0.23× qrqp's median" in block

@@ -61,18 +61,21 @@ Gauss–Newton step needs no second derivatives: ``H = 2 JᵀJ`` (positive defin
 ``w_delta`` or ``w_ddelta`` > 0, no convexification needed) and ``∇f = 2 Jᵀ r``, and each
 iteration solves one condensed N-variable QP. Four solvers:
 
-* ``solver: rti`` (default) — one Gauss–Newton iteration per control step from the shifted
-  previous solution, the real-time iteration of acados: :mod:`pathbench.control.trackers.mpc_kernel`
-  compiled by numba — the rollout and its sensitivities (derived by hand; tested against
-  CasADi's automatic derivatives), ``JᵀJ`` from the structure of ``J``, and the QP by a dense
-  Goldfarb–Idnani dual active-set method (:mod:`pathbench.control.trackers.mpc_qp`; tested
-  against qpOASES). For the dynamic model, whose residuals are linear in ``u``, the one
-  iteration is the exact solution; for the kinematic model its closed loop is that of the
-  converged SQP to 0.0006 % RMS cte on every cell of the paper's grid (4 courses × 3 speeds,
-  on the path and 0.5 m off) and to 0.007 % at the corners of the tuning box (measured; the
-  issue's criterion for adopting it was 1 %; a test checks 1 % on the sinusoid).
-* ``solver: sqp`` — the same step iterated until the last step is below 1e-5 rad (at
-  least two iterations, at most eight), the converged Gauss–Newton solution.
+* ``solver: sqp`` (default) — one Gauss–Newton iteration per control step from the shifted
+  previous solution, the real-time iteration (RTI) of acados:
+  :mod:`pathbench.control.trackers.mpc_kernel` compiled by numba — the rollout and its
+  sensitivities (derived by hand; tested against CasADi's automatic derivatives), ``JᵀJ``
+  from the structure of ``J``, and the QP by a dense Goldfarb–Idnani dual active-set method
+  (:mod:`pathbench.control.trackers.mpc_qp`; tested against qpOASES). For the dynamic model,
+  whose residuals are linear in ``u``, the one iteration is the exact solution; for the
+  kinematic model its closed loop is that of the converged SQP to 0.0006 % RMS cte on every
+  cell of the paper's grid (4 courses × 3 speeds, on the path and 0.5 m off) and to 0.007 %
+  at the corners of the tuning box (measured; the issue's criterion for adopting it was 1 %;
+  a test checks 1 % on the sinusoid). The name is the fast solver's of before: a job's
+  random streams (noise, sensors) are drawn from its spec, so a new default name would have
+  redrawn every MPC job's noise.
+* ``solver: sqp_converged`` — the same step iterated until the last step is below 1e-5 rad
+  (at least two iterations, at most eight), the converged Gauss–Newton solution.
 * ``solver: qrqp`` — the SQP as it was before (issue 30): two iterations of CasADi's
   ``qrqp`` sparse active-set QP per call, the warm-start shift, the stationarity residual
   and the constraint violation in one CasADi Function **compiled to C**
@@ -82,7 +85,7 @@ iteration solves one condensed N-variable QP. Four solvers:
 * ``solver: ipopt`` — interior point (IPOPT), the paper's choice; the reference.
 
 For every fast solver the QP's stationarity residual must be below 1e-4 and the result
-finite and feasible (``sqp``, ``qrqp``: converged too), else the step counts as
+finite and feasible (``sqp_converged``, ``qrqp``: converged too), else the step counts as
 non-converged.
 
 Tuning ranges (``Params`` metadata, used by ``pathbench study``): w_cte and w_psi 1–100,
@@ -176,12 +179,12 @@ class MPC(Tracker):
             metadata={"doc": "prediction model: kinematic (the paper's) or dynamic "
                              "(linear tyres, LQR's model)", "unit": ""},
         )  # fmt: skip
-        solver: Literal["rti", "sqp", "qrqp", "ipopt"] = field(
-            default="rti",
-            metadata={"doc": "rti (one Gauss-Newton iteration per step, compiled dense QP), "
-                             "sqp (the same iterated to convergence), qrqp (the SQP with "
-                             "CasADi's qrqp, the previous solver) or ipopt (the reference)",
-                      "unit": ""},
+        solver: Literal["sqp", "sqp_converged", "qrqp", "ipopt"] = field(
+            default="sqp",
+            metadata={"doc": "sqp (compiled Gauss-Newton SQP, dense QP, one iteration per "
+                             "step: the real-time iteration), sqp_converged (the same "
+                             "iterated to convergence), qrqp (the SQP with CasADi's qrqp, the "
+                             "solver before) or ipopt (the reference)", "unit": ""},
         )  # fmt: skip
         max_iter: int = field(default=100, metadata={"doc": "IPOPT iteration limit", "unit": "-"})
 
@@ -241,7 +244,7 @@ class MPC(Tracker):
         self._shift = min(dt / p.step, 1.0)
         self._kappa = self._pvec[self._k0 :]  # the previewed curvature (a view, written in place)
         # Gauss–Newton iterations of the compiled step: at least, at most (see _solve)
-        if p.model == "dynamic" or p.solver == "rti":
+        if p.model == "dynamic" or p.solver == "sqp":
             self._iters = (1, 1)
         else:
             self._iters = (GN_ITERS["kinematic"], GN_CALLS * GN_ITERS["kinematic"])
@@ -249,7 +252,7 @@ class MPC(Tracker):
     @property
     def compiled(self) -> bool:
         """Whether the fast step runs compiled (``qrqp``: C, else CasADi's virtual machine;
-        ``sqp``/``rti``: numba, else Python)."""
+        ``sqp``/``sqp_converged``: numba, else Python)."""
         if self._step is not None:
             return self._step.fn is not built(self.model, self.n)["interpreted"]
         return self._gn is not mpc_kernel.gn_step
@@ -425,7 +428,7 @@ class MPC(Tracker):
     def _solve_gn(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The compiled Gauss–Newton step (:func:`mpc_kernel.gn_step`) from the shifted
         previous solution; ``None`` unless it converged (the kinematic model: the last step
-        below :data:`GN_TOL`, but with ``rti``), the QP reached stationarity and the result
+        below :data:`GN_TOL` with ``sqp_converged``), the QP reached stationarity and the result
         is finite and feasible."""
         u, lam_x, lam_a = self._gn_out
         u[:] = self._w
