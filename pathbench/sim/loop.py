@@ -90,11 +90,13 @@ class SimResult:
         return self.trace.to_pandas()
 
 
-def compile_kernels() -> None:
-    """Compile (or load from the cache) every numba kernel a run of a built-in tracker may
-    use — the vehicle model, the path, the actuators, the MPC's step, each law tracker's law
-    and its compiled loop — in this process: worker processes forked after it inherit them
-    (:mod:`pathbench.core.jit`), and no job's time includes them."""
+def compile_kernels(*, laws: bool = False) -> None:
+    """Compile (or load from the cache) the numba kernels a run may use — the vehicle model,
+    the path, the actuators, the MPC's step, and with ``laws`` each built-in law tracker's
+    law and compiled loop — in this process: worker processes forked after it inherit them
+    (:mod:`pathbench.core.jit`). A pool worker loads the first set before its first job (a
+    law's loop, about 0.1 s from the cache, on its first run, before the run's clock
+    starts); a study loads everything before it forks its one pool."""
     from pathbench.control.speed.pid import PIDSpeed
     from pathbench.control.trackers import TRACKERS, mpc_kernel
     from pathbench.control.trackers.base import LawTracker
@@ -105,7 +107,7 @@ def compile_kernels() -> None:
     path_kernels.compiled()
     mpc_kernel.compiled()
     _actuators()
-    if path_kernels.is_compiled():
+    if laws and path_kernels.is_compiled():
         for name in TRACKERS.names():
             cls = TRACKERS.get(name)
             if issubclass(cls, LawTracker) and cls.__module__.startswith("pathbench."):

@@ -260,7 +260,10 @@ def supported(tracker: Any, speed: Any, v_ref: Any, *, plain: bool) -> bool:
     from pathbench.control.trackers.base import compiled_law
 
     path_kernels.compiled()  # compiles them if the JIT is on
-    return path_kernels.is_compiled() and compiled_law(type(tracker)) is not type(tracker).law
+    if not path_kernels.is_compiled() or compiled_law(type(tracker)) is type(tracker).law:
+        return False
+    compiled(type(tracker), type(speed))  # loaded here, before the run's clock starts
+    return True
 
 
 def _table(v_ref: Any) -> tuple[np.ndarray, np.ndarray, float] | None:

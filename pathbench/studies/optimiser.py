@@ -328,7 +328,7 @@ def one_pool(run_kwargs: dict[str, Any], plugins: Any) -> Iterator[dict[str, Any
     from pathbench.execution.pool import ProcessPool
     from pathbench.sim.loop import compile_kernels
 
-    compile_kernels()  # the workers fork with them
+    compile_kernels(laws=True)  # the workers fork with them
     with ProcessPool(run_kwargs.get("workers") or os.cpu_count() or 1, plugins) as pool:
         yield {**run_kwargs, "pool": pool}
 

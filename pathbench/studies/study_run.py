@@ -171,7 +171,7 @@ class _shared_cluster:
             from pathbench.execution.pool import ProcessPool
             from pathbench.sim.loop import compile_kernels
 
-            compile_kernels()  # the workers fork with them
+            compile_kernels(laws=True)  # the workers fork with them
             self._ctx = ProcessPool(self.kwargs.get("workers") or os.cpu_count() or 1, self.plugins)
             self.kwargs["pool"] = self._ctx.__enter__()
         elif self.kwargs.get("executor") == "dask" and not self.kwargs.get("address"):
