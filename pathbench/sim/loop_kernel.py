@@ -346,8 +346,21 @@ def run_loop(
     vs, vv, *_ = speed_table(v_ref)
     asked_at, asks = -1.0, 0
     while True:
-        status = fn(model._p, steer.state, power.state, tracker.tp, tracker.ts, speed.sp,
-                    speed.ss, *pa, cfg, vs, vv, st, rows)  # fmt: skip
+        status = fn(
+            model._p,
+            steer.state,
+            power.state,
+            tracker.tp,
+            tracker.ts,
+            speed.sp,
+            speed.ss,
+            *pa,
+            cfg,
+            vs,
+            vv,
+            st,
+            rows,
+        )
         if status == FULL:
             grown = np.empty((2 * rows.shape[0], rows.shape[1]))
             grown[: rows.shape[0]] = rows
@@ -358,8 +371,10 @@ def run_loop(
         asks = asks + 1 if st[0] == asked_at else 1
         asked_at = st[0]
         if asks > MAX_REQUESTS:
-            raise RuntimeError(f"{type(tracker).__name__}: its law asked {MAX_REQUESTS} times "
-                               "in one step (serve() does not answer it)")  # fmt: skip
+            raise RuntimeError(
+                f"{type(tracker).__name__}: its law asked {MAX_REQUESTS} times "
+                "in one step (serve() does not answer it)"
+            )
         t0 = time.perf_counter()
         tracker.serve(st[N_STATE : N_STATE + nts].copy())
         st[15] += (time.perf_counter() - t0) * 1e3  # counted in the step's ctrl_ms
