@@ -133,7 +133,7 @@ def loop_pairs(veh: pb.VehicleParams, tracker: str, repeats: int) -> dict[str, f
 
 def score_rate(veh: pb.VehicleParams) -> float:
     """Samples per second of ``pathbench score`` on a 1 km drive (read, project, metrics)."""
-    from pathbench.results.store import write_trace
+    from pathbench.results.files import write_trace
     from pathbench.studies.score import score_drive
 
     course = build_course("sinusoid", {"periods": 20.0})

@@ -10,6 +10,22 @@ import pathbench as pb
 from pathbench.core.registry import Registry
 
 
+def _import_everything() -> None:
+    """Import every module of pathbench before the first test, so that every registry and
+    every built-in entry exists when a test's snapshot is taken: a registry first made, or
+    a built-in first registered, inside a test would be lost (or a plugin's entry kept) when
+    that test's snapshot is put back."""
+    import importlib
+    import pkgutil
+
+    for mod in pkgutil.walk_packages(pb.__path__, "pathbench."):
+        if not mod.name.endswith("__main__"):
+            importlib.import_module(mod.name)
+
+
+_import_everything()
+
+
 @pytest.fixture(autouse=True)
 def _isolated_registries():
     """Every test starts from the registries as they were and leaves them so: a plugin a

@@ -398,7 +398,7 @@ def test_a_folder_of_the_earlier_layout_loads_and_is_moved_into_parts(tmp_path):
     run moves them into a Parquet part, runs nothing again, and leaves no JSON behind."""
     import shutil
 
-    from pathbench.results.store import write_json
+    from pathbench.results.files import write_json
 
     camp = load_campaign(write(tmp_path, GOOD.format(name="legacy")))
     out = tmp_path / "o"

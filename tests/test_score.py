@@ -17,7 +17,7 @@ from pathbench.control.trackers.base import TRACKERS
 from pathbench.core.errors import ConfigError
 from pathbench.model.courses import load_course
 from pathbench.model.vehicle_files import load_vehicle
-from pathbench.results.store import write_trace
+from pathbench.results.files import write_trace
 from pathbench.sim.loop import SimSettings, closed_loop
 from pathbench.sim.metrics import METRICS
 from pathbench.studies.score import read_drive, score_drive

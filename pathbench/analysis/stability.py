@@ -105,7 +105,7 @@ class Analysis:
     def write(self, out: str | FsPath, color: str = "rho") -> list[FsPath]:
         """``analyze.parquet`` and ``stability_map.png`` into ``out``."""
         from pathbench.plots.runs import save
-        from pathbench.results.store import table, write_parquet
+        from pathbench.results.files import table, write_parquet
 
         dest = FsPath(out)
         dest.mkdir(parents=True, exist_ok=True)

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from pathbench.core.errors import is_machine_fault
 from pathbench.sim.runspec import RunSpec, canonical_json, spec_id, spec_seed
 
 # trace columns kept in float64 in files (positions and times); the rest go float32
@@ -162,7 +163,9 @@ def execute(job: Job) -> Outcome:
             wall_s=time.perf_counter() - t0,
             trace=trace,
         )
-    except Exception as exc:  # isolation: any error in a job becomes its record
+    except Exception as exc:  # isolation: any error in a job becomes its record …
+        if is_machine_fault(exc):  # … but the machine's (a full disk): that stops the run
+            raise
         return failed(
             job, f"{type(exc).__name__}: {exc}", traceback.format_exc(), time.perf_counter() - t0
         )

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sys
 import traceback
+import warnings
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -18,6 +19,8 @@ from pathbench.cli import analyze as cli_analyze
 from pathbench.cli import runs as cli_runs
 from pathbench.cli import setup as cli_init
 from pathbench.cli import speed as cli_speed
+from pathbench.cli.folders import status as status_command
+from pathbench.cli.folders import waiting
 from pathbench.cli.help import HelpedTyper
 from pathbench.cli.render import (
     RichProgress,
@@ -35,7 +38,7 @@ from pathbench.cli.render import (
     tuned_table,
 )
 from pathbench.cli.vehicle import vehicle_app
-from pathbench.core.errors import ConfigError, PathbenchError
+from pathbench.core.errors import ConfigError, PathbenchError, PathbenchWarning
 
 _STATE = {"debug": False}
 
@@ -45,6 +48,7 @@ class _App(HelpedTyper):
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
         debug = "--debug" in sys.argv[1:]
+        warnings.showwarning = _one_line_warning
         try:
             return super().__call__(*args, **kwargs)
         except PathbenchError as exc:
@@ -53,6 +57,16 @@ class _App(HelpedTyper):
             sys.stderr.write(f"pathbench: error: {exc}\n")
             sys.exit(exc.exit_code)
 
+
+def _one_line_warning(message: Any, category: type[Warning], *args: Any, **kw: Any) -> None:
+    """A pathbench notice as one line on stderr (others as Python prints them)."""
+    if issubclass(category, PathbenchWarning):
+        sys.stderr.write(f"pathbench: warning: {message}\n")
+    else:
+        _SHOW(message, category, *args, **kw)
+
+
+_SHOW = warnings.showwarning
 
 app = _App(
     name="pathbench",
@@ -109,6 +123,9 @@ def run(
         help="Which runs keep their trace: all, failed, none or sample:N "
         "(default: the campaign's traces:, else all up to 1000 jobs).",
     ),
+    wait: bool = typer.Option(
+        False, "--wait", help="If another run writes the folder, wait for it (default: refuse)."
+    ),
 ) -> None:
     """Run a campaign and write its results (resumable).
 
@@ -141,12 +158,17 @@ def run(
             job_timeout_s=job_timeout,
             progress=RichProgress(quiet),
             traces=policy,
+            wait=wait,
+            on_wait=waiting(target),
         )
     except KeyboardInterrupt:
         sys.stderr.write("pathbench: interrupted; finished jobs are saved, rerun to resume\n")
         raise typer.Exit(130) from None
     print_summary(summary, quiet)
     raise typer.Exit(summary.exit_code)
+
+
+app.command(name="status")(status_command)
 
 
 @app.command()
@@ -333,6 +355,9 @@ def study(
     executor: str = typer.Option("process", "--executor", help="serial, process or dask."),
     address: str | None = typer.Option(None, "--address", help="Dask scheduler address."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+    wait: bool = typer.Option(
+        False, "--wait", help="If another run writes the folder, wait for it (default: refuse)."
+    ),
 ) -> None:
     """Tune every tracker alike, then test the tuned gains.
 
@@ -366,6 +391,8 @@ def study(
             progress=RichProgress(quiet),
             on_stage=stage,
             on_generation=None if quiet else TuningLines(),
+            wait=wait,
+            on_wait=waiting(target),
         )
     except KeyboardInterrupt:
         sys.stderr.write("pathbench: interrupted; finished runs are saved, rerun to resume\n")

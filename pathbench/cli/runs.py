@@ -103,7 +103,7 @@ def _show_run(
         f"job id {spec.job_id} (the same run in a campaign has this id)"
     )
     if out is not None:
-        from pathbench.results.store import write_trace
+        from pathbench.results.files import write_trace
 
         write_trace(
             out,

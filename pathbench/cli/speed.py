@@ -169,7 +169,7 @@ def _write_fragment(path: FsPath, label: str, entry: dict, command: str) -> None
     command that generated each."""
     import yaml
 
-    from pathbench.results.store import write_text
+    from pathbench.results.files import write_text
 
     entries: dict[str, dict] = {}
     commands: dict[str, str] = {}

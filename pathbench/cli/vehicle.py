@@ -72,7 +72,7 @@ def vehicle_step_steer(
     from pathbench.model.vehicle.maneuvers import STEP_STEER_UNITS, step_steer
     from pathbench.model.vehicle.params import VehicleParams
     from pathbench.model.vehicle_files import load_vehicle
-    from pathbench.results.store import table, write_parquet
+    from pathbench.results.files import table, write_parquet
 
     veh = load_vehicle(spec)
     if tire is not None:

@@ -4,13 +4,33 @@ Every error a user can cause by bad input is a :class:`ConfigError`: it knows th
 file, the line and the dotted key path it is about, and renders as one line such
 as ``campaigns/x.yaml:12: trackers.stanley.k: expected a number, got 'fast'``.
 The CLI prints that line and exits with :data:`EXIT_BAD_INPUT`.
+
+A fault of the machine (a full disk, a folder it may not write: :func:`is_machine_fault`)
+is never a job's outcome: the run stops with a :class:`MachineError` (exit
+:data:`EXIT_MACHINE`) naming the path, what is saved and how to go on.
 """
 
 from __future__ import annotations
 
+import errno
+import os
+import shutil
+
 EXIT_OK = 0
+#: a file ``pathbench status`` found damaged
+EXIT_DAMAGED = 1
 EXIT_BAD_INPUT = 2
 EXIT_JOBS_FAILED = 3
+#: the machine stopped a run (a full disk, a folder it may no longer write, a disk error)
+EXIT_MACHINE = 4
+
+#: errors of the machine, not of a job or of the input: no space or quota, a read-only or
+#: forbidden file, an I/O error, no file handles left
+MACHINE_ERRNOS = frozenset(
+    getattr(errno, n)
+    for n in ("ENOSPC", "EDQUOT", "EROFS", "EACCES", "EPERM", "EIO", "EMFILE", "ENFILE")
+    if hasattr(errno, n)
+)
 
 
 class PathbenchError(Exception):
@@ -94,3 +114,70 @@ class JobError(PathbenchError):
     """A job could not run (raised inside a worker, recorded as ``failed``)."""
 
     exit_code = EXIT_JOBS_FAILED
+
+
+class MachineError(PathbenchError):
+    """The machine stopped the work (see :func:`is_machine_fault`): not a job's fault and not
+    bad input. Its one line names the path, the free space where that is the matter, and
+    what is saved.
+
+    Parameters
+    ----------
+    fault
+        The machine's error.
+    where
+        Which process met it (``"worker 123 on host h"``), if not this one.
+    """
+
+    exit_code = EXIT_MACHINE
+
+    def __init__(self, fault: OSError, where: str = "", saved: str = "") -> None:
+        self.fault, self.where, self.saved = fault, where, saved
+        text = describe_fault(fault) + (f", in {where}" if where else "")
+        super().__init__(text + (f"; {saved}" if saved else ""))
+
+
+class PathbenchWarning(UserWarning):
+    """A notice the user should read (a stale lock taken over, a damaged file set aside);
+    the CLI prints it as one line, ``pathbench: warning: …``."""
+
+
+def is_machine_fault(exc: BaseException) -> bool:
+    """Whether ``exc`` is an error of the machine (an ``OSError`` whose errno is in
+    :data:`MACHINE_ERRNOS`) rather than of a job or of the input.
+
+    >>> is_machine_fault(OSError(errno.ENOSPC, "No space left on device"))
+    True
+    >>> is_machine_fault(FileNotFoundError(errno.ENOENT, "No such file", "x.yaml"))
+    False
+    """
+    return isinstance(exc, OSError) and exc.errno in MACHINE_ERRNOS
+
+
+def free_space(path: str | os.PathLike[str] | None) -> str:
+    """The free space of the file system holding ``path`` (its nearest existing folder), as
+    text (``"1.2 MB free"``), or empty if it cannot be told."""
+    if not path:
+        return ""
+    p = os.path.abspath(os.fspath(path))
+    while p and not os.path.isdir(p):
+        p = os.path.dirname(p)
+    try:
+        free = shutil.disk_usage(p).free
+    except OSError:
+        return ""
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if free < 1000 or unit == "TB":
+            return f"{free:.0f} {unit} free" if unit == "B" else f"{free:.1f} {unit} free"
+        free /= 1000.0
+    return ""
+
+
+def describe_fault(exc: OSError) -> str:
+    """``<path>: <what> (<free space>)`` of a machine fault, for one line."""
+    what = (exc.strerror or str(exc)).split("Detail:")[-1].strip()
+    what = what.replace(f"[errno {exc.errno}] ", "")
+    where = exc.filename
+    space = free_space(where) if exc.errno in (errno.ENOSPC, getattr(errno, "EDQUOT", -1)) else ""
+    text = f"{where}: {what}" if where else what
+    return f"{text} ({space})" if space else text

@@ -16,20 +16,46 @@ import time
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
-from pathbench.campaign.job import Job, Outcome, execute, failed
+from pathbench.campaign.job import Job, Outcome, failed
 from pathbench.campaign.joblist import JobQueue
 from pathbench.core import codegen
-from pathbench.core.errors import ConfigError
+from pathbench.core.errors import ConfigError, is_machine_fault
 from pathbench.core.plugins import PluginSource, load_plugin
-from pathbench.execution.executors import OnResult, _warm, settle_trace, timeout_outcome
+from pathbench.execution.executors import (
+    MachineFault,
+    OnResult,
+    _warm,
+    run_job,
+    timeout_outcome,
+)
 
 
-def _dask_job(spec: dict[str, Any], plugins: list[PluginSource], keep: str = "always") -> Outcome:
+def _dask_job(
+    spec: dict[str, Any], plugins: list[PluginSource], keep: str = "always"
+) -> Outcome | MachineFault:
     codegen.quiet()  # the client reports a missing compiler, once
-    for p in plugins:
-        load_plugin(p)
-    _warm()  # once per worker process
-    return settle_trace(execute(Job(spec=spec)), keep, None)  # a kept trace goes back
+    job = Job(spec=spec)
+    try:
+        for p in plugins:
+            load_plugin(p)
+        _warm()  # once per worker process
+    except OSError as exc:
+        if not is_machine_fault(exc):
+            raise
+        return MachineFault.of(exc, job.job_id, _where())
+    return run_job(job, keep, None, _where())  # a kept trace goes back
+
+
+def _where() -> str:
+    """This Dask worker, for a machine fault's message."""
+    import socket
+
+    try:
+        from distributed import get_worker
+
+        return f"Dask worker {get_worker().address} on {socket.gethostname()}"
+    except (ImportError, ValueError):
+        return f"a Dask worker on {socket.gethostname()}"
 
 
 @contextlib.contextmanager
@@ -163,6 +189,9 @@ class _DaskRun:
             fut.release()
             return
         for job, out in zip(jobs, outs, strict=True):
+            if isinstance(out, MachineFault):  # the machine's, not the job's: the run stops
+                fut.release()
+                raise out.error()
             self.on_result(job, out)
         fut.release()
 

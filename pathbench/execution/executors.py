@@ -25,15 +25,55 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import threading
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from pathbench.campaign.job import Job, Outcome, execute, failed
+from pathbench.core.errors import MachineError, is_machine_fault
 from pathbench.core.plugins import PluginSource, load_plugin
 
 OnResult = Callable[[Job, Outcome], None]
 EXECUTORS = ("serial", "process", "dask")
+
+
+@dataclass(frozen=True)
+class MachineFault:
+    """A fault of the machine met while running a job (a full disk, a folder it may not
+    write): a worker sends it instead of the job's outcome, and the run stops with a
+    :class:`~pathbench.core.errors.MachineError` (no job is blamed for it)."""
+
+    job_id: str
+    errno: int | None
+    strerror: str
+    filename: str | None
+    where: str
+
+    @classmethod
+    def of(cls, exc: OSError, job_id: str, where: str | None = None) -> MachineFault:
+        host = socket.gethostname()
+        return cls(job_id, exc.errno, exc.strerror or str(exc), exc.filename,
+                   where or f"worker {os.getpid()} on {host}")  # fmt: skip
+
+    def error(self) -> MachineError:
+        exc = OSError(self.errno, self.strerror)
+        exc.filename = self.filename
+        return MachineError(exc, f"{self.where}, running job {self.job_id}")
+
+
+def run_job(
+    job: Job, keep: str, dest: str | None, where: str | None = None
+) -> Outcome | MachineFault:
+    """A worker's job: its outcome with its trace settled (:func:`settle_trace`), or the
+    machine's fault that stopped it."""
+    try:
+        return settle_trace(execute(job), keep, dest)
+    except OSError as exc:
+        if not is_machine_fault(exc):
+            raise
+        return MachineFault.of(exc, job.job_id, where)
 
 
 class JobTimeout(BaseException):
@@ -59,7 +99,7 @@ def settle_trace(out: Outcome, keep: str, dest: str | None) -> Outcome:
     if keep == "never" or (keep == "failed" and out.status == "ok"):
         return out.replace(trace=None)
     if dest is not None:
-        from pathbench.results.store import write_job_trace
+        from pathbench.results.files import write_job_trace
 
         write_job_trace(dest, out.trace, out.id)
         return out.replace(trace=None, trace_written=True)
@@ -100,7 +140,9 @@ def run_serial(
                 if use_alarm:
                     signal.setitimer(signal.ITIMER_REAL, timeout)
                 _, kept, dest = _task(job, keep, trace_dir)
-                out = settle_trace(execute(job), kept, dest)
+                out = run_job(job, kept, dest, "this process")
+                if isinstance(out, MachineFault):
+                    raise out.error()
             except JobTimeout:
                 out = timeout_outcome(job, timeout)
             finally:

@@ -29,12 +29,19 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from pathbench.campaign.job import Job, execute, failed
+from pathbench.campaign.job import Job, failed
 from pathbench.campaign.joblist import JobQueue
 from pathbench.core import codegen
 from pathbench.core.errors import PathbenchError
 from pathbench.core.plugins import PluginSource, load_plugin
-from pathbench.execution.executors import OnResult, _task, _warm, settle_trace, timeout_outcome
+from pathbench.execution.executors import (
+    MachineFault,
+    OnResult,
+    _task,
+    _warm,
+    run_job,
+    timeout_outcome,
+)
 
 READY = "ready"
 
@@ -64,7 +71,7 @@ def _worker_main(conn: Connection, plugins: Sequence[PluginSource]) -> None:
         if msg is None:
             return
         for spec, keep, dest in msg:  # a chunk: each outcome goes back as its job ends
-            out = settle_trace(execute(Job(spec=spec)), keep, dest)
+            out = run_job(Job(spec=spec), keep, dest)
             try:
                 conn.send(out)
             except (BrokenPipeError, EOFError, OSError):
@@ -234,6 +241,8 @@ class ProcessPool:
             except (EOFError, OSError):
                 break
             job = w.chunk.popleft()
+            if isinstance(out, MachineFault):  # the machine's, not the job's: the run stops
+                raise out.error()
             if math.isfinite(out.wall_s):
                 walls.append(out.wall_s)
             on_result(job, out)

@@ -5,24 +5,37 @@ loses nothing and a rerun runs only what is missing."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from collections import Counter
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
 from pathbench.campaign.job import Job, Outcome, prepare
-from pathbench.campaign.joblist import Subset, job_ids
+from pathbench.campaign.joblist import job_ids
 from pathbench.campaign.schema import Campaign
 from pathbench.campaign.trace_policy import TracePolicy
-from pathbench.core.errors import ConfigError
+from pathbench.core.errors import ConfigError, MachineError, is_machine_fault
 from pathbench.execution.dask import dask_client, run_dask
 from pathbench.execution.executors import EXECUTORS, run_serial
 from pathbench.execution.pool import ProcessPool, chunk_size
+from pathbench.execution.selection import (
+    check_only,
+    estimated_cost,
+    is_failure,
+    lost_traces,
+    matches,
+    parse_only,
+    stale_count,
+    status_counts_of,
+    to_run,
+)
+from pathbench.results.files import write_text
 from pathbench.results.records import Record
-from pathbench.results.store import ResultsDir, now_iso, write_text
+from pathbench.results.store import ResultsDir, now_iso
 
 __all__ = [
     "EXECUTORS",
@@ -74,65 +87,6 @@ class RunSummary:
         return 3 if self.failures else 0
 
 
-def parse_only(items: Sequence[str] | None) -> dict[str, list[str]]:
-    """``["tracker=stanley", "course=circle"]`` → ``{"tracker": ["stanley"], ...}``."""
-    out: dict[str, list[str]] = {}
-    for item in items or []:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise ConfigError(f"expected AXIS=VALUE, got {item!r}", key="--only")
-        out.setdefault(key.strip(), []).append(value.strip())
-    return out
-
-
-def _value_matches(value: Any, want: str) -> bool:
-    """An axis value matches ``--only`` text equal to it as text or as a number."""
-    if value is None:
-        return False
-    if str(value) == want:
-        return True
-    try:
-        return float(value) == float(want)
-    except (TypeError, ValueError):
-        return False
-
-
-def _matches(job: Job, only: dict[str, list[str]]) -> bool:
-    return all(
-        any(_value_matches(job.axes.get(key), want) for want in values)
-        for key, values in only.items()
-    )
-
-
-def check_only(campaign: Campaign, only: dict[str, list[str]]) -> None:
-    """Refuse an ``--only`` axis the campaign lacks, or a value no job has on that axis.
-
-    Raises
-    ------
-    ConfigError
-        Naming the axis or value, with a did-you-mean from the campaign's axes or values.
-    """
-    from pathbench.core.registry import suggest
-
-    for key, wanted in only.items():
-        if key not in campaign.axes:
-            raise ConfigError(
-                f"no axis '{key}' in this campaign",
-                key="--only",
-                hint=suggest(key, list(campaign.axes)),
-            )
-        values = campaign.axes[key]
-        for want in wanted:
-            if not any(_value_matches(v, want) for v in values):
-                raise ConfigError(
-                    f"no job has {key}={want}",
-                    key="--only",
-                    hint=suggest(
-                        want, [f"{v:g}" if isinstance(v, float) else str(v) for v in values]
-                    ),
-                )
-
-
 def run_campaign(
     campaign: Campaign,
     out: str | os.PathLike[str] | None = None,
@@ -148,6 +102,8 @@ def run_campaign(
     keep_traces: bool = True,
     traces: TracePolicy | None = None,
     pool: ProcessPool | None = None,
+    wait: bool = False,
+    on_wait: Callable[[dict[str, Any]], None] | None = None,
 ) -> RunSummary:
     """Run a campaign into a results folder, resuming what is already there.
 
@@ -185,6 +141,9 @@ def run_campaign(
         The trace policy (default: the campaign's ``traces:``;
         :mod:`pathbench.campaign.trace_policy`).
         Metrics do not depend on it.
+    wait
+        If another live run writes the folder: wait for it to end, instead of refusing
+        (:mod:`pathbench.results.lock`); ``on_wait`` is told who it is, once.
 
     Returns
     -------
@@ -194,7 +153,11 @@ def run_campaign(
     Raises
     ------
     ConfigError
-        Unknown executor, ``--only`` axis, or a folder holding another campaign.
+        Unknown executor, ``--only`` axis, a folder holding another campaign, one this
+        process cannot write, or one another run writes (``FolderBusy``).
+    MachineError
+        The machine stopped the run (a full disk: no job is blamed for it); what was
+        saved stays, and the same call resumes.
 
     Examples
     --------
@@ -219,65 +182,90 @@ def run_campaign(
     _check_executor(executor)
     only = only or {}
     check_only(campaign, only)
-    res, moved = _open_folder(campaign, out, force)
-    all_jobs = campaign.jobs  # built one at a time when needed (a JobList)
-    all_ids = job_ids(all_jobs)
-    selected = [j for j in all_jobs if _matches(j, only)] if only else all_jobs
-    states = res.states()
-    todo, outdated = _to_run(states, selected, rerun_failed)
-    summary = RunSummary(res.root, len(selected), len(selected) - len(todo), len(todo))
-    summary.outdated, summary.moved = outdated, moved
-    summary.stale = _stale(states, set(all_ids))
-    n_workers = max(1, workers or os.cpu_count() or 1)
-    info = {
-        "campaign": campaign.name,
-        "campaign_hash": campaign.campaign_hash,
-        "traces": (traces or campaign.traces).to_plain() if keep_traces else "none",
-        "campaign_file": campaign.source,
-        "jobs": len(all_jobs),
-        "started": now_iso(),
-        "executor": executor,
-        "workers": n_workers if executor != "serial" else 1,
-    }
-    res.write_manifest({**info, "finished": None, "state": "running"})
-    todo_ids = set(job_ids(todo))
-    done = _status_counts(states, [j for j in job_ids(selected) if j not in todo_ids])
-    del states, todo_ids
-    policy = TracePolicy("none") if not keep_traces else (traces or campaign.traces)
-    keep = policy.keep(all_ids)
-    summary.traces = policy.describe(len(all_jobs))
-    on_result = _Recorder(res, summary, done, progress)
-    if progress:
-        n_pool = 1 if executor == "serial" else max(1, min(n_workers, len(todo)))
-        progress.start(len(selected), summary.skipped, n_pool, executor)
-    t0 = time.perf_counter()
-    state = "finished"
-    try:
-        timeout = float(job_timeout_s or campaign.job_timeout_s)
-        _dispatch(
-            executor,
-            todo,
-            on_result,
-            timeout,
-            n_workers,
-            address,
-            campaign,
-            keep,
-            str(res.traces_dir),
-            pool,
-        )
-    except KeyboardInterrupt:
-        state = "interrupted"
-        raise
-    except BaseException:
-        state = "failed"
-        raise
-    finally:
-        summary.wall_s = time.perf_counter() - t0
+    res = ResultsDir(out or Path("results") / campaign.name)
+    with res.writing(wait=wait, on_wait=on_wait):
+        moved = _open_folder(res, campaign, force)
+        all_jobs = campaign.jobs  # built one at a time when needed (a JobList)
+        all_ids = job_ids(all_jobs)
+        selected = [j for j in all_jobs if matches(j, only)] if only else all_jobs
+        policy = TracePolicy("none") if not keep_traces else (traces or campaign.traces)
+        keep = policy.keep(all_ids)
+        states = res.states()
+        todo, outdated = to_run(states, selected, rerun_failed, lost_traces(res, states, keep))
+        summary = RunSummary(res.root, len(selected), len(selected) - len(todo), len(todo))
+        summary.outdated, summary.moved = outdated, moved
+        summary.stale = stale_count(states, set(all_ids))
+        summary.traces = policy.describe(len(all_jobs))
+        n_workers = max(1, workers or os.cpu_count() or 1)
+        info = {
+            "campaign": campaign.name,
+            "campaign_hash": campaign.campaign_hash,
+            "traces": policy.to_plain() if keep_traces else "none",
+            "campaign_file": campaign.source,
+            "jobs": len(all_jobs),
+            "started": now_iso(),
+            "executor": executor,
+            "workers": n_workers if executor != "serial" else 1,
+        }
+        res.write_manifest({**info, "finished": None, "state": "running"})
+        todo_ids = set(job_ids(todo))
+        done = status_counts_of(states, [j for j in job_ids(selected) if j not in todo_ids])
+        del states, todo_ids
+        on_result = _Recorder(res, summary, done, progress)
         if progress:
-            progress.finish()
-        _close_folder(res, campaign, all_jobs, all_ids, info, state, summary.wall_s)
+            n_pool = 1 if executor == "serial" else max(1, min(n_workers, len(todo)))
+            progress.start(len(selected), summary.skipped, n_pool, executor)
+        t0 = time.perf_counter()
+        state, fault = "finished", None
+        try:
+            timeout = float(job_timeout_s or campaign.job_timeout_s)
+            args = (timeout, n_workers, address, campaign, keep, str(res.traces_dir), pool)
+            fault = _dispatch_guarded(executor, todo, on_result, *args)
+            state = "stopped by a fault of the machine" if fault else state
+        except KeyboardInterrupt:
+            state = "interrupted"
+            raise
+        except BaseException:
+            state = "failed"
+            raise
+        finally:
+            summary.wall_s = time.perf_counter() - t0
+            if progress:
+                progress.finish()
+            fault = _close_folder(
+                res, campaign, all_jobs, all_ids, info, state, summary.wall_s, fault
+            )
+        if fault is not None:
+            raise _stopped(fault, res, all_ids)
     return summary
+
+
+def _dispatch_guarded(*args: Any) -> MachineError | None:
+    """:func:`_dispatch`; a fault of the machine (in a worker or here, writing) is returned,
+    not raised, so that what is saved is written before the run stops."""
+    try:
+        _dispatch(*args)
+    except MachineError as exc:
+        return exc
+    except OSError as exc:
+        if not is_machine_fault(exc):
+            raise
+        return MachineError(exc, "this process, writing the results")
+    return None
+
+
+def _stopped(fault: MachineError, res: ResultsDir, all_ids: Sequence[str]) -> MachineError:
+    """The run's one-line error: the machine's fault, and how many jobs are saved."""
+    with contextlib.suppress(OSError):
+        res.flush()
+    try:  # the records on disk (those still in memory, unwritten, run again)
+        on_disk = set(res.records.table(["id"]).column("id").to_pylist())
+        what = f"{len(on_disk.intersection(all_ids))} of {len(all_ids)} jobs are saved"
+    except OSError:
+        what = "the jobs written so far are saved"
+    return MachineError(
+        fault.fault, fault.where, f"{what}; fix that, then run the same command to resume"
+    )
 
 
 def _check_executor(executor: str) -> None:
@@ -292,19 +280,17 @@ def _check_executor(executor: str) -> None:
         )
 
 
-def _open_folder(
-    campaign: Campaign, out: str | os.PathLike[str] | None, force: bool
-) -> tuple[ResultsDir, int]:
-    """The results folder, checked, prepared (earlier layouts moved) and holding the
-    resolved campaign; with the number of records moved."""
-    res = ResultsDir(out or Path("results") / campaign.name)
+def _open_folder(res: ResultsDir, campaign: Campaign, force: bool) -> int:
+    """Check and prepare the folder (earlier layouts moved, damaged traces set aside) and
+    write the resolved campaign into it; returns the number of records moved."""
     _check_folder(res, campaign, force)
     moved = res.prepare()
     res.clean_temporaries()
+    res.set_aside_damaged_traces()
     import yaml
 
     write_text(res.root / "campaign.yaml", yaml.safe_dump(campaign.resolved, sort_keys=False))
-    return res, moved
+    return moved
 
 
 def _close_folder(
@@ -315,20 +301,31 @@ def _close_folder(
     info: dict[str, Any],
     state: str,
     wall_s: float,
-) -> None:
-    """Write metrics.parquet (the last records first) and the final manifest."""
-    rows = res.write_metrics(all_jobs, campaign.units, axes=campaign.axes)
-    res.write_manifest(
-        {
-            **info,
-            "finished": now_iso(),
-            "state": state,
-            "wall_s": wall_s,
-            "rows": rows,
-            "counts": dict(res.status_counts(all_ids)),
-            "missing": len(all_jobs) - rows,
-        }
-    )
+    fault: MachineError | None = None,
+) -> MachineError | None:
+    """Write metrics.parquet (the last records first) and the final manifest. A fault of
+    the machine meanwhile is returned (the first one, if the run already met one); after
+    an interruption or another error it is left unsaid, not raised over that one."""
+    try:
+        rows = res.write_metrics(all_jobs, campaign.units, axes=campaign.axes)
+        res.write_manifest(
+            {
+                **info,
+                "finished": now_iso(),
+                "state": state,
+                "wall_s": wall_s,
+                "rows": rows,
+                "counts": dict(res.status_counts(all_ids)),
+                "missing": len(all_jobs) - rows,
+            }
+        )
+    except OSError as exc:
+        if not is_machine_fault(exc):
+            raise
+        if state in ("interrupted", "failed"):
+            return fault
+        return fault or MachineError(exc, "this process, writing the results")
+    return fault
 
 
 @dataclass
@@ -346,15 +343,10 @@ class _Recorder:
         self.summary.write_s += time.perf_counter() - t0
         self.counts[rec.status] += 1
         self.summary.counts[rec.status] += 1
-        if _is_failure(rec.status, rec.error):
+        if is_failure(rec.status, rec.error):
             self.summary.failures.append((job.job_id, rec.reason))
         if self.progress:
             self.progress.update(rec, self.counts)
-
-
-def _stale(states: dict[str, dict[str, Any]], ids: set[str]) -> int:
-    """Records of jobs no longer in the campaign (scored external drives are kept)."""
-    return sum(1 for jid, st in states.items() if jid not in ids and st.get("source") != "external")
 
 
 def _check_folder(res: ResultsDir, campaign: Campaign, force: bool) -> None:
@@ -376,38 +368,6 @@ def _check_folder(res: ResultsDir, campaign: Campaign, force: bool) -> None:
         hint="use --force to run into it (jobs whose ids still match are kept) "
         "or --out for another folder",
     )
-
-
-def _to_run(
-    states: dict[str, dict[str, Any]], selected: Sequence[Job], rerun_failed: bool
-) -> tuple[Subset, int]:
-    """The selected jobs without a record, with one that other code made (counted: the
-    second value), or with a failed one if asked; longest first so that no long job is left
-    for the end (a view of ``selected``: its jobs are built when they are sent)."""
-    from pathbench.results.store import code_digest
-
-    code = code_digest()
-    todo: list[tuple[float, int]] = []
-    outdated = 0
-    for i, jid in enumerate(job_ids(selected)):
-        st = states.get(jid)
-        if st is not None:
-            if st.get("code") != code:
-                outdated += 1
-            elif not rerun_failed or not _is_failure(st["status"], st.get("error")):
-                continue
-        todo.append((-estimated_cost(selected[i]), i))
-    todo.sort()  # stable on ties: campaign order
-    return Subset(selected, [i for _, i in todo]), outdated
-
-
-def _status_counts(states: dict[str, dict[str, Any]], ids: Iterable[str]) -> Counter[str]:
-    counts: Counter[str] = Counter()
-    for jid in ids:
-        st = states.get(jid)
-        if st is not None:
-            counts[st["status"]] += 1
-    return counts
 
 
 def _dispatch(
@@ -456,41 +416,3 @@ def _dispatch(
                 keep=keep,
                 chunk=chunk_size(est, len(todo), n_workers),
             )
-
-
-_LENGTHS: dict[str, float] = {}
-_BY_ID: dict[int, tuple[Any, str]] = {}  # id of a course dict → (the dict, its JSON)
-
-
-def estimated_cost(job: Job) -> float:
-    """Rough wall time of a job (simulated time × tracker cost), for dispatch order only."""
-    from pathbench.sim.runspec import canonical_json
-
-    c = job.spec["course"]
-    seen = _BY_ID.get(id(c))  # a course dict is shared by its jobs: no JSON for each
-    if seen is not None and seen[0] is c:
-        key = seen[1]
-    else:
-        key = canonical_json(c)
-        if len(_BY_ID) >= 256:  # keeps no campaign's courses alive for long
-            _BY_ID.clear()
-        _BY_ID[id(c)] = (c, key)
-    if key not in _LENGTHS:
-        try:
-            from pathbench.model.courses import build_course
-
-            _LENGTHS[key] = build_course(c["kind"], c["params"]).length
-        except Exception:  # a broken course fails in its job, not here
-            _LENGTHS[key] = 100.0
-    duration = job.spec["sim"].get("duration_s")
-    t = duration if duration else _LENGTHS[key] / max(float(job.spec["speed_kmh"]) / 3.6, 0.5)
-    from pathbench.control.trackers import TRACKERS
-
-    name = job.spec["tracker"]["name"]
-    cost = TRACKERS.get(name).relative_cost if name in TRACKERS else 1.0
-    return t * cost
-
-
-def _is_failure(status: str, error: str | None) -> bool:
-    """A job that failed, or timed out with an error (not a run that merely took long)."""
-    return status == "failed" or (status == "timeout" and bool(error))

@@ -102,7 +102,7 @@ def compare_inputs(
     :func:`pathbench.longitudinal.identify.identify_plant`."""
     from pathbench.campaign.schema import load_campaign
     from pathbench.execution.runner import run_campaign
-    from pathbench.results.store import write_text
+    from pathbench.results.files import write_text
 
     if "csv" in identify_kwargs and identify_kwargs["csv"] is not None:
         raise ConfigError(

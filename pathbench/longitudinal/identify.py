@@ -320,7 +320,7 @@ def identify_plant(
     from pathbench.model.vehicle_files import load_vehicle
     from pathbench.plots.runs import save
     from pathbench.plots.speed import identification_fit
-    from pathbench.results.store import write_json, write_text
+    from pathbench.results.files import write_json, write_text
 
     veh = load_vehicle(vehicle or "e2o") if (vehicle or csv is None) else None
     experiment: dict[str, Any] = {}

@@ -14,8 +14,9 @@ from pathbench.report import sections as _sections  # noqa: F401  (registration)
 from pathbench.report.context import Context
 from pathbench.report.document import FORMATS, Document, Report
 from pathbench.report.section import ordered
+from pathbench.results.files import system_arrow_memory
 from pathbench.results.records import release_arrow_memory
-from pathbench.results.store import ResultsDir, system_arrow_memory
+from pathbench.results.store import ResultsDir
 
 
 def build_report(
@@ -58,7 +59,7 @@ def build_report(
             load_claims(f)  # a bad claims file is refused before any figure is drawn
     doc = Document(dest)
     with system_arrow_memory():  # the report of 10⁵ jobs: ~50 MB less resident
-        df = pd.read_parquet(res.metrics_path)
+        df = _read_metrics(res)
         release_arrow_memory()  # the decode buffers, before the sections need memory
         ctx = Context(df, res, res.manifest() or {}, claims=[str(c) for c in claims or []])
         del df
@@ -69,6 +70,27 @@ def build_report(
     rep.figures = list(doc.figures)
     rep.files = doc.write(fmt, ctx.manifest.get("campaign", res.root.name))
     return rep
+
+
+def _read_metrics(res: ResultsDir) -> pd.DataFrame:
+    """``metrics.parquet``; a damaged one is one line saying how to rebuild it."""
+    import pyarrow as pa
+
+    from pathbench.core.errors import is_machine_fault
+    from pathbench.results.files import parquet_problem
+
+    try:
+        return pd.read_parquet(res.metrics_path)
+    except (OSError, pa.ArrowException) as exc:
+        if is_machine_fault(exc):
+            raise
+        camp = res.manifest() or {}
+        again = f"pathbench run {camp.get('campaign_file') or 'CAMPAIGN'} --out {res.root}"
+        raise ConfigError(
+            f"damaged ({parquet_problem(exc)})",
+            file=str(res.metrics_path),
+            hint=f"`{again}` rebuilds it from the records",
+        ) from None
 
 
 def _load_plugins(res: ResultsDir) -> None:

@@ -4,14 +4,18 @@ gain per tracker and cell, and one cached trace loader."""
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 
+from pathbench.core.errors import PathbenchWarning, is_machine_fault
 from pathbench.report import robustness
+from pathbench.results.files import parquet_problem, torn
 from pathbench.results.store import ResultsDir
 from pathbench.sim.settings import SCENARIOS, scenario_of
 from pathbench.sim.trace import Trace
@@ -215,7 +219,19 @@ class Context:
         p = self.res.trace_path(job_id)
         if not p.is_file():
             return None
-        tbl = pq.read_table(p)
+        try:
+            tbl = pq.read_table(p, page_checksum_verification=True)
+        except (OSError, pa.ArrowException) as exc:
+            if is_machine_fault(exc):
+                raise
+            again = "the next run" if torn(str(p)) else "delete it, and the next run"
+            warnings.warn(
+                f"{p} is damaged ({parquet_problem(exc)}): left out of the figures; "
+                f"{again} runs its job again",
+                PathbenchWarning,
+                stacklevel=2,
+            )
+            return None
         return Trace({c: tbl.column(c).to_numpy().astype(float) for c in tbl.column_names})
 
     def traces(self, rows: pd.DataFrame, key: Any) -> dict[Any, Trace]:

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from pathbench.plots import runs as plots
-from pathbench.results.store import write_text
+from pathbench.results.files import write_text
 
 FORMATS = ("html", "md", "both")
 #: a table of more rows than this is folded

@@ -60,8 +60,8 @@ def write_metrics_file(
         The values each axis takes (``Campaign.axes``); read from ``jobs`` if not given.
     """
     from pathbench.campaign.joblist import AxisValues, job_ids
+    from pathbench.results.files import atomic_path, table
     from pathbench.results.records import M
-    from pathbench.results.store import atomic_path, table
     from pathbench.sim.metrics import METRICS
 
     res.flush()

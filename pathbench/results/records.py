@@ -29,6 +29,7 @@ import math
 import os
 import time
 import uuid
+import warnings
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,7 +41,10 @@ import pyarrow.parquet as pq
 
 from pathbench.campaign.job import RunResult
 from pathbench.core import jsonio
+from pathbench.core.errors import PathbenchWarning, is_machine_fault
 
+#: where the writer sets a damaged part aside (``records/damaged/``)
+DAMAGED_DIR = "damaged"
 #: a part is written after this many records …
 FLUSH_N = 500
 #: … or when the oldest unwritten record is this old [s]
@@ -143,7 +147,7 @@ def to_table(recs: list[Record]) -> pa.Table:
 
 def release_arrow_memory() -> None:
     """Give the system allocator's free pages back to the operating system (after a large
-    read inside :func:`pathbench.results.store.system_arrow_memory`)."""
+    read inside :func:`pathbench.results.files.system_arrow_memory`)."""
     pa.system_memory_pool().release_unused()
 
 
@@ -171,6 +175,16 @@ def from_row(row: Mapping[str, Any]) -> Record:
     )
 
 
+#: parts this process has read whole and found intact: (path, size, mtime) — a part is
+#: never changed once written, so each is verified once per process
+_VERIFIED: set[tuple[str, int, int]] = set()
+
+
+def _key(p: Path) -> tuple[str, int, int]:
+    st = p.stat()
+    return str(p.resolve()), st.st_size, st.st_mtime_ns
+
+
 class RecordStore:
     """The part files of one folder, with the records not yet written (see module doc)."""
 
@@ -183,6 +197,12 @@ class RecordStore:
         self._index: dict[str, tuple[str, int]] = {}
         self._indexed: set[str] = set()
         self._cache: dict[str, pa.Table] = {}
+        #: parts whose footer was read; parts a reader skipped as damaged
+        self._checked: set[str] = set()
+        self._skipped: set[str] = set()
+        #: the one process that writes the folder (it holds its lock) sets damaged parts
+        #: aside; a reader (a report) only skips them
+        self.writer = False
 
     # -- writing
     def add(self, rec: Record) -> None:
@@ -206,27 +226,104 @@ class RecordStore:
         """Write the records taken so far as one part (atomically)."""
         if not self._buf:
             return
-        from pathbench.results.store import write_parquet
+        from pathbench.results.files import write_parquet
 
         # the next number from the names alone (no part is read: a run of 10⁵ jobs never
         # builds the id index, which only lookups need)
-        seq = max((int(p.stem.split("-")[1]) for p in self._parts()), default=0) + 1
-        # the random tail: two writers that picked the same number never replace a part
-        dest = self.dir / f"part-{seq:06d}-{uuid.uuid4().hex[:8]}.parquet"
-        write_parquet(dest, to_table(list(self._buf.values())))
+        seq = max((int(p.stem.split("-")[1]) for p in self.part_paths()), default=0) + 1
+        # the random tail: two writers that picked the same number never replace a part;
+        # the count: a damaged part still tells how many records it held
+        n = len(self._buf)
+        dest = self.dir / f"part-{seq:06d}-{uuid.uuid4().hex[:8]}-{n}.parquet"
+        write_parquet(dest, to_table(list(self._buf.values())), write_page_checksum=True)
+        self._checked.add(dest.name)
+        _VERIFIED.add(_key(dest))
         self._buf.clear()
 
+    def verify(self) -> None:
+        """Read every part not yet read whole by this process, with its pages' checksums;
+        a damaged one is set aside (:meth:`_damaged`). The writer calls it before it
+        reads what is done: damage found later would drop records it had counted."""
+        from pathbench.results.files import parquet_damage
+
+        for p in self._parts():
+            key = _key(p)
+            if key in _VERIFIED:
+                continue
+            why = parquet_damage(p)
+            if why is None:
+                _VERIFIED.add(key)
+            else:
+                self._damaged(p, ValueError(why))
+
     # -- reading
-    def _parts(self) -> list[Path]:
+    def part_paths(self) -> list[Path]:
+        """Every part file in the folder, damaged or not, in order."""
         return sorted(self.dir.glob("part-*.parquet")) if self.dir.is_dir() else []
+
+    @staticmethod
+    def rows_in_name(path: Path) -> int | None:
+        """The records a part holds, from its name (None for parts named before the count)."""
+        bits = path.stem.split("-")
+        return int(bits[3]) if len(bits) == 4 and bits[3].isdigit() else None
+
+    def _parts(self) -> list[Path]:
+        """The intact parts: each new one's footer is read once; a damaged one is set aside."""
+        out = []
+        for p in self.part_paths():
+            if p.name in self._skipped:
+                continue
+            if p.name not in self._checked:
+                try:
+                    pq.read_metadata(p)
+                except (OSError, pa.ArrowException) as exc:
+                    self._damaged(p, exc)
+                    continue
+                self._checked.add(p.name)
+            out.append(p)
+        return out
+
+    def _read(self, p: Path, columns: list[str] | None = None) -> pa.Table | None:
+        """A part's columns, or None if it turns out damaged (then it is set aside)."""
+        try:
+            return pq.read_table(p, columns=columns)
+        except (OSError, pa.ArrowException) as exc:
+            self._damaged(p, exc)
+            return None
+
+    def _damaged(self, p: Path, exc: BaseException) -> None:
+        """Set a damaged part aside (the writer moves it to ``records/damaged/``, a reader
+        only skips it), with a one-line warning; a fault of the machine is raised instead."""
+        from pathbench.results.files import parquet_problem
+
+        if is_machine_fault(exc):
+            raise exc
+        self._checked.discard(p.name)
+        self._indexed.discard(p.name)
+        self._cache.pop(p.name, None)
+        self._index = {j: w for j, w in self._index.items() if w[0] != p.name}
+        n = self.rows_in_name(p)
+        held = f"its {n} records" if n is not None else "the records it held"
+        why = parquet_problem(exc)
+        if self.writer:
+            aside = self.dir / DAMAGED_DIR / p.name
+            aside.parent.mkdir(exist_ok=True)
+            os.replace(p, aside)
+            what = f"set aside as {aside}; {held} are missing and those jobs run again"
+        else:
+            self._skipped.add(p.name)
+            what = f"skipped; {held} are missing until the next run runs those jobs again"
+        warnings.warn(f"{p} is damaged ({why}): {what}", PathbenchWarning, stacklevel=4)
 
     def _refresh(self) -> None:
         """Index the parts written since the last look (a later part's record wins)."""
         for p in self._parts():
             if p.name in self._indexed:
                 continue
-            ids = pq.read_table(p, columns=["id"]).column("id").to_pylist()
-            for i, jid in enumerate(ids):
+            tbl = self._read(p, ["id"])
+            if tbl is None:
+                continue
+            for i, jid in enumerate(tbl.column("id").to_pylist()):
                 self._index[jid] = (p.name, i)
             self._indexed.add(p.name)
 
@@ -246,7 +343,9 @@ class RecordStore:
         name, row = where
         tbl = self._cache.get(name)
         if tbl is None:
-            tbl = pq.read_table(self.dir / name)
+            tbl = self._read(self.dir / name)
+            if tbl is None:
+                return None
             self._cache = {name: tbl}  # one part at a time: memory stays flat
         return from_row(tbl.slice(row, 1).to_pylist()[0])
 
@@ -258,10 +357,13 @@ class RecordStore:
         for jid in [j for j in wanted if j in self._buf]:
             wanted.pop(jid)
             yield jid, self._buf[jid].spec
-        parts = self._parts()
-        if not parts or not wanted:
+        if not wanted:
             return
-        id_cols = [pq.read_table(p, columns=["id"]).column("id") for p in parts]
+        read = [(p, self._read(p, ["id"])) for p in self._parts()]
+        parts = [p for p, t in read if t is not None]
+        id_cols = [t.column("id") for _, t in read if t is not None]
+        if not parts:
+            return
         every = pa.chunked_array(id_cols, pa.string())
         if pc.count_distinct(every).as_py() < len(every):  # some id ran twice: latest wins
             yield from self._specs_indexed(list(wanted))
@@ -274,7 +376,10 @@ class RecordStore:
             start += len(ids)
             if not pc.any(mask).as_py():
                 continue
-            col = pq.read_table(p, columns=["spec"]).column("spec").filter(mask)
+            tbl = self._read(p, ["spec"])
+            if tbl is None:
+                continue
+            col = tbl.column("spec").filter(mask)
             for jid, text in zip(ids.filter(mask).to_pylist(), col.to_pylist(), strict=True):
                 yield jid, json.loads(text or "{}")
             release_arrow_memory()
@@ -288,7 +393,10 @@ class RecordStore:
                 name, row = self._index[jid]
                 by_part.setdefault(name, []).append((row, jid))
         for name, rows in by_part.items():
-            col = pq.read_table(self.dir / name, columns=["spec"]).column("spec")
+            tbl = self._read(self.dir / name, ["spec"])
+            if tbl is None:
+                continue
+            col = tbl.column("spec")
             for row, jid in rows:
                 yield jid, json.loads(col[row].as_py() or "{}")
 
@@ -315,7 +423,10 @@ class RecordStore:
                 if columns is None
                 else ["id"] + [c for c in columns if c in have and c != "id"]
             )
-            tables.append(pq.read_table(p, columns=want))
+            if (t := self._read(p, want)) is not None:
+                tables.append(t)
+        if not tables:
+            return self.table(columns)
         tbl = pa.concat_tables(tables, promote_options="default")
         if pc.count_distinct(tbl.column("id")).as_py() == tbl.num_rows:
             return tbl  # no id ran twice: no Python list of 10⁵ ids

@@ -1,75 +1,30 @@
-"""Files: atomic writes and Parquet tables with units in the field metadata."""
+"""The results folder of a campaign (:class:`ResultsDir`) and the code digest each record
+carries."""
 
 from __future__ import annotations
 
 import contextlib
 import functools
 import hashlib
-import itertools
 import json
 import os
-import uuid
 from collections import Counter
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from pathbench.campaign.job import Outcome
-from pathbench.core import jsonio
-from pathbench.results.records import Record, release_arrow_memory
-
-#: a per-process tag of temporary names (with the pid and a counter: unique across
-#: processes and machines writing one shared folder)
-_TMP_TAG = uuid.uuid4().hex[:8]
-_tmp_count = itertools.count()
-
-
-@contextlib.contextmanager
-def atomic_path(dest: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a temporary path beside ``dest``; rename it onto ``dest`` on success.
-
-    A crash while writing never leaves a half-written ``dest`` (only a ``.<name>.….tmp``
-    file, which :meth:`ResultsDir.clean_temporaries` removes). The temporary file is not
-    created here: the writer creates it, with the mode a plain ``open()`` gives.
-    """
-    dest = Path(dest)
-    parent = dest.parent
-    if not parent.is_dir():
-        parent.mkdir(parents=True, exist_ok=True)
-    tmp_path = parent / f".{dest.name}.{os.getpid()}-{_TMP_TAG}-{next(_tmp_count)}.tmp"
-    try:
-        yield tmp_path
-        os.replace(tmp_path, dest)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp_path.unlink()
-        raise
-
-
-@contextlib.contextmanager
-def system_arrow_memory() -> Iterator[None]:
-    """Inside, Arrow allocates from the system allocator, and what is freed goes back to
-    the operating system on leaving (``release_unused``).
-
-    pyarrow's default allocator (mimalloc) keeps the pages of freed decode buffers: reading
-    the 100,000 records of a large run, or its ``metrics.parquet`` for the report, left the
-    resident memory ~50 MB higher than the system allocator did. Buffers made inside keep
-    their allocator when freed outside. (:func:`~pathbench.results.records.release_arrow_memory`
-    gives the pages back in the middle of a long read.)
-    """
-    prev = pa.default_memory_pool()
-    pool = pa.system_memory_pool()
-    pa.set_memory_pool(pool)
-    try:
-        yield
-    finally:
-        pa.set_memory_pool(prev)
-        release_arrow_memory()
-
+from pathbench.results.files import (
+    atomic_path,
+    field_units,
+    system_arrow_memory,
+    torn,
+    write_job_trace,
+    write_json,
+)
+from pathbench.results.records import Record
 
 #: source that cannot change a job's result: the report, figures, command line, starter
 #: files, and the judging of made results (tie rule, claims, robustness, study reference)
@@ -99,145 +54,7 @@ def code_digest(root: Path | None = None) -> str:
     return h.hexdigest()[:12]
 
 
-def write_text(dest: str | os.PathLike[str], text: str) -> None:
-    """Write a text file atomically."""
-    with atomic_path(dest) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-
-
-def write_json(dest: str | os.PathLike[str], obj: Any) -> None:
-    """Write strict JSON atomically (sorted keys, NaN as null: :mod:`pathbench.core.jsonio`)."""
-    write_text(dest, jsonio.dumps(obj, indent=2) + "\n")
-
-
-def table(
-    columns: Mapping[str, Any],
-    units: Mapping[str, str] | None = None,
-    descriptions: Mapping[str, str] | None = None,
-    *,
-    metadata: Mapping[str, str] | None = None,
-    float32: tuple[str, ...] = (),
-) -> pa.Table:
-    """A pyarrow table whose fields carry ``unit`` and ``description`` metadata.
-
-    Parameters
-    ----------
-    columns
-        ``name -> array-like``.
-    units, descriptions
-        Per-column unit and meaning (stored as field metadata).
-    metadata
-        Table-level key/value metadata.
-    float32
-        Columns to store as float32.
-    """
-    units = units or {}
-    descriptions = descriptions or {}
-    arrays = []
-    fields = []
-    for name, values in columns.items():
-        arr = pa.array(np.asarray(values) if not isinstance(values, pa.Array) else values)
-        if name in float32 and pa.types.is_floating(arr.type):
-            arr = arr.cast(pa.float32())
-        meta = {}
-        if units.get(name) is not None:
-            meta["unit"] = units[name]
-        if descriptions.get(name):
-            meta["description"] = descriptions[name]
-        fields.append(pa.field(name, arr.type, metadata=meta or None))
-        arrays.append(arr)
-    schema = pa.schema(fields, metadata=dict(metadata or {}) or None)
-    return pa.Table.from_arrays(arrays, schema=schema)
-
-
-def write_parquet(dest: str | os.PathLike[str], tbl: pa.Table, **options: Any) -> None:
-    """Write a Parquet file atomically (``options`` go to ``pyarrow.parquet.write_table``)."""
-    with atomic_path(dest) as tmp:
-        pq.write_table(tbl, tmp, **options)
-
-
-#: how a job's trace is written: it is always read whole, so no column statistics, and
-#: no dictionary (sampled floats rarely repeat): 40 % less time, 13 % less disk than the
-#: defaults (0.40 against 0.70 ms, 23 against 26.5 kB for a 515-sample trace)
-TRACE_OPTIONS: dict[str, Any] = {"use_dictionary": False, "write_statistics": False}
-
-
-def write_job_trace(dest: str | os.PathLike[str], columns: Mapping[str, Any], job_id: str) -> None:
-    """Write a job's trace columns (the outcome's ``trace``) atomically to ``dest``, with
-    the units and descriptions of :data:`pathbench.sim.trace.COLUMNS` (a worker calls it)."""
-    from pathbench.sim.trace import COLUMNS
-
-    units = {k: COLUMNS.get(k, ("", ""))[0] for k in columns}
-    descriptions = {k: COLUMNS.get(k, ("", ""))[1] for k in columns}
-    tbl = table(columns, units, descriptions, metadata={"job_id": job_id})
-    write_parquet(dest, tbl, **TRACE_OPTIONS)
-
-
-def write_trace(
-    dest: str | os.PathLike[str], trace: Any, meta: Mapping[str, Any] | None = None
-) -> None:
-    """Write a :class:`~pathbench.sim.trace.Trace` to Parquet with units and descriptions."""
-    from pathbench.sim.trace import COLUMNS, EXTRA_COLUMNS
-
-    info = {"pathbench": jsonio.dumps({**trace.meta, **(meta or {})})}
-    known = {**COLUMNS, **EXTRA_COLUMNS}
-    tbl = table(
-        trace.columns,
-        {k: known.get(k, ("", ""))[0] for k in trace.columns},
-        {k: known.get(k, ("", ""))[1] for k in trace.columns},
-        metadata=info,
-    )
-    write_parquet(dest, tbl, **TRACE_OPTIONS)
-
-
-def field_units(path: str | os.PathLike[str]) -> dict[str, str]:
-    """``column -> unit`` read back from a Parquet file's field metadata."""
-    schema = pq.read_schema(path)
-    out = {}
-    for f in schema:
-        md = f.metadata or {}
-        out[f.name] = md.get(b"unit", b"").decode()
-    return out
-
-
 # --------------------------------------------------------------------------- results folder
-def _package_versions() -> dict[str, str]:
-    from importlib import metadata
-
-    out = {}
-    for name in (
-        "numpy",
-        "scipy",
-        "casadi",
-        "pandas",
-        "pyarrow",
-        "matplotlib",
-        "pyyaml",
-        "typer",
-        "distributed",
-        "numba",
-        "llvmlite",
-    ):
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            continue
-    return out
-
-
-def _git_commit() -> str | None:
-    import subprocess
-
-    try:
-        here = Path(__file__).resolve().parent
-        res = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return res.stdout.strip() or None if res.returncode == 0 else None
-
-
 class ResultsDir:
     """The results layout of one campaign::
 
@@ -317,10 +134,10 @@ class ResultsDir:
         return self.records.ids() | legacy
 
     def states(self) -> dict[str, dict[str, Any]]:
-        """``id → {status, error, code, source}`` of every record, from a scan of those
+        """``id → {status, error, code, source, has_trace}`` of every record, from a scan of those
         columns (what resume and the counts need, without reading whole records)."""
         self.flush()
-        cols = ["status", "error", "code", "source"]
+        cols = ["status", "error", "code", "source", "has_trace"]
         tbl = self.records.table(cols)
         out = {
             jid: dict(zip(cols, vals, strict=True))
@@ -335,6 +152,7 @@ class ResultsDir:
                         "error": rec.error,
                         "code": rec.code,
                         "source": rec.source,
+                        "has_trace": rec.has_trace,
                     }
         return out
 
@@ -349,15 +167,60 @@ class ResultsDir:
         return n
 
     # -- writing
+    @contextlib.contextmanager
+    def writing(
+        self, *, wait: bool = False, on_wait: Callable[[dict[str, Any]], None] | None = None
+    ) -> Iterator[ResultsDir]:
+        """Hold the folder as its one writer inside: it is checked writable first (one
+        line, exit 2, before any job: :func:`~pathbench.results.health.check_writable`),
+        then locked (:func:`~pathbench.results.lock.folder_lock`: another live writer is
+        refused, or waited for), and damaged parts found inside are set aside."""
+        from pathbench.results.health import check_writable
+        from pathbench.results.lock import folder_lock
+
+        check_writable(self.root, ("records", "traces"))
+        with folder_lock(self.root, wait=wait, on_wait=on_wait):
+            was, self.records.writer = self.records.writer, True
+            try:
+                yield self
+            finally:
+                self.records.writer = was
+
     def prepare(self) -> int:
         """Make the folders; move records of the earlier layout into a part (returns how
         many were moved), so that a folder never mixes the two."""
         self.traces_dir.mkdir(parents=True, exist_ok=True)
         self.records.dir.mkdir(parents=True, exist_ok=True)
+        if self.records.writer:
+            self.records.verify()  # damaged parts set aside before anything is counted
         moved = self.records.adopt_legacy(self.jobs_dir)
         if self.jobs_dir.is_dir() and not any(self.jobs_dir.iterdir()):
             self.jobs_dir.rmdir()
         return moved
+
+    def set_aside_damaged_traces(self) -> int:
+        """Move traces cut short (no Parquet end marker: a copy cut off, a bad disk) to
+        ``traces/damaged/``, with a one-line warning; their jobs then run again (the
+        runner reruns a job whose kept trace is gone). Returns how many."""
+        import warnings
+
+        from pathbench.core.errors import PathbenchWarning
+
+        if not self.traces_dir.is_dir():
+            return 0
+        bad = [
+            p for p in os.scandir(self.traces_dir) if p.name.endswith(".parquet") and torn(p.path)
+        ]
+        for p in bad:
+            aside = self.traces_dir / "damaged" / p.name
+            aside.parent.mkdir(exist_ok=True)
+            os.replace(p.path, aside)
+            warnings.warn(
+                f"{p.path} is damaged (cut short): set aside as {aside}; its job runs again",
+                PathbenchWarning,
+                stacklevel=2,
+            )
+        return len(bad)
 
     def flush(self) -> None:
         """Write the records taken so far (the runner calls it at the end of a run)."""
@@ -449,13 +312,14 @@ class ResultsDir:
 
         from pathbench import __version__
         from pathbench.core import numerics
+        from pathbench.results.provenance import git_commit, package_versions
 
         data = {
             "pathbench": __version__,
-            "git_commit": _git_commit(),
+            "git_commit": git_commit(),
             "python": platform.python_version(),
             "platform": platform.platform(),
-            "packages": _package_versions(),
+            "packages": package_versions(),
             "numerics": numerics.describe(),
             **info,
         }
@@ -473,6 +337,11 @@ def add_external(res: ResultsDir, job: Any, scored: Any) -> int:
     """Write a scored drive (:class:`~pathbench.studies.score.ScoreResult`) into a results folder
     as a job with ``source: external`` and rebuild ``metrics.parquet`` (the folder's jobs
     in their order, then the external drives). Returns the number of rows."""
+    with res.writing():
+        return _add_external(res, job, scored)
+
+
+def _add_external(res: ResultsDir, job: Any, scored: Any) -> int:
     from types import SimpleNamespace
 
     import pyarrow.parquet as pq

@@ -17,7 +17,7 @@ from pathbench.control.trackers import TRACKERS
 from pathbench.model.courses import course_names, load_course
 from pathbench.model.vehicle_files import load_vehicle
 from pathbench.plots.runs import cte_grid, save
-from pathbench.results.store import write_text
+from pathbench.results.files import write_text
 from pathbench.sim.loop import simulate
 from pathbench.sim.metrics import METRICS
 from pathbench.sim.runspec import RunSpec

@@ -263,7 +263,7 @@ def tune(
     from pathbench.execution.runner import run_campaign
     from pathbench.plots import runs as plots
     from pathbench.plots import tuning as plots_tuning
-    from pathbench.results.store import table, write_parquet
+    from pathbench.results.files import table, write_parquet
     from pathbench.sim.metrics import METRICS
 
     if objective not in METRICS:

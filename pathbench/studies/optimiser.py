@@ -424,7 +424,7 @@ def write_tuning(dest: FsPath, tuned: dict[str, list[TuneResult]]) -> None:
     import pyarrow as pa
 
     from pathbench.core import jsonio
-    from pathbench.results.store import table, write_parquet
+    from pathbench.results.files import table, write_parquet
 
     names = ("tracker", "seed", "evaluation", "generation", "objective", "failed", "runs", "gains")
     rows: dict[str, list[Any]] = {k: [] for k in names}

@@ -61,8 +61,23 @@ def run_study(
     ``on_stage`` is told each stage in words, ``on_generation`` each generation of a
     tuning (:class:`~pathbench.studies.optimiser.Generation`), ``progress`` the evaluation stage's
     jobs (after :meth:`StudyProgress.reused`: the records copied from the tuning)."""
+    from pathbench.results.store import ResultsDir
+
     dest = FsPath(out) if out else FsPath("results") / study.name
-    dest.mkdir(parents=True, exist_ok=True)
+    wait, on_wait = run_kwargs.pop("wait", False), run_kwargs.pop("on_wait", None)
+    with ResultsDir(dest).writing(wait=wait, on_wait=on_wait):  # one study at a time
+        return _run_study(study, dest, progress, on_stage, on_generation, run_kwargs)
+
+
+def _run_study(
+    study: Study,
+    dest: FsPath,
+    progress: StudyProgress | None,
+    on_stage: Callable[[str], None] | None,
+    on_generation: Callable[[Generation], None] | None,
+    run_kwargs: dict[str, Any],
+) -> StudyResult:
+    """:func:`run_study` in its locked folder."""
     t0 = time.perf_counter()
     result = StudyResult(dest, {})
     train = study.campaign(study.train)

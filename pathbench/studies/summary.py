@@ -14,7 +14,7 @@ from pathbench.studies.study_run import StudyResult
 
 
 def write_summary(dest: FsPath, study: Study, result: StudyResult) -> None:
-    from pathbench.results.store import write_json
+    from pathbench.results.files import write_json
 
     tuned = {trk: _tuning(r) for trk, r in result.tuned.items()}
     replicates = {trk: [_tuning(r) for r in reps] for trk, reps in result.replicates.items()}

@@ -65,7 +65,7 @@ def claims(ctx, doc) -> None:
         + ", ".join(f.name for f in files)
         + "). Ties are called by the ranking's rule.",
     )
-    from pathbench.results.store import write_text
+    from pathbench.results.files import write_text
 
     write_text(
         doc.dest / "claims.md",

@@ -24,7 +24,7 @@ def robustness(ctx, doc) -> None:
     ):
         return
     df = ctx.df[ctx.df["course"].notna()]
-    from pathbench.results.store import field_units
+    from pathbench.results.files import field_units
 
     deg = rb.degradation(df)
     summ = rb.summary(df, deg=deg)
