@@ -130,6 +130,42 @@ def test_wait_starts_when_the_other_run_ends_and_a_stale_lock_is_taken_over(
     assert not (out / LOCK_NAME).exists()  # released at the end
 
 
+SLOW = """
+plugins: [{plugin}]
+courses: [lane_change]
+speeds_kmh: [20]
+trackers: {{stanley: {{}}, hangs: {{}}}}
+job_timeout_s: 6
+"""
+
+
+def test_two_real_runs_into_one_folder_the_second_is_refused(tmp_path):
+    """The first writer a real ``pathbench run`` (one of its jobs hangs until its 6 s wall
+    limit, so it is still writing when the second starts)."""
+    f = tmp_path / "slow.yaml"
+    f.write_text(SLOW.format(plugin=ROOT / "tests" / "plugins" / "faulty.py"))
+    out = tmp_path / "slow"
+    cmd = [sys.executable, "-m", "pathbench", "run", str(f), "--out", str(out), "-q"]
+    first = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while read_holder(out) is None:
+            assert first.poll() is None and time.monotonic() < deadline, first.communicate()
+            time.sleep(0.05)
+        second = cli("run", f, "--out", out, "-q")
+        assert first.poll() is None, "the first run ended before the second was refused"
+    finally:
+        _, first_err = first.communicate(timeout=120)
+    assert second.returncode == EXIT_BAD_INPUT, second.stderr
+    no_traceback(second)
+    assert f"is being written by another run: pid {first.pid} on host" in second.stderr
+    assert f"running `pathbench run {f} --out {out} -q`" in second.stderr
+    assert first.returncode == 3, first_err  # its hanging job timed out: a job's failure
+    df = pd.read_parquet(out / "metrics.parquet").set_index("tracker")
+    assert df.loc["stanley", "status"] == "ok" and df.loc["hangs", "status"] == "timeout"
+    assert len(df) == 2  # each job ran once, by the first run
+
+
 def test_the_lock_is_reentrant_in_a_process_and_refuses_another(tmp_path):
     with folder_lock(tmp_path):
         with folder_lock(tmp_path):  # a study's evaluation, into the study's own folder

@@ -74,6 +74,8 @@ def load_with_includes(path: FsPath, stack: list[FsPath] | None = None) -> Locat
     if inc is None:
         return raw
     incs = inc if isinstance(inc, list) else [inc]
+    if not incs:
+        raise error("expected a file name or a list of them, got []", raw, "include", key="include")
     merged: LocatedDict | None = None
     for i, item in enumerate(incs):
         node, name = (inc, i) if isinstance(inc, list) else (raw, "include")

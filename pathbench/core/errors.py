@@ -82,7 +82,8 @@ class ConfigError(PathbenchError, ValueError):
         text = ": ".join([*parts, self.message])
         if self.hint:
             text += f" ({self.hint})"
-        return text
+        # one line whatever the input held (a key or a value with a line break in it)
+        return text.replace("\r", "\\r").replace("\n", "\\n")
 
     def located(
         self, *, file: str | None = None, line: int | None = None, prefix: str | None = None

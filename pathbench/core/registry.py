@@ -110,7 +110,10 @@ class Registry(Generic[T]):
         return list(self._items.items())
 
     def __contains__(self, name: object) -> bool:
-        return name in self._items
+        try:
+            return name in self._items
+        except TypeError:  # an unhashable name (a list where a name belongs) is no entry
+            return False
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._items)

@@ -15,6 +15,7 @@ from pathbench.report.context import Context
 from pathbench.report.document import FORMATS, Document, Report
 from pathbench.report.section import ordered
 from pathbench.results.files import system_arrow_memory
+from pathbench.results.health import check_writable
 from pathbench.results.records import release_arrow_memory
 from pathbench.results.store import ResultsDir
 
@@ -51,7 +52,7 @@ def build_report(
         )
     _load_plugins(res)
     dest = FsPath(out) if out else res.root / "report"
-    dest.mkdir(parents=True, exist_ok=True)
+    check_writable(dest)  # one line, before any figure is drawn
     if claims:
         from pathbench.studies.claims import load_claims
 

@@ -1,7 +1,7 @@
 """The records of a results folder: append-only Parquet part files.
 
-``<root>/records/part-<seq>-<random>.parquet`` holds a batch of finished jobs, written atomically by
-the one process that writes the folder (the runner's parent, or ``score``), every
+``<root>/records/part-<seq>-<random>-<n>.parquet`` holds a batch of n finished jobs, written
+atomically by the one process that writes the folder (the runner's parent, or ``score``), every
 :data:`FLUSH_N` records or :data:`FLUSH_S` seconds and at the end of a run. A record lost in
 a kill is only a job that runs again on resume. A rerun of a job appends a new record: the
 latest part wins. Columns:
@@ -19,6 +19,11 @@ an index of the parts' ``id`` columns, so nothing ever parses every record. Fold
 earlier layout (one ``jobs/<id>.json`` per job) are read as they are; the first run into
 one moves its records into a part first (:meth:`RecordStore.adopt_legacy`), so a folder
 never mixes the two.
+
+A damaged part (cut short, or a page whose checksum is wrong: parts are written with page
+checksums) is set aside by the folder's writer into ``records/damaged/`` with a one-line
+warning naming it and how many records it held (the count is in its name); its jobs then
+have no record and run again. A reader only skips it (:meth:`RecordStore._damaged`).
 """
 
 from __future__ import annotations
@@ -273,7 +278,7 @@ class RecordStore:
         for p in self.part_paths():
             if p.name in self._skipped:
                 continue
-            if p.name not in self._checked:
+            if p.name not in self._checked and _key(p) not in _VERIFIED:
                 try:
                     pq.read_metadata(p)
                 except (OSError, pa.ArrowException) as exc:

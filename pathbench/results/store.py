@@ -60,15 +60,18 @@ class ResultsDir:
 
         <root>/campaign.yaml              the resolved campaign as run
         <root>/manifest.json              versions, campaign hash, counts, times
-        <root>/records/part-<seq>.parquet the finished jobs, a batch per part
+        <root>/records/part-<seq>-<random>-<n>.parquet
+                                          the finished jobs, n per part
                                           (:mod:`pathbench.results.records`)
         <root>/traces/<id>.parquet        a job's trace at the control rate (as the
                                           trace policy keeps them)
         <root>/metrics.parquet            one row per job, built from the records
 
     Every file is written atomically; a job's trace is written before its record, so a
-    record on disk means the job is complete. Folders of the earlier layout
-    (``jobs/<id>.json``) are read as they are and moved to parts by the next run.
+    record on disk means the job is complete. One process writes a folder at a time
+    (:meth:`writing`); damaged files are set aside, and their jobs run again. Folders of
+    the earlier layout (``jobs/<id>.json``) are read as they are and moved to parts by the
+    next run.
     """
 
     def __init__(self, root: str | os.PathLike[str]) -> None:

@@ -315,6 +315,14 @@ def _blocks(node: LocatedDict, split: str, starts: dict[str, Any]) -> list[Block
                 raise error(f"missing required key '{need}'", *at, key=key)
         names = b.get("starts", list(starts))
         names = names if isinstance(names, list) else [names]
+        if not names or not all(isinstance(n, str) for n in names):
+            raise error(
+                "expected a start name or a list of them",
+                b,
+                "starts",
+                key=f"{key}.starts",
+                hint=f"the study's starts: {', '.join(starts)}",
+            )
         for n in names:
             if n not in starts:
                 raise error(
