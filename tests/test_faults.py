@@ -322,23 +322,34 @@ def test_a_folder_the_user_cannot_write_is_one_line_before_any_job(tmp_path, uni
         pd.testing.assert_frame_equal(comparable(out), uninterrupted)
 
 
+@pytest.mark.parametrize(
+    "size, flush_s",
+    [("1500k", "0.05"), ("1500k", None), ("8k", None)],
+    ids=["some parts written", "before the first part", "before the manifest"],
+)
 def test_a_full_disk_stops_the_run_in_one_line_blames_no_job_and_a_rerun_finishes(
-    tmp_path, uninterrupted
+    tmp_path, uninterrupted, size, flush_s
 ):
-    with tmpfs(tmp_path / "small", "1500k") as disk:
+    """Full while traces and parts are written; full before the first part (a part is
+    written every 2 s); full while the run writes its first files."""
+    with tmpfs(tmp_path / "small", size) as disk:
         out = disk / "smoke"
-        res = run_smoke(out, env={"PATHBENCH_RECORDS_FLUSH_S": "0.05"})
+        res = run_smoke(out, env={"PATHBENCH_RECORDS_FLUSH_S": flush_s} if flush_s else None)
         assert res.returncode == EXIT_MACHINE, res.stderr
         no_traceback(res)
         line = res.stderr.strip().splitlines()[-1]
         assert line.startswith(f"pathbench: error: {out}/"), line
-        assert "No space left on device (" in line and " free)" in line
+        assert "No space left on device (" in line and " free now)" in line
         assert " of 36 jobs are saved; fix that, then run the same command to resume" in line
         saved = int(line.split(" of 36 jobs are saved")[0].rsplit("; ", 1)[-1].split()[-1])
         states = pd.concat(pd.read_parquet(p) for p in _parts(out)) if _parts(out) else None
         if states is not None:  # no job is blamed for the machine's error
             assert set(states["status"]) == {"ok"} and len(states) == saved
         assert not list(out.rglob(".*.tmp"))  # no half-written file left
+        if size == "1500k":  # a report into the full disk: one line too
+            rep = cli("report", out)
+            assert rep.returncode in (EXIT_MACHINE, EXIT_BAD_INPUT), rep.stderr
+            no_traceback(rep)
         remount(disk, "size=64m")  # space freed
         again = run_smoke(out)
         assert again.returncode == 0, again.stderr
@@ -398,3 +409,98 @@ def test_machine_fault_threads_do_not_leak(tmp_path):
     assert not mp.active_children()
     assert threading.active_count() <= before
     assert read_holder(tmp_path / "out") is None  # the lock is released
+
+
+def test_a_report_on_a_full_disk_is_one_line(tmp_path):
+    with tmpfs(tmp_path / "small", "64m") as disk:
+        out = disk / "smoke"
+        assert run_smoke(out).returncode == 0
+        free = shutil.disk_usage(disk).free
+        with open(disk / "filler", "wb") as f:  # the disk full but for 40 kB
+            f.write(b"\0" * (free - 40_000))
+        rep = cli("report", out)
+        assert rep.returncode == EXIT_MACHINE, rep.stderr
+        no_traceback(rep)
+        line = rep.stderr.strip().splitlines()[-1]
+        assert line.startswith(f"pathbench: error: {out}/report/"), line
+        assert "No space left on device" in line
+
+
+def _flip(path: Path, needle: bytes, bit: int) -> None:
+    """Flip one bit of the last occurrence of ``needle`` in a file (its footer's copy)."""
+    data = bytearray(path.read_bytes())
+    at = data.rfind(needle)
+    assert at > 0, needle
+    data[at + 1] ^= 1 << bit
+    path.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize("needle, bit", [(b"m:rms_cte", 5), (b"source", 7)],
+                         ids=["a metric's name changed", "a name no longer UTF-8"])  # fmt: skip
+def test_a_bit_flipped_in_a_parts_footer_is_found_and_set_aside(
+    tmp_path, uninterrupted, needle, bit
+):
+    """Parquet's page checksums do not cover the footer; the hash in a part's name does."""
+    out = tmp_path / "smoke"
+    assert run_smoke(out, env={"PATHBENCH_RECORDS_FLUSH_S": "0.05"}).returncode == 0
+    part = _parts(out)[1]
+    _flip(part, needle, bit)
+    st = cli("status", out)
+    assert st.returncode == 1, st.stdout + st.stderr
+    no_traceback(st)
+    assert f"damaged: {part}: its bytes do not match its name's hash" in st.stdout
+    held = int(part.stem.split("-")[3])
+    assert f"{held} still to run" in st.stdout
+    again = run_smoke(out)
+    assert again.returncode == 0, again.stderr
+    no_traceback(again)
+    assert f"{part} is damaged (its bytes do not match its name's hash)" in again.stderr
+    pd.testing.assert_frame_equal(comparable(out), uninterrupted)
+
+
+@pytest.mark.parametrize("text", ["null", "[]", '"x"', "{}", '{"campaign": 3'])
+def test_a_manifest_that_is_no_manifest_is_damage_not_a_traceback(tmp_path, uninterrupted, text):
+    out = tmp_path / "smoke"
+    assert run_smoke(out).returncode == 0
+    (out / "manifest.json").write_text(text)
+    st = cli("status", out)
+    assert st.returncode == 1 and f"damaged: {out / 'manifest.json'}" in st.stdout, st.stdout
+    no_traceback(st)
+    again = run_smoke(out)
+    assert again.returncode == 0, again.stderr
+    assert "0 run, 36 already done" in again.stdout
+    assert cli("status", out).returncode == 0
+    pd.testing.assert_frame_equal(comparable(out), uninterrupted)
+
+
+def test_status_says_what_a_deleted_trace_and_an_unfinished_run_mean(tmp_path):
+    out = tmp_path / "smoke"
+    assert run_smoke(out).returncode == 0
+    trace = sorted((out / "traces").glob("*.parquet"))[0]
+    trace.unlink()
+    (out / "metrics.parquet").unlink()
+    st = cli("status", out)
+    assert st.returncode == 0, st.stdout
+    assert "1 jobs kept a trace that is gone: the next run runs them again" in st.stdout
+    assert "no metrics.parquet yet" in st.stdout
+    rep = cli("report", out)
+    assert rep.returncode == EXIT_BAD_INPUT and "no metrics.parquet yet" in rep.stderr
+    assert f"pathbench run {SMOKE} --out {out}` finishes it" in rep.stderr
+    again = run_smoke(out)
+    assert "1 run, 35 already done" in again.stdout and trace.is_file()
+
+
+def test_score_into_a_folder_a_run_writes_is_refused_before_it_scores(tmp_path):
+    out = tmp_path / "smoke"
+    assert run_smoke(out).returncode == 0
+    drive = tmp_path / "drive.csv"
+    drive.write_text("t,x,y,yaw\n" + "".join(f"{i * 0.1},{i * 0.5},0,0\n" for i in range(200)))
+    holder = _hold_in_child(out, 60)
+    try:
+        res = cli("score", drive, "--course", "straight", "--speed-kmh", "18", "--results", out)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert res.returncode == EXIT_BAD_INPUT
+    assert res.stdout == ""  # nothing scored, then refused
+    assert f"{out} is being written by another run: pid {holder.pid}" in res.stderr

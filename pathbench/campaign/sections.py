@@ -211,9 +211,8 @@ def _components(raw: LocatedDict, key: str, units: dict[str, str]) -> Group:
             per = ", ".join(f"{u or '-'} ({n})" for n, u in seen.items())
             units[f"{col}.{pname}"] = per if len(set(seen.values())) > 1 else seen[label]
         params = located(node, {}) if params is None else params
-        parts.append(
-            Variants(_variant(axis, col, label, name, cls, params, prefix), axes_of(params, prefix))
-        )
+        axes = axes_of(params, prefix, node, label)  # first: params may be no mapping
+        parts.append(Variants(_variant(axis, col, label, name, cls, params, prefix), axes))
     return Chain(parts)
 
 

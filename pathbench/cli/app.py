@@ -38,7 +38,13 @@ from pathbench.cli.render import (
     tuned_table,
 )
 from pathbench.cli.vehicle import vehicle_app
-from pathbench.core.errors import ConfigError, PathbenchError, PathbenchWarning
+from pathbench.core.errors import (
+    ConfigError,
+    MachineError,
+    PathbenchError,
+    PathbenchWarning,
+    is_machine_fault,
+)
 
 _STATE = {"debug": False}
 
@@ -56,6 +62,13 @@ class _App(HelpedTyper):
                 traceback.print_exc()
             sys.stderr.write(f"pathbench: error: {exc}\n")
             sys.exit(exc.exit_code)
+        except OSError as exc:  # the machine's (a full disk) in any command: one line
+            if not is_machine_fault(exc):
+                raise
+            if debug or _STATE["debug"]:
+                traceback.print_exc()
+            sys.stderr.write(f"pathbench: error: {MachineError(exc)}\n")
+            sys.exit(MachineError.exit_code)
 
 
 def _one_line_warning(message: Any, category: type[Warning], *args: Any, **kw: Any) -> None:

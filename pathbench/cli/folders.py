@@ -10,7 +10,7 @@ from typing import Any
 
 import typer
 
-from pathbench.cli.render import console, new_table, show
+from pathbench.cli.render import console, new_table, say, show
 
 
 def waiting(folder: FsPath) -> Callable[[dict[str, Any]], None]:
@@ -46,10 +46,16 @@ def status(
     tbl = new_table(head, "status", "records")
     for name, n in st.counts.items():
         tbl.add_row(name, str(n))
+    if not st.counts:
+        tbl.add_row("(none)", "0")
     if st.jobs is not None:
         missing = f"; {st.missing} still to run" if st.missing is not None else ""
         tbl.caption = f"{st.jobs} jobs in the campaign{missing}"
     show(tbl)
+    if st.lost_traces:
+        say(f"{st.lost_traces} jobs kept a trace that is gone: the next run runs them again")
+    for note in st.notes:
+        say(note)
     for d in st.damaged:
         console.print(
             f"damaged: {d.path}: {d.problem} ({d.meaning})", markup=False, highlight=False

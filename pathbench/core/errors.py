@@ -181,4 +181,5 @@ def describe_fault(exc: OSError) -> str:
     where = exc.filename
     space = free_space(where) if exc.errno in (errno.ENOSPC, getattr(errno, "EDQUOT", -1)) else ""
     text = f"{where}: {what}" if where else what
-    return f"{text} ({space})" if space else text
+    # now: after the failed write's temporary file was removed
+    return f"{text} ({space} now)" if space else text

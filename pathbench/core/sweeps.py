@@ -86,12 +86,16 @@ def tidy(v: float) -> float:
     return float(f"{v:.12g}")
 
 
-def axes_of(node: Any, prefix: str) -> list[tuple[str, list[Any]]]:
-    """``[(key, values), ...]`` of a mapping whose entries may be sweeps."""
+def axes_of(
+    node: Any, prefix: str, parent: Any = None, name: Any = None
+) -> list[tuple[str, list[Any]]]:
+    """``[(key, values), ...]`` of a mapping whose entries may be sweeps (``parent`` and
+    ``name``: where ``node`` is, to locate the error if it is no mapping)."""
     if node is None:
         return []
     if not isinstance(node, dict):
-        raise error(f"expected a mapping, got {node!r}", node, key=prefix)
+        at = (parent, name) if parent is not None else (node, None)
+        raise error(f"expected a mapping, got {node!r}", *at, key=prefix)
     return [(k, sweep_values(v, f"{prefix}.{k}", node, k)) for k, v in node.items()]
 
 

@@ -183,60 +183,66 @@ def run_campaign(
     only = only or {}
     check_only(campaign, only)
     res = ResultsDir(out or Path("results") / campaign.name)
-    with res.writing(wait=wait, on_wait=on_wait):
-        moved = _open_folder(res, campaign, force)
-        all_jobs = campaign.jobs  # built one at a time when needed (a JobList)
-        all_ids = job_ids(all_jobs)
-        selected = [j for j in all_jobs if matches(j, only)] if only else all_jobs
-        policy = TracePolicy("none") if not keep_traces else (traces or campaign.traces)
-        keep = policy.keep(all_ids)
-        states = res.states()
-        todo, outdated = to_run(states, selected, rerun_failed, lost_traces(res, states, keep))
-        summary = RunSummary(res.root, len(selected), len(selected) - len(todo), len(todo))
-        summary.outdated, summary.moved = outdated, moved
-        summary.stale = stale_count(states, set(all_ids))
-        summary.traces = policy.describe(len(all_jobs))
-        n_workers = max(1, workers or os.cpu_count() or 1)
-        info = {
-            "campaign": campaign.name,
-            "campaign_hash": campaign.campaign_hash,
-            "traces": policy.to_plain() if keep_traces else "none",
-            "campaign_file": campaign.source,
-            "jobs": len(all_jobs),
-            "started": now_iso(),
-            "executor": executor,
-            "workers": n_workers if executor != "serial" else 1,
-        }
-        res.write_manifest({**info, "finished": None, "state": "running"})
-        todo_ids = set(job_ids(todo))
-        done = status_counts_of(states, [j for j in job_ids(selected) if j not in todo_ids])
-        del states, todo_ids
-        on_result = _Recorder(res, summary, done, progress)
-        if progress:
-            n_pool = 1 if executor == "serial" else max(1, min(n_workers, len(todo)))
-            progress.start(len(selected), summary.skipped, n_pool, executor)
-        t0 = time.perf_counter()
-        state, fault = "finished", None
-        try:
-            timeout = float(job_timeout_s or campaign.job_timeout_s)
-            args = (timeout, n_workers, address, campaign, keep, str(res.traces_dir), pool)
-            fault = _dispatch_guarded(executor, todo, on_result, *args)
-            state = "stopped by a fault of the machine" if fault else state
-        except KeyboardInterrupt:
-            state = "interrupted"
-            raise
-        except BaseException:
-            state = "failed"
-            raise
-        finally:
-            summary.wall_s = time.perf_counter() - t0
+    try:
+        with res.writing(wait=wait, on_wait=on_wait):
+            moved = _open_folder(res, campaign, force)
+            all_jobs = campaign.jobs  # built one at a time when needed (a JobList)
+            all_ids = job_ids(all_jobs)
+            selected = [j for j in all_jobs if matches(j, only)] if only else all_jobs
+            policy = TracePolicy("none") if not keep_traces else (traces or campaign.traces)
+            keep = policy.keep(all_ids)
+            states = res.states()
+            todo, outdated = to_run(states, selected, rerun_failed, lost_traces(res, states, keep))
+            summary = RunSummary(res.root, len(selected), len(selected) - len(todo), len(todo))
+            summary.outdated, summary.moved = outdated, moved
+            summary.stale = stale_count(states, set(all_ids))
+            summary.traces = policy.describe(len(all_jobs))
+            n_workers = max(1, workers or os.cpu_count() or 1)
+            info = {
+                "campaign": campaign.name,
+                "campaign_hash": campaign.campaign_hash,
+                "traces": policy.to_plain() if keep_traces else "none",
+                "campaign_file": campaign.source,
+                "jobs": len(all_jobs),
+                "started": now_iso(),
+                "executor": executor,
+                "workers": n_workers if executor != "serial" else 1,
+            }
+            res.write_manifest({**info, "finished": None, "state": "running"})
+            todo_ids = set(job_ids(todo))
+            done = status_counts_of(states, [j for j in job_ids(selected) if j not in todo_ids])
+            del states, todo_ids
+            on_result = _Recorder(res, summary, done, progress)
             if progress:
-                progress.finish()
-            fault = _close_folder(
-                res, campaign, all_jobs, all_ids, info, state, summary.wall_s, fault
-            )
-        if fault is not None:
-            raise _stopped(fault, res, all_ids)
+                n_pool = 1 if executor == "serial" else max(1, min(n_workers, len(todo)))
+                progress.start(len(selected), summary.skipped, n_pool, executor)
+            t0 = time.perf_counter()
+            state, fault = "finished", None
+            try:
+                timeout = float(job_timeout_s or campaign.job_timeout_s)
+                args = (timeout, n_workers, address, campaign, keep, str(res.traces_dir), pool)
+                fault = _dispatch_guarded(executor, todo, on_result, *args)
+                state = "stopped by a fault of the machine" if fault else state
+            except KeyboardInterrupt:
+                state = "interrupted"
+                raise
+            except BaseException:
+                state = "failed"
+                raise
+            finally:
+                summary.wall_s = time.perf_counter() - t0
+                if progress:
+                    progress.finish()
+                fault = _close_folder(
+                    res, campaign, all_jobs, all_ids, info, state, summary.wall_s, fault
+                )
+            if fault is not None:
+                raise _stopped(fault, res, all_ids)
+    except OSError as exc:  # the machine's, before or after the jobs (the folder's files)
+        if not is_machine_fault(exc):
+            raise
+        fault = MachineError(exc, "this process, writing the results")
+        raise _stopped(fault, res, job_ids(campaign.jobs)) from None
     return summary
 
 

@@ -79,9 +79,24 @@ def one_axes(ax: Any, size: tuple[float, float]) -> tuple[Figure, Any]:
 
 
 def save(fig: Figure, dest: Any) -> None:
-    """Save a figure as PNG with the house style."""
+    """Save a figure as PNG with the house style, atomically: a full disk leaves no
+    half-written PNG, and its error names the file."""
+    import io
+    import os
+
+    buf = io.BytesIO()
     with plt.rc_context(STYLE):
-        fig.savefig(dest)
+        fig.savefig(buf, format=os.path.splitext(str(dest))[1].lstrip(".") or "png")
+    tmp = f"{dest}.{os.getpid()}.tmp"
+    try:
+        with open(tmp, "wb") as f:
+            f.write(buf.getbuffer())
+        os.replace(tmp, dest)
+    except OSError as exc:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        exc.filename = exc.filename or str(dest)
+        raise
 
 
 def lost_strip(

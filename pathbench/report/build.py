@@ -47,6 +47,13 @@ def build_report(
         )
     res = ResultsDir(results)
     if not res.metrics_path.is_file():
+        if res.records.part_paths():  # a run that stopped before it wrote the table
+            camp = (res.manifest() or {}).get("campaign_file") or "CAMPAIGN"
+            raise ConfigError(
+                "no metrics.parquet yet: the run that made this folder did not finish",
+                file=str(results),
+                hint=f"`pathbench run {camp} --out {results}` finishes it and writes it",
+            )
         raise ConfigError(
             "no metrics.parquet: not a results folder (run a campaign first)", file=str(results)
         )

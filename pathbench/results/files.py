@@ -81,6 +81,39 @@ def torn(path: str) -> bool:
         raise
 
 
+def content_hash(path: str | os.PathLike[str]) -> str:
+    """The first 12 hex digits of the SHA-256 of a file's bytes."""
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        while chunk := f.read(1 << 20):
+            h.update(chunk)
+    return h.hexdigest()[:12]
+
+
+def write_parquet_hashed(
+    folder: str | os.PathLike[str], name: Any, tbl: pa.Table, **options: Any
+) -> Path:
+    """Write a Parquet file atomically under the name ``name(hash)``, ``hash`` its bytes'
+    :func:`content_hash`: any byte changed later, the footer's too (which Parquet's page
+    checksums do not cover), no longer matches its name. Returns the path."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / f".hashed.{os.getpid()}-{_TMP_TAG}-{next(_tmp_count)}.tmp"
+    try:
+        pq.write_table(tbl, tmp, **options)
+        dest = folder / name(content_hash(tmp))
+        os.replace(tmp, dest)
+        return dest
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        if isinstance(exc, OSError) and exc.filename is None:
+            exc.filename = str(tmp)
+        raise
+
+
 def write_text(dest: str | os.PathLike[str], text: str) -> None:
     """Write a text file atomically."""
     with atomic_path(dest) as tmp:
@@ -211,7 +244,8 @@ def parquet_damage(path: str | os.PathLike[str], *, full: bool = True) -> str | 
         for i in range(pf.num_row_groups):
             pf.read_row_group(i)
         release_arrow_memory()
-    except (OSError, pa.ArrowException) as exc:
+    except Exception as exc:  # a damaged footer can raise anything (a
+        # column name that is no UTF-8 any more is a UnicodeDecodeError)
         if is_machine_fault(exc):
             raise
         return parquet_problem(exc)

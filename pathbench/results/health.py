@@ -66,9 +66,14 @@ class FolderStatus:
     holder: dict[str, Any] | None = None
     jobs: int | None = None
     counts: dict[str, int] = field(default_factory=dict)
+    #: jobs of the campaign with no intact record
     missing: int | None = None
+    #: jobs whose record says a trace was kept, with no trace file (the next run reruns them)
+    lost_traces: int = 0
     damaged: list[Damage] = field(default_factory=list)
     set_aside: list[Path] = field(default_factory=list)
+    #: what else the user should know (no metrics.parquet yet, a study not finished)
+    notes: list[str] = field(default_factory=list)
 
     @property
     def healthy(self) -> bool:
@@ -77,7 +82,9 @@ class FolderStatus:
 
 
 def inspect(root: str | os.PathLike[str]) -> FolderStatus:
-    """The health of a results folder (nothing in it is changed).
+    """The health of a results folder (nothing in it is changed): every part and trace is
+    read whole (:func:`~pathbench.results.records.part_damage`, :func:`parquet_damage`),
+    and the counts are of the intact records only.
 
     Parameters
     ----------
@@ -90,7 +97,7 @@ def inspect(root: str | os.PathLike[str]) -> FolderStatus:
         ``root`` is not a results folder (no manifest, records or metrics).
     """
     from pathbench.results.lock import read_holder
-    from pathbench.results.records import DAMAGED_DIR
+    from pathbench.results.records import DAMAGED_DIR, part_damage
     from pathbench.results.store import ResultsDir
 
     res = ResultsDir(root)
@@ -105,12 +112,14 @@ def inspect(root: str | os.PathLike[str]) -> FolderStatus:
     st.holder = read_holder(res.root)
     if st.state == "running" and st.holder is None:
         st.state = "interrupted (no run holds the folder: rerun to resume)"
+    bad = set()
     for part in res.records.part_paths():
-        if (why := parquet_damage(part)) is not None:
+        if (why := part_damage(part)) is not None:
             n = res.records.rows_in_name(part)
             held = f"its {n} records" if n is not None else "its records"
             lost = f"{held} are lost: the next run runs those jobs again"
             st.damaged.append(Damage(part, why, lost))
+            bad.add(part.name)
     for trace in sorted(res.traces_dir.glob("*.parquet")) if res.traces_dir.is_dir() else []:
         if (why := parquet_damage(trace)) is not None:
             again = (
@@ -124,17 +133,42 @@ def inspect(root: str | os.PathLike[str]) -> FolderStatus:
         st.damaged.append(Damage(res.metrics_path, why, lost))
     aside = res.records.dir / DAMAGED_DIR
     st.set_aside = sorted(aside.iterdir()) if aside.is_dir() else []
-    with contextlib.suppress(OSError, ValueError):
-        intact = res.records
-        intact.writer = False
-        with _quiet():
-            states = res.states()
-        st.counts = dict(sorted(_count(states).items()))
-        ids = _campaign_ids(res)
-        if ids is not None:
-            st.jobs = len(ids)
-            st.missing = len(set(ids) - set(states))
+    _records(res, st, bad)
+    _notes(res, st)
     return st
+
+
+def _records(res: Any, st: FolderStatus, bad: set[str]) -> None:
+    """The counts of the intact records, the jobs still to run, the traces lost."""
+    res.records.skip(bad)
+    with _quiet():
+        states = res.states()
+    st.counts = dict(sorted(_count(states).items()))
+    ids = _campaign_ids(res)
+    if ids is not None:
+        st.jobs = len(ids)
+        st.missing = len(set(ids) - set(states))
+    on_disk = (
+        {p.name for p in res.traces_dir.glob("*.parquet")} if res.traces_dir.is_dir() else set()
+    )
+    st.lost_traces = sum(
+        1 for j, s in states.items() if s.get("has_trace") and f"{j}.parquet" not in on_disk
+    )
+
+
+def _notes(res: Any, st: FolderStatus) -> None:
+    has_records = bool(res.records.part_paths())
+    if has_records and not res.metrics_path.is_file():
+        st.notes.append(
+            "no metrics.parquet yet (the run that made this folder did not finish): "
+            "the next run writes it"
+        )
+    if (res.root / "tune").is_dir() and not (res.root / "study.json").is_file():
+        st.notes.append(
+            "a study that has not finished (no study.json): rerun its pathbench study to resume"
+        )
+    if st.state == "empty" and (has_records or res.metrics_path.is_file()):
+        st.state = "unknown (no manifest.json)"
 
 
 def _manifest(res: Any, st: FolderStatus) -> None:
@@ -142,6 +176,8 @@ def _manifest(res: Any, st: FolderStatus) -> None:
         return
     try:
         man = json.loads(res.manifest_path.read_text(encoding="utf-8"))
+        if not isinstance(man, dict) or not man.get("campaign_hash"):
+            raise ValueError("not a manifest: no campaign_hash")
     except (OSError, ValueError) as exc:
         st.damaged.append(
             Damage(res.manifest_path, str(exc), "the next run writes it anew; nothing else is lost")

@@ -91,11 +91,16 @@ def read_holder(root: str | os.PathLike[str]) -> dict[str, Any] | None:
 
 
 def _content(path: Path) -> dict[str, Any]:
+    """A lock file's content; ``{"pid": "?"}`` if it holds something unreadable."""
     try:
-        data = json.loads(path.read_text(encoding="utf-8") or "{}")
-    except (OSError, ValueError):
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError:
         return {}
-    return data if isinstance(data, dict) else {}
+    try:
+        data = json.loads(text or "{}")
+    except ValueError:
+        data = None
+    return data if isinstance(data, dict) else {"pid": "?", "host": "?"}
 
 
 def _now() -> str:
@@ -196,8 +201,8 @@ def folder_lock(
         if not wait:
             raise FolderBusy(
                 f"{root} is being written by another run: {holder_text(before)}",
-                hint="wait for it to end, pass --wait to start when it does, or use "
-                "--out for another folder",
+                hint="wait for it to end (run and study take --wait to start when it "
+                "does), or use another folder",
             )
         if not told and on_wait is not None:
             on_wait(before)

@@ -33,7 +33,6 @@ import json
 import math
 import os
 import time
-import uuid
 import warnings
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -185,6 +184,20 @@ def from_row(row: Mapping[str, Any]) -> Record:
 _VERIFIED: set[tuple[str, int, int]] = set()
 
 
+def part_damage(p: Path) -> str | None:
+    """Why a part is damaged, or None: its bytes against the hash in its name (any byte
+    changed is found); a part named before the hash, read whole with its pages' checksums."""
+    from pathbench.results.files import content_hash, parquet_damage
+
+    bits = p.stem.split("-")
+    if len(bits) == 4 and len(bits[2]) == 12:
+        if content_hash(p) == bits[2]:
+            return None
+        # what a reader would meet (a part cut short has no footer), else the hash
+        return parquet_damage(p, full=False) or "its bytes do not match its name's hash"
+    return parquet_damage(p)
+
+
 def _key(p: Path) -> tuple[str, int, int]:
     st = p.stat()
     return str(p.resolve()), st.st_size, st.st_mtime_ns
@@ -231,31 +244,33 @@ class RecordStore:
         """Write the records taken so far as one part (atomically)."""
         if not self._buf:
             return
-        from pathbench.results.files import write_parquet
+        from pathbench.results.files import write_parquet_hashed
 
         # the next number from the names alone (no part is read: a run of 10⁵ jobs never
         # builds the id index, which only lookups need)
         seq = max((int(p.stem.split("-")[1]) for p in self.part_paths()), default=0) + 1
-        # the random tail: two writers that picked the same number never replace a part;
-        # the count: a damaged part still tells how many records it held
+        # the hash of its bytes: a byte changed anywhere is found (part_damage); the
+        # count: a damaged part still tells how many records it held
         n = len(self._buf)
-        dest = self.dir / f"part-{seq:06d}-{uuid.uuid4().hex[:8]}-{n}.parquet"
-        write_parquet(dest, to_table(list(self._buf.values())), write_page_checksum=True)
+        dest = write_parquet_hashed(
+            self.dir,
+            lambda h: f"part-{seq:06d}-{h}-{n}.parquet",
+            to_table(list(self._buf.values())),
+            write_page_checksum=True,
+        )
         self._checked.add(dest.name)
         _VERIFIED.add(_key(dest))
         self._buf.clear()
 
     def verify(self) -> None:
-        """Read every part not yet read whole by this process, with its pages' checksums;
-        a damaged one is set aside (:meth:`_damaged`). The writer calls it before it
-        reads what is done: damage found later would drop records it had counted."""
-        from pathbench.results.files import parquet_damage
-
+        """Check every part not yet checked by this process (:func:`part_damage`); a
+        damaged one is set aside (:meth:`_damaged`). The writer calls it before it reads
+        what is done: damage found later would drop records it had counted."""
         for p in self._parts():
             key = _key(p)
             if key in _VERIFIED:
                 continue
-            why = parquet_damage(p)
+            why = part_damage(p)
             if why is None:
                 _VERIFIED.add(key)
             else:
@@ -272,6 +287,10 @@ class RecordStore:
         bits = path.stem.split("-")
         return int(bits[3]) if len(bits) == 4 and bits[3].isdigit() else None
 
+    def skip(self, names: set[str]) -> None:
+        """Read no part of these names (a reader told they are damaged)."""
+        self._skipped |= names
+
     def _parts(self) -> list[Path]:
         """The intact parts: each new one's footer is read once; a damaged one is set aside."""
         out = []
@@ -281,7 +300,7 @@ class RecordStore:
             if p.name not in self._checked and _key(p) not in _VERIFIED:
                 try:
                     pq.read_metadata(p)
-                except (OSError, pa.ArrowException) as exc:
+                except Exception as exc:  # a damaged footer raises anything
                     self._damaged(p, exc)
                     continue
                 self._checked.add(p.name)
@@ -292,7 +311,7 @@ class RecordStore:
         """A part's columns, or None if it turns out damaged (then it is set aside)."""
         try:
             return pq.read_table(p, columns=columns)
-        except (OSError, pa.ArrowException) as exc:
+        except Exception as exc:  # a damaged footer raises anything
             self._damaged(p, exc)
             return None
 
@@ -409,7 +428,12 @@ class RecordStore:
         """The metric names of every written part, in order of appearance."""
         out: list[str] = []
         for p in self._parts():
-            for n in pq.read_schema(p).names:
+            try:
+                names = pq.read_schema(p).names
+            except Exception as exc:  # a damaged footer raises anything
+                self._damaged(p, exc)
+                continue
+            for n in names:
                 if n.startswith(M) and n[len(M) :] not in out:
                     out.append(n[len(M) :])
         return out
@@ -419,10 +443,15 @@ class RecordStore:
         absent metric columns are null). Written parts only: call :meth:`flush` first."""
         parts = self._parts()
         if not parts:
-            return to_table([]).select(["id"] + [c for c in (columns or []) if c in FIXED])
+            want = ["id"] + [c for c in (columns or []) if c in FIXED and c != "id"]
+            return to_table([]).select(want)
         tables = []
         for p in parts:
-            have = pq.read_schema(p).names
+            try:
+                have = pq.read_schema(p).names
+            except Exception as exc:  # a damaged footer raises anything
+                self._damaged(p, exc)
+                continue
             want = (
                 have
                 if columns is None

@@ -102,9 +102,11 @@ class ResultsDir:
     def manifest(self) -> dict[str, Any] | None:
         """The manifest, or None if there is none yet."""
         try:
-            return json.loads(self.manifest_path.read_text(encoding="utf-8"))
+            data = json.loads(self.manifest_path.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             return None
+        # a damaged one (not an object, or one that names no campaign) is no manifest
+        return data if isinstance(data, dict) and data.get("campaign_hash") else None
 
     def record(self, job_id: str) -> Record | None:
         """A finished job's record, or None (missing or unreadable)."""
