@@ -198,16 +198,9 @@ def run_campaign(
             summary.stale = stale_count(states, set(all_ids))
             summary.traces = policy.describe(len(all_jobs))
             n_workers = max(1, workers or os.cpu_count() or 1)
-            info = {
-                "campaign": campaign.name,
-                "campaign_hash": campaign.campaign_hash,
-                "traces": policy.to_plain() if keep_traces else "none",
-                "campaign_file": campaign.source,
-                "jobs": len(all_jobs),
-                "started": now_iso(),
-                "executor": executor,
-                "workers": n_workers if executor != "serial" else 1,
-            }
+            info = _info(
+                campaign, policy.to_plain() if keep_traces else "none", executor, n_workers
+            )
             res.write_manifest({**info, "finished": None, "state": "running"})
             todo_ids = set(job_ids(todo))
             done = status_counts_of(states, [j for j in job_ids(selected) if j not in todo_ids])
@@ -244,6 +237,20 @@ def run_campaign(
         fault = MachineError(exc, "this process, writing the results")
         raise _stopped(fault, res, job_ids(campaign.jobs)) from None
     return summary
+
+
+def _info(campaign: Campaign, traces: Any, executor: str, n_workers: int) -> dict[str, Any]:
+    """What the manifest says of a run from its start."""
+    return {
+        "campaign": campaign.name,
+        "campaign_hash": campaign.campaign_hash,
+        "traces": traces,
+        "campaign_file": campaign.source,
+        "jobs": len(campaign.jobs),
+        "started": now_iso(),
+        "executor": executor,
+        "workers": n_workers if executor != "serial" else 1,
+    }
 
 
 def _dispatch_guarded(*args: Any) -> MachineError | None:
