@@ -100,7 +100,7 @@ test: install
 	    (apt-get update -qq && apt-get install -y -qq chromium) >/dev/null 2>&1; } || \
 	  echo "chromium could not be installed: the browser test will be skipped"
 	@mkdir -p results && date +%s > results/.test_started
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto
 	@$(PY) tools/run_time.py --suite results/.test_started results/test.json
 
 lint: install

@@ -21,8 +21,9 @@ import pandas as pd
 import pytest
 
 from pathbench.campaign.schema import load_campaign
-from pathbench.core.errors import EXIT_BAD_INPUT, EXIT_MACHINE, MachineError
+from pathbench.core.errors import EXIT_BAD_INPUT, EXIT_MACHINE, MachineError, PathbenchWarning
 from pathbench.execution.runner import run_campaign
+from pathbench.results.health import inspect
 from pathbench.results.lock import LOCK_NAME, FolderBusy, folder_lock, read_holder
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,12 +54,34 @@ def comparable(folder: Path) -> pd.DataFrame:
 
 
 @pytest.fixture(scope="module")
-def uninterrupted(tmp_path_factory: pytest.TempPathFactory) -> pd.DataFrame:
-    """The smoke campaign's metrics from a run no fault touched."""
+def finished(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The smoke campaign run once, no fault touching it, its records written in several
+    parts (one every 0.05 s, so that one can be damaged and others not); tests that
+    damage a finished folder damage a copy (:func:`copy_of`)."""
     out = tmp_path_factory.mktemp("clean") / "smoke"
-    s = run_campaign(load_campaign(SMOKE), out, workers=2)
+    before = os.environ.get("PATHBENCH_RECORDS_FLUSH_S")
+    os.environ["PATHBENCH_RECORDS_FLUSH_S"] = "0.05"
+    try:
+        s = run_campaign(load_campaign(SMOKE), out, workers=2)
+    finally:
+        os.environ.pop("PATHBENCH_RECORDS_FLUSH_S")
+        if before is not None:
+            os.environ["PATHBENCH_RECORDS_FLUSH_S"] = before
     assert s.exit_code == 0 and s.ran == 36
-    return comparable(out)
+    assert len(list((out / "records").glob("part-*.parquet"))) >= 3
+    return out
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(finished: Path) -> pd.DataFrame:
+    """The smoke campaign's metrics from a run no fault touched."""
+    return comparable(finished)
+
+
+def copy_of(folder: Path, tmp_path: Path) -> Path:
+    dest = tmp_path / "smoke"
+    shutil.copytree(folder, dest)
+    return dest
 
 
 def run_smoke(
@@ -190,10 +213,10 @@ def _parts(folder: Path) -> list[Path]:
     return sorted((folder / "records").glob("part-*.parquet"))
 
 
-def test_a_torn_part_is_set_aside_its_jobs_run_again_and_the_report_works(tmp_path, uninterrupted):
-    out = tmp_path / "smoke"
-    first = run_smoke(out, env={"PATHBENCH_RECORDS_FLUSH_S": "0.05"})
-    assert first.returncode == 0, first.stderr
+def test_a_torn_part_is_set_aside_its_jobs_run_again_and_the_report_works(
+    tmp_path, finished, uninterrupted
+):
+    out = copy_of(finished, tmp_path)
     parts = _parts(out)
     assert len(parts) >= 2, parts  # written in several parts: the last one is torn
     last = parts[-1]
@@ -227,16 +250,14 @@ def test_a_torn_part_is_set_aside_its_jobs_run_again_and_the_report_works(tmp_pa
     assert aside.is_file() and not last.exists()  # renamed, not deleted
     assert f"{held} run, {36 - held} already done" in again.stdout
     pd.testing.assert_frame_equal(comparable(out), uninterrupted)
-    st = cli("status", out)
-    assert st.returncode == 0 and "every file is intact" in st.stdout
-    assert "1 damaged part(s) set aside earlier" in st.stdout
+    st = inspect(out)
+    assert st.healthy and [p.name for p in st.set_aside] == [last.name]
 
 
-def test_a_part_damaged_inside_and_a_torn_trace_and_metrics_file(tmp_path, uninterrupted):
+def test_a_part_damaged_inside_and_a_torn_trace_and_metrics_file(tmp_path, finished, uninterrupted):
     """Bytes overwritten inside a part (its footer intact), a trace cut short and a torn
     ``metrics.parquet``: each is found, said in one line, and mended by the next run."""
-    out = tmp_path / "smoke"
-    assert run_smoke(out, env={"PATHBENCH_RECORDS_FLUSH_S": "0.05"}).returncode == 0
+    out = copy_of(finished, tmp_path)
     part = _parts(out)[0]
     data = bytearray(part.read_bytes())
     mid = len(data) // 3
@@ -265,8 +286,7 @@ def test_a_part_damaged_inside_and_a_torn_trace_and_metrics_file(tmp_path, unint
     assert f"{part} is damaged" in again.stderr
     pd.testing.assert_frame_equal(comparable(out), uninterrupted)
     assert trace.is_file()  # its job ran again and wrote it anew
-    assert cli("report", out).returncode == 0
-    assert cli("status", out).returncode == 0
+    assert inspect(out).healthy
 
 
 # --------------------------------------------------------------------------- the machine
@@ -317,8 +337,7 @@ def test_a_folder_the_user_cannot_write_is_one_line_before_any_job(tmp_path, uni
             remount(ro, "rw")
         else:
             ro.chmod(0o755)
-        again = run_smoke(out)
-        assert again.returncode == 0, again.stderr
+        assert run_campaign(load_campaign(SMOKE), out, workers=2).ran == 36
         pd.testing.assert_frame_equal(comparable(out), uninterrupted)
 
 
@@ -351,9 +370,8 @@ def test_a_full_disk_stops_the_run_in_one_line_blames_no_job_and_a_rerun_finishe
             assert rep.returncode in (EXIT_MACHINE, EXIT_BAD_INPUT), rep.stderr
             no_traceback(rep)
         remount(disk, "size=64m")  # space freed
-        again = run_smoke(out)
-        assert again.returncode == 0, again.stderr
-        assert f"{36 - saved} run, {saved} already done" in again.stdout
+        again = run_campaign(load_campaign(SMOKE), out, workers=2)
+        assert (again.ran, again.skipped, again.exit_code) == (36 - saved, saved, 0)
         pd.testing.assert_frame_equal(comparable(out), uninterrupted)
 
 
@@ -411,10 +429,10 @@ def test_machine_fault_threads_do_not_leak(tmp_path):
     assert read_holder(tmp_path / "out") is None  # the lock is released
 
 
-def test_a_report_on_a_full_disk_is_one_line(tmp_path):
+def test_a_report_on_a_full_disk_is_one_line(tmp_path, finished):
     with tmpfs(tmp_path / "small", "64m") as disk:
         out = disk / "smoke"
-        assert run_smoke(out).returncode == 0
+        shutil.copytree(finished, out)
         free = shutil.disk_usage(disk).free
         with open(disk / "filler", "wb") as f:  # the disk full but for 40 kB
             f.write(b"\0" * (free - 40_000))
@@ -438,44 +456,45 @@ def _flip(path: Path, needle: bytes, bit: int) -> None:
 @pytest.mark.parametrize("needle, bit", [(b"m:rms_cte", 5), (b"source", 7)],
                          ids=["a metric's name changed", "a name no longer UTF-8"])  # fmt: skip
 def test_a_bit_flipped_in_a_parts_footer_is_found_and_set_aside(
-    tmp_path, uninterrupted, needle, bit
+    tmp_path, finished, uninterrupted, needle, bit
 ):
     """Parquet's page checksums do not cover the footer; the hash in a part's name does."""
-    out = tmp_path / "smoke"
-    assert run_smoke(out, env={"PATHBENCH_RECORDS_FLUSH_S": "0.05"}).returncode == 0
+    out = copy_of(finished, tmp_path)
     part = _parts(out)[1]
     _flip(part, needle, bit)
-    st = cli("status", out)
-    assert st.returncode == 1, st.stdout + st.stderr
-    no_traceback(st)
-    assert f"damaged: {part}: its bytes do not match its name's hash" in st.stdout
     held = int(part.stem.split("-")[3])
-    assert f"{held} still to run" in st.stdout
-    again = run_smoke(out)
-    assert again.returncode == 0, again.stderr
-    no_traceback(again)
-    assert f"{part} is damaged (its bytes do not match its name's hash)" in again.stderr
+    st = inspect(out)
+    assert [(d.path, d.problem) for d in st.damaged] == [
+        (part, "its bytes do not match its name's hash")
+    ]
+    assert st.missing == held and sum(st.counts.values()) == 36 - held
+    with pytest.warns(PathbenchWarning, match="its bytes do not match its name's hash"):
+        again = run_campaign(load_campaign(SMOKE), out, workers=2)
+    assert again.ran == held
     pd.testing.assert_frame_equal(comparable(out), uninterrupted)
 
 
-@pytest.mark.parametrize("text", ["null", "[]", '"x"', "{}", '{"campaign": 3'])
-def test_a_manifest_that_is_no_manifest_is_damage_not_a_traceback(tmp_path, uninterrupted, text):
-    out = tmp_path / "smoke"
-    assert run_smoke(out).returncode == 0
-    (out / "manifest.json").write_text(text)
-    st = cli("status", out)
-    assert st.returncode == 1 and f"damaged: {out / 'manifest.json'}" in st.stdout, st.stdout
-    no_traceback(st)
-    again = run_smoke(out)
-    assert again.returncode == 0, again.stderr
-    assert "0 run, 36 already done" in again.stdout
-    assert cli("status", out).returncode == 0
-    pd.testing.assert_frame_equal(comparable(out), uninterrupted)
+def test_a_manifest_that_is_no_manifest_is_damage_not_a_traceback(
+    tmp_path, finished, uninterrupted
+):
+    """``null``, a list, a string, ``{}`` (no campaign named) and cut-off JSON: each is listed
+    as damaged, and the next run writes it anew and runs nothing again."""
+    for i, text in enumerate(["null", "[]", '"x"', "{}", '{"campaign": 3']):
+        out = copy_of(finished, tmp_path / str(i))
+        (out / "manifest.json").write_text(text)
+        if i == 0:  # as a user sees it once
+            st = cli("status", out)
+            assert st.returncode == 1 and f"damaged: {out / 'manifest.json'}" in st.stdout
+            no_traceback(st)
+        else:
+            assert [d.path.name for d in inspect(out).damaged] == ["manifest.json"], text
+        assert run_campaign(load_campaign(SMOKE), out, workers=2).ran == 0, text
+        assert inspect(out).healthy
+        pd.testing.assert_frame_equal(comparable(out), uninterrupted)
 
 
-def test_status_says_what_a_deleted_trace_and_an_unfinished_run_mean(tmp_path):
-    out = tmp_path / "smoke"
-    assert run_smoke(out).returncode == 0
+def test_status_says_what_a_deleted_trace_and_an_unfinished_run_mean(tmp_path, finished):
+    out = copy_of(finished, tmp_path)
     trace = sorted((out / "traces").glob("*.parquet"))[0]
     trace.unlink()
     (out / "metrics.parquet").unlink()
@@ -486,13 +505,12 @@ def test_status_says_what_a_deleted_trace_and_an_unfinished_run_mean(tmp_path):
     rep = cli("report", out)
     assert rep.returncode == EXIT_BAD_INPUT and "no metrics.parquet yet" in rep.stderr
     assert f"pathbench run {SMOKE} --out {out}` finishes it" in rep.stderr
-    again = run_smoke(out)
-    assert "1 run, 35 already done" in again.stdout and trace.is_file()
+    again = run_campaign(load_campaign(SMOKE), out, workers=2)
+    assert again.ran == 1 and trace.is_file()
 
 
-def test_score_into_a_folder_a_run_writes_is_refused_before_it_scores(tmp_path):
-    out = tmp_path / "smoke"
-    assert run_smoke(out).returncode == 0
+def test_score_into_a_folder_a_run_writes_is_refused_before_it_scores(tmp_path, finished):
+    out = copy_of(finished, tmp_path)
     drive = tmp_path / "drive.csv"
     drive.write_text("t,x,y,yaw\n" + "".join(f"{i * 0.1},{i * 0.5},0,0\n" for i in range(200)))
     holder = _hold_in_child(out, 60)

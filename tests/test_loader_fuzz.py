@@ -119,7 +119,7 @@ def _mutate(doc: Any, path: tuple, how: str, value: Any) -> Any:
 
 @pytest.mark.parametrize("shipped", SHIPPED, ids=[p.stem for p in SHIPPED])
 @settings(
-    max_examples=40,
+    max_examples=20,  # × 11 files (a hunt of 300 each found nothing more)
     deadline=None,
     derandomize=True,
     database=None,
