@@ -362,7 +362,9 @@ def test_a_full_disk_stops_the_run_in_one_line_blames_no_job_and_a_rerun_finishe
         assert " of 36 jobs are saved; fix that, then run the same command to resume" in line
         saved = int(line.split(" of 36 jobs are saved")[0].rsplit("; ", 1)[-1].split()[-1])
         states = pd.concat(pd.read_parquet(p) for p in _parts(out)) if _parts(out) else None
-        if states is not None:  # no job is blamed for the machine's error
+        if states is None:  # the disk filled before the first part
+            assert saved == 0
+        else:  # no job is blamed for the machine's error
             assert set(states["status"]) == {"ok"} and len(states) == saved
         assert not list(out.rglob(".*.tmp"))  # no half-written file left
         if size == "1500k":  # a report into the full disk: one line too

@@ -153,13 +153,10 @@ def score(
             hint="run a campaign into it first, e.g. pathbench run campaigns/paper.yaml",
         )
     if results is not None:  # refused before the drive is scored, not after
-        from pathbench.results.lock import FolderBusy, holder_text, read_holder
+        from pathbench.results.lock import FolderBusy, read_holder
 
         if (holder := read_holder(results)) is not None:
-            raise FolderBusy(
-                f"{results} is being written by another run: {holder_text(holder)}",
-                hint="score the drive into it when that run has ended",
-            )
+            raise FolderBusy.of(results, holder, "score the drive into it when that run ends")
     mapping = {k: str(v) for k, v in parse_assignments(column, "--column").items()}
     res = score_drive(drive, crs, speed_kmh=speed_kmh, yaw_deg=yaw_deg, columns=mapping)
     show(metrics_table(f"{drive} on {crs.name}: {res.trace.meta['reason']}", res.metrics))

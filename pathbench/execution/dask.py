@@ -19,7 +19,7 @@ from typing import Any
 from pathbench.campaign.job import Job, Outcome, failed
 from pathbench.campaign.joblist import JobQueue
 from pathbench.core import codegen
-from pathbench.core.errors import ConfigError, is_machine_fault
+from pathbench.core.errors import ConfigError
 from pathbench.core.plugins import PluginSource, load_plugin
 from pathbench.execution.executors import (
     MachineFault,
@@ -34,16 +34,13 @@ def _dask_job(
     spec: dict[str, Any], plugins: list[PluginSource], keep: str = "always"
 ) -> Outcome | MachineFault:
     codegen.quiet()  # the client reports a missing compiler, once
-    job = Job(spec=spec)
-    try:
+
+    def prepare() -> None:
         for p in plugins:
             load_plugin(p)
         _warm()  # once per worker process
-    except OSError as exc:
-        if not is_machine_fault(exc):
-            raise
-        return MachineFault.of(exc, job.job_id, _where())
-    return run_job(job, keep, None, _where())  # a kept trace goes back
+
+    return run_job(Job(spec=spec), keep, None, _where, prepare)  # a kept trace goes back
 
 
 def _where() -> str:

@@ -52,10 +52,8 @@ class MachineFault:
     where: str
 
     @classmethod
-    def of(cls, exc: OSError, job_id: str, where: str | None = None) -> MachineFault:
-        host = socket.gethostname()
-        return cls(job_id, exc.errno, exc.strerror or str(exc), exc.filename,
-                   where or f"worker {os.getpid()} on {host}")  # fmt: skip
+    def of(cls, exc: OSError, job_id: str, where: str) -> MachineFault:
+        return cls(job_id, exc.errno, exc.strerror or str(exc), exc.filename, where)
 
     def error(self) -> MachineError:
         exc = OSError(self.errno, self.strerror)
@@ -63,17 +61,28 @@ class MachineFault:
         return MachineError(exc, f"{self.where}, running job {self.job_id}")
 
 
+def _this_worker() -> str:
+    return f"worker {os.getpid()} on {socket.gethostname()}"
+
+
 def run_job(
-    job: Job, keep: str, dest: str | None, where: str | None = None
+    job: Job,
+    keep: str,
+    dest: str | None,
+    where: Callable[[], str] = _this_worker,
+    prepare: Callable[[], None] | None = None,
 ) -> Outcome | MachineFault:
-    """A worker's job: its outcome with its trace settled (:func:`settle_trace`), or the
-    machine's fault that stopped it."""
+    """A worker's job (after ``prepare``, the worker's set-up, if any): its outcome with its
+    trace settled (:func:`settle_trace`), or the machine's fault that stopped it, told
+    ``where`` (asked only then)."""
     try:
+        if prepare is not None:
+            prepare()
         return settle_trace(execute(job), keep, dest)
     except OSError as exc:
         if not is_machine_fault(exc):
             raise
-        return MachineFault.of(exc, job.job_id, where)
+        return MachineFault.of(exc, job.job_id, where())
 
 
 class JobTimeout(BaseException):
@@ -140,7 +149,7 @@ def run_serial(
                 if use_alarm:
                     signal.setitimer(signal.ITIMER_REAL, timeout)
                 _, kept, dest = _task(job, keep, trace_dir)
-                out = run_job(job, kept, dest, "this process")
+                out = run_job(job, kept, dest, lambda: "this process")
                 if isinstance(out, MachineFault):
                     raise out.error()
             except JobTimeout:

@@ -183,8 +183,8 @@ def run_campaign(
     only = only or {}
     check_only(campaign, only)
     res = ResultsDir(out or Path("results") / campaign.name)
-    try:
-        with res.writing(wait=wait, on_wait=on_wait):
+    with res.writing(wait=wait, on_wait=on_wait):
+        try:
             moved = _open_folder(res, campaign, force)
             all_jobs = campaign.jobs  # built one at a time when needed (a JobList)
             all_ids = job_ids(all_jobs)
@@ -231,12 +231,15 @@ def run_campaign(
                 )
             if fault is not None:
                 raise _stopped(fault, res, all_ids)
-    except OSError as exc:  # the machine's, before or after the jobs (the folder's files)
-        if not is_machine_fault(exc):
-            raise
-        fault = MachineError(exc, "this process, writing the results")
-        raise _stopped(fault, res, job_ids(campaign.jobs)) from None
+        except OSError as exc:  # the machine's, before or after the jobs (the folder's files)
+            if not is_machine_fault(exc):
+                raise
+            raise _stopped(MachineError(exc, HERE), res, job_ids(campaign.jobs)) from None
     return summary
+
+
+#: where a fault of the machine met by the runner itself happened
+HERE = "this process, writing the results"
 
 
 def _info(campaign: Campaign, traces: Any, executor: str, n_workers: int) -> dict[str, Any]:
@@ -263,7 +266,7 @@ def _dispatch_guarded(*args: Any) -> MachineError | None:
     except OSError as exc:
         if not is_machine_fault(exc):
             raise
-        return MachineError(exc, "this process, writing the results")
+        return MachineError(exc, HERE)
     return None
 
 
@@ -337,7 +340,7 @@ def _close_folder(
             raise
         if state in ("interrupted", "failed"):
             return fault
-        return fault or MachineError(exc, "this process, writing the results")
+        return fault or MachineError(exc, HERE)
     return fault
 
 

@@ -3,7 +3,6 @@ by this code is kept), ``--rerun-failed``, a kept trace that is gone, longest fi
 
 from __future__ import annotations
 
-import os
 from collections import Counter
 from collections.abc import Iterable, Sequence
 from typing import Any
@@ -79,11 +78,7 @@ def lost_traces(
 ) -> set[str]:
     """Jobs whose record says their trace is kept, and the policy keeps it, but whose
     trace file is gone (deleted, or set aside as damaged): they run again."""
-    with_trace = [j for j, st in states.items() if st.get("has_trace")]
-    if not with_trace:
-        return set()
-    on_disk = {p.name for p in os.scandir(res.traces_dir)} if res.traces_dir.is_dir() else set()
-    return {j for j in with_trace if f"{j}.parquet" not in on_disk and keep.get(j) != "never"}
+    return {j for j in res.traces_gone(states) if keep.get(j) != "never"}
 
 
 def stale_count(states: dict[str, dict[str, Any]], ids: set[str]) -> int:

@@ -14,9 +14,8 @@ from pathbench.report import sections as _sections  # noqa: F401  (registration)
 from pathbench.report.context import Context
 from pathbench.report.document import FORMATS, Document, Report
 from pathbench.report.section import ordered
-from pathbench.results.files import system_arrow_memory
+from pathbench.results.files import release_arrow_memory, system_arrow_memory
 from pathbench.results.health import check_writable
-from pathbench.results.records import release_arrow_memory
 from pathbench.results.store import ResultsDir
 
 
@@ -48,11 +47,10 @@ def build_report(
     res = ResultsDir(results)
     if not res.metrics_path.is_file():
         if res.records.part_paths():  # a run that stopped before it wrote the table
-            camp = (res.manifest() or {}).get("campaign_file") or "CAMPAIGN"
             raise ConfigError(
                 "no metrics.parquet yet: the run that made this folder did not finish",
                 file=str(results),
-                hint=f"`pathbench run {camp} --out {results}` finishes it and writes it",
+                hint=f"`{_rerun(res)}` finishes it and writes it",
             )
         raise ConfigError(
             "no metrics.parquet: not a results folder (run a campaign first)", file=str(results)
@@ -80,24 +78,23 @@ def build_report(
     return rep
 
 
+def _rerun(res: ResultsDir) -> str:
+    """The command that runs the folder's campaign into it again."""
+    camp = (res.manifest() or {}).get("campaign_file") or "CAMPAIGN"
+    return f"pathbench run {camp} --out {res.root}"
+
+
 def _read_metrics(res: ResultsDir) -> pd.DataFrame:
     """``metrics.parquet``; a damaged one is one line saying how to rebuild it."""
-    import pyarrow as pa
-
-    from pathbench.core.errors import is_machine_fault
-    from pathbench.results.files import parquet_problem
+    from pathbench.results.files import DamagedFile, parquet_call
 
     try:
-        return pd.read_parquet(res.metrics_path)
-    except (OSError, pa.ArrowException) as exc:
-        if is_machine_fault(exc):
-            raise
-        camp = res.manifest() or {}
-        again = f"pathbench run {camp.get('campaign_file') or 'CAMPAIGN'} --out {res.root}"
+        return parquet_call(pd.read_parquet, res.metrics_path)
+    except DamagedFile as exc:
         raise ConfigError(
-            f"damaged ({parquet_problem(exc)})",
+            f"damaged ({exc})",
             file=str(res.metrics_path),
-            hint=f"`{again}` rebuilds it from the records",
+            hint=f"`{_rerun(res)}` rebuilds it from the records",
         ) from None
 
 

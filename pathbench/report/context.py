@@ -10,12 +10,11 @@ from functools import cached_property
 from typing import Any
 
 import pandas as pd
-import pyarrow as pa
 import pyarrow.parquet as pq
 
-from pathbench.core.errors import PathbenchWarning, is_machine_fault
+from pathbench.core.errors import PathbenchWarning
 from pathbench.report import robustness
-from pathbench.results.files import parquet_problem, torn
+from pathbench.results.files import DamagedFile, parquet_call, torn
 from pathbench.results.store import ResultsDir
 from pathbench.sim.settings import SCENARIOS, scenario_of
 from pathbench.sim.trace import Trace
@@ -220,14 +219,11 @@ class Context:
         if not p.is_file():
             return None
         try:
-            tbl = pq.read_table(p, page_checksum_verification=True)
-        except (OSError, pa.ArrowException) as exc:
-            if is_machine_fault(exc):
-                raise
+            tbl = parquet_call(pq.read_table, p, page_checksum_verification=True)
+        except DamagedFile as exc:
             again = "the next run" if torn(str(p)) else "delete it, and the next run"
             warnings.warn(
-                f"{p} is damaged ({parquet_problem(exc)}): left out of the figures; "
-                f"{again} runs its job again",
+                f"{p} is damaged ({exc}): left out of the figures; {again} runs its job again",
                 PathbenchWarning,
                 stacklevel=2,
             )

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import itertools
 import os
 import uuid
@@ -16,12 +17,28 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from pathbench.core import jsonio
-from pathbench.results.records import release_arrow_memory
 
 #: a per-process tag of temporary names (with the pid and a counter: unique across
 #: processes and machines writing one shared folder)
 _TMP_TAG = uuid.uuid4().hex[:8]
 _tmp_count = itertools.count()
+
+
+@contextlib.contextmanager
+def _temporary(parent: Path, stem: str, names: str) -> Iterator[Path]:
+    """A temporary path ``parent/.<stem>.….tmp``, removed if the block fails; an ``OSError``
+    that names no file (pyarrow's write errors) is given ``names``."""
+    if not parent.is_dir():
+        parent.mkdir(parents=True, exist_ok=True)
+    tmp = parent / f".{stem}.{os.getpid()}-{_TMP_TAG}-{next(_tmp_count)}.tmp"
+    try:
+        yield tmp
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        if isinstance(exc, OSError) and exc.filename is None:
+            exc.filename = names
+        raise
 
 
 @contextlib.contextmanager
@@ -33,19 +50,15 @@ def atomic_path(dest: str | os.PathLike[str]) -> Iterator[Path]:
     created here: the writer creates it, with the mode a plain ``open()`` gives.
     """
     dest = Path(dest)
-    parent = dest.parent
-    if not parent.is_dir():
-        parent.mkdir(parents=True, exist_ok=True)
-    tmp_path = parent / f".{dest.name}.{os.getpid()}-{_TMP_TAG}-{next(_tmp_count)}.tmp"
-    try:
-        yield tmp_path
-        os.replace(tmp_path, dest)
-    except BaseException as exc:
-        with contextlib.suppress(OSError):
-            tmp_path.unlink()
-        if isinstance(exc, OSError) and exc.filename is None:
-            exc.filename = str(dest)  # pyarrow's write errors name no file
-        raise
+    with _temporary(dest.parent, dest.name, str(dest)) as tmp:
+        yield tmp
+        os.replace(tmp, dest)
+
+
+def release_arrow_memory() -> None:
+    """Give the system allocator's free pages back to the operating system (after a large
+    read inside :func:`system_arrow_memory`)."""
+    pa.system_memory_pool().release_unused()
 
 
 @contextlib.contextmanager
@@ -56,7 +69,7 @@ def system_arrow_memory() -> Iterator[None]:
     pyarrow's default allocator (mimalloc) keeps the pages of freed decode buffers: reading
     the 100,000 records of a large run, or its ``metrics.parquet`` for the report, left the
     resident memory ~50 MB higher than the system allocator did. Buffers made inside keep
-    their allocator when freed outside. (:func:`~pathbench.results.records.release_arrow_memory`
+    their allocator when freed outside. (:func:`release_arrow_memory`
     gives the pages back in the middle of a long read.)
     """
     prev = pa.default_memory_pool()
@@ -76,7 +89,7 @@ def torn(path: str) -> bool:
             f.seek(-4, os.SEEK_END)
             return f.read(4) != b"PAR1"
     except OSError as exc:
-        if exc.errno == 22:  # EINVAL: shorter than the marker
+        if exc.errno == errno.EINVAL:  # shorter than the marker
             return True
         raise
 
@@ -99,19 +112,11 @@ def write_parquet_hashed(
     :func:`content_hash`: any byte changed later, the footer's too (which Parquet's page
     checksums do not cover), no longer matches its name. Returns the path."""
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    tmp = folder / f".hashed.{os.getpid()}-{_TMP_TAG}-{next(_tmp_count)}.tmp"
-    try:
+    with _temporary(folder, "hashed", str(folder)) as tmp:
         pq.write_table(tbl, tmp, **options)
         dest = folder / name(content_hash(tmp))
         os.replace(tmp, dest)
-        return dest
-    except BaseException as exc:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        if isinstance(exc, OSError) and exc.filename is None:
-            exc.filename = str(tmp)
-        raise
+    return dest
 
 
 def write_text(dest: str | os.PathLike[str], text: str) -> None:
@@ -229,24 +234,38 @@ def parquet_problem(exc: BaseException) -> str:
     return text.split(". ")[0].rstrip(".")
 
 
+class DamagedFile(ValueError):
+    """A Parquet file that cannot be read: its message says why (:func:`parquet_problem`)."""
+
+
+def parquet_call(fn: Any, *args: Any, **kwargs: Any) -> Any:
+    """``fn(*args, **kwargs)``, a pyarrow read: whatever a damaged file makes it raise
+    (pyarrow's errors, or a ``UnicodeDecodeError`` from a column name no longer UTF-8) is a
+    :class:`DamagedFile`; a fault of the machine stays itself."""
+    from pathbench.core.errors import is_machine_fault
+
+    try:
+        return fn(*args, **kwargs)
+    except Exception as exc:
+        if is_machine_fault(exc):
+            raise
+        raise DamagedFile(parquet_problem(exc)) from exc
+
+
+def _read_whole(path: str | os.PathLike[str]) -> None:
+    pf = pq.ParquetFile(path, page_checksum_verification=True)
+    for i in range(pf.num_row_groups):
+        pf.read_row_group(i)
+    release_arrow_memory()
+
+
 def parquet_damage(path: str | os.PathLike[str], *, full: bool = True) -> str | None:
     """Why a Parquet file cannot be read, or None if it reads. ``full``: every row group is
     read with its pages' checksums verified (what pathbench writes carries them: a byte
     changed inside is found, not read as a wrong number), a row group at a time (memory
     stays flat); else only the footer. A fault of the machine is raised, not returned."""
-    from pathbench.core.errors import is_machine_fault
-
     try:
-        if not full:
-            pq.read_metadata(path)
-            return None
-        pf = pq.ParquetFile(path, page_checksum_verification=True)
-        for i in range(pf.num_row_groups):
-            pf.read_row_group(i)
-        release_arrow_memory()
-    except Exception as exc:  # a damaged footer can raise anything (a
-        # column name that is no UTF-8 any more is a UnicodeDecodeError)
-        if is_machine_fault(exc):
-            raise
-        return parquet_problem(exc)
+        parquet_call(_read_whole if full else pq.read_metadata, path)
+    except DamagedFile as exc:
+        return str(exc)
     return None

@@ -9,9 +9,9 @@ the runs' state, the records' counts, the jobs still missing, and every damaged 
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import uuid
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -143,17 +143,12 @@ def _records(res: Any, st: FolderStatus, bad: set[str]) -> None:
     res.records.skip(bad)
     with _quiet():
         states = res.states()
-    st.counts = dict(sorted(_count(states).items()))
+    st.counts = dict(sorted(Counter(s["status"] for s in states.values()).items()))
     ids = _campaign_ids(res)
     if ids is not None:
         st.jobs = len(ids)
         st.missing = len(set(ids) - set(states))
-    on_disk = (
-        {p.name for p in res.traces_dir.glob("*.parquet")} if res.traces_dir.is_dir() else set()
-    )
-    st.lost_traces = sum(
-        1 for j, s in states.items() if s.get("has_trace") and f"{j}.parquet" not in on_disk
-    )
+    st.lost_traces = len(res.traces_gone(states))
 
 
 def _notes(res: Any, st: FolderStatus) -> None:
@@ -174,25 +169,19 @@ def _notes(res: Any, st: FolderStatus) -> None:
 def _manifest(res: Any, st: FolderStatus) -> None:
     if not res.manifest_path.is_file():
         return
-    try:
-        man = json.loads(res.manifest_path.read_text(encoding="utf-8"))
-        if not isinstance(man, dict) or not man.get("campaign_hash"):
-            raise ValueError("not a manifest: no campaign_hash")
-    except (OSError, ValueError) as exc:
+    man = res.manifest()
+    if man is None:
         st.damaged.append(
-            Damage(res.manifest_path, str(exc), "the next run writes it anew; nothing else is lost")
+            Damage(
+                res.manifest_path,
+                "not a manifest (no JSON object naming a campaign)",
+                "the next run writes it anew; nothing else is lost",
+            )
         )
         return
     st.campaign = man.get("campaign")
     st.state = str(man.get("state") or "unknown")
     st.jobs = man.get("jobs")
-
-
-def _count(states: dict[str, dict[str, Any]]) -> dict[str, int]:
-    out: dict[str, int] = {}
-    for s in states.values():
-        out[s["status"]] = out.get(s["status"], 0) + 1
-    return out
 
 
 def _campaign_ids(res: Any) -> list[str] | None:

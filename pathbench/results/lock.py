@@ -56,6 +56,16 @@ if hasattr(os, "register_at_fork"):
 class FolderBusy(ConfigError):
     """Another live process writes the folder."""
 
+    @classmethod
+    def of(cls, root: Any, holder: dict[str, Any], hint: str | None = None) -> FolderBusy:
+        """The one line naming the folder and the run that holds it."""
+        return cls(
+            f"{root} is being written by another run: {holder_text(holder)}",
+            hint=hint
+            or "wait for it to end (run and study take --wait to start when it "
+            "does), or use another folder",
+        )
+
 
 def holder_text(info: dict[str, Any]) -> str:
     """``pid 123 on host h since 2026-…, running `pathbench run …``` of a lock's content."""
@@ -103,12 +113,6 @@ def _content(path: Path) -> dict[str, Any]:
     return data if isinstance(data, dict) else {"pid": "?", "host": "?"}
 
 
-def _now() -> str:
-    import datetime
-
-    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-
-
 def _try_lock(path: Path) -> tuple[int | None, dict[str, Any]]:
     """Open and ``flock`` the lock file without blocking: ``(fd, previous content)`` if
     taken, ``(None, holder)`` if another process holds it."""
@@ -135,10 +139,12 @@ def _try_lock(path: Path) -> tuple[int | None, dict[str, Any]]:
 
 
 def _write_content(fd: int) -> None:
+    from pathbench.results.store import now_iso
+
     info = {
         "pid": os.getpid(),
         "host": socket.gethostname(),
-        "since": _now(),
+        "since": now_iso(),
         "command": " ".join(["pathbench", *sys.argv[1:]])
         if Path(sys.argv[0]).name in ("pathbench", "__main__.py")
         else " ".join(sys.argv),
@@ -199,11 +205,7 @@ def folder_lock(
         if fd is not None:
             break
         if not wait:
-            raise FolderBusy(
-                f"{root} is being written by another run: {holder_text(before)}",
-                hint="wait for it to end (run and study take --wait to start when it "
-                "does), or use another folder",
-            )
+            raise FolderBusy.of(root, before)
         if not told and on_wait is not None:
             on_wait(before)
             told = True

@@ -1,10 +1,10 @@
 """The records of a results folder: append-only Parquet part files.
 
-``<root>/records/part-<seq>-<random>-<n>.parquet`` holds a batch of n finished jobs, written
-atomically by the one process that writes the folder (the runner's parent, or ``score``), every
-:data:`FLUSH_N` records or :data:`FLUSH_S` seconds and at the end of a run. A record lost in
-a kill is only a job that runs again on resume. A rerun of a job appends a new record: the
-latest part wins. Columns:
+``<root>/records/part-<seq>-<hash>-<n>.parquet`` holds a batch of n finished jobs (``hash``:
+of the part's bytes), written atomically by the one process that writes the folder (the
+runner's parent, or ``score``), every :data:`FLUSH_N` records or :data:`FLUSH_S` seconds
+and at the end of a run. A record lost in a kill is only a job that runs again on resume. A
+rerun of a job appends a new record: the latest part wins. Columns:
 
 ``id, code, pathbench, status, reason, error, steps, wall_s, has_trace, finished, source``
     as in a record (``source`` is ``external`` for a scored drive, else empty);
@@ -20,10 +20,11 @@ earlier layout (one ``jobs/<id>.json`` per job) are read as they are; the first 
 one moves its records into a part first (:meth:`RecordStore.adopt_legacy`), so a folder
 never mixes the two.
 
-A damaged part (cut short, or a page whose checksum is wrong: parts are written with page
-checksums) is set aside by the folder's writer into ``records/damaged/`` with a one-line
-warning naming it and how many records it held (the count is in its name); its jobs then
-have no record and run again. A reader only skips it (:meth:`RecordStore._damaged`).
+A damaged part (cut short, or any byte changed: its bytes no longer match the hash in its
+name, :func:`part_damage`) is set aside by the folder's writer into ``records/damaged/`` with
+a one-line warning naming it and how many records it held (the count is in its name); its
+jobs then have no record and run again. A reader only skips it
+(:meth:`RecordStore._damaged`).
 """
 
 from __future__ import annotations
@@ -45,7 +46,8 @@ import pyarrow.parquet as pq
 
 from pathbench.campaign.job import RunResult
 from pathbench.core import jsonio
-from pathbench.core.errors import PathbenchWarning, is_machine_fault
+from pathbench.core.errors import PathbenchWarning
+from pathbench.results.files import DamagedFile, parquet_call, release_arrow_memory
 
 #: where the writer sets a damaged part aside (``records/damaged/``)
 DAMAGED_DIR = "damaged"
@@ -147,12 +149,6 @@ def to_table(recs: list[Record]) -> pa.Table:
     for k in names:
         cols[M + k] = pa.array([_num(r.metrics.get(k)) for r in recs], pa.float64())
     return pa.table(cols)
-
-
-def release_arrow_memory() -> None:
-    """Give the system allocator's free pages back to the operating system (after a large
-    read inside :func:`pathbench.results.files.system_arrow_memory`)."""
-    pa.system_memory_pool().release_unused()
 
 
 def from_row(row: Mapping[str, Any]) -> Record:
@@ -274,7 +270,7 @@ class RecordStore:
             if why is None:
                 _VERIFIED.add(key)
             else:
-                self._damaged(p, ValueError(why))
+                self._damaged(p, DamagedFile(why))
 
     # -- reading
     def part_paths(self) -> list[Path]:
@@ -299,8 +295,8 @@ class RecordStore:
                 continue
             if p.name not in self._checked and _key(p) not in _VERIFIED:
                 try:
-                    pq.read_metadata(p)
-                except Exception as exc:  # a damaged footer raises anything
+                    parquet_call(pq.read_metadata, p)
+                except DamagedFile as exc:
                     self._damaged(p, exc)
                     continue
                 self._checked.add(p.name)
@@ -310,25 +306,28 @@ class RecordStore:
     def _read(self, p: Path, columns: list[str] | None = None) -> pa.Table | None:
         """A part's columns, or None if it turns out damaged (then it is set aside)."""
         try:
-            return pq.read_table(p, columns=columns)
-        except Exception as exc:  # a damaged footer raises anything
+            return parquet_call(pq.read_table, p, columns=columns)
+        except DamagedFile as exc:
             self._damaged(p, exc)
             return None
 
-    def _damaged(self, p: Path, exc: BaseException) -> None:
-        """Set a damaged part aside (the writer moves it to ``records/damaged/``, a reader
-        only skips it), with a one-line warning; a fault of the machine is raised instead."""
-        from pathbench.results.files import parquet_problem
+    def _schema(self, p: Path) -> list[str] | None:
+        """A part's column names, or None if it turns out damaged (then it is set aside)."""
+        try:
+            return parquet_call(pq.read_schema, p).names
+        except DamagedFile as exc:
+            self._damaged(p, exc)
+            return None
 
-        if is_machine_fault(exc):
-            raise exc
+    def _damaged(self, p: Path, why: Exception) -> None:
+        """Set a damaged part aside (the writer moves it to ``records/damaged/``, a reader
+        only skips it), with a one-line warning saying ``why``."""
         self._checked.discard(p.name)
         self._indexed.discard(p.name)
         self._cache.pop(p.name, None)
         self._index = {j: w for j, w in self._index.items() if w[0] != p.name}
         n = self.rows_in_name(p)
         held = f"its {n} records" if n is not None else "the records it held"
-        why = parquet_problem(exc)
         if self.writer:
             aside = self.dir / DAMAGED_DIR / p.name
             aside.parent.mkdir(exist_ok=True)
@@ -428,12 +427,7 @@ class RecordStore:
         """The metric names of every written part, in order of appearance."""
         out: list[str] = []
         for p in self._parts():
-            try:
-                names = pq.read_schema(p).names
-            except Exception as exc:  # a damaged footer raises anything
-                self._damaged(p, exc)
-                continue
-            for n in names:
+            for n in self._schema(p) or []:
                 if n.startswith(M) and n[len(M) :] not in out:
                     out.append(n[len(M) :])
         return out
@@ -441,16 +435,9 @@ class RecordStore:
     def table(self, columns: list[str] | None = None) -> pa.Table:
         """The latest record of every id, as one table of ``columns`` (all by default;
         absent metric columns are null). Written parts only: call :meth:`flush` first."""
-        parts = self._parts()
-        if not parts:
-            want = ["id"] + [c for c in (columns or []) if c in FIXED and c != "id"]
-            return to_table([]).select(want)
         tables = []
-        for p in parts:
-            try:
-                have = pq.read_schema(p).names
-            except Exception as exc:  # a damaged footer raises anything
-                self._damaged(p, exc)
+        for p in self._parts():
+            if (have := self._schema(p)) is None:
                 continue
             want = (
                 have
@@ -459,8 +446,8 @@ class RecordStore:
             )
             if (t := self._read(p, want)) is not None:
                 tables.append(t)
-        if not tables:
-            return self.table(columns)
+        if not tables:  # no part, or none intact
+            return to_table([]).select(["id"] + [c for c in columns or [] if c in FIXED[1:]])
         tbl = pa.concat_tables(tables, promote_options="default")
         if pc.count_distinct(tbl.column("id")).as_py() == tbl.num_rows:
             return tbl  # no id ran twice: no Python list of 10⁵ ids

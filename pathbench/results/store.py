@@ -203,6 +203,15 @@ class ResultsDir:
             self.jobs_dir.rmdir()
         return moved
 
+    def traces_gone(self, states: Mapping[str, Mapping[str, Any]]) -> set[str]:
+        """Jobs of ``states`` (:meth:`states`) whose record says a trace was kept, with no
+        trace file (deleted, or set aside as damaged)."""
+        with_trace = [j for j, st in states.items() if st.get("has_trace")]
+        if not with_trace or not self.traces_dir.is_dir():
+            return set(with_trace)
+        on_disk = {p.name for p in os.scandir(self.traces_dir)}
+        return {j for j in with_trace if f"{j}.parquet" not in on_disk}
+
     def set_aside_damaged_traces(self) -> int:
         """Move traces cut short (no Parquet end marker: a copy cut off, a bad disk) to
         ``traces/damaged/``, with a one-line warning; their jobs then run again (the
@@ -210,6 +219,7 @@ class ResultsDir:
         import warnings
 
         from pathbench.core.errors import PathbenchWarning
+        from pathbench.results.records import DAMAGED_DIR
 
         if not self.traces_dir.is_dir():
             return 0
@@ -217,7 +227,7 @@ class ResultsDir:
             p for p in os.scandir(self.traces_dir) if p.name.endswith(".parquet") and torn(p.path)
         ]
         for p in bad:
-            aside = self.traces_dir / "damaged" / p.name
+            aside = self.traces_dir / DAMAGED_DIR / p.name
             aside.parent.mkdir(exist_ok=True)
             os.replace(p.path, aside)
             warnings.warn(

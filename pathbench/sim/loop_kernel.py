@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from pathbench.control.speed.profiles import table_speed
-from pathbench.control.trackers.base import MAX_REQUESTS
+from pathbench.control.trackers.base import MAX_REQUESTS, stuck
 from pathbench.core.fmath import hypot
 from pathbench.model.path_kernels import project, wrap
 
@@ -371,10 +371,7 @@ def run_loop(
         asks = asks + 1 if st[0] == asked_at else 1
         asked_at = st[0]
         if asks > MAX_REQUESTS:
-            raise RuntimeError(
-                f"{type(tracker).__name__}: its law asked {MAX_REQUESTS} times "
-                "in one step (serve() does not answer it)"
-            )
+            raise stuck(tracker)
         t0 = time.perf_counter()
         tracker.serve(st[N_STATE : N_STATE + nts].copy())
         st[15] += (time.perf_counter() - t0) * 1e3  # counted in the step's ctrl_ms

@@ -129,6 +129,14 @@ _LAWS: dict[Callable[..., float], Callable[..., float]] = {}
 MAX_REQUESTS = 8
 
 
+def stuck(tracker: Any) -> RuntimeError:
+    """The error of a law that asked :data:`MAX_REQUESTS` times in one step."""
+    return RuntimeError(
+        f"{type(tracker).__name__}: its law asked {MAX_REQUESTS} times in one step "
+        "(serve() does not answer it)"
+    )
+
+
 def compiled_law(cls: type[LawTracker]) -> Callable[..., float]:
     """``cls.law`` compiled in this process (once; from the cache), the path's functions and
     ``cls.law_helpers`` in it compiled too; the Python function when the JIT is off."""
@@ -222,7 +230,4 @@ class LawTracker(Tracker):
             asked = ts.copy()
             ts[:] = saved  # the step is made again once the request is served
             self.serve(asked)
-        raise RuntimeError(
-            f"{type(self).__name__}: its law asked {MAX_REQUESTS} times in one "
-            "step (serve() does not answer it)"
-        )
+        raise stuck(self)
