@@ -18,6 +18,7 @@ __version__ = "0.2.0"
 #: public name -> module that defines it
 _PUBLIC = {
     "COURSES": "pathbench.model.courses",
+    "Controller": "pathbench.sim.controller",
     "load_course": "pathbench.model.courses",
     "METRICS": "pathbench.sim.metrics",
     "Path": "pathbench.model.path",

@@ -14,7 +14,7 @@ MODULES = ("pathbench.core.jsonio", "pathbench.core.registry", "pathbench.sim.ru
            "pathbench.model.vehicle.params", "pathbench.model.vehicle_files",
            "pathbench.control.trackers.base", "pathbench.campaign.schema",
            "pathbench.execution.runner", "pathbench.studies.verdicts",
-           "pathbench.report.sections.study", "pathbench.studies.optimiser",
+           "pathbench.studies.summary", "pathbench.studies.optimiser", "pathbench.sim.controller",
            "pathbench.studies.robust", "pathbench.studies.conditions",
            "pathbench.control.trackers.mpc_qp", "pathbench.core.fmath")  # fmt: skip
 

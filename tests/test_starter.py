@@ -121,9 +121,13 @@ def test_every_builtin_campaign_is_self_contained(tmp_path, monkeypatch):
 def test_init_writes_the_starter_files_and_says_what_to_run_next(tmp_path):
     out = pb("init", "my_bench", cwd=tmp_path).stdout.splitlines()
     names = [f.name for f in starter_files()]
-    assert names == ["campaign.yaml", "pure_pursuit_ff.py", "test_pure_pursuit_ff.py"]
+    assert names == ["campaign.yaml", "pure_pursuit_ff.py", "test_pure_pursuit_ff.py",
+                     "tiny_suite.yaml"]  # fmt: skip
     assert out == [f"wrote my_bench/{n}" for n in names] + [
-        "next: pathbench run my_bench/campaign.yaml --out my_bench/results"
+        "next: pathbench run my_bench/campaign.yaml --out my_bench/results",
+        "then score the plugin against the built-ins: pathbench evaluate "
+        "my_bench/pure_pursuit_ff.py --suite my_bench/tiny_suite.yaml --out "
+        "my_bench/results/card",
     ]
     for n in names:
         assert (tmp_path / "my_bench" / n).read_bytes() == (PACKAGE_STARTER / n).read_bytes()
@@ -144,7 +148,8 @@ def test_init_refuses_to_overwrite_without_force(tmp_path):
     assert (bench / "campaign.yaml").read_bytes() == starter
     err = one_line_error(pb("init", "my_bench", cwd=tmp_path, check=None))
     assert err.endswith("would overwrite campaign.yaml, pure_pursuit_ff.py, "
-                        "test_pure_pursuit_ff.py (give --force to replace them)")  # fmt: skip
+                        "test_pure_pursuit_ff.py, tiny_suite.yaml (give --force to replace "
+                        "them)")  # fmt: skip
     (tmp_path / "a_file").write_text("")
     assert one_line_error(pb("init", "a_file", cwd=tmp_path, check=None)).endswith(
         "a_file: not a folder"
@@ -156,7 +161,7 @@ def test_the_written_folder_validates_runs_reports_and_tests_outside_the_checkou
     """From the folder init wrote (cwd there), the campaign validates; the command init
     printed runs it (cwd its parent), with the plugin tracker; the report draws it; and
     ``pytest my_bench`` passes the plugin's own test there."""
-    printed = pb("init", "my_bench", cwd=tmp_path).stdout.splitlines()[-1]
+    printed = pb("init", "my_bench", cwd=tmp_path).stdout.splitlines()[-2]
     bench = tmp_path / "my_bench"
     assert "12 jobs" in pb("validate", "campaign.yaml", cwd=bench).stdout
     command = shlex.split(printed.removeprefix("next: "))

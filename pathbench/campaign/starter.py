@@ -1,6 +1,6 @@
 """The starter folder ``pathbench init DIR`` writes: a campaign, a plugin tracker it runs
-against built-in ones, and the plugin's test (the top-level ``examples/starter/``, shipped as
-``pathbench.example_files``)."""
+against built-in ones, the plugin's test and a tiny suite to score it on (the top-level
+``examples/starter/``, shipped as ``pathbench.example_files``)."""
 
 from __future__ import annotations
 
@@ -14,6 +14,9 @@ from pathbench.core.resources import data_folder
 PACKAGE_STARTER = data_folder("pathbench.example_files", "examples/starter")
 #: the starter campaign's file name (the next command runs it)
 STARTER_CAMPAIGN = "campaign.yaml"
+#: the plugin tracker and the tiny suite that scores it (``pathbench evaluate``)
+STARTER_PLUGIN = "pure_pursuit_ff.py"
+STARTER_SUITE = "tiny_suite.yaml"
 
 
 def starter_files() -> list[FsPath]:

@@ -16,6 +16,7 @@ import typer
 
 from pathbench import __version__
 from pathbench.cli import analyze as cli_analyze
+from pathbench.cli import evaluate as cli_evaluate
 from pathbench.cli import runs as cli_runs
 from pathbench.cli import setup as cli_init
 from pathbench.cli import speed as cli_speed
@@ -421,6 +422,7 @@ def study(
     raise typer.Exit(res.evaluation.exit_code if res.evaluation else 0)
 
 
+app.command()(cli_evaluate.evaluate)
 app.command()(cli_speed.identify)
 app.command()(cli_speed.match)
 app.command()(cli_analyze.analyze)

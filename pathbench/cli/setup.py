@@ -23,7 +23,12 @@ def init(
     force: bool = typer.Option(False, "--force", help="Replace files of the same names."),
 ) -> None:
     """Write a starter campaign, a plugin tracker it runs and the plugin's test into FOLDER."""
-    from pathbench.campaign.starter import STARTER_CAMPAIGN, init_folder
+    from pathbench.campaign.starter import (
+        STARTER_CAMPAIGN,
+        STARTER_PLUGIN,
+        STARTER_SUITE,
+        init_folder,
+    )
 
     for f in init_folder(folder, force=force):
         console.print(f"wrote {f}", markup=False, highlight=False)
@@ -33,6 +38,15 @@ def init(
         f"next: pathbench run {shlex.quote(str(campaign))} --out {results}",
         markup=False,
         highlight=False,
+    )
+    plugin, suite = (shlex.quote(str(folder / n)) for n in (STARTER_PLUGIN, STARTER_SUITE))
+    card = shlex.quote(str(folder / "results" / "card"))
+    console.print(
+        f"then score the plugin against the built-ins: pathbench evaluate {plugin} "
+        f"--suite {suite} --out {card}",
+        markup=False,
+        highlight=False,
+        soft_wrap=True,
     )
 
 

@@ -35,6 +35,16 @@ def read_plugin(spec: str, base_dir: Path | None = None) -> PluginSource:
     return spec, None
 
 
+def module_name(plugin: PluginSource) -> str:
+    """The name of the module a plugin is imported as (a file's: from its stem and a digest
+    of its source, so an edited file is another module)."""
+    name, source = plugin
+    if source is None:
+        return name
+    digest = hashlib.sha256(source.encode()).hexdigest()[:12]
+    return f"pathbench_plugin_{Path(name).stem}_{digest}"
+
+
 def load_plugin(plugin: PluginSource) -> None:
     """Import a plugin once per process (idempotent)."""
     name, source = plugin
@@ -44,8 +54,7 @@ def load_plugin(plugin: PluginSource) -> None:
         except ImportError as exc:
             raise ConfigError(f"cannot import plugin module '{name}': {exc}") from None
         return
-    digest = hashlib.sha256(source.encode()).hexdigest()[:12]
-    mod_name = f"pathbench_plugin_{Path(name).stem}_{digest}"
+    mod_name = module_name(plugin)
     if mod_name in sys.modules:
         return
     module = types.ModuleType(mod_name)

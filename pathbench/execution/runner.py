@@ -35,7 +35,7 @@ from pathbench.execution.selection import (
 )
 from pathbench.results.files import write_text
 from pathbench.results.records import Record
-from pathbench.results.store import ResultsDir, now_iso
+from pathbench.results.store import ResultsDir, now_iso, run_digest
 
 __all__ = [
     "EXECUTORS",
@@ -192,7 +192,9 @@ def run_campaign(
             policy = TracePolicy("none") if not keep_traces else (traces or campaign.traces)
             keep = policy.keep(all_ids)
             states = res.states()
-            todo, outdated = to_run(states, selected, rerun_failed, lost_traces(res, states, keep))
+            res.code = run_digest(campaign.plugins)
+            lost = lost_traces(res, states, keep)
+            todo, outdated = to_run(states, selected, rerun_failed, lost, res.code)
             summary = RunSummary(res.root, len(selected), len(selected) - len(todo), len(todo))
             summary.outdated, summary.moved = outdated, moved
             summary.stale = stale_count(states, set(all_ids))

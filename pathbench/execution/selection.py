@@ -91,14 +91,16 @@ def to_run(
     selected: Sequence[Job],
     rerun_failed: bool,
     lost: set[str] = frozenset(),  # type: ignore[assignment]
+    code: str | None = None,
 ) -> tuple[Subset, int]:
     """The selected jobs without a record, with one that other code made (counted: the
     second value), with a failed one if asked, or whose kept trace is ``lost``; longest
     first so that no long job is left for the end (a view of ``selected``: its jobs are
-    built when they are sent)."""
+    built when they are sent); ``code``: the digest a kept record must carry (default:
+    pathbench's, :func:`~pathbench.results.store.code_digest`)."""
     from pathbench.results.store import code_digest
 
-    code = code_digest()
+    code = code or code_digest()
     todo: list[tuple[float, int]] = []
     outdated = 0
     for i, jid in enumerate(job_ids(selected)):

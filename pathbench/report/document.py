@@ -210,20 +210,20 @@ class Document:
             + "\n</body></html>\n"
         )
 
-    def write(self, fmt: str, title: str) -> list[FsPath]:
-        """Write report.md (and the files of its folded tables) and/or report.html;
-        returns the files written."""
+    def write(self, fmt: str, title: str, stem: str = "report") -> list[FsPath]:
+        """Write ``<stem>.md`` (and the files of its folded tables) and/or ``<stem>.html``
+        (default: report.md, report.html); returns the files written."""
         files = []
         if fmt in ("md", "both"):
             for b in self.blocks:
                 if b.kind == "table" and b.file:
                     write_text(self.dest / b.file, f"{b.text}{b.table}\n")
                     files.append(self.dest / b.file)
-            write_text(self.dest / "report.md", self.markdown())
-            files.append(self.dest / "report.md")
+            write_text(self.dest / f"{stem}.md", self.markdown())
+            files.append(self.dest / f"{stem}.md")
         if fmt in ("html", "both"):
-            write_text(self.dest / "report.html", self.html(title))
-            files.append(self.dest / "report.html")
+            write_text(self.dest / f"{stem}.html", self.html(title))
+            files.append(self.dest / f"{stem}.html")
         return files
 
 

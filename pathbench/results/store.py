@@ -54,6 +54,19 @@ def code_digest(root: Path | None = None) -> str:
     return h.hexdigest()[:12]
 
 
+def run_digest(plugins: Sequence[tuple[str, str | None]] = ()) -> str:
+    """The digest of the code that makes a campaign's results: :func:`code_digest`, and with
+    plugin files, their sources too (an edited plugin reruns its jobs; a plugin given as a
+    module name is not read, so only pathbench's code counts for it)."""
+    sources = [src for _, src in plugins if src is not None]
+    if not sources:
+        return code_digest()
+    h = hashlib.sha256(code_digest().encode())
+    for src in sources:
+        h.update(hashlib.sha256(src.encode()).digest())
+    return h.hexdigest()[:12]
+
+
 # --------------------------------------------------------------------------- results folder
 class ResultsDir:
     """The results layout of one campaign::
@@ -81,6 +94,9 @@ class ResultsDir:
         self.jobs_dir = self.root / "jobs"  # the earlier layout, read only
         self.traces_dir = self.root / "traces"
         self.records = RecordStore(self.root)
+        #: the code digest this folder's new records carry (:func:`run_digest`: the runner
+        #: sets a campaign's, with its plugins)
+        self.code = code_digest()
 
     # -- paths
     def job_path(self, job_id: str) -> Path:
@@ -262,7 +278,7 @@ class ResultsDir:
             wall_s=outcome.wall_s,
             has_trace=outcome.has_trace,
             finished=now_iso(),
-            code=code_digest(),
+            code=self.code,
             pathbench=__version__,
         )
         self.records.add(rec)

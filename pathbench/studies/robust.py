@@ -151,6 +151,45 @@ def replicate_rows(
     return out
 
 
+def held_out_axes(
+    main: pd.DataFrame,
+    replicates: pd.DataFrame | None,
+    conditions: Sequence[tuple[str, str, pd.DataFrame | None]],
+    gains: Mapping[str, Sequence[Mapping[str, float]]],
+    scenario: str,
+) -> tuple[list[Axis], list[dict[str, object]]]:
+    """Every axis a study measured of its held-out ``scenario`` cells, and the cells.
+
+    ``main``: the study folder's metrics (columns ``split``, ``scenario``, ``variant``);
+    ``replicates``: its ``replicates/`` folder's (None: not run); ``conditions``: (name,
+    kind, metrics or None) of each condition folder; ``gains``: tracker → every replicate's
+    gains. The tables of several folders (the built-ins' and a plugin's) may be
+    concatenated first: the trackers' rows are all the axes need."""
+
+    def test(df: pd.DataFrame) -> pd.DataFrame:
+        keep = (df["scenario"] == scenario) & (df["split"] == "test") & df["course"].notna()
+        return df[keep]
+
+    rows = test(main)
+    nominal = rows[rows["variant"] == "nominal"] if "variant" in rows else rows
+    axes = [Axis("nominal", "nominal", [nominal])]
+    if "variant" in rows and rows["variant"].nunique() > 1:
+        axes.append(Axis("perturbed cars", "perturbed cars", [rows]))
+    n_rep = max((len(g) for g in gains.values()), default=1)
+    if replicates is not None and n_rep > 1:
+        axes.append(
+            Axis(f"replicates ({n_rep})", "replicates", replicate_rows(test(replicates), gains))
+        )
+    for name, kind, df in conditions:
+        if df is not None:
+            axes.append(Axis(name, kind, [test(df)]))
+    cells: list[dict[str, object]] = [
+        {"course": c, "speed_kmh": s}
+        for c, s in dict.fromkeys(zip(nominal["course"], nominal["speed_kmh"], strict=True))
+    ]
+    return axes, cells
+
+
 def in_cell(rows: pd.DataFrame, key: Mapping[str, object]) -> np.ndarray:
     """The rows of one cell (``key``: column → value), as a boolean mask."""
     mask = np.ones(len(rows), dtype=bool)

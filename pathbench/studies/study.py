@@ -175,7 +175,12 @@ def load_study(path: str | FsPath) -> Study:
     """Load and validate a study file, or a built-in study by name (every mistake as
     ``file:line: key: message``)."""
     path = campaign_file(path)
-    raw = load_with_includes(path)
+    return study_from(load_with_includes(path), path)
+
+
+def study_from(raw: LocatedDict, path: FsPath) -> Study:
+    """A study from its file's mapping (includes merged), checked as :func:`load_study`
+    checks a file; ``path``: the file it came from (its name is the study's default)."""
     file = str(path)
     if "study" not in raw:
         raise error(

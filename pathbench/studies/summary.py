@@ -7,6 +7,8 @@ import json
 from pathlib import Path as FsPath
 from typing import Any
 
+import numpy as np
+
 from pathbench.campaign.files import plain
 from pathbench.studies.optimiser import TuneResult
 from pathbench.studies.study import Block, Study
@@ -77,3 +79,31 @@ def read_summary(folder: str | FsPath) -> dict[str, Any] | None:
         return json.loads(p.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
+
+
+def tuning_flags(history: list[float | None]) -> list[str]:
+    """What a tuning's evaluations (J per evaluation, None: a run did not finish) say
+    against it: its start was never beaten, most points were infeasible, or it was still
+    improving in the last fifth of its budget.
+
+    >>> tuning_flags([-5.1, -5.0, None, None, -4.9])
+    ['best is the start (defaults)']
+    >>> tuning_flags([-5.0, None, None, -5.2, None, None])
+    ['4 of 6 did not finish']
+    >>> tuning_flags([-5.0, -5.1, -5.0, -5.1, -5.3])
+    ['still improving in the last fifth']
+    """
+    j = np.array([np.inf if x is None else float(x) for x in history])
+    n = len(j)
+    if not n:
+        return []
+    out = []
+    if np.isfinite(j[0]) and j[0] <= j.min():
+        out.append("best is the start (defaults)")
+    bad = int(np.sum(~np.isfinite(j)))
+    if 2 * bad >= n:
+        out.append(f"{bad} of {n} did not finish")
+    head = j[: max(1, int(np.floor(0.8 * n)))]
+    if np.isfinite(j.min()) and j.min() < head.min():
+        out.append("still improving in the last fifth")
+    return out

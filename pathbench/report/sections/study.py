@@ -8,6 +8,7 @@ import pandas as pd
 
 from pathbench.plots import tuning as plots_tuning
 from pathbench.report.section import section
+from pathbench.studies.summary import tuning_flags
 
 
 @section("study", order=15)
@@ -112,34 +113,6 @@ def _replicates(doc, st) -> None:
         "gives each gain's range over the replicates and J's (max − min): a wide gain range "
         "with a small J range is a flat objective, where the gains found say little.",
     )
-
-
-def tuning_flags(history: list[float | None]) -> list[str]:
-    """What a tuning's evaluations (J per evaluation, None: a run did not finish) say
-    against it: its start was never beaten, most points were infeasible, or it was still
-    improving in the last fifth of its budget.
-
-    >>> tuning_flags([-5.1, -5.0, None, None, -4.9])
-    ['best is the start (defaults)']
-    >>> tuning_flags([-5.0, None, None, -5.2, None, None])
-    ['4 of 6 did not finish']
-    >>> tuning_flags([-5.0, -5.1, -5.0, -5.1, -5.3])
-    ['still improving in the last fifth']
-    """
-    j = np.array([np.inf if x is None else float(x) for x in history])
-    n = len(j)
-    if not n:
-        return []
-    out = []
-    if np.isfinite(j[0]) and j[0] <= j.min():
-        out.append("best is the start (defaults)")
-    bad = int(np.sum(~np.isfinite(j)))
-    if 2 * bad >= n:
-        out.append(f"{bad} of {n} did not finish")
-    head = j[: max(1, int(np.floor(0.8 * n)))]
-    if np.isfinite(j.min()) and j.min() < head.min():
-        out.append("still improving in the last fifth")
-    return out
 
 
 def _train_vs_test(ctx, doc) -> None:

@@ -46,10 +46,9 @@ def _read(folder: FsPath) -> pd.DataFrame | None:
 def _scenario(ctx, doc, scen, metric, margin, reps, conds) -> None:
     from pathbench.sim.metrics import METRICS
     from pathbench.studies.robust import (
-        Axis,
         axis_tally,
+        held_out_axes,
         lost_runs,
-        replicate_rows,
         robustness_table,
         transfer_table,
     )
@@ -62,21 +61,11 @@ def _scenario(ctx, doc, scen, metric, margin, reps, conds) -> None:
     if main["tracker"].nunique() < 2:
         return
     nominal = main[main["variant"] == "nominal"] if "variant" in main else main
-    axes = [Axis("nominal", "nominal", [nominal])]
-    if "variant" in main and main["variant"].nunique() > 1:
-        axes.append(Axis("perturbed cars", "perturbed cars", [main]))
     st = ctx.study
     gains = {t: [r["gains"] for r in v] for t, v in st.get("replicates", {}).items()}
-    n_rep = max((len(g) for g in gains.values()), default=1)
-    if reps is not None and n_rep > 1:
-        axes.append(Axis(f"replicates ({n_rep})", "replicates", replicate_rows(test(reps), gains)))
-    for c, df in conds:
-        if df is not None:
-            axes.append(Axis(c["name"], c["kind"], [test(df)]))
-    cells = [
-        {"course": c, "speed_kmh": s}
-        for c, s in dict.fromkeys(zip(nominal["course"], nominal["speed_kmh"], strict=True))
-    ]
+    axes, cells = held_out_axes(
+        ctx.df, reps, [(c["name"], c["kind"], df) for c, df in conds], gains, scen
+    )
     tbl, verdicts = robustness_table(axes, cells, metric, margin)
     unit = METRICS.get(metric).unit
     missing = [c["name"] for c, df in conds if df is None]

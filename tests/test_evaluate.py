@@ -1,0 +1,247 @@
+"""pathbench evaluate: a plugin file to a score card, end to end on the starter's tiny suite;
+the built-ins cached and reused; the card's verdicts equal a study of every tracker at once;
+plugins the protocol cannot tune refused with a located line."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from pathbench.core.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+STARTER = ROOT / "examples" / "starter"
+PLUGIN = STARTER / "pure_pursuit_ff.py"
+TINY = STARTER / "tiny_suite.yaml"
+SUMMARY = re.compile(
+    r"^pure_pursuit_ff: (\d+) wins?, (\d+) ties?, (\d+) loss(es)?.* of 2 held-out tracking "
+    r"cells under every condition; .* of 2 held-out recovery cells under every condition; "
+    r"(\d)(st|nd|rd) of 3 by the tuning objective$",
+    re.M,
+)
+
+
+def cli(*args: str | Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "pathbench", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, "COLUMNS": "200"},
+    )
+
+
+@pytest.fixture(scope="module")
+def evaluated(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    """Two calls of the same command: the first computes the built-ins, the second reuses
+    them (and the plugin's own folder)."""
+    base = tmp_path_factory.mktemp("evaluate")
+    out, cache = base / "card", base / "cache"
+    args = ["evaluate", PLUGIN, "--suite", TINY, "--out", out, "--cache", cache, "-j", "2"]
+    first = cli(*args)
+    assert first.returncode == 0, first.stdout + first.stderr
+    parts = sorted(p.name for p in cache.rglob("records/part-*.parquet"))
+    second = cli(*args)
+    assert second.returncode == 0, second.stdout + second.stderr
+    return {"out": out, "cache": cache, "first": first, "second": second, "parts": parts}
+
+
+def test_one_command_gives_a_card_and_one_summary_line(evaluated: dict) -> None:
+    out, first = evaluated["out"], evaluated["first"]
+    for f in ("scorecard.md", "scorecard.html", "scorecard.json", "scorecard.png"):
+        assert (out / f).stat().st_size > 500, f
+    assert "Traceback" not in first.stderr
+    last = first.stdout.strip().splitlines()[-1]
+    assert SUMMARY.match(last), last
+    card = json.loads((out / "scorecard.json").read_text())
+    assert card["summary"] == last
+    html = (out / "scorecard.html").read_text()
+    assert "data:image/png;base64" in html and last in html
+
+
+def test_the_card_names_what_makes_it_comparable(evaluated: dict) -> None:
+    import hashlib
+
+    from pathbench import __version__
+    from pathbench.results.store import code_digest
+    from pathbench.studies.suites import load_suite
+
+    card = json.loads((evaluated["out"] / "scorecard.json").read_text())
+    ident, suite = card["identity"], load_suite(TINY)
+    assert ident["suite"] == suite.version and ident["suite_digest"] == suite.digest
+    assert ident["pathbench"] == __version__ and ident["code"] == code_digest()
+    assert ident["plugin_digest"] == hashlib.sha256(PLUGIN.read_bytes()).hexdigest()[:16]
+    assert card["suite"]["trackers"] == ["stanley", "pure_pursuit"]
+    assert card["suite"]["budget"] == 10 and card["suite"]["replicates"] == 2
+
+
+def test_the_card_holds_gains_convergence_ranks_and_cost(evaluated: dict) -> None:
+    card = json.loads((evaluated["out"] / "scorecard.json").read_text())
+    tun = card["tuning"]
+    assert set(tun["gains"]) == {"k", "d", "k_ff"}
+    assert [r["seed"] for r in tun["replicates"]] == [0, 1]
+    assert tun["objective"] == min(r["objective"] for r in tun["replicates"])
+    assert all(r["evaluations"] == 10 for r in tun["replicates"])
+    ranking = [r["tracker"] for r in card["objective_ranking"]]
+    assert sorted(ranking) == ["pure_pursuit", "pure_pursuit_ff", "stanley"]
+    js = [r["objective"] for r in card["objective_ranking"]]
+    assert js == sorted(js)
+    cells = card["cells"]
+    assert [(c["scenario"], c["cell"]) for c in cells] == [
+        ("tracking", "arc_18m 15"),
+        ("tracking", "arc_18m 30"),
+        ("recovery", "arc_18m 15"),
+        ("recovery", "arc_18m 30"),
+    ]
+    axes = [
+        "nominal",
+        "perturbed cars",
+        "replicates (2)",
+        "true state: all axes",
+        "EKF, no GNSS",
+        "overall",
+    ]
+    assert card["axes"] == {"tracking": axes, "recovery": axes}  # the order of the columns
+    assert all(set(c["verdicts"]) == set(axes) for c in cells)
+    assert all(c["of"] == 3 and 1 <= c["place"] <= 3 for c in cells)
+    assert sum(card["tally"]["tracking"].values()) == 2
+    cost = {r["tracker"]: r for r in card["compute"]}
+    assert cost["pure_pursuit_ff"]["loop"] == "Python" and cost["stanley"]["loop"] == "compiled"
+    assert all(r["mean [µs]"] > 0 and r["runs"] == 4 for r in card["compute"])
+
+
+def test_the_second_call_reuses_the_builtins_and_runs_nothing(evaluated: dict) -> None:
+    first, second = evaluated["first"].stdout, evaluated["second"].stdout
+    assert "not in the cache yet" in first and "taken from the cache" not in first
+    assert "taken from the cache" in second and "not in the cache yet" not in second
+    assert "starting" not in second  # no pool: no job ran
+    parts = sorted(p.name for p in evaluated["cache"].rglob("records/part-*.parquet"))
+    assert parts == evaluated["parts"]
+    a = json.loads((evaluated["out"] / "scorecard.json").read_text())
+    assert a["identity"]["builtins_reused"] is True
+
+
+def test_the_card_judges_as_one_study_of_every_tracker_would(evaluated: dict, tmp_path) -> None:
+    """The built-ins' and the plugin's folders, judged together, give every verdict a study
+    of the three trackers at once gives (the same jobs: each tracker is tuned alone)."""
+    from pathbench.campaign.files import load_with_includes, located
+    from pathbench.studies.robust import held_out_axes, robustness_table
+    from pathbench.studies.study import study_from
+    from pathbench.studies.study_run import run_study
+    from pathbench.studies.summary import read_summary
+
+    raw = load_with_includes(TINY)
+    trackers = located(raw["trackers"], {**raw["trackers"], "pure_pursuit_ff": {}})
+    study = study_from(located(raw, {**raw, "trackers": trackers, "plugins": [str(PLUGIN)]}), TINY)
+    run_study(study, tmp_path, executor="process", workers=2)
+    df = pd.read_parquet(tmp_path / "metrics.parquet")
+    reps = pd.read_parquet(tmp_path / "replicates" / "metrics.parquet")
+    cond = pd.read_parquet(tmp_path / "conditions" / "ekf-no-gnss" / "metrics.parquet")
+    st = read_summary(tmp_path)
+    gains = {t: [r["gains"] for r in v] for t, v in st["replicates"].items()}
+    card = json.loads((evaluated["out"] / "scorecard.json").read_text())
+    for scen, metric in (("tracking", "rms_cte"), ("recovery", "recovery_distance")):
+        axes, cells = held_out_axes(df, reps, [("EKF, no GNSS", "localisation", cond)], gains, scen)
+        _, verdicts = robustness_table(axes, cells, metric, 0.05)
+        mine = {c["cell"]: c["verdicts"] for c in card["cells"] if c["scenario"] == scen}
+        assert mine == {k: {a: v.label for a, v in per.items()} for k, per in verdicts.items()}
+
+
+def test_an_edited_plugin_is_tuned_again(tmp_path) -> None:
+    """The plugin's records carry its digest: an edit reruns its jobs, the built-ins stay."""
+    cache = tmp_path / "cache"
+    plugin = tmp_path / "pp_ff.py"
+    src = PLUGIN.read_text().replace('"pure_pursuit_ff"', '"pp_ff"')
+    plugin.write_text(src)
+    args = ["evaluate", plugin, "--suite", TINY, "--out", tmp_path / "card", "--cache", cache]
+    assert cli(*args).returncode == 0
+    plugin.write_text(src.replace("default=2.0,", "default=2.5,"))  # the start point of d
+    again = cli(*args)
+    assert again.returncode == 0, again.stderr
+    assert "taken from the cache" in again.stdout
+    assert "0 jobs to run" not in again.stdout and "starting" in again.stdout
+    card = json.loads((tmp_path / "card" / "scorecard.json").read_text())
+    assert card["identity"]["plugin_digest"] != ""
+
+
+BAD_PLUGINS = {
+    "no_bounds": (
+        """
+        from dataclasses import dataclass
+        from pathbench.control.trackers.base import TRACKERS, Tracker
+
+        @TRACKERS.register("untunable")
+        class Untunable(Tracker):
+            @dataclass(frozen=True)
+            class Params:
+                k: float = 1.0
+
+            def steer(self, obs, path):
+                return -self.params.k * self.project(obs.x, obs.y, path).cte
+        """,
+        r"untunable_\w+\.py:7: untunable\.Params: tracker 'untunable' declares no search range "
+        r"for its gains \(k\): .* \(add metadata=\{\"tune\": \(low, high\)\}",
+    ),
+    "no_params": (
+        """
+        from pathbench.control.trackers.base import TRACKERS, Tracker
+
+        @TRACKERS.register("paramless")
+        class Paramless(Tracker):
+            def steer(self, obs, path):
+                return 0.0
+        """,
+        r"paramless_\w+\.py:4: paramless\.Params: tracker 'paramless' has no Params dataclass",
+    ),
+    "no_tracker": ("x = 1\n", r"\.py:1: registers no tracker \(decorate a Tracker subclass"),
+    "syntax": ("def (:\n", r"\.py: plugin failed to load: SyntaxError"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_PLUGINS))
+def test_a_plugin_the_protocol_cannot_tune_is_refused_in_one_located_line(case, tmp_path):
+    source, expect = BAD_PLUGINS[case]
+    name = {"no_bounds": "untunable", "no_params": "paramless"}.get(case, case)
+    f = tmp_path / f"{name}_{case}.py"
+    f.write_text(textwrap.dedent(source).lstrip("\n"))
+    out = cli("evaluate", f, "--suite", TINY, "--out", tmp_path / "o", "--cache", tmp_path / "c")
+    assert out.returncode == 2, out.stdout + out.stderr
+    assert "Traceback" not in out.stderr
+    line = out.stderr.strip()
+    assert "\n" not in line
+    assert re.search(expect, line), line
+    assert not (tmp_path / "c").exists()  # refused before anything ran
+
+
+def test_bad_options_are_refused_in_one_line(tmp_path) -> None:
+    out = cli("evaluate", PLUGIN, "--suite", "standrad")
+    assert out.returncode == 2 and "unknown suite 'standrad' (did you mean" in out.stderr
+    out = cli("evaluate", PLUGIN, "--suite", TINY, "--budget", "7")
+    assert out.returncode == 2 and "--budget: must be a whole number of generations" in out.stderr
+    out = cli("evaluate", PLUGIN, "--suite", TINY, "--tracker", "pure_pursuit_f")
+    assert out.returncode == 2 and "no tracker 'pure_pursuit_f' in this file" in out.stderr
+    out = cli("evaluate", tmp_path / "missing.py", "--suite", TINY)
+    assert out.returncode == 2 and "plugin file not found" in out.stderr
+
+
+def test_a_plugin_named_like_a_suite_label_is_refused() -> None:
+    from pathbench.studies.evaluate import plugin_tracker
+    from pathbench.studies.suites import load_suite
+
+    suite = load_suite("quick")
+    src = PLUGIN.read_text().replace('"pure_pursuit_ff"', '"mpc_dynamic"')
+    f = Path(os.environ.get("TMPDIR", "/tmp")) / f"label_clash_{os.getpid()}.py"
+    f.write_text(src)
+    try:
+        with pytest.raises(ConfigError, match="has the name of a built-in of suite quick-v1"):
+            plugin_tracker(f, None, suite)
+    finally:
+        f.unlink()
