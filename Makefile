@@ -25,7 +25,8 @@ lock:
 
 ## the main job: the paper's campaigns (lateral, longitudinal, robustness), the fair
 ## comparison study in brief (compare_quick: every axis of a verdict on fewer cells), their
-## reports; all resumable. The full studies, whose verdicts the README's headline gives,
+## reports, and the example plugin's score card on the quick suite (the suite's built-ins
+## computed once into the user's pathbench cache, then reused); all resumable. The full studies, whose verdicts the README's headline gives,
 ## are make study-full.
 ## --force: after the campaigns or pathbench change, the folders are brought up to date
 ## (results whose job ids still match and that this code made are kept, the rest run)
@@ -46,17 +47,22 @@ run: install
 	    --out results/analyze/$$t || exit 1; done
 	$(PB) study campaigns/compare_quick.yaml --out results/compare_quick
 	$(PB) report results/compare_quick
+	rm -rf results/evaluate/quick  # the card's time is then a later call's: the plugin alone
+	$(PB) evaluate examples/starter/pure_pursuit_ff.py --suite quick --out results/evaluate/quick
 	@$(PY) tools/run_time.py results/.run_started results/run.json compare_quick
 
 ## the full comparison studies (the README's headline): every tracker tuned three times on
 ## the e2o and on CommonRoad's vehicle 2, held-out nominal, perturbed, with every replicate's
-## gains, on the EKF (5 seeds, with and without GNSS) and on CommonRoad's multi-body model
+## gains, on the EKF (5 seeds, with and without GNSS) and on CommonRoad's multi-body model;
+## then the example plugin's score card on the standard suite
 study-full: install
 	@mkdir -p results && date +%s > results/.study_started
 	$(PB) study campaigns/compare.yaml --out results/compare
 	$(PB) report results/compare
 	$(PB) study campaigns/compare_bmw320i.yaml --out results/compare_bmw320i
 	$(PB) report results/compare_bmw320i
+	rm -rf results/evaluate/standard
+	$(PB) evaluate examples/starter/pure_pursuit_ff.py --suite standard --out results/evaluate/standard
 	@$(PY) tools/run_time.py results/.study_started results/study_full.json compare compare_bmw320i
 
 ## the matched baselines of the longitudinal campaign (PIDs tuned to the adaptive

@@ -245,3 +245,18 @@ def test_a_plugin_named_like_a_suite_label_is_refused() -> None:
             plugin_tracker(f, None, suite)
     finally:
         f.unlink()
+
+
+def test_the_tutorials_refusal_is_the_programs(tmp_path) -> None:
+    """docs/tutorial.md prints the refusal of a tracker without search ranges: it is the
+    line the program prints for such a file (its Params class on line 7)."""
+    doc = (ROOT / "docs" / "tutorial.md").read_text(encoding="utf-8")
+    shown = re.search(r"^pathbench: error: my_law\.py:7: .*$", doc, re.M).group(0)
+    src = textwrap.dedent(BAD_PLUGINS["no_bounds"][0]).lstrip("\n")
+    (tmp_path / "my_law.py").write_text(src.replace("untunable", "my_law"))
+    out = subprocess.run(
+        [sys.executable, "-m", "pathbench", "evaluate", "my_law.py", "--suite", str(TINY)],
+        capture_output=True, text=True, timeout=300, cwd=tmp_path,
+    )  # fmt: skip
+    assert out.returncode == 2
+    assert out.stderr.strip() == shown

@@ -2,7 +2,8 @@
 
 ``python tools/update_readme.py`` fills every generated block of README.md and the pages
 of docs/, wherever its markers are: the README's headline and the findings page (cut from
-make run's reports), the durations of make run and make test (results/run.json,
+make run's reports), the example plugin's score cards (results/evaluate/), the durations
+of make run and make test (results/run.json,
 results/test.json), the speed table (make bench's results/bench.json) and the campaigns'
 job counts; it copies the figures the pages show into docs/. ``--check`` (``make
 readme-check``, the developers' check before a commit) writes nothing and exits 1 naming
@@ -68,6 +69,11 @@ def blocks(root: Path) -> list[tuple[str, tuple[str, str], Callable[[], str]]]:
         if (res / file).is_file():
             record = json.loads((res / file).read_text(encoding="utf-8"))
             out.append((name, marks, lambda t=text, r=record, m=marks: m[0] + t(r) + m[1]))
+    cards = [res / f"evaluate/{s}/scorecard.json" for s in ("quick", "standard")]
+    cards = [c for c in cards if c.is_file()]
+    if cards:  # the example plugin's score cards (make run: quick; make study-full: standard)
+        out.append(("score cards (results/evaluate/*/scorecard.json)",
+                    (rd.CARD_START, rd.CARD_END), lambda: rd.scorecard_block(cards)))  # fmt: skip
     speed = speed_table.block_from(root)
     if speed is not None:  # the speed table, from make bench's results/bench.json
         out.append(("speed table (results/bench.json)",

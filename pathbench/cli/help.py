@@ -41,6 +41,9 @@ EXAMPLES: dict[str, tuple[str, ...]] = {
              "pathbench tune campaigns/smoke.yaml --tracker stanley --budget 10 "
              "--out results/smoke-de"),
     "study": ("pathbench study campaigns/compare_smoke.yaml --out results/compare-smoke",),
+    "evaluate": ("pathbench evaluate my_tracker.py",
+                 "pathbench evaluate my_bench/pure_pursuit_ff.py --suite my_bench/tiny_suite.yaml",
+                 "pathbench evaluate my_tracker.py --suite quick --tracker mine -j 4"),
     "identify": ("pathbench identify --out results/identify-square",
                  "pathbench identify --input square,sine --out results/identify-both",
                  "pathbench identify --csv drive.csv --vehicle e2o"),

@@ -31,11 +31,13 @@ def against_best(
     axes: Any = None,
 ) -> Figure:
     """One horizontal bar pair per cell: ``tracker``'s nominal value (coloured by its
-    outcome) above the best built-in's (grey, named at its end); a run that did not finish
-    is drawn as a hatched bar to the panel's edge and says so.
+    outcome with the true state, ``true_state``) above the best built-in's (grey, named at
+    its end); a run that did not finish is drawn as a hatched bar to the panel's edge and
+    says so; each cell's label gives both outcomes (true state / every condition).
 
     ``panels``: scenario → cells, each a mapping with ``cell``, ``metric``, ``value``,
-    ``best_builtin``, ``best_value`` and ``outcome``; ``units``: metric → unit.
+    ``best_builtin``, ``best_value``, ``outcome`` and ``true_state``; ``units``: metric →
+    unit.
     """
     names = [k for k, v in panels.items() if v]
     n = max(len(names), 1)
@@ -64,7 +66,7 @@ def _panel(
     y = np.arange(len(cells))[::-1] * 1.0
     for yi, c in zip(y, cells, strict=True):
         for dy, value, colour, label in (
-            (0.18, c["value"], COLOURS.get(c["outcome"], "#999999"), tracker),
+            (0.18, c["value"], COLOURS.get(c.get("true_state") or c["outcome"], "#999"), tracker),
             (-0.18, c["best_value"], BUILTIN, c["best_builtin"]),
         ):
             lost = not math.isfinite(value)
@@ -84,8 +86,15 @@ def _panel(
             ax.text(
                 min(value, edge) if not lost else edge, yi + dy, f" {text}", va="center", fontsize=7
             )
-    ax.set_yticks(y, [f"{c['cell']} ({c['outcome']})" for c in cells], fontsize=8)
+    labels = [
+        f"{c['cell']} ({c.get('true_state') or c['outcome']} / {c['outcome']})" for c in cells
+    ]
+    ax.set_yticks(y, labels, fontsize=8)
     ax.set_xlim(0, edge * 1.45)
     ax.set_xlabel(f"{metric} [{units.get(metric, '-')}] (lower is better)")
-    ax.set_title(f"{scen}: {tracker}'s bar coloured by its outcome over every axis", fontsize=9)
+    ax.set_title(
+        f"{scen}: {tracker}'s bar coloured by its outcome with the true state "
+        "(label: true state / every condition)",
+        fontsize=9,
+    )
     ax.grid(axis="x", alpha=0.3)

@@ -13,7 +13,7 @@ import pandas as pd
 from pathbench.plots import scorecard as plots_card
 from pathbench.report.document import Document
 from pathbench.results.files import write_json
-from pathbench.studies.scorecard import ScoreCard
+from pathbench.studies.scorecard import ScoreCard, counts_text
 
 
 def _v(x: Any) -> str:
@@ -41,12 +41,19 @@ def write_card(card: ScoreCard, dest: FsPath) -> list[FsPath]:
     _tuning(doc, card)
     rank = pd.DataFrame(card.objective_ranking)
     rank.insert(0, "place", range(1, len(rank) + 1))
-    rank["objective"] = [_v(x) for x in rank["objective"]]
+    js = [math.inf if x is None else float(x) for x in rank["objective"]]
+    rank["objective"] = [_v(x) for x in js]
+    rank["× the best (e^ΔJ)"] = [
+        f"{math.exp(j - js[0]):.3f}" if math.isfinite(j) and math.isfinite(js[0]) else "-"
+        for j in js
+    ]
     doc.table(
         "Place by the tuning objective",
         rank.set_index("place"),
         "Each tracker's J at its tuned gains on the training runs (the same runs and "
-        "objective for all; lower is better).",
+        "objective for all; lower is better). J is a mean of logarithms, so a difference ΔJ "
+        "is a factor e^ΔJ on the geometric mean of the objective's product; the place is the "
+        "order of J on the training runs, not a held-out verdict (the cells below are).",
     )
     for scen in card.tally:
         _cells(doc, card, scen)
@@ -57,8 +64,9 @@ def write_card(card: ScoreCard, dest: FsPath) -> list[FsPath]:
             "scorecard",
             plots_card.against_best(panels, card.tracker, units),
             f"{card.tracker}'s nominal value in each held-out cell (coloured by its outcome "
-            "over every axis: green win, blue tie, red loss, yellow depends on the axis) "
-            "against the best built-in's (grey)",
+            "with the true state: green win, blue tie, red loss, yellow depends on the axis; "
+            "each label gives it and the outcome under every condition) against the best "
+            "built-in's (grey)",
         )
     comp = pd.DataFrame(card.compute)
     if len(comp):
@@ -137,19 +145,21 @@ def _cells(doc: Document, card: ScoreCard, scen: str) -> None:
                 "place (nominal)": f"{c.place} of {c.of}",
                 "best built-in": f"{c.best_builtin} {_v(c.best_value)}",
                 **c.verdicts,
+                "outcome, true state": c.true_state,
                 "outcome": c.outcome,
             }
         )
-    t = card.tally[scen]
+    t, ts = card.tally[scen], card.tally_true_state.get(scen, card.tally[scen])
     metric = next(c.metric for c in card.cells if c.scenario == scen)
     doc.table(
         f"Held-out cells, {scen} (by {metric})",
         pd.DataFrame(rows).set_index("cell"),
-        f"{t['win']} wins, {t['tie']} ties, {t['loss']} losses"
-        + "".join(f", {t[k]} {k}" for k in ("depends", "incomplete", "none finished") if t[k])
-        + f" of {sum(t.values())} cells. Each axis's verdict is the one tie rule over every "
-        "tracker's rows along it; outcome is the overall verdict seen from "
-        f"{card.tracker}: win, tie (it shares the best place), depends (best along some "
-        "axes only), incomplete (an axis lacks rows), none finished, or loss. ∞ (lost): the "
-        "run did not finish, or never reached what the metric measures.",
+        f"Of {sum(t.values())} cells: {counts_text(t)} under every condition; "
+        f"{counts_text(ts)} with the true state. Each axis's verdict is the one tie rule "
+        f"over every tracker's rows along it; an outcome is a verdict seen from "
+        f"{card.tracker} (**outcome**: the overall verdict, every axis; **outcome, true "
+        "state**: every axis but the estimators'): win, tie (it shares the best place), "
+        "depends (best along some axes only), incomplete (an axis lacks rows), none "
+        "finished, or loss. ∞ (lost): the run did not finish, or never reached what the "
+        "metric measures.",
     )

@@ -27,10 +27,13 @@ from pathbench.results.files import (
 from pathbench.results.records import Record
 
 #: source that cannot change a job's result: the report, figures, command line, starter
-#: files, and the judging of made results (tie rule, claims, robustness, study reference)
+#: files, the judging of made results (tie rule, claims, robustness, study reference, the
+#: score card), the evaluation's orchestration (what it runs is in the jobs' specs) and the
+#: stepping API (simulate does not use it)
 PRESENTATION = (
     "report/", "plots/", "cli/", "__main__.py", "campaign/starter.py", "studies/verdicts.py",
-    "studies/claims.py", "studies/robust.py", "studies/reference.py",
+    "studies/claims.py", "studies/robust.py", "studies/reference.py", "studies/scorecard.py",
+    "studies/evaluate.py", "studies/suites.py", "sim/controller.py",
 )  # fmt: skip
 
 

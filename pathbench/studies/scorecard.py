@@ -6,7 +6,9 @@ along every axis the suite measures — nominal, the perturbed cars, each tuning
 replicate's gains, each condition (CommonRoad's model, the EKF) — over the rows of both
 study folders, exactly as a study's own report judges its cells
 (:func:`pathbench.studies.robust.robustness_table`). The plugin's **outcome** in a cell is
-the overall verdict seen from it:
+the overall verdict seen from it (and, apart, the verdict with the true state: every axis
+but the estimators', so that a tie the EKF's noise makes is not read as a tie with a
+perfect state):
 
 * ``win``: it wins along every axis;
 * ``tie``: the overall verdict is a tie it is part of;
@@ -35,7 +37,7 @@ import numpy as np
 import pandas as pd
 
 from pathbench.studies.evaluate import Evaluation
-from pathbench.studies.robust import Verdict, held_out_axes, robustness_table
+from pathbench.studies.robust import TRUE_STATE, Verdict, held_out_axes, robustness_table
 from pathbench.studies.summary import read_summary, tuning_flags
 from pathbench.studies.verdicts import judge
 
@@ -59,7 +61,11 @@ class Cell:
     of: int
     #: axis → the verdict along it (``overall`` last)
     verdicts: dict[str, str]
+    #: the plugin's outcome under every condition (the ``overall`` verdict)
     outcome: str
+    #: its outcome with the true state (every axis but the estimators': the ``true state:
+    #: all axes`` verdict; the overall one when the suite has no estimator)
+    true_state: str = ""
 
 
 @dataclass
@@ -73,7 +79,13 @@ class ScoreCard:
     objective_ranking: list[dict[str, Any]]
     cells: list[Cell]
     compute: list[dict[str, Any]]
+    #: scenario → outcome → cells, under every condition
     tally: dict[str, dict[str, int]] = field(default_factory=dict)
+    #: the same with the true state (equal to ``tally`` without an estimator axis)
+    tally_true_state: dict[str, dict[str, int]] = field(default_factory=dict)
+    #: wall times [s]: the built-ins' study when it was computed, this call's look-up (or
+    #: computation) of it, and the plugin's tuning and test
+    wall: dict[str, float | None] = field(default_factory=dict)
 
     @property
     def objective_place(self) -> int:
@@ -84,13 +96,10 @@ class ScoreCard:
         condition; …; 3rd of 8 by the tuning objective``."""
         parts = []
         for scen, t in self.tally.items():
-            n = sum(t.values())
-            words = [_count(t["win"], "win"), _count(t["tie"], "tie"), _count(t["loss"], "loss")]
-            extra = [f"{t[k]} {k}" for k in OUTCOMES[3:] if t[k]]
+            ts = self.tally_true_state.get(scen, t)
             parts.append(
-                ", ".join(words)
-                + (f" ({', '.join(extra)})" if extra else "")
-                + f" of {n} held-out {scen} cells under every condition"
+                f"{counts_text(t)} of {sum(t.values())} held-out {scen} cells under every condition"
+                + (f" (with the true state: {counts_text(ts)})" if ts != t else "")
             )
         place = f"{_ordinal(self.objective_place)} of {len(self.objective_ranking)}"
         return f"{self.tracker}: " + "; ".join(parts) + f"; {place} by the tuning objective"
@@ -104,6 +113,12 @@ class ScoreCard:
             s: list(next(c.verdicts for c in self.cells if c.scenario == s)) for s in self.tally
         }
         return out
+
+
+def counts_text(t: dict[str, int]) -> str:
+    """``2 wins, 5 ties, 3 losses`` (and ``, 1 depends``, … where there are such cells)."""
+    words = [_count(t["win"], "win"), _count(t["tie"], "tie"), _count(t["loss"], "loss")]
+    return ", ".join(words + [f"{t[k]} {k}" for k in OUTCOMES[3:] if t[k]])
 
 
 def _count(n: int, word: str) -> str:
@@ -157,11 +172,13 @@ def score_card(ev: Evaluation) -> ScoreCard:
     }
     cells: list[Cell] = []
     tally: dict[str, dict[str, int]] = {}
+    truth: dict[str, dict[str, int]] = {}
     for scen, metric in st.rank_by.items():
         got = _cells(ev.plugin.tracker, main, reps, conds, gains, scen, metric, st.margin)
         if got:
             cells += got
             tally[scen] = {k: sum(c.outcome == k for c in got) for k in OUTCOMES}
+            truth[scen] = {k: sum(c.true_state == k for c in got) for k in OUTCOMES}
     return ScoreCard(
         ev.plugin.tracker,
         _identity(ev),
@@ -174,6 +191,12 @@ def score_card(ev: Evaluation) -> ScoreCard:
         cells,
         _compute(main, ev),
         tally,
+        truth,
+        {
+            "builtins_computed_s": ev.builtins_info.get("wall_s"),
+            "builtins_this_call_s": ev.stages.get("built-ins"),
+            "plugin_s": ev.stages.get("plugin"),
+        },
     )
 
 
@@ -204,6 +227,7 @@ def _cells(tracker, main, reps, conds, gains, scen, metric, margin) -> list[Cell
                 len(values),
                 {axis: v.label for axis, v in per.items()},
                 outcome_of(per["overall"], tracker),
+                outcome_of(per.get(TRUE_STATE, per["overall"]), tracker),
             )
         )
     return out
