@@ -206,30 +206,42 @@ BAD_PLUGINS = {
 }
 
 
+def in_process(capsys: pytest.CaptureFixture, *args: str | Path) -> tuple[int, str]:
+    """``pathbench ARGS`` in this process (the same app and error handling, no start-up):
+    the exit code and stderr."""
+    from pathbench.cli.app import app
+
+    with pytest.raises(SystemExit) as exc:
+        app(args=[str(a) for a in args], prog_name="pathbench")
+    return exc.value.code, capsys.readouterr().err
+
+
 @pytest.mark.parametrize("case", list(BAD_PLUGINS))
-def test_a_plugin_the_protocol_cannot_tune_is_refused_in_one_located_line(case, tmp_path):
+def test_a_plugin_the_protocol_cannot_tune_is_refused_in_one_located_line(case, tmp_path, capsys):
     source, expect = BAD_PLUGINS[case]
     name = {"no_bounds": "untunable", "no_params": "paramless"}.get(case, case)
     f = tmp_path / f"{name}_{case}.py"
     f.write_text(textwrap.dedent(source).lstrip("\n"))
-    out = cli("evaluate", f, "--suite", TINY, "--out", tmp_path / "o", "--cache", tmp_path / "c")
-    assert out.returncode == 2, out.stdout + out.stderr
-    assert "Traceback" not in out.stderr
-    line = out.stderr.strip()
+    code, err = in_process(
+        capsys, "evaluate", f, "--suite", TINY, "--out", tmp_path / "o", "--cache", tmp_path / "c"
+    )
+    assert code == 2, err
+    assert "Traceback" not in err
+    line = err.strip()
     assert "\n" not in line
     assert re.search(expect, line), line
     assert not (tmp_path / "c").exists()  # refused before anything ran
 
 
-def test_bad_options_are_refused_in_one_line(tmp_path) -> None:
-    out = cli("evaluate", PLUGIN, "--suite", "standrad")
-    assert out.returncode == 2 and "unknown suite 'standrad' (did you mean" in out.stderr
-    out = cli("evaluate", PLUGIN, "--suite", TINY, "--budget", "7")
-    assert out.returncode == 2 and "--budget: must be a whole number of generations" in out.stderr
-    out = cli("evaluate", PLUGIN, "--suite", TINY, "--tracker", "pure_pursuit_f")
-    assert out.returncode == 2 and "no tracker 'pure_pursuit_f' in this file" in out.stderr
-    out = cli("evaluate", tmp_path / "missing.py", "--suite", TINY)
-    assert out.returncode == 2 and "plugin file not found" in out.stderr
+def test_bad_options_are_refused_in_one_line(tmp_path, capsys) -> None:
+    code, err = in_process(capsys, "evaluate", PLUGIN, "--suite", "standrad")
+    assert code == 2 and "unknown suite 'standrad' (did you mean" in err
+    code, err = in_process(capsys, "evaluate", PLUGIN, "--suite", TINY, "--budget", "7")
+    assert code == 2 and "--budget: must be a whole number of generations" in err
+    code, err = in_process(capsys, "evaluate", PLUGIN, "--suite", TINY, "--tracker", "pp_f")
+    assert code == 2 and "no tracker 'pp_f' in this file" in err
+    code, err = in_process(capsys, "evaluate", tmp_path / "missing.py", "--suite", TINY)
+    assert code == 2 and "plugin file not found" in err
 
 
 def test_a_plugin_named_like_a_suite_label_is_refused() -> None:

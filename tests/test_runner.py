@@ -64,9 +64,9 @@ trackers:
   exits: {{}}
   hangs: {{}}
   pure_pursuit: {{k: [0.3, 0.5]}}
-job_timeout_s: 2
+job_timeout_s: 3
 """,
-    )
+    )  # 3 s: 2 s was once too short for a Stanley job on a loaded 2-core machine
     c = load_campaign(camp)
     summary = run_campaign(c, tmp_path / "out", workers=2)
     df = pd.read_parquet(tmp_path / "out" / "metrics.parquet").set_index("tracker")
@@ -76,7 +76,7 @@ job_timeout_s: 2
     assert df.loc["exits", "status"] == "failed"
     assert "exit code 13" in df.loc["exits", "reason"]
     assert df.loc["hangs", "status"] == "timeout"
-    assert "wall-clock limit of 2 s" in df.loc["hangs", "reason"]
+    assert "wall-clock limit of 3 s" in df.loc["hangs", "reason"]
     assert summary.exit_code == 3 and len(summary.failures) == 3
     # nothing is lost: every good job has its trace
     for jid in df[df.status == "ok"]["id"]:
