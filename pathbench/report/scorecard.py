@@ -74,9 +74,10 @@ def write_card(card: ScoreCard, dest: FsPath) -> list[FsPath]:
             "Compute cost per control step",
             comp.set_index("tracker"),
             "Median over the nominal held-out runs of each run's mean and 99th-percentile "
-            "time of one control step [µs] on this machine. Built-in laws run in the "
-            "compiled loop, a Python tracker in the Python loop: the times include what "
-            "each loop costs around the law.",
+            "time of one control step [µs] on this machine (the tracker's call alone). A "
+            "law tracker (a LawTracker, built in or a plugin's) runs these runs in the "
+            "compiled loop, any other (MPC, a steer() in Python) in the Python loop: a Python "
+            "call's own overhead is in its times.",
         )
     files = doc.write("both", f"score card of {card.tracker}", stem="scorecard")
     write_json(dest / "scorecard.json", card.to_json())

@@ -12,20 +12,19 @@ Driven with the true state at the control period on pathbench's own plant, it gi
 
 Units and frames (SI throughout):
 
-=================  ==========================================================================
-``t``              time since the start of the run [s]; one ``step`` per control period
-                   (``Controller.dt``), ``t = k · dt``
-``x``, ``y``       the CG's position [m], in the course's frame (the course starts at its
-                   first waypoint, ``Controller.path.position(0)``)
-``yaw``            heading of the car's axis [rad], counter-clockwise from +x, not wrapped
-``vx``, ``vy``     the CG's velocity in the car's frame [m/s]: forward, and to the left
-``yaw_rate``       [rad/s], counter-clockwise positive
-``steer``          the measured road-wheel angle [rad], left positive (before this command)
-returned steer     the commanded road-wheel angle [rad], left positive, within ±max_steer
-returned throttle  normalised throttle/brake in [−1, 1]: +1 the full drive force
-                   (``max_drive_force``, ``max_drive_power``), −1 the full brake force
-                   (``max_brake_force``), as pathbench's powertrain maps it
-=================  ==========================================================================
+* ``t`` [s]: time since the start of the run, one ``step`` per control period
+  (``Controller.dt``): ``t = k · dt``;
+* ``x``, ``y`` [m]: the CG's position in the course's frame (the start is
+  ``Controller.path.position(0)``);
+* ``yaw`` [rad]: heading of the car's axis, counter-clockwise from +x, not wrapped;
+* ``vx``, ``vy`` [m/s]: the CG's velocity in the car's frame, forward and to the left;
+* ``yaw_rate`` [rad/s]: counter-clockwise positive;
+* ``steer`` [rad]: the measured road-wheel angle, left positive (before this command);
+* returned ``steer`` [rad]: the commanded road-wheel angle, left positive, within
+  ±``max_steer``;
+* returned ``throttle`` [-]: throttle/brake in [−1, 1], +1 the full drive force
+  (``max_drive_force``, ``max_drive_power``), −1 the full brake force (``max_brake_force``),
+  as pathbench's powertrain maps it.
 """
 
 from __future__ import annotations

@@ -173,7 +173,8 @@ def builtins_results(
     **study_kwargs: Any,
 ) -> tuple[FsPath, bool, dict[str, Any]]:
     """The suite's built-ins' study folder for this code: reused when its ``suite.json``
-    says it is complete, else run (or resumed) there now. Returns the folder, whether it
+    says it is complete (and its study.json and metrics.parquet are there), else run (or
+    resumed: only what is missing runs) there now. Returns the folder, whether it
     was reused, and its ``suite.json``."""
     from pathbench.results.files import write_json
     from pathbench.results.store import code_digest, now_iso
@@ -183,7 +184,8 @@ def builtins_results(
     marker = folder / "suite.json"
     info = _read_json(marker)
     code = code_digest()
-    if info.get("digest") == suite.digest and info.get("code") == code:
+    whole = all((folder / f).is_file() for f in ("study.json", "metrics.parquet"))
+    if info.get("digest") == suite.digest and info.get("code") == code and whole:
         if on_stage:
             on_stage(
                 f"the built-ins of {suite.version}: taken from the cache {folder} "

@@ -22,8 +22,9 @@ perfect state):
 Its place by the tuning objective is its J on the training set (the same objective and
 runs for every tracker) among the built-ins' tuned J. The compute cost is the median over
 the nominal held-out runs of each tracker's mean and 99th-percentile time of one control
-step (``ctrl_ms_mean``, ``ctrl_ms_p99``); a built-in law runs in the compiled loop, a
-Python tracker in the Python loop, and the table says which.
+step (``ctrl_ms_mean``, ``ctrl_ms_p99``); a law tracker (built in or a plugin's
+``LawTracker``) runs those runs in the compiled loop, any other tracker (MPC, a plugin's
+``steer`` in Python) in the Python loop, and the table says which.
 """
 
 from __future__ import annotations
@@ -294,7 +295,9 @@ def _compute(main: pd.DataFrame, ev: Evaluation) -> list[dict[str, Any]]:
     out = []
     for trk, g in rows.groupby("tracker", sort=False):
         cls = TRACKERS.get(names.get(str(trk), str(trk)))
-        compiled = issubclass(cls, LawTracker) and cls.__module__.startswith("pathbench.")
+        # as loop_kernel.supported: a law tracker (built in or a plugin's) whose steer is
+        # the law's runs its plain runs (these: true state, pathbench's bicycle) compiled
+        compiled = issubclass(cls, LawTracker) and cls.steer is LawTracker.steer
         out.append(
             {
                 "tracker": str(trk),
