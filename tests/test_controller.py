@@ -83,8 +83,8 @@ def test_a_speed_profile_by_distance_is_looked_up_at_the_cg_reached():
     """A curvature profile gives v_ref by the arc length reached, as simulate's loop does."""
     prof = ("curvature", {"a_lat_max": 2.0})
     spec = RunSpec.create(course="circle", speed_kmh=40, tracker="stanley", profile=prof)
-    ctrl = pb.Controller(tracker="stanley", course="circle", speed_kmh=40, profile=prof)
-    mine, tr = own_loop(ctrl, spec), simulate(spec).trace
+    ctrl = pb.Controller(tracker="stanley", course="circle", speed_kmh=40, profile=dict([prof]))
+    mine, tr = own_loop(ctrl, spec), simulate(spec).trace  # the campaign's form of a profile
     np.testing.assert_array_equal(mine["v_ref"], tr["v_ref"])
     np.testing.assert_array_equal(mine["throttle"], tr["throttle"])
     assert mine["v_ref"].max() < 40 / 3.6 - 1.0  # the profile slows the car on the circle

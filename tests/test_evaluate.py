@@ -22,9 +22,9 @@ STARTER = ROOT / "examples" / "starter"
 PLUGIN = STARTER / "pure_pursuit_ff.py"
 TINY = STARTER / "tiny_suite.yaml"
 SUMMARY = re.compile(
-    r"^pure_pursuit_ff: (\d+) wins?, (\d+) ties?, (\d+) loss(es)?.* of 2 held-out tracking "
-    r"cells under every condition; .* of 2 held-out recovery cells under every condition; "
-    r"(\d)(st|nd|rd) of 3 by the tuning objective$",
+    r"^pure_pursuit_ff: \d+ wins?, \d+ ties?, \d+ loss(es)?.* of 2 held-out tracking cells .*; "
+    r"\d+ wins?, .* of 2 held-out recovery cells .*; (tied )?\d(st|nd|rd) of 3 by the tuning "
+    r"objective$",
     re.M,
 )
 
@@ -111,7 +111,7 @@ def test_the_card_holds_gains_convergence_ranks_and_cost(evaluated: dict) -> Non
     ]
     assert card["axes"] == {"tracking": axes, "recovery": axes}  # the order of the columns
     assert all(set(c["verdicts"]) == set(axes) for c in cells)
-    assert all(c["of"] == 3 and 1 <= c["place"] <= 3 for c in cells)
+    assert all(c["of"] == 3 and 0 <= c["place"] <= 3 for c in cells)  # 0: nobody ranked
     assert sum(card["tally"]["tracking"].values()) == 2
     cost = {r["tracker"]: r for r in card["compute"]}
     assert cost["pure_pursuit_ff"]["loop"] == "Python" and cost["stanley"]["loop"] == "compiled"
@@ -202,7 +202,7 @@ BAD_PLUGINS = {
         r"paramless_\w+\.py:4: paramless\.Params: tracker 'paramless' has no Params dataclass",
     ),
     "no_tracker": ("x = 1\n", r"\.py:1: registers no tracker \(decorate a Tracker subclass"),
-    "syntax": ("def (:\n", r"\.py: plugin failed to load: SyntaxError"),
+    "syntax": ("def (:\n", r"\.py:1: plugin failed to load: SyntaxError: invalid syntax$"),
 }
 
 

@@ -80,5 +80,22 @@ def test_the_cache_folder_changes_with_the_code(monkeypatch, tmp_path) -> None:
     a = suites.cache_folder(s, tmp_path)
     monkeypatch.setattr(store, "code_digest", lambda root=None: "0123456789ab")
     b = suites.cache_folder(s, tmp_path)
-    assert a != b and b.name == f"{s.digest[:12]}-0123456789ab"
+    assert a != b and b.name == f"{s.digest[:12]}-{s.jobs_digest[:8]}-0123456789ab"
     assert a.parent == b.parent == tmp_path / "quick-v1"
+
+
+def test_a_course_file_edited_under_its_name_is_another_cache_folder(tmp_path) -> None:
+    """The suite file names a course file; its content changes, its name does not: the
+    suite digest stays, the jobs digest (the runs' ids) and so the cache folder change."""
+    tiny = (ROOT / "examples" / "starter" / "tiny_suite.yaml").read_text()
+    course = tmp_path / "my_arc.yaml"
+    course.write_text("kind: circle\nname: my_arc\nradius: 18\nlaps: 0.15\n")
+    f = tmp_path / "suite.yaml"
+    f.write_text(
+        tiny.replace("{kind: circle, name: arc_18m, radius: 18, laps: 0.6}", "my_arc.yaml")
+    )
+    a = suites.load_suite(f)
+    course.write_text("kind: circle\nname: my_arc\nradius: 60\nlaps: 0.15\n")
+    b = suites.load_suite(f)
+    assert a.digest == b.digest and a.jobs_digest != b.jobs_digest
+    assert suites.cache_folder(a, tmp_path) != suites.cache_folder(b, tmp_path)

@@ -9,8 +9,9 @@ nothing of pathbench's simulator. The loop is the user's:
 * every control period (``ctrl.dt``, 20 ms) it reads the state the way a car's
   localisation would give it (CG position, yaw, body-frame velocities, yaw rate, the
   measured road-wheel angle) and calls ``ctrl.step(observation) -> (steer, throttle)``;
-* its own actuators turn the commands into the model's inputs: a steering velocity that
-  reaches the commanded angle within one period (the model's own rate limits apply), and a
+* its own actuators turn the commands into the model's inputs: a constant steering velocity
+  over the period that reaches the commanded angle at its end (the model's own rate limits
+  apply), and a
   longitudinal acceleration of ``throttle`` times the car's full drive or brake force over
   its mass (:class:`pathbench.VehicleParams`: ``max_drive_force``, ``max_brake_force``);
 * it records the drive as a CSV of ``t, x, y, yaw, v, steer`` that ``pathbench score``
@@ -94,8 +95,8 @@ def drive(
         )
         force = car.max_drive_force if throttle >= 0 else car.max_brake_force
         accel = throttle * force / car.mass
+        steer_rate = (steer - state[DELTA]) / ctrl.dt  # the commanded angle in one period
         for _ in range(n_sub):
-            steer_rate = (steer - state[DELTA]) / ctrl.dt
             state = rk4(vehicle_dynamics_mb, state, [steer_rate, accel], p, SUB_DT)
         t = round(t + ctrl.dt, 9)
     return rows

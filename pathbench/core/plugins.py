@@ -64,6 +64,20 @@ def load_plugin(plugin: PluginSource) -> None:
         exec(compile(source, name, "exec"), module.__dict__)
     except Exception as exc:
         del sys.modules[mod_name]
+        if isinstance(exc, SyntaxError):  # its own line, and the message without the file
+            raise ConfigError(
+                f"plugin failed to load: SyntaxError: {exc.msg}", file=name, line=exc.lineno
+            ) from None
         raise ConfigError(
-            f"plugin failed to load: {type(exc).__name__}: {exc}", file=name
+            f"plugin failed to load: {type(exc).__name__}: {exc}",
+            file=name,
+            line=_line_in(exc, name),
         ) from None
+
+
+def _line_in(exc: BaseException, file: str) -> int | None:
+    """The line of ``file`` that raised ``exc`` (its innermost frame there)."""
+    import traceback
+
+    frames = [f for f in traceback.extract_tb(exc.__traceback__) if f.filename == file]
+    return frames[-1].lineno if frames else None

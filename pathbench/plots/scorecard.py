@@ -30,10 +30,11 @@ def against_best(
     units: Mapping[str, str],
     axes: Any = None,
 ) -> Figure:
-    """One horizontal bar pair per cell: ``tracker``'s nominal value (coloured by its
-    outcome with the true state, ``true_state``) above the best built-in's (grey, named at
-    its end); a run that did not finish is drawn as a hatched bar to the panel's edge and
-    says so; each cell's label gives both outcomes (true state / every condition).
+    """One horizontal bar pair per cell on a logarithmic axis: ``tracker``'s nominal value
+    (coloured by its outcome with the true state, ``true_state``) above the best built-in's
+    (grey, named at its end); a lost run (did not finish, or never reached what the metric
+    measures) has no bar but a cross and the word; each cell's label gives both outcomes
+    (true state / every condition), the legend the colours.
 
     ``panels``: scenario → cells, each a mapping with ``cell``, ``metric``, ``value``,
     ``best_builtin``, ``best_value``, ``outcome`` and ``true_state``; ``units``: metric →
@@ -60,41 +61,44 @@ def against_best(
 def _panel(
     ax: Any, scen: str, cells: Sequence[Mapping[str, Any]], tracker: str, units: Mapping[str, str]
 ) -> None:
+    """One scenario's cells on a logarithmic axis (values of one cell can be 100× apart); a
+    lost run has no bar, only a cross at the axis's start and the word."""
+    from matplotlib.patches import Patch
+
     metric = cells[0]["metric"]
-    finite = [v for c in cells for v in (c["value"], c["best_value"]) if math.isfinite(v)]
-    edge = 1.15 * max(finite) if finite else 1.0
+    finite = [v for c in cells for v in (c["value"], c["best_value"]) if math.isfinite(v) and v > 0]
+    lo, hi = (min(finite), max(finite)) if finite else (1e-3, 1.0)
+    left = lo / 3.0
     y = np.arange(len(cells))[::-1] * 1.0
     for yi, c in zip(y, cells, strict=True):
-        for dy, value, colour, label in (
-            (0.18, c["value"], COLOURS.get(c.get("true_state") or c["outcome"], "#999"), tracker),
+        colour = COLOURS.get(c.get("true_state") or c["outcome"], "#999999")
+        for dy, value, col, label in (
+            (0.18, c["value"], colour, tracker),
             (-0.18, c["best_value"], BUILTIN, c["best_builtin"]),
         ):
-            lost = not math.isfinite(value)
-            ax.barh(
-                yi + dy,
-                edge if lost else value,
-                height=0.34,
-                color=colour,
-                hatch="//" if lost else None,
-                edgecolor="white" if not lost else "black",
-            )
-            text = (
-                f"{label}: lost (did not finish or never reached it)"
-                if lost
-                else (f"{label} {value:.3g}")
-            )
-            ax.text(
-                min(value, edge) if not lost else edge, yi + dy, f" {text}", va="center", fontsize=7
-            )
+            if label == "-":
+                ax.text(left, yi + dy, "  no built-in ranked", va="center", fontsize=7)
+                continue
+            if not math.isfinite(value):
+                ax.plot([left * 1.15], [yi + dy], marker="x", color=col, ms=6, mew=2)
+                ax.text(left * 1.3, yi + dy, f" {label}: lost", va="center", fontsize=7)
+                continue
+            v = max(value, left)
+            ax.barh(yi + dy, v - left, left=left, height=0.34, color=col, edgecolor="white")
+            ax.text(v, yi + dy, f" {label} {value:.3g}", va="center", fontsize=7)
     labels = [
         f"{c['cell']} ({c.get('true_state') or c['outcome']} / {c['outcome']})" for c in cells
     ]
     ax.set_yticks(y, labels, fontsize=8)
-    ax.set_xlim(0, edge * 1.45)
-    ax.set_xlabel(f"{metric} [{units.get(metric, '-')}] (lower is better)")
-    ax.set_title(
-        f"{scen}: {tracker}'s bar coloured by its outcome with the true state "
-        "(label: true state / every condition)",
-        fontsize=9,
-    )
-    ax.grid(axis="x", alpha=0.3)
+    ax.set_xscale("log")
+    ax.set_xlim(left, hi * 40.0)  # room for the labels and the legend on the right
+    ax.set_ylim(-0.6, len(cells) - 0.4)
+    ax.set_xlabel(f"{metric} [{units.get(metric, '-')}], log scale (lower is better)")
+    ax.set_title(f"{scen}: label = outcome with the true state / under every condition", fontsize=9)
+    ax.grid(axis="x", alpha=0.3, which="both")
+    shown = dict.fromkeys(c.get("true_state") or c["outcome"] for c in cells)
+    handles = [
+        Patch(color=COLOURS.get(k, "#999999"), label=f"{tracker}: {k} (true state)") for k in shown
+    ]
+    handles.append(Patch(color=BUILTIN, label="the best built-in"))
+    ax.legend(handles=handles, fontsize=7, loc="center right", framealpha=0.9)

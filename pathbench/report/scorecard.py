@@ -39,24 +39,20 @@ def write_card(card: ScoreCard, dest: FsPath) -> list[FsPath]:
     doc.table("Identity", pd.DataFrame({"value": {k: str(v) for k, v in ident.items()}}))
     _protocol(doc, suite)
     _tuning(doc, card)
-    rank = pd.DataFrame(card.objective_ranking)
-    rank.insert(0, "place", range(1, len(rank) + 1))
-    js = [math.inf if x is None else float(x) for x in rank["objective"]]
-    rank["objective"] = [_v(x) for x in js]
-    rank["× the best (e^ΔJ)"] = [
-        f"{math.exp(j - js[0]):.3f}" if math.isfinite(j) and math.isfinite(js[0]) else "-"
-        for j in js
-    ]
-    doc.table(
-        "Place by the tuning objective",
-        rank.set_index("place"),
-        "Each tracker's J at its tuned gains on the training runs (the same runs and "
-        "objective for all; lower is better). J is a mean of logarithms, so a difference ΔJ "
-        "is a factor e^ΔJ on the geometric mean of the objective's product; the place is the "
-        "order of J on the training runs, not a held-out verdict (the cells below are).",
-    )
+    _objective(doc, card)
+    _every_tuning(doc, card)
     for scen in card.tally:
         _cells(doc, card, scen)
+        lost = pd.DataFrame.from_dict(card.lost.get(scen, {}), orient="index")
+        if len(lost):
+            lost.index.name = "tracker (lost / runs)"
+            doc.table(
+                f"Runs lost per axis, {scen}",
+                lost,
+                "The held-out runs of these cells that did not finish (diverged, timed out at "
+                "the suite's limit, failed) or never reached what the metric measures: what a "
+                "tie or a loss may hide.",
+            )
     units = {m: METRICS.get(m).unit for m in {c.metric for c in card.cells} if m in METRICS}
     panels = {s: [vars(c) for c in card.cells if c.scenario == s] for s in card.tally}
     if card.cells:
@@ -100,7 +96,9 @@ def _protocol(doc: Document, suite: dict[str, Any]) -> None:
         f"gains, and under: {conds}. A cell is judged by {suite['rank_by']['tracking']} "
         f"(tracking) or {suite['rank_by']['recovery']} (recovery) with the one tie rule: "
         f"two values differ only by more than {suite['margin']:.0%} of the better one and "
-        "the metric's resolution, and a winner must win along every axis. Built-ins: "
+        "the metric's resolution (on every perturbed car alike); along an axis of several "
+        "seeds (the EKF's) only when the bootstrap 95 % intervals of the medians do not "
+        "overlap; a winner must win along every axis. Built-ins: "
         f"{', '.join(suite['trackers'])}.\n"
     )
 
@@ -143,8 +141,10 @@ def _cells(doc: Document, card: ScoreCard, scen: str) -> None:
             {
                 "cell": c.cell,
                 card.tracker: _v(c.value),
-                "place (nominal)": f"{c.place} of {c.of}",
-                "best built-in": f"{c.best_builtin} {_v(c.best_value)}",
+                "place (nominal)": f"{c.place} of {c.of}" if c.place else "-",
+                "best built-in": f"{c.best_builtin} {_v(c.best_value)}"
+                if c.best_builtin != "-"
+                else "- (none ranked)",
                 **c.verdicts,
                 "outcome, true state": c.true_state,
                 "outcome": c.outcome,
@@ -163,4 +163,49 @@ def _cells(doc: Document, card: ScoreCard, scen: str) -> None:
         "depends (best along some axes only), incomplete (an axis lacks rows), none "
         "finished, or loss. ∞ (lost): the run did not finish, or never reached what the "
         "metric measures.",
+    )
+
+
+def _objective(doc: Document, card: ScoreCard) -> None:
+    rank = pd.DataFrame(card.objective_ranking)
+    js = [math.inf if x is None else float(x) for x in rank["objective"]]
+    tol = math.log1p(card.margin)
+    rank.insert(0, "place", [1 + sum(k < j - tol for k in js) for j in js])
+    rank["objective"] = [_v(x) for x in js]
+    rank["× the best (e^ΔJ)"] = [
+        f"{math.exp(j - js[0]):.3f}" if math.isfinite(j) and math.isfinite(js[0]) else "-"
+        for j in js
+    ]
+    doc.table(
+        "Place by the tuning objective",
+        rank.set_index("place"),
+        "Each tracker's J at its tuned gains on the training runs (the same runs and "
+        "objective for all; lower is better). J is a mean of logarithms, so a difference ΔJ "
+        "is a factor e^ΔJ on the geometric mean of the objective's product; a place counts "
+        f"the trackers better by more than the margin ({card.margin:.0%} on that product: "
+        "trackers within it share a place). It is the order on the training runs, not a "
+        "held-out verdict (the cells below are).",
+    )
+
+
+def _every_tuning(doc: Document, card: ScoreCard) -> None:
+    rows = [
+        {
+            "tracker": r["tracker"],
+            "J": _v(r["objective"]),
+            "tuned gains": ", ".join(f"{k} = {v:.4g}" for k, v in r["gains"].items()),
+            "at a bound": ", ".join(f"{k} ({v})" for k, v in r["at_bound"].items()) or "-",
+            "J spread": _v(r["objective_spread"]) if r["objective_spread"] is not None else "-",
+            "evidence (replicates)": "; ".join(r["evidence"]) or "-",
+        }
+        for r in card.tuning_all
+    ]
+    doc.table(
+        "Tuning of every tracker",
+        pd.DataFrame(rows).set_index("tracker"),
+        "What each tracker's tuning found and what its evaluations say against it, the "
+        "plugin's and the built-ins' alike: the best point of a replicate is its start (the "
+        "tracker's defaults), most of its runs did not finish, or it still improved in the "
+        "last fifth of the budget. A tracker whose defaults were already good starts nearer "
+        "its best: at a small budget, read these flags with its place.",
     )

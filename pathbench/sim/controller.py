@@ -54,7 +54,7 @@ class Controller:
     **spec
         Any other keyword of :meth:`RunSpec.create`: ``tracker_params``,
         ``speed_controller``, ``speed_params``, ``sim`` (``control_hz`` sets the period),
-        ``profile``.
+        ``profile`` (``("curvature", {...})`` or the campaign's ``{"curvature": {...}}``).
 
     Examples
     --------
@@ -80,6 +80,17 @@ class Controller:
         speed_kmh: float = 20.0,
         **spec: Any,
     ) -> None:
+        prof = spec.get("profile")
+        if isinstance(prof, Mapping):  # the campaign's form: {curvature: {a_lat_max: 2}}
+            if len(prof) != 1:
+                from pathbench.core.errors import ConfigError
+
+                raise ConfigError(
+                    "expected one profile: {name: {parameters}}",
+                    key="profile",
+                    hint="e.g. {'curvature': {'a_lat_max': 2.0}}",
+                )
+            spec["profile"] = next(iter(prof.items()))
         self.spec = RunSpec.create(
             course=course, speed_kmh=speed_kmh, tracker=tracker, vehicle=vehicle, **spec
         )

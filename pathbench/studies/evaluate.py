@@ -24,12 +24,13 @@ from __future__ import annotations
 import ast
 import hashlib
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
-from pathbench.core.errors import ConfigError
+from pathbench.core.errors import ConfigError, PathbenchWarning
 from pathbench.core.registry import suggest
 from pathbench.studies.suites import Suite, cache_folder, plugin_study
 
@@ -78,6 +79,13 @@ def plugin_tracker(file: str | FsPath, tracker: str | None, suite: Suite) -> Plu
     from pathbench.control.trackers import TRACKERS
     from pathbench.core.plugins import load_plugin, module_name, read_plugin
 
+    if not str(file).endswith(".py") or not FsPath(file).is_file():
+        what = "not found" if not FsPath(file).exists() else "not a Python file"
+        raise ConfigError(
+            f"plugin file {what}: {file}",
+            key="PLUGIN",
+            hint="give the .py file that registers your tracker",
+        )
     src = read_plugin(str(file))
     load_plugin(src)
     source = src[1] or ""
@@ -185,11 +193,24 @@ def builtins_results(
     info = _read_json(marker)
     code = code_digest()
     whole = all((folder / f).is_file() for f in ("study.json", "metrics.parquet"))
-    if info.get("digest") == suite.digest and info.get("code") == code and whole:
+    same = (info.get("digest"), info.get("jobs_digest"), info.get("code")) == (
+        suite.digest,
+        suite.jobs_digest,
+        code,
+    )
+    if same and whole and not run_kwargs.get("rerun_failed"):
         if on_stage:
             on_stage(
                 f"the built-ins of {suite.version}: taken from the cache {folder} "
                 f"(computed {info.get('finished')} by code {code})"
+            )
+        if info.get("exit_code"):
+            warnings.warn(
+                f"{folder}: some of the built-ins' jobs failed when it was computed (exit "
+                f"code {info['exit_code']}): they count as lost runs; --rerun-failed runs "
+                "them again",
+                PathbenchWarning,
+                stacklevel=2,
             )
         return folder, True, info
     if on_stage:
@@ -206,6 +227,7 @@ def builtins_results(
     info = {
         "suite": suite.version,
         "digest": suite.digest,
+        "jobs_digest": suite.jobs_digest,
         "code": code,
         "pathbench": __version__,
         "finished": now_iso(),
@@ -215,6 +237,36 @@ def builtins_results(
     }
     write_json(marker, info)
     return folder, False, info
+
+
+def claim_out(
+    out: FsPath, plugin: Plugin, suite: Suite, force: bool = False, cache: FsPath | None = None
+) -> None:
+    """Make ``out`` the folder of this plugin's evaluation (``evaluate.json`` says whose),
+    refusing one that holds other results (a campaign's, another tracker's evaluation, the
+    built-ins' cache) unless ``force``: the plugin's study would replace them."""
+    from pathbench.results.files import write_json
+    from pathbench.studies.suites import cache_root
+
+    here, root = out.resolve(), (cache or cache_root()).resolve()
+    if here == root or root in here.parents:
+        raise ConfigError(
+            f"{out}: inside the built-ins' cache", key="--out", hint="choose another folder"
+        )
+    mine = _read_json(out / "evaluate.json")
+    if out.is_dir() and any(out.iterdir()) and mine.get("tracker") != plugin.tracker and not force:
+        whose = f"the evaluation of '{mine['tracker']}'" if mine.get("tracker") else "other results"
+        raise ConfigError(
+            f"{out}: holds {whose}; the evaluation of '{plugin.tracker}' would replace them",
+            key="--out",
+            hint=f"choose another folder (default results/evaluate/{plugin.tracker}), or give "
+            "--force",
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(
+        out / "evaluate.json",
+        {"tracker": plugin.tracker, "plugin": str(plugin.file), "suite": suite.version},
+    )
 
 
 def _waiting(folder: FsPath, study_kwargs: dict[str, Any]) -> dict[str, Any]:

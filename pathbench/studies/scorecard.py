@@ -15,8 +15,8 @@ perfect state):
 * ``depends``: it is best along some axis but not all (the cell is plant-, localisation- or
   optimiser-dependent);
 * ``incomplete``: some axis lacks a row (nothing is called);
-* ``none finished``: no tracker finished (or reached what the metric measures) along any
-  axis: nobody is ranked;
+* ``none ranked``: no tracker finished, or reached what the metric measures (a recovery
+  that never settles), along any axis: nobody is ranked;
 * ``loss``: otherwise.
 
 Its place by the tuning objective is its J on the training set (the same objective and
@@ -42,7 +42,7 @@ from pathbench.studies.robust import TRUE_STATE, Verdict, held_out_axes, robustn
 from pathbench.studies.summary import read_summary, tuning_flags
 from pathbench.studies.verdicts import judge
 
-OUTCOMES = ("win", "tie", "loss", "depends", "incomplete", "none finished")
+OUTCOMES = ("win", "tie", "loss", "depends", "incomplete", "none ranked")
 
 
 @dataclass
@@ -57,7 +57,8 @@ class Cell:
     #: the best built-in and its nominal value
     best_builtin: str
     best_value: float
-    #: the plugin's place by the nominal value (1 = best) of ``of`` trackers
+    #: the plugin's place by the nominal value (1 + the trackers better by the tie rule;
+    #: 0: nobody ranked) of ``of`` trackers
     place: int
     of: int
     #: axis → the verdict along it (``overall`` last)
@@ -87,10 +88,33 @@ class ScoreCard:
     #: wall times [s]: the built-ins' study when it was computed, this call's look-up (or
     #: computation) of it, and the plugin's tuning and test
     wall: dict[str, float | None] = field(default_factory=dict)
+    #: every tracker's tuning: J, gains, gains at a bound, what its evaluations say
+    tuning_all: list[dict[str, Any]] = field(default_factory=list)
+    #: scenario → tracker → axis → ``lost / runs`` (what a tie may hide)
+    lost: dict[str, dict[str, dict[str, str]]] = field(default_factory=dict)
+
+    @property
+    def margin(self) -> float:
+        return float(self.suite.get("margin", 0.05))
+
+    @property
+    def objective_ties(self) -> list[str]:
+        """The trackers whose J is within the margin of the plugin's (a factor e^ΔJ below
+        1 + margin on the objective's product)."""
+        mine = _j(next(r for r in self.objective_ranking if r["tracker"] == self.tracker))
+        tol = math.log1p(self.margin)
+        return [
+            r["tracker"]
+            for r in self.objective_ranking
+            if r["tracker"] != self.tracker and abs(_j(r) - mine) <= tol
+        ]
 
     @property
     def objective_place(self) -> int:
-        return 1 + [r["tracker"] for r in self.objective_ranking].index(self.tracker)
+        """1 + the trackers whose J is lower than the plugin's by more than the margin."""
+        mine = _j(next(r for r in self.objective_ranking if r["tracker"] == self.tracker))
+        tol = math.log1p(self.margin)
+        return 1 + sum(_j(r) < mine - tol for r in self.objective_ranking)
 
     def summary(self) -> str:
         """``mine: 2 wins, 5 ties, 3 losses of 10 held-out tracking cells under every
@@ -98,11 +122,18 @@ class ScoreCard:
         parts = []
         for scen, t in self.tally.items():
             ts = self.tally_true_state.get(scen, t)
-            parts.append(
-                f"{counts_text(t)} of {sum(t.values())} held-out {scen} cells under every condition"
-                + (f" (with the true state: {counts_text(ts)})" if ts != t else "")
-            )
-        place = f"{_ordinal(self.objective_place)} of {len(self.objective_ranking)}"
+            n = f"of {sum(t.values())} held-out {scen} cells"
+            if ts != t:
+                parts.append(
+                    f"{counts_text(ts)} {n} with the true state, {counts_text(t)} "
+                    "under every condition"
+                )
+            else:
+                parts.append(f"{counts_text(t)} {n} under every condition")
+        ties = self.objective_ties
+        place = ("tied " if ties else "") + (
+            f"{_ordinal(self.objective_place)} of {len(self.objective_ranking)}"
+        )
         return f"{self.tracker}: " + "; ".join(parts) + f"; {place} by the tuning objective"
 
     def to_json(self) -> dict[str, Any]:
@@ -114,6 +145,10 @@ class ScoreCard:
             s: list(next(c.verdicts for c in self.cells if c.scenario == s)) for s in self.tally
         }
         return out
+
+
+def _j(row: dict[str, Any]) -> float:
+    return math.inf if row.get("objective") is None else float(row["objective"])
 
 
 def counts_text(t: dict[str, int]) -> str:
@@ -137,7 +172,7 @@ def outcome_of(v: Verdict, tracker: str) -> str:
     if not v.complete:
         return "incomplete"
     if not v.best and not v.depends:
-        return "none finished"
+        return "none ranked"
     if v.winner == tracker:
         return "win"
     if tracker in v.best:
@@ -174,21 +209,22 @@ def score_card(ev: Evaluation) -> ScoreCard:
     cells: list[Cell] = []
     tally: dict[str, dict[str, int]] = {}
     truth: dict[str, dict[str, int]] = {}
+    lost: dict[str, dict[str, dict[str, str]]] = {}
     for scen, metric in st.rank_by.items():
-        got = _cells(ev.plugin.tracker, main, reps, conds, gains, scen, metric, st.margin)
+        got, lost_tbl = _cells(ev.plugin.tracker, main, reps, conds, gains, scen, metric, st.margin)
         if got:
             cells += got
             tally[scen] = {k: sum(c.outcome == k for c in got) for k in OUTCOMES}
             truth[scen] = {k: sum(c.true_state == k for c in got) for k in OUTCOMES}
+            lost[scen] = {str(t): dict(r) for t, r in lost_tbl.iterrows()}
+    tuned = {**theirs.get("tuned", {}), **mine.get("tuned", {})}
+    replicates = {**theirs.get("replicates", {}), **mine.get("replicates", {})}
     return ScoreCard(
         ev.plugin.tracker,
         _identity(ev),
         ev.suite.describe(),
-        _tuning(
-            mine.get("replicates", {}).get(ev.plugin.tracker, []),
-            mine.get("tuned", {}).get(ev.plugin.tracker, {}),
-        ),
-        _objective_ranking({**theirs.get("tuned", {}), **mine.get("tuned", {})}),
+        _tuning(replicates.get(ev.plugin.tracker, []), tuned.get(ev.plugin.tracker, {})),
+        _objective_ranking(tuned),
         cells,
         _compute(main, ev),
         tally,
@@ -198,15 +234,39 @@ def score_card(ev: Evaluation) -> ScoreCard:
             "builtins_this_call_s": ev.stages.get("built-ins"),
             "plugin_s": ev.stages.get("plugin"),
         },
+        [_tuning_row(t, tuned[t], replicates.get(t, [])) for t in tuned],
+        lost,
     )
 
 
-def _cells(tracker, main, reps, conds, gains, scen, metric, margin) -> list[Cell]:
+def _tuning_row(tracker: str, tuned: dict[str, Any], reps: list[dict[str, Any]]) -> dict:
+    """One tracker's tuning in a row: what it found and what its evaluations say."""
+    js = [r["objective"] for r in reps if r["objective"] is not None]
+    flags = sorted({f for r in reps for f in tuning_flags(r["history"])})
+    return {
+        "tracker": tracker,
+        "objective": tuned.get("objective"),
+        "gains": tuned.get("gains", {}),
+        "at_bound": tuned.get("at_bound", {}),
+        "replicates": len(reps),
+        "objective_spread": (max(js) - min(js)) if len(js) > 1 else None,
+        "evidence": [
+            f"{sum(f in tuning_flags(r['history']) for r in reps)} of {len(reps)}: {f}"
+            for f in flags
+        ],
+    }
+
+
+def _cells(tracker, main, reps, conds, gains, scen, metric, margin):
+    """The plugin's cells of one scenario, and every tracker's lost runs per axis."""
+    from pathbench.studies.robust import lost_runs
+    from pathbench.studies.verdicts import differs, resolution_of
+
     axes, keys = held_out_axes(main, reps, conds, gains, scen)
     if not keys or tracker not in set(axes[0].rows[0]["tracker"]):
-        return []
+        return [], pd.DataFrame()
     _, verdicts = robustness_table(axes, keys, metric, margin)
-    nominal = axes[0].rows[0]
+    nominal, tol = axes[0].rows[0], resolution_of(metric)
     out = []
     for key, (label, per) in zip(keys, verdicts.items(), strict=True):
         rows = nominal[
@@ -216,22 +276,23 @@ def _cells(tracker, main, reps, conds, gains, scen, metric, margin) -> list[Cell
         mine = values.get(tracker, math.inf)
         others = {t: v for t, v in values.items() if t != tracker}
         best = min(others, key=lambda t: (others[t], t)) if others else "-"
+        anyone = any(math.isfinite(v) for v in values.values())
         out.append(
             Cell(
                 scen,
                 label,
                 metric,
                 mine,
-                best,
+                best if math.isfinite(others.get(best, math.inf)) else "-",
                 others.get(best, math.inf),
-                1 + sum(v < mine for v in others.values()),
+                1 + sum(differs(mine, v, margin, tol) for v in others.values()) if anyone else 0,
                 len(values),
                 {axis: v.label for axis, v in per.items()},
                 outcome_of(per["overall"], tracker),
                 outcome_of(per.get(TRUE_STATE, per["overall"]), tracker),
             )
         )
-    return out
+    return out, lost_runs(axes, keys, metric)
 
 
 def _identity(ev: Evaluation) -> dict[str, Any]:
@@ -307,7 +368,7 @@ def _compute(main: pd.DataFrame, ev: Evaluation) -> list[dict[str, Any]]:
                 "runs": len(g),
             }
         )
-    return sorted(out, key=lambda r: r["mean [µs]"])
+    return sorted(out, key=lambda r: (r["loop"] != "compiled", r["p99 [µs]"]))
 
 
 def _registered(study: Any) -> dict[str, str]:

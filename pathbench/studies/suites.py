@@ -14,14 +14,18 @@ so, its digest differs, its built-ins are tuned again with that budget: the budg
 equal for every tracker or the card would not be fair).
 
 The built-ins' results are a study folder in the user's cache
-(:func:`cache_folder`: ``<cache>/suites/<version>/<suite digest>-<code digest>``), computed
-on first use and reused while the suite and pathbench's code are the same; a new code
-digest is a new folder, so a cached result is never stale.
+(:func:`cache_folder`: ``<cache>/suites/<version>/<suite digest>-<jobs digest>-<code
+digest>``), computed on first use and reused while the suite, its jobs and pathbench's code
+are the same. The suite digest is of the file's settings; the **jobs digest** is of the
+job ids of every built-in's train and test runs, which hash each run's whole spec — the
+courses' and the vehicle's contents, not their file names — so an edited course file is a
+new folder as much as new code is: a cached result is never stale.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import re
@@ -57,8 +61,7 @@ class Suite:
         ``standard-v1`` (a shipped suite), ``my_suite-1a2b3c4d`` (a file), with
         ``+budget<N>`` when ``--budget`` changed it.
     digest : str
-        Of the resolved study (every setting, includes merged): two suites with the same
-        digest run the same jobs.
+        Of the resolved study (every setting, includes merged): what :data:`PINNED` pins.
     study : Study
         The suite's study, with its built-in trackers.
     raw : LocatedDict
@@ -73,6 +76,15 @@ class Suite:
     raw: LocatedDict
     shipped: bool
 
+    @functools.cached_property
+    def jobs_digest(self) -> str:
+        """Of the job ids of every train and test run of the built-ins at their defaults
+        (16 hex): the ids hash each run's spec, so a course or vehicle file whose content
+        changed under the same name changes it."""
+        camp = self.study.campaign(list(self.study.blocks))
+        ids = sorted(j.job_id for j in camp.jobs)
+        return hashlib.sha256("\n".join(ids).encode()).hexdigest()[:16]
+
     @property
     def file(self) -> FsPath:
         return FsPath(self.study.file)
@@ -83,6 +95,7 @@ class Suite:
         return {
             "version": self.version,
             "digest": self.digest,
+            "jobs_digest": self.jobs_digest,
             "shipped": self.shipped,
             "file": str(self.file),
             "trackers": list(st.trackers),
@@ -137,7 +150,9 @@ def load_suite(spec: str | FsPath = DEFAULT, budget: int | None = None) -> Suite
         version = f"{path.stem}-{digest[:8]}"
     if budget is not None:
         version += f"+budget{budget}"
-    return Suite(version, digest, study, raw, shipped)
+    suite = Suite(version, digest, study, raw, shipped)
+    _ = suite.jobs_digest  # now: from the course and vehicle files as they are at loading
+    return suite
 
 
 def _locate(spec: str) -> tuple[FsPath, str | None]:
@@ -187,10 +202,11 @@ def cache_root() -> FsPath:
 
 def cache_folder(suite: Suite, root: FsPath | None = None) -> FsPath:
     """The study folder of ``suite``'s built-ins for this code:
-    ``<root>/<version>/<suite digest>-<code digest>``."""
+    ``<root>/<version>/<suite digest>-<jobs digest>-<code digest>``."""
     from pathbench.results.store import code_digest
 
-    return (root or cache_root()) / suite.version / f"{suite.digest[:12]}-{code_digest()}"
+    name = f"{suite.digest[:12]}-{suite.jobs_digest[:8]}-{code_digest()}"
+    return (root or cache_root()) / suite.version / name
 
 
 def plugin_study(suite: Suite, plugin: FsPath, tracker: str) -> Study:
