@@ -155,21 +155,29 @@ def test_the_card_judges_as_one_study_of_every_tracker_would(evaluated: dict, tm
         assert mine == {k: {a: v.label for a, v in per.items()} for k, per in verdicts.items()}
 
 
-def test_an_edited_plugin_is_tuned_again(tmp_path) -> None:
-    """The plugin's records carry its digest: an edit reruns its jobs, the built-ins stay."""
-    cache = tmp_path / "cache"
-    plugin = tmp_path / "pp_ff.py"
+def test_an_edited_plugin_is_tuned_again(evaluated: dict, tmp_path) -> None:
+    """The plugin's records carry its digest: an edit reruns every job of its study (in this
+    process, serially; the registry put back between the two versions), the built-ins come
+    from the cache, and the card names the new digest."""
+    from pathbench.control.trackers import TRACKERS
+    from pathbench.results.store import ResultsDir
+    from pathbench.studies.evaluate import evaluate, plugin_tracker
+    from pathbench.studies.suites import load_suite
+
+    suite, plugin, out = load_suite(TINY), tmp_path / "pp_ff.py", tmp_path / "card"
     src = PLUGIN.read_text().replace('"pure_pursuit_ff"', '"pp_ff"')
-    plugin.write_text(src)
-    args = ["evaluate", plugin, "--suite", TINY, "--out", tmp_path / "card", "--cache", cache]
-    assert cli(*args).returncode == 0
-    plugin.write_text(src.replace("default=2.0,", "default=2.5,"))  # the start point of d
-    again = cli(*args)
-    assert again.returncode == 0, again.stderr
-    assert "taken from the cache" in again.stdout
-    assert "0 jobs to run" not in again.stdout and "starting" in again.stdout
-    card = json.loads((tmp_path / "card" / "scorecard.json").read_text())
-    assert card["identity"]["plugin_digest"] != ""
+    codes = []
+    for version in (src, src.replace("default=2.0,", "default=2.5,")):  # d's start point
+        snap = TRACKERS.snapshot()
+        plugin.write_text(version)
+        plug = plugin_tracker(plugin, None, suite)
+        ev = evaluate(plug, suite, out, cache=evaluated["cache"], executor="serial")
+        states = ResultsDir(out).states()
+        codes.append({st["code"] for st in states.values()})
+        TRACKERS.restore(snap)
+    first, second = codes
+    assert len(first) == len(second) == 1 and first != second  # every record made again
+    assert ev.reused and ev.plugin.digest != ""
 
 
 BAD_PLUGINS = {
