@@ -133,6 +133,7 @@ def test_the_card_judges_as_one_study_of_every_tracker_would(evaluated: dict, tm
     """The built-ins' and the plugin's folders, judged together, give every verdict a study
     of the three trackers at once gives (the same jobs: each tracker is tuned alone)."""
     from pathbench.campaign.files import load_with_includes, located
+    from pathbench.results.store import ResultsDir
     from pathbench.studies.robust import held_out_axes, robustness_table
     from pathbench.studies.study import study_from
     from pathbench.studies.study_run import run_study
@@ -141,7 +142,17 @@ def test_the_card_judges_as_one_study_of_every_tracker_would(evaluated: dict, tm
     raw = load_with_includes(TINY)
     trackers = located(raw["trackers"], {**raw["trackers"], "pure_pursuit_ff": {}})
     study = study_from(located(raw, {**raw, "trackers": trackers, "plugins": [str(PLUGIN)]}), TINY)
-    run_study(study, tmp_path, executor="process", workers=2)
+    # the two folders' records are copied in first (by job id): a job the one study makes
+    # that they lack runs, and any difference in protocol would show as other verdicts
+    cache = next(p.parent for p in evaluated["cache"].rglob("suite.json"))
+    for src in (cache, evaluated["out"]):
+        for sub in ("", "replicates", "conditions/ekf-no-gnss", *[
+            str(p.relative_to(src)) for p in (src / "tune").glob("*")
+        ]):  # fmt: skip
+            if (src / sub).is_dir():
+                dest = ResultsDir(tmp_path / sub)
+                dest.adopt(ResultsDir(src / sub), list(ResultsDir(src / sub).states()))
+    run_study(study, tmp_path, executor="serial")
     df = pd.read_parquet(tmp_path / "metrics.parquet")
     reps = pd.read_parquet(tmp_path / "replicates" / "metrics.parquet")
     cond = pd.read_parquet(tmp_path / "conditions" / "ekf-no-gnss" / "metrics.parquet")

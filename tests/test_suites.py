@@ -3,6 +3,7 @@ the names a user gives."""
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import pytest
@@ -15,11 +16,17 @@ from pathbench.studies.study import load_study
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@functools.cache
+def shipped(version: str) -> suites.Suite:
+    """A shipped suite, loaded once for this module (a load builds every campaign)."""
+    return suites.load_suite(version)
+
+
 @pytest.mark.parametrize("version", suites.shipped_versions())
 def test_a_shipped_suite_is_the_version_its_digest_was_pinned_for(version: str) -> None:
     """A change to a suite's file is a new version (a new file, a new pinned digest), so
     two cards naming the same version were scored by the same protocol."""
-    s = suites.load_suite(version)
+    s = shipped(version)
     assert version in suites.PINNED, f"pin {version}: {s.digest}"
     assert s.digest == suites.PINNED[version], (
         f"suites/{version}.yaml changed (digest {s.digest}, pinned "
@@ -43,7 +50,7 @@ def _protocol(study) -> dict:
 def test_a_suite_is_the_comparison_study_it_says_it_is(version: str, study: str) -> None:
     """standard-v1 is the protocol of the full comparison on CommonRoad's vehicle 2, quick-v1
     make run's brief one (every setting but the name, the description and the claims)."""
-    ours = _protocol(suites.load_suite(version).study)
+    ours = _protocol(shipped(version).study)
     theirs = _protocol(load_study(ROOT / "campaigns" / f"{study}.yaml"))
     assert ours == theirs
 
@@ -76,7 +83,7 @@ def test_unknown_suites_are_named_with_the_known_ones(tmp_path) -> None:
 
 def test_the_cache_folder_changes_with_the_code(monkeypatch, tmp_path) -> None:
     """A cached result is never stale: another code digest is another folder."""
-    s = suites.load_suite("quick")
+    s = shipped("quick-v1")
     a = suites.cache_folder(s, tmp_path)
     monkeypatch.setattr(store, "code_digest", lambda root=None: "0123456789ab")
     b = suites.cache_folder(s, tmp_path)

@@ -31,9 +31,9 @@ def write_card(card: ScoreCard, dest: FsPath) -> list[FsPath]:
     ident, suite = card.identity, card.suite
     doc.text(
         f"# Score card: {card.tracker} on {ident['suite']}\n\n**{card.summary()}**\n\n"
-        "Two cards are comparable exactly when they name the same suite version and digest, "
-        "pathbench version and code digest; the plugin digest says which version of the "
-        "tracker this card is of.\n"
+        "Two cards are comparable exactly when they name the same suite version, digest and "
+        "jobs digest, pathbench version and code digest; the plugin digest says which "
+        "version of the tracker this card is of.\n"
     )
     doc.position = 1.0  # the contents after the head
     doc.table("Identity", pd.DataFrame({"value": {k: str(v) for k, v in ident.items()}}))
@@ -73,7 +73,8 @@ def write_card(card: ScoreCard, dest: FsPath) -> list[FsPath]:
             "time of one control step [µs] on this machine (the tracker's call alone). A "
             "law tracker (a LawTracker, built in or a plugin's) runs these runs in the "
             "compiled loop, any other (MPC, a steer() in Python) in the Python loop: a Python "
-            "call's own overhead is in its times.",
+            "call's own overhead is in its times. A mean far above the p99 is a few costly "
+            "steps (LQR designs its gain anew for each speed band it enters).",
         )
     files = doc.write("both", f"score card of {card.tracker}", stem="scorecard")
     write_json(dest / "scorecard.json", card.to_json())

@@ -305,6 +305,7 @@ def _identity(ev: Evaluation) -> dict[str, Any]:
         "plugin_digest": ev.plugin.digest,
         "suite": ev.suite.version,
         "suite_digest": ev.suite.digest,
+        "suite_jobs_digest": ev.suite.jobs_digest,
         "pathbench": __version__,
         "code": code_digest(),
         "builtins": str(ev.builtins),
