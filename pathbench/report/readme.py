@@ -275,13 +275,22 @@ def scorecard_block(cards: list[FsPath]) -> str:
                 f"| {cell['outcome']} |"
             )
         if wall.get("builtins_computed_s") is not None and wall.get("plugin_s") is not None:
-            out += [
-                "",
-                f"The suite's built-ins took {wall['builtins_computed_s']:.0f} s to compute once "
-                f"(pathbench code {ident['code']}, {ident['builtins_computed'][:10]}); this card's "
-                f"call found them in {wall['builtins_this_call_s']:.1f} s and tuned and tested "
-                f"the plugin in {wall['plugin_s']:.0f} s.",
-            ]
+            made = f"pathbench code {ident['code']}, {ident['builtins_computed'][:10]}"
+            if ident.get("builtins_reused"):
+                text = (
+                    f"The suite's built-ins took {wall['builtins_computed_s']:.0f} s to compute "
+                    f"once ({made}); this card's call took them from the cache in "
+                    f"{wall['builtins_this_call_s']:.1f} s and tuned and tested the plugin in "
+                    f"{wall['plugin_s']:.0f} s."
+                )
+            else:
+                text = (
+                    f"This card's call computed the suite's built-ins, once, in "
+                    f"{wall['builtins_computed_s']:.0f} s ({made}), then tuned and tested the "
+                    f"plugin in {wall['plugin_s']:.0f} s; a later card takes the built-ins from "
+                    "the cache."
+                )
+            out += ["", text]
         out.append("")
     out.append(CARD_END)
     return "\n".join(out)
