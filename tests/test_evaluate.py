@@ -291,3 +291,46 @@ def test_the_tutorials_refusal_is_the_programs(tmp_path) -> None:
     )  # fmt: skip
     assert out.returncode == 2
     assert out.stderr.strip() == shown
+
+
+def test_failed_builtins_are_said_at_every_reuse(evaluated: dict, tmp_path) -> None:
+    """A cache made with failed jobs is reused with a one-line warning naming
+    --rerun-failed; given it, the built-ins' study runs again instead of being taken."""
+    import shutil
+
+    from pathbench.core.errors import PathbenchWarning
+    from pathbench.studies.evaluate import builtins_results
+    from pathbench.studies.suites import cache_folder, load_suite
+
+    suite = load_suite(TINY)
+    src = cache_folder(suite, evaluated["cache"])
+    dest = cache_folder(suite, tmp_path)
+    shutil.copytree(src, dest)
+    info = json.loads((dest / "suite.json").read_text())
+    (dest / "suite.json").write_text(json.dumps({**info, "exit_code": 3}))
+    with pytest.warns(PathbenchWarning, match=r"failed when it was computed.*--rerun-failed"):
+        folder, reused, _ = builtins_results(suite, {}, cache=tmp_path)
+    assert reused and folder == dest
+    folder, reused, info = builtins_results(
+        suite, {"executor": "serial", "rerun_failed": True}, cache=tmp_path
+    )
+    assert not reused and info["exit_code"] == 0
+
+
+def test_out_must_be_the_evaluations_own_folder(evaluated: dict, tmp_path) -> None:
+    """--out refuses a folder of other results and the cache (unless --force); the
+    evaluation's own folder is taken again."""
+    from pathbench.studies.evaluate import claim_out, plugin_tracker
+    from pathbench.studies.suites import load_suite
+
+    suite = load_suite(TINY)
+    plug = plugin_tracker(PLUGIN, None, suite)
+    claim_out(evaluated["out"], plug, suite)  # its own: a rerun
+    other = tmp_path / "campaign"
+    other.mkdir()
+    (other / "metrics.parquet").write_text("x")
+    with pytest.raises(ConfigError, match=r"holds other results.*give --force"):
+        claim_out(other, plug, suite)
+    claim_out(other, plug, suite, force=True)
+    with pytest.raises(ConfigError, match="inside the built-ins' cache"):
+        claim_out(evaluated["cache"] / "x", plug, suite, cache=evaluated["cache"])
