@@ -91,7 +91,7 @@ def _panel(
     ]
     ax.set_yticks(y, labels, fontsize=8)
     ax.set_xscale("log")
-    ax.set_xlim(left, hi * 40.0)  # room for the labels and the legend on the right
+    ax.set_xlim(left, hi * 40.0)  # room for the labels
     ax.set_ylim(-0.6, len(cells) - 0.4)
     ax.set_xlabel(f"{metric} [{units.get(metric, '-')}], log scale (lower is better)")
     ax.set_title(f"{scen}: label = outcome with the true state / under every condition", fontsize=9)
@@ -101,4 +101,11 @@ def _panel(
         Patch(color=COLOURS.get(k, "#999999"), label=f"{tracker}: {k} (true state)") for k in shown
     ]
     handles.append(Patch(color=BUILTIN, label="the best built-in"))
-    ax.legend(handles=handles, fontsize=7, loc="center right", framealpha=0.9)
+    ax.legend(
+        handles=handles,
+        fontsize=7,
+        ncol=len(handles),
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.22),
+        frameon=False,
+    )
