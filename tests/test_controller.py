@@ -3,8 +3,6 @@ a loop of one's own on pathbench's own plant give simulate's trace bit for bit."
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -115,4 +113,4 @@ def test_the_command_is_saturated_and_a_bad_observation_is_named():
     assert d == pytest.approx(ctrl.vehicle.max_steer)
     with pytest.raises(KeyError, match="yaw_rate"):
         ctrl.step({"t": 0.0, "x": 0.0, "y": 0.0, "yaw": 0.0, "vx": 1.0, "vy": 0.0, "steer": 0.0})
-    assert not math.isnan(ctrl.cte)
+    assert ctrl.cte == pytest.approx(-3.0)  # the refused step left the last projection

@@ -177,7 +177,7 @@ def test_an_edited_plugin_is_tuned_again(evaluated: dict, tmp_path) -> None:
 
     suite, plugin, out = load_suite(TINY), tmp_path / "pp_ff.py", tmp_path / "card"
     src = PLUGIN.read_text().replace('"pure_pursuit_ff"', '"pp_ff"')
-    codes = []
+    codes, digests = [], []
     for version in (src, src.replace("default=2.0,", "default=2.5,")):  # d's start point
         snap = TRACKERS.snapshot()
         plugin.write_text(version)
@@ -185,10 +185,11 @@ def test_an_edited_plugin_is_tuned_again(evaluated: dict, tmp_path) -> None:
         ev = evaluate(plug, suite, out, cache=evaluated["cache"], executor="serial")
         states = ResultsDir(out).states()
         codes.append({st["code"] for st in states.values()})
+        digests.append(ev.plugin.digest)
         TRACKERS.restore(snap)
     first, second = codes
     assert len(first) == len(second) == 1 and first != second  # every record made again
-    assert ev.reused and ev.plugin.digest != ""
+    assert ev.reused and digests[0] != digests[1]
 
 
 BAD_PLUGINS = {

@@ -170,8 +170,7 @@ def _cells(doc: Document, card: ScoreCard, scen: str) -> None:
 def _objective(doc: Document, card: ScoreCard) -> None:
     rank = pd.DataFrame(card.objective_ranking)
     js = [math.inf if x is None else float(x) for x in rank["objective"]]
-    tol = math.log1p(card.margin)
-    rank.insert(0, "place", [1 + sum(k < j - tol for k in js) for j in js])
+    rank.insert(0, "place", card.objective_places)
     rank["objective"] = [_v(x) for x in js]
     rank["× the best (e^ΔJ)"] = [
         f"{math.exp(j - js[0]):.3f}" if math.isfinite(j) and math.isfinite(js[0]) else "-"

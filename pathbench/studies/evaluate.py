@@ -79,14 +79,13 @@ def plugin_tracker(file: str | FsPath, tracker: str | None, suite: Suite) -> Plu
     from pathbench.control.trackers import TRACKERS
     from pathbench.core.plugins import load_plugin, module_name, read_plugin
 
-    if not str(file).endswith(".py") or not FsPath(file).is_file():
-        what = "not found" if not FsPath(file).exists() else "not a Python file"
+    if not str(file).endswith(".py"):  # read_plugin would take it for a module's name
         raise ConfigError(
-            f"plugin file {what}: {file}",
+            f"plugin file not a Python file: {file}",
             key="PLUGIN",
             hint="give the .py file that registers your tracker",
         )
-    src = read_plugin(str(file))
+    src = read_plugin(str(file))  # a missing or unreadable file: its own one line
     load_plugin(src)
     source = src[1] or ""
     name = str(file)

@@ -151,6 +151,12 @@ def replicate_rows(
     return out
 
 
+def held_out_rows(df: pd.DataFrame, scenario: str) -> pd.DataFrame:
+    """The held-out (``split`` test) rows of one ``scenario`` of a study's metrics."""
+    keep = (df["scenario"] == scenario) & (df["split"] == "test") & df["course"].notna()
+    return df[keep]
+
+
 def held_out_axes(
     main: pd.DataFrame,
     replicates: pd.DataFrame | None,
@@ -167,8 +173,7 @@ def held_out_axes(
     concatenated first: the trackers' rows are all the axes need."""
 
     def test(df: pd.DataFrame) -> pd.DataFrame:
-        keep = (df["scenario"] == scenario) & (df["split"] == "test") & df["course"].notna()
-        return df[keep]
+        return held_out_rows(df, scenario)
 
     rows = test(main)
     nominal = rows[rows["variant"] == "nominal"] if "variant" in rows else rows

@@ -19,12 +19,14 @@ perfect state):
   that never settles), along any axis: nobody is ranked;
 * ``loss``: otherwise.
 
-Its place by the tuning objective is its J on the training set (the same objective and
-runs for every tracker) among the built-ins' tuned J. The compute cost is the median over
-the nominal held-out runs of each tracker's mean and 99th-percentile time of one control
-step (``ctrl_ms_mean``, ``ctrl_ms_p99``); a law tracker (built in or a plugin's
-``LawTracker``) runs those runs in the compiled loop, any other tracker (MPC, a plugin's
-``steer`` in Python) in the Python loop, and the table says which.
+Its place by the tuning objective is by its J on the training set (the same objective and
+runs for every tracker) among the built-ins' tuned J, trackers within the margin on the
+objective's product sharing a place (:attr:`ScoreCard.objective_places`). The compute
+cost is the median over the nominal held-out runs of each tracker's mean and
+99th-percentile time of one control step (``ctrl_ms_mean``, ``ctrl_ms_p99``); a law
+tracker (built in or a plugin's ``LawTracker``) runs those runs in the compiled loop, any
+other tracker (MPC, a plugin's ``steer`` in Python) in the Python loop, and the table says
+which.
 """
 
 from __future__ import annotations
@@ -98,9 +100,22 @@ class ScoreCard:
         return float(self.suite.get("margin", 0.05))
 
     @property
+    def objective_places(self) -> list[int]:
+        """Each tracker's place by J (in :attr:`objective_ranking`'s order): 1 + the trackers
+        whose J is lower by more than the margin on the objective's product (ln(1 +
+        margin) on J), so trackers within it share a place."""
+        js, tol = [_j(r) for r in self.objective_ranking], math.log1p(self.margin)
+        return [1 + sum(k < j - tol for k in js) for j in js]
+
+    @property
+    def objective_place(self) -> int:
+        """The plugin's place by J."""
+        names = [r["tracker"] for r in self.objective_ranking]
+        return self.objective_places[names.index(self.tracker)]
+
+    @property
     def objective_ties(self) -> list[str]:
-        """The trackers whose J is within the margin of the plugin's (a factor e^ΔJ below
-        1 + margin on the objective's product)."""
+        """The trackers whose J is within the margin of the plugin's."""
         mine = _j(next(r for r in self.objective_ranking if r["tracker"] == self.tracker))
         tol = math.log1p(self.margin)
         return [
@@ -109,16 +124,10 @@ class ScoreCard:
             if r["tracker"] != self.tracker and abs(_j(r) - mine) <= tol
         ]
 
-    @property
-    def objective_place(self) -> int:
-        """1 + the trackers whose J is lower than the plugin's by more than the margin."""
-        mine = _j(next(r for r in self.objective_ranking if r["tracker"] == self.tracker))
-        tol = math.log1p(self.margin)
-        return 1 + sum(_j(r) < mine - tol for r in self.objective_ranking)
-
     def summary(self) -> str:
-        """``mine: 2 wins, 5 ties, 3 losses of 10 held-out tracking cells under every
-        condition; …; 3rd of 8 by the tuning objective``."""
+        """``mine: 2 wins, 5 ties, 3 losses of 10 held-out tracking cells with the true
+        state, 1 win, 7 ties, 2 losses under every condition; …; 3rd of 8 by the tuning
+        objective`` (the true state's counts only where they differ)."""
         parts = []
         for scen, t in self.tally.items():
             ts = self.tally_true_state.get(scen, t)
@@ -239,9 +248,14 @@ def score_card(ev: Evaluation) -> ScoreCard:
     )
 
 
+def _spread(reps: list[dict[str, Any]]) -> float | None:
+    """J's max − min over the replicates that finished (None: fewer than two)."""
+    js = [float(r["objective"]) for r in reps if r["objective"] is not None]
+    return (max(js) - min(js)) if len(js) > 1 else None
+
+
 def _tuning_row(tracker: str, tuned: dict[str, Any], reps: list[dict[str, Any]]) -> dict:
     """One tracker's tuning in a row: what it found and what its evaluations say."""
-    js = [r["objective"] for r in reps if r["objective"] is not None]
     flags = sorted({f for r in reps for f in tuning_flags(r["history"])})
     return {
         "tracker": tracker,
@@ -249,7 +263,7 @@ def _tuning_row(tracker: str, tuned: dict[str, Any], reps: list[dict[str, Any]])
         "gains": tuned.get("gains", {}),
         "at_bound": tuned.get("at_bound", {}),
         "replicates": len(reps),
-        "objective_spread": (max(js) - min(js)) if len(js) > 1 else None,
+        "objective_spread": _spread(reps),
         "evidence": [
             f"{sum(f in tuning_flags(r['history']) for r in reps)} of {len(reps)}: {f}"
             for f in flags
@@ -317,8 +331,6 @@ def _identity(ev: Evaluation) -> dict[str, Any]:
 
 def _tuning(replicates: list[dict[str, Any]], tuned: dict[str, Any]) -> dict[str, Any]:
     """The plugin's tuned gains, every replicate's, and what their evaluations say."""
-    js = [math.inf if r["objective"] is None else float(r["objective"]) for r in replicates]
-    fin = [j for j in js if math.isfinite(j)]
     return {
         "gains": tuned.get("gains", {}),
         "objective": tuned.get("objective"),
@@ -336,15 +348,13 @@ def _tuning(replicates: list[dict[str, Any]], tuned: dict[str, Any]) -> dict[str
             }
             for r in replicates
         ],
-        "objective_spread": (max(fin) - min(fin)) if len(fin) > 1 else None,
+        "objective_spread": _spread(replicates),
     }
 
 
 def _objective_ranking(tuned: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
     rows = [{"tracker": t, "objective": v.get("objective")} for t, v in tuned.items()]
-    return sorted(
-        rows, key=lambda r: (math.inf if r["objective"] is None else r["objective"], r["tracker"])
-    )
+    return sorted(rows, key=lambda r: (_j(r), r["tracker"]))
 
 
 def _compute(main: pd.DataFrame, ev: Evaluation) -> list[dict[str, Any]]:

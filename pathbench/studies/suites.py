@@ -25,7 +25,6 @@ new folder as much as new code is: a cached result is never stale.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import hashlib
 import json
 import re
@@ -68,6 +67,10 @@ class Suite:
         The study file's mapping (what a plugin's study is made from).
     shipped : bool
         One of pathbench's suites, unchanged.
+    jobs_digest : str
+        Of the job ids of every train and test run of the built-ins at their defaults (16
+        hex), taken when the suite loads: the ids hash each run's spec, so a course or
+        vehicle file whose content changed under the same name changes it.
     """
 
     version: str
@@ -75,15 +78,7 @@ class Suite:
     study: Study
     raw: LocatedDict
     shipped: bool
-
-    @functools.cached_property
-    def jobs_digest(self) -> str:
-        """Of the job ids of every train and test run of the built-ins at their defaults
-        (16 hex): the ids hash each run's spec, so a course or vehicle file whose content
-        changed under the same name changes it."""
-        camp = self.study.campaign(list(self.study.blocks))
-        ids = sorted(j.job_id for j in camp.jobs)
-        return hashlib.sha256("\n".join(ids).encode()).hexdigest()[:16]
+    jobs_digest: str
 
     @property
     def file(self) -> FsPath:
@@ -150,9 +145,13 @@ def load_suite(spec: str | FsPath = DEFAULT, budget: int | None = None) -> Suite
         version = f"{path.stem}-{digest[:8]}"
     if budget is not None:
         version += f"+budget{budget}"
-    suite = Suite(version, digest, study, raw, shipped)
-    _ = suite.jobs_digest  # now: from the course and vehicle files as they are at loading
-    return suite
+    return Suite(version, digest, study, raw, shipped, _jobs_digest(study))
+
+
+def _jobs_digest(study: Study) -> str:
+    """The digest of the job ids of every train and test run of ``study`` (16 hex)."""
+    ids = sorted(j.job_id for j in study.campaign(list(study.blocks)).jobs)
+    return hashlib.sha256("\n".join(ids).encode()).hexdigest()[:16]
 
 
 def _locate(spec: str) -> tuple[FsPath, str | None]:

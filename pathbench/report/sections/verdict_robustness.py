@@ -48,16 +48,13 @@ def _scenario(ctx, doc, scen, metric, margin, reps, conds) -> None:
     from pathbench.studies.robust import (
         axis_tally,
         held_out_axes,
+        held_out_rows,
         lost_runs,
         robustness_table,
         transfer_table,
     )
 
-    def test(df: pd.DataFrame) -> pd.DataFrame:
-        keep = (df["scenario"] == scen) & (df["split"] == "test") & df["course"].notna()
-        return df[keep]
-
-    main = test(ctx.df)
+    main = held_out_rows(ctx.df, scen)
     if main["tracker"].nunique() < 2:
         return
     nominal = main[main["variant"] == "nominal"] if "variant" in main else main
@@ -105,7 +102,9 @@ def _scenario(ctx, doc, scen, metric, margin, reps, conds) -> None:
             continue
         doc.table(
             f"### transfer to {c['name']} ({scen}, test set)",
-            transfer_table(nominal, test(df), cells, metric, margin, ("bicycle", c["name"])),
+            transfer_table(
+                nominal, held_out_rows(df, scen), cells, metric, margin, ("bicycle", c["name"])
+            ),
             f"The trackers were tuned on pathbench's bicycle model of this car and run here "
             f"on {c['name']} with the same gains. A winner that changes with the plant is "
             "plant-dependent, not a winner.",
